@@ -1,0 +1,34 @@
+# scara-fc — top-level build.  `make` builds, `make test` runs every test, `make hil` runs the
+# default HIL session, `make cross` builds the Cortex-M4F image.  See docs/conventions.md for
+# how folders plug in (module.mk fragments).
+.DEFAULT_GOAL := all
+SHELL := /bin/bash
+
+BUILD ?= build
+ALL_TARGETS :=
+TEST_TARGETS :=
+BENCH_TARGETS :=
+LINT_SRCS :=
+
+include mk/flags.mk
+include mk/deps.mk
+MODULE_MKS := $(sort $(wildcard */module.mk */*/module.mk */*/*/module.mk))
+include $(MODULE_MKS)
+# after the fragments, so that generated headers they declare (CORE_GEN_HDRS) are known
+include mk/core.mk
+include mk/unit.mk
+
+.PHONY: all test bench clean
+all: $(ALL_TARGETS)
+
+# Every test target runs even if an earlier one failed; the summary says what failed and the
+# exit status is non-zero if anything did.
+test: deps
+	@$(MAKE) --no-print-directory -k $(TEST_TARGETS) ; rc=$$?; \
+	  $(PY) tools/test_summary.py $(BUILD)/junit ; rc2=$$?; \
+	  if [ $$rc -ne 0 ] || [ $$rc2 -ne 0 ]; then echo "make test: FAILED"; exit 1; fi
+
+bench: all $(BENCH_TARGETS)
+
+clean:
+	rm -rf $(BUILD)
