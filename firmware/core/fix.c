@@ -1,0 +1,209 @@
+/*
+ * fix.c — fixed-point functions of the firmware core (see fix.h for the contract of each one
+ * and docs/fixed-point.md for the derivation of the constants and the measured errors).
+ */
+#include "fix.h"
+
+/* Q30 multiply used by the polynomials: round(a·b / 2^30). The operands here are bounded by
+ * ~1.3 in magnitude, so the result never saturates. */
+static inline int32_t mul30(int32_t a, int32_t b)
+{
+    return (int32_t)fix_rshift_round64((int64_t)a * (int64_t)b, 30U);
+}
+
+int32_t fix_div(int32_t num, int32_t den, unsigned shift)
+{
+    if (den == 0) {
+        return (num >= 0) ? INT32_MAX : -INT32_MAX;
+    }
+    if (shift > 32U) {
+        shift = 32U;
+    }
+    /* magnitudes as unsigned: exact even for INT32_MIN */
+    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)(int64_t)num : (uint64_t)num;
+    const uint64_t d = (den < 0) ? (uint64_t)0 - (uint64_t)(int64_t)den : (uint64_t)den;
+    const uint64_t dividend = n << shift; /* ≤ 2^31 · 2^32 = 2^63 */
+    uint64_t q = dividend / d;
+    const uint64_t r = dividend % d;
+    if (r >= d - r) { /* r ≥ d/2 without overflow: ties away from zero */
+        q += 1U;
+    }
+    const int negative = (num < 0) != (den < 0);
+    if (negative) {
+        return (q >= (uint64_t)1 << 31) ? INT32_MIN : -(int32_t)q;
+    }
+    return (q > (uint64_t)INT32_MAX) ? INT32_MAX : (int32_t)q;
+}
+
+uint32_t fix_isqrt64(uint64_t x)
+{
+    uint64_t rem = x;
+    uint64_t root = 0U;
+    uint64_t bit = (uint64_t)1 << 62;
+    /* the highest power of four ≤ x; at most 31 steps */
+    while (bit > rem) {
+        bit >>= 2;
+    }
+    /* classic digit-by-digit square root, at most 32 steps */
+    while (bit != 0U) {
+        if (rem >= root + bit) {
+            rem -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    return (uint32_t)root;
+}
+
+int32_t fix_hypot(int32_t a, int32_t b)
+{
+    const uint64_t sq = (uint64_t)((int64_t)a * a) + (uint64_t)((int64_t)b * b); /* ≤ 2^63 */
+    uint64_t r = fix_isqrt64(sq);
+    /* round to nearest: (r + 1/2)^2 = r^2 + r + 1/4, so round up iff sq − r^2 > r */
+    if (sq - r * r > r) {
+        r += 1U;
+    }
+    return (r > (uint64_t)INT32_MAX) ? INT32_MAX : (int32_t)r;
+}
+
+/*
+ * Polynomials on the first octant. u = x / (π/4) in Q30, 0 ≤ u ≤ 1, so x = u·π/4 ∈ [0, π/4].
+ * Coefficients: Taylor series of sin(u·π/4) and cos(u·π/4), c_n = ±(π/4)^n / n! in Q30
+ * (docs/fixed-point.md). Truncation error: the first omitted terms are (π/4)^13/13! = 7e-12 and
+ * (π/4)^14/14! = 4e-13. Each Horner step rounds once (≤ 0.5 LSB).
+ */
+static const int32_t sin_coef[6] = {843314857, -86699834, 2674041, -39273, 336, -2};
+static const int32_t cos_coef[6] = {1073741824, -331168970, 17023473, -350031, 3856, -26};
+
+static int32_t poly_sin(int32_t u, int32_t w)
+{
+    int32_t acc = sin_coef[5];
+    for (int i = 4; i >= 0; --i) {
+        acc = sin_coef[i] + mul30(w, acc);
+    }
+    return mul30(u, acc);
+}
+
+static int32_t poly_cos(int32_t w)
+{
+    int32_t acc = cos_coef[5];
+    for (int i = 4; i >= 0; --i) {
+        acc = cos_coef[i] + mul30(w, acc);
+    }
+    return acc;
+}
+
+/* Octant reduction shared by sin, cos and sincos: the angle a is quadrant·π/2 + r with
+ * r ∈ [0, π/2); r is folded to t ∈ [0, π/4] (swap = r was in the upper octant, where
+ * sin r = cos(π/2 − r)). */
+typedef struct {
+    uint32_t quadrant;
+    int swap;
+    int32_t u; /* t / (π/4) in Q30 */
+    int32_t w; /* u^2 in Q30 */
+} octant_t;
+
+static octant_t octant_reduce(bang_t a)
+{
+    octant_t o;
+    o.quadrant = a >> 30;
+    uint32_t r = a & 0x3FFFFFFFU;
+    o.swap = r > (1U << 29);
+    if (o.swap) {
+        r = (1U << 30) - r;
+    }
+    o.u = (int32_t)(r << 1); /* r ≤ 2^29, exact */
+    o.w = mul30(o.u, o.u);
+    return o;
+}
+
+void fix_sincos(bang_t a, q30_t *sin_out, q30_t *cos_out)
+{
+    const octant_t o = octant_reduce(a);
+    int32_t s = poly_sin(o.u, o.w);
+    int32_t c = poly_cos(o.w);
+    if (o.swap) {
+        const int32_t t = s;
+        s = c;
+        c = t;
+    }
+    switch (o.quadrant) {
+    case 0U:
+        *sin_out = s;
+        *cos_out = c;
+        break;
+    case 1U:
+        *sin_out = c;
+        *cos_out = -s;
+        break;
+    case 2U:
+        *sin_out = -s;
+        *cos_out = -c;
+        break;
+    default:
+        *sin_out = -c;
+        *cos_out = s;
+        break;
+    }
+}
+
+q30_t fix_sin(bang_t a)
+{
+    q30_t s;
+    q30_t c;
+    fix_sincos(a, &s, &c);
+    return s;
+}
+
+q30_t fix_cos(bang_t a)
+{
+    q30_t s;
+    q30_t c;
+    fix_sincos(a, &s, &c);
+    return c;
+}
+
+/*
+ * atan(t)·4/π for t ∈ [0, 1] in Q30, as t·P(t²) with the coefficients of Abramowitz & Stegun
+ * 4.4.49 (|ε| ≤ 2e-8 rad on [0, 1]) multiplied by 4/π and rounded to Q30. Result in [0, 2^30]
+ * (1.0 = π/4).
+ */
+static const int32_t atan_coef[9] = {1367130551, -455707613, 273337942, -194254205, 145685040,
+                                     -102930767, 58663044,   -22100673, 3918505};
+
+bang_t fix_atan2(int32_t y, int32_t x)
+{
+    const uint32_t ax = (x < 0) ? 0U - (uint32_t)x : (uint32_t)x;
+    const uint32_t ay = (y < 0) ? 0U - (uint32_t)y : (uint32_t)y;
+    if (ax == 0U && ay == 0U) {
+        return 0U;
+    }
+    const int swap = ay > ax;
+    const uint64_t lo = swap ? ax : ay;
+    const uint64_t hi = swap ? ay : ax;
+    /* t = lo/hi in Q30, rounded; lo ≤ hi so t ≤ 2^30 */
+    const int32_t t = (int32_t)(((lo << 31) + hi) / (hi << 1));
+    const int32_t w = mul30(t, t);
+    int32_t acc = atan_coef[8];
+    for (int i = 7; i >= 0; --i) {
+        acc = atan_coef[i] + mul30(w, acc);
+    }
+    const int32_t f = mul30(t, acc); /* angle / (π/4) in Q30, ∈ [0, 2^30] */
+    /* to bang (π/4 = 2^29): halve with rounding; clamp the polynomial's last-LSB overshoot */
+    uint32_t ang = ((uint32_t)(f < 0 ? 0 : f) + 1U) >> 1;
+    if (ang > (1U << 29)) {
+        ang = 1U << 29;
+    }
+    if (swap) {
+        ang = FIX_BANG_QUARTER - ang;
+    }
+    if (x < 0) {
+        ang = FIX_BANG_HALF - ang;
+    }
+    if (y < 0) {
+        ang = 0U - ang;
+    }
+    return ang;
+}
