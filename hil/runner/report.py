@@ -1,0 +1,186 @@
+"""report.json (fixed shape: report.schema.json, docs/report.md), report.md and JUnit XML."""
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+
+SCHEMA_PATH = os.path.join(os.path.dirname(__file__), "report.schema.json")
+SCHEMA_ID = "scara-fc/hil-report/1"
+
+
+def load_schema() -> dict:
+    with open(SCHEMA_PATH, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+_TYPES = {"object": dict, "array": list, "string": str, "boolean": bool, "null": type(None)}
+
+
+def _is_type(v, t: str) -> bool:
+    if t == "integer":
+        return isinstance(v, int) and not isinstance(v, bool)
+    if t == "number":
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return isinstance(v, _TYPES[t])
+
+
+def validate(doc, schema: dict | None = None, where: str = "report") -> list[str]:
+    """Errors of doc against the JSON-Schema subset used by report.schema.json
+    (type, enum, required, properties, additionalProperties, items, minimum, pattern)."""
+    schema = load_schema() if schema is None else schema
+    errs: list[str] = []
+    t = schema.get("type")
+    if t is not None:
+        ts = t if isinstance(t, list) else [t]
+        if not any(_is_type(doc, x) for x in ts):
+            return [f"{where}: {json.dumps(doc)[:60]} is not of type {' or '.join(ts)}"]
+    if "enum" in schema and doc not in schema["enum"]:
+        errs.append(f"{where}: {json.dumps(doc)[:60]} is not one of {schema['enum']}")
+    if "minimum" in schema and _is_type(doc, "number") and doc < schema["minimum"]:
+        errs.append(f"{where}: {doc} is below the minimum {schema['minimum']}")
+    if "pattern" in schema and isinstance(doc, str) and not re.search(schema["pattern"], doc):
+        errs.append(f"{where}: {doc!r} does not match {schema['pattern']}")
+    if isinstance(doc, dict):
+        for k in schema.get("required", []):
+            if k not in doc:
+                errs.append(f"{where}: missing key {k!r}")
+        props = schema.get("properties", {})
+        extra = schema.get("additionalProperties", True)
+        for k, v in doc.items():
+            if k in props:
+                errs += validate(v, props[k], f"{where}.{k}")
+            elif extra is False:
+                errs.append(f"{where}: unexpected key {k!r}")
+            elif isinstance(extra, dict):
+                errs += validate(v, extra, f"{where}.{k}")
+    if isinstance(doc, list) and "items" in schema:
+        for i, v in enumerate(doc):
+            errs += validate(v, schema["items"], f"{where}[{i}]")
+    return errs
+
+
+def _clean(v):
+    """NaN/inf -> None (JSON has no NaN), numpy scalars -> Python."""
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def build(*, scenario, rows, summary, checks, failure, totals, sim_time_s, wall_time_s, processes,
+          files, git_commit) -> dict:
+    doc = {
+        "schema": SCHEMA_ID,
+        "scenario": scenario.to_dict(),
+        "transport": scenario.transport,
+        "timing": scenario.timing["mode"],
+        "seed": scenario.seed,
+        "passed": bool(checks) and all(c["passed"] for c in checks),
+        "failure": failure,
+        "checks": checks,
+        "repetitions": rows,
+        "summary": summary,
+        "sim_time_s": sim_time_s,
+        "wall_time_s": wall_time_s,
+        "speed": (sim_time_s / wall_time_s) if wall_time_s > 0 else None,
+        "telemetry": {"ticks": totals["ticks"], "gaps": totals["telemetry_gaps"],
+                      "frames_lost": totals["frames_lost"], "crc_errors": totals["crc_errors"],
+                      "stale_frames": totals["stale_frames"], "deadline_misses": totals["deadline_misses"]},
+        "processes": processes,
+        "files": files,
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "git_commit": git_commit,
+    }
+    return _clean(doc)
+
+
+def write_json(doc: dict, path: str) -> None:
+    errs = validate(doc)
+    if errs:
+        raise ValueError("report.json does not match report.schema.json:\n  " + "\n  ".join(errs))
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(doc, fh, indent=2, sort_keys=False, allow_nan=False)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def _f(v, scale=1.0, fmt="{:.3f}"):
+    return "—" if v is None else fmt.format(v * scale)
+
+
+def markdown(doc: dict) -> str:
+    sc = doc["scenario"]
+    wp = sc["workpiece"]
+    wpname = wp.get("name") or (f"outline {wp['outline']['kind']}" if wp.get("outline") else
+                                os.path.basename(wp.get("mjcf") or "?"))
+    ilc = sc["ilc"]
+    lines = [f"# HIL session `{sc['name']}` — {'PASSED' if doc['passed'] else 'FAILED'}", ""]
+    if sc["description"]:
+        lines += [sc["description"], ""]
+    lam = ilc.get("memory")
+    lines += [
+        "| | |", "|---|---|",
+        f"| scenario file | `{sc['path']}` |",
+        f"| workpiece | {wpname} |",
+        f"| controller | {sc['controller']['mode']} |",
+        f"| set-points | {sc['task']['force_n']:g} N, {sc['task']['velocity_mm_s']:g} mm/s |",
+        f"| ILC | {'on, g = %g, λ = %s' % (ilc['gain'], 'firmware default' if lam is None else '%g' % lam) if ilc['enabled'] else 'off'} |",
+        f"| transport | `{doc['transport']}` |",
+        f"| timing | {doc['timing']} |",
+        f"| seed | {doc['seed']} |",
+        f"| simulated / wall time | {doc['sim_time_s']:.2f} s / {doc['wall_time_s']:.2f} s"
+        f" ({_f(doc['speed'], fmt='{:.1f}')}× real time) |",
+        f"| telemetry | {doc['telemetry']['ticks']} ticks, {doc['telemetry']['gaps']} gaps |",
+        f"| git commit | `{doc['git_commit']}` |", ""]
+    if doc["failure"]:
+        lines += [f"**Session failed** ({doc['failure']['process'] or 'runner'}): {doc['failure']['reason']}", ""]
+    lines += ["## Repetitions", "",
+              "RMS of the normal-force error over the tracking phase, raw and after 2nd-order "
+              "Butterworth low-/high-pass filters at 0.25 Hz (causal; see docs/report.md).", "",
+              "| rep | rms fn [N] | LP [N] | HP [N] | rms vt [mm/s] | peak fn [N] | sensor floor [N] | ILC corr. rms [N] | track [s] | faults | lost | CRC | stale | deadline |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+    for r in doc["repetitions"]:
+        lines.append(f"| {r['index']} | {_f(r['rms_fn'])} | {_f(r['rms_fn_lp'])} | {_f(r['rms_fn_hp'])} | "
+                     f"{_f(r['rms_vt'], 1000.0, '{:.2f}')} | {_f(r['peak_fn'], fmt='{:.2f}')} | "
+                     f"{_f(r['rms_fn_sensor'])} | {_f(r['ilc_correction_rms'])} | {r['track_time_s']:.2f} | "
+                     f"{', '.join(map(str, r['faults'])) or '—'} | {r['frames_lost']} | {r['crc_errors']} | "
+                     f"{r['stale_frames']} | {r['deadline_misses']} |")
+    s = doc["summary"]
+    if s.get("repetitions_complete"):
+        lines += ["", f"Last / first repetition: raw {_f(s['rms_fn_ratio'])}, LP {_f(s['rms_fn_lp_ratio'])}, "
+                      f"HP {_f(s['rms_fn_hp_ratio'])}, tangential velocity {_f(s['rms_vt_ratio'])}."]
+    lines += ["", "## Checks", "", "| check | value | limit | result |", "|---|---|---|---|"]
+    for c in doc["checks"]:
+        v = c["value"]
+        v = f"{v:.4g}" if isinstance(v, float) else v
+        lines.append(f"| {c['what']} (`{c['name']}`) | {v} | {c['limit']} | {'pass' if c['passed'] else '**FAIL**'} |")
+    lines += ["", "## Files", ""]
+    for k, v in doc["files"].items():
+        lines.append(f"- {k}: `{v}`")
+    return "\n".join(lines) + "\n"
+
+
+def junit(doc: dict) -> bytes:
+    """One <testsuite> per session, one <testcase> per check."""
+    name = doc["scenario"]["name"]
+    suite = ET.Element("testsuite", name=f"hil.{name}", tests=str(len(doc["checks"])),
+                       failures=str(sum(not c["passed"] for c in doc["checks"])), errors="0",
+                       time=f"{doc['wall_time_s']:.3f}")
+    for c in doc["checks"]:
+        tc = ET.SubElement(suite, "testcase", classname=f"hil.{name}", name=c["name"], time="0")
+        if not c["passed"]:
+            f = ET.SubElement(tc, "failure", message=f"{c['what']}: {c['value']} (limit {c['limit']})")
+            f.text = json.dumps(c)
+    root = ET.Element("testsuites")
+    root.append(suite)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True)
