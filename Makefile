@@ -17,6 +17,7 @@ include $(MODULE_MKS)
 # after the fragments, so that generated headers they declare (CORE_GEN_HDRS) are known
 include mk/core.mk
 include mk/unit.mk
+include mk/lint.mk
 
 .PHONY: all test bench clean
 all: $(ALL_TARGETS)

@@ -23,6 +23,8 @@ $(BUILD)/$(1)/tests/test_%: $(BUILD)/$(1)/tests/unit/test_%.o $(BUILD)/$(1)/libc
 	$$(CXX) $$(CFG_$(1)_LDFLAGS) -o $$@ $$< $$(addprefix $(BUILD)/$(1)/,$$(TEST_$$*_EXTRA)) $$(SUPPORT_OBJS_$(1)) $$(REF_OBJS_$(1)) $(BUILD)/$(1)/libcore.a -lcmocka -lm
 -include $$(SUPPORT_OBJS_$(1):.o=.d) $$(REF_OBJS_$(1):.o=.d) $$(patsubst %,$(BUILD)/$(1)/tests/unit/%.d,$$(UNIT_NAMES))
 UNIT_BINS_$(1) := $$(patsubst %,$(BUILD)/$(1)/tests/%,$$(UNIT_NAMES))
+# keep the objects (they are intermediate files of the pattern chain)
+.SECONDARY: $$(patsubst %,$(BUILD)/$(1)/tests/unit/%.o,$$(UNIT_NAMES))
 endef
 $(foreach c,$(UNIT_CFGS),$(eval $(call unit_cfg,$(c))))
 

@@ -11,25 +11,28 @@ static inline int32_t mul30(int32_t a, int32_t b)
     return (int32_t)fix_rshift_round64((int64_t)a * (int64_t)b, 30U);
 }
 
+/* |v| as unsigned, exact even for INT32_MIN */
+static inline uint32_t mag32(int32_t v)
+{
+    return (v < 0) ? 0U - (uint32_t)v : (uint32_t)v;
+}
+
 int32_t fix_div(int32_t num, int32_t den, unsigned shift)
 {
-    if (den == 0) {
+    const uint64_t d = mag32(den);
+    if (d == 0U) {
         return (num >= 0) ? INT32_MAX : -INT32_MAX;
     }
     if (shift > 32U) {
         shift = 32U;
     }
-    /* magnitudes as unsigned: exact even for INT32_MIN */
-    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)(int64_t)num : (uint64_t)num;
-    const uint64_t d = (den < 0) ? (uint64_t)0 - (uint64_t)(int64_t)den : (uint64_t)den;
-    const uint64_t dividend = n << shift; /* ≤ 2^31 · 2^32 = 2^63 */
+    const uint64_t dividend = (uint64_t)mag32(num) << shift; /* ≤ 2^31 · 2^32 = 2^63 */
     uint64_t q = dividend / d;
     const uint64_t r = dividend % d;
     if (r >= d - r) { /* r ≥ d/2 without overflow: ties away from zero */
         q += 1U;
     }
-    const int negative = (num < 0) != (den < 0);
-    if (negative) {
+    if ((num < 0) != (den < 0)) {
         return (q >= (uint64_t)1 << 31) ? INT32_MIN : -(int32_t)q;
     }
     return (q > (uint64_t)INT32_MAX) ? INT32_MAX : (int32_t)q;
@@ -175,8 +178,8 @@ static const int32_t atan_coef[9] = {1367130551, -455707613, 273337942, -1942542
 
 bang_t fix_atan2(int32_t y, int32_t x)
 {
-    const uint32_t ax = (x < 0) ? 0U - (uint32_t)x : (uint32_t)x;
-    const uint32_t ay = (y < 0) ? 0U - (uint32_t)y : (uint32_t)y;
+    const uint32_t ax = mag32(x);
+    const uint32_t ay = mag32(y);
     if (ax == 0U && ay == 0U) {
         return 0U;
     }

@@ -80,7 +80,7 @@ typedef int16_t q15_t;   /* Q0.15: PWM duty; [-1, 1), 1 LSB = 3.05e-5 */
 #define FIX_BANG_RATIO(num, den) ((bang_t)(uint64_t)FIX_TURN_RATIO_(num, den))
 #define FIX_TURN_RATIO_(num, den)                                                                  \
     ((((int64_t)(num) * ((int64_t)1 << 32)) +                                                      \
-      (((int64_t)(num) < 0) ? -((int64_t)(den) / 2) : ((int64_t)(den) / 2))) /                    \
+      (((int64_t)(num) < 0) ? -((int64_t)(den) / 2) : ((int64_t)(den) / 2))) /                     \
      (int64_t)(den))
 
 /* 2π in Q28 and 2^32/(2π) (bang per radian) in Q0, rounded. */

@@ -35,12 +35,30 @@ static inline double fixconv_from_q(int64_t v, int q)
     return ldexp((double)v, -q);
 }
 
-static inline q30_t fixconv_q30(double x) { return fixconv_to_q(x, 30); }
-static inline q24_t fixconv_q24(double x) { return fixconv_to_q(x, 24); }
-static inline q16_t fixconv_q16(double x) { return fixconv_to_q(x, 16); }
-static inline double fixconv_from_q30(q30_t v) { return fixconv_from_q(v, 30); }
-static inline double fixconv_from_q24(q24_t v) { return fixconv_from_q(v, 24); }
-static inline double fixconv_from_q16(q16_t v) { return fixconv_from_q(v, 16); }
+static inline q30_t fixconv_q30(double x)
+{
+    return fixconv_to_q(x, 30);
+}
+static inline q24_t fixconv_q24(double x)
+{
+    return fixconv_to_q(x, 24);
+}
+static inline q16_t fixconv_q16(double x)
+{
+    return fixconv_to_q(x, 16);
+}
+static inline double fixconv_from_q30(q30_t v)
+{
+    return fixconv_from_q(v, 30);
+}
+static inline double fixconv_from_q24(q24_t v)
+{
+    return fixconv_from_q(v, 24);
+}
+static inline double fixconv_from_q16(q16_t v)
+{
+    return fixconv_from_q(v, 16);
+}
 
 /* Q0.15 duty from a double in [−1, 1), saturated */
 static inline q15_t fixconv_q15(double x)
@@ -48,7 +66,10 @@ static inline q15_t fixconv_q15(double x)
     const int32_t v = fixconv_to_q(x, 15);
     return (q15_t)(v > INT16_MAX ? INT16_MAX : (v < INT16_MIN ? INT16_MIN : v));
 }
-static inline double fixconv_from_q15(q15_t v) { return fixconv_from_q(v, 15); }
+static inline double fixconv_from_q15(q15_t v)
+{
+    return fixconv_from_q(v, 15);
+}
 
 /* radians (any value) → binary angle, rounded, wrapped modulo one turn */
 static inline bang_t fixconv_bang(double rad)

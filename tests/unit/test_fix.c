@@ -20,7 +20,7 @@
 #include "fix.h"
 #include "fixconv.h"
 
-#define SINCOS_MAX_LSB 4.0  /* documented bound, LSB of Q30 */
+#define SINCOS_MAX_LSB 4.0 /* documented bound, LSB of Q30 */
 #define SINCOS_CONTRACT 1e-6
 #define ATAN2_MAX_RAD 5e-8  /* documented bound, any input */
 #define ATAN2_CONTRACT 1e-5 /* issue 2, for |v| ≥ 16 LSB */
@@ -34,7 +34,10 @@ static uint64_t rng64(void)
     rng_state ^= rng_state >> 27;
     return rng_state * 2685821657736338717ULL;
 }
-static int32_t rng_i32(void) { return (int32_t)(uint32_t)(rng64() >> 32); }
+static int32_t rng_i32(void)
+{
+    return (int32_t)(uint32_t)(rng64() >> 32);
+}
 /* random int32 with a random magnitude (log-uniform-ish), so small values are covered too */
 static int32_t rng_i32_scaled(void)
 {
@@ -43,8 +46,8 @@ static int32_t rng_i32_scaled(void)
     return (int32_t)(v < INT32_MIN ? INT32_MIN : (v > INT32_MAX ? INT32_MAX : v));
 }
 
-static const int32_t EDGES[] = {INT32_MIN, INT32_MIN + 1, -65536, -16, -2, -1, 0, 1, 2, 16, 65536,
-                                INT32_MAX - 1, INT32_MAX};
+static const int32_t EDGES[] = {INT32_MIN, INT32_MIN + 1, -65536,        -16,      -2, -1, 0, 1, 2,
+                                16,        65536,         INT32_MAX - 1, INT32_MAX};
 #define N_EDGES (sizeof EDGES / sizeof EDGES[0])
 
 static int32_t clamp64(int64_t v)
@@ -146,7 +149,7 @@ static void test_rshift_round64(void **state)
     assert_int_equal(fix_rshift_round64(-3, 1), -2); /* −1.5 → −2 (ties away from zero) */
     assert_int_equal(fix_rshift_round64(1, 1), 1);   /* 0.5 → 1 */
     assert_int_equal(fix_rshift_round64(-1, 1), -1);
-    assert_int_equal(fix_rshift_round64(5, 2), 1);  /* 1.25 */
+    assert_int_equal(fix_rshift_round64(5, 2), 1); /* 1.25 */
     assert_int_equal(fix_rshift_round64(-5, 2), -1);
     assert_int_equal(fix_rshift_round64(-7, 0), -7);
     assert_true(fix_rshift_round64(INT64_MIN, 62) == -2);
@@ -234,8 +237,8 @@ static void test_div(void **state)
     assert_int_equal(fix_div(INT32_MIN, 1, 0), INT32_MIN);
     assert_int_equal(fix_div(1, 3, 24), FIX_Q24_RATIO(1, 3));
     assert_int_equal(fix_div(-1, 3, 24), FIX_Q24_RATIO(-1, 3));
-    assert_int_equal(fix_div(1, 2, 0), 1);   /* 0.5 → 1 */
-    assert_int_equal(fix_div(-1, 2, 0), -1); /* −0.5 → −1 */
+    assert_int_equal(fix_div(1, 2, 0), 1);          /* 0.5 → 1 */
+    assert_int_equal(fix_div(-1, 2, 0), -1);        /* −0.5 → −1 */
     assert_int_equal(fix_div(1, 1, 33), INT32_MAX); /* shift clamped to 32: 2^32 saturates */
     for (int i = 0; i < 500000; ++i) {
         const int32_t n = (i & 1) ? rng_i32() : rng_i32_scaled();
@@ -331,8 +334,8 @@ static void test_rad_conversions(void **state)
         const double e = fabs(got - exact) * 16777216.0; /* LSB of Q24 */
         max_rad_err = e > max_rad_err ? e : max_rad_err;
         if (e > 0.52) {
-            fail_msg("fix_s32_to_rad_q24(%d) = %d, error %.3f LSB > 0.52", a,
-                     fix_s32_to_rad_q24(a), e);
+            fail_msg("fix_s32_to_rad_q24(%d) = %d, error %.3f LSB > 0.52", a, fix_s32_to_rad_q24(a),
+                     e);
         }
         const q24_t r = (i & 1) ? rng_i32() : (q24_t)(rng_i32() % (4 * FIX_Q24_ONE));
         const double rr = fixconv_from_q24(r);
@@ -348,8 +351,8 @@ static void test_rad_conversions(void **state)
     assert_int_equal(fix_rad_q24_to_bang(0), 0U);
     assert_int_equal(fix_rad_q24_to_bang(-FIX_Q24_ONE), 0U - (uint32_t)FIX_BANG_PER_RAD);
     /* −π/2 in Q24 is itself rounded (0.5 LSB of Q24 = 21 LSB of bang) */
-    const int32_t d = fix_bang_diff(fix_rad_q24_to_bang(fixconv_q24(-FIXCONV_PI / 2.0)),
-                                    3U * FIX_BANG_QUARTER);
+    const int32_t d =
+        fix_bang_diff(fix_rad_q24_to_bang(fixconv_q24(-FIXCONV_PI / 2.0)), 3U * FIX_BANG_QUARTER);
     assert_true(d >= -22 && d <= 22);
     print_message("  rad conversions: max %.3f LSB (q24), %.2f LSB (bang)\n", max_rad_err,
                   max_bang_err);
@@ -597,8 +600,8 @@ static void test_atan2_sweeps(void **state)
         }
     }
     /* dense angle sweeps at radii from 16 LSB to full scale */
-    const double radii[] = {16.0, 17.5, 100.0, 12345.0, 65536.0, 16777216.0, 1073741824.0,
-                            2147483000.0};
+    const double radii[] = {16.0,    17.5,       100.0,        12345.0,
+                            65536.0, 16777216.0, 1073741824.0, 2147483000.0};
     for (size_t r = 0; r < sizeof radii / sizeof radii[0]; ++r) {
         const int n = 1 << 17;
         for (int k = 0; k < n; ++k) {
@@ -635,22 +638,14 @@ static void test_atan2_of_sincos(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_sat32_edges),
-        cmocka_unit_test(test_add_sub_sat),
-        cmocka_unit_test(test_neg_abs_sat),
-        cmocka_unit_test(test_rshift_round64),
-        cmocka_unit_test(test_mul),
-        cmocka_unit_test(test_div),
-        cmocka_unit_test(test_shift_sat),
-        cmocka_unit_test(test_ratio_macros),
-        cmocka_unit_test(test_bang_diff),
-        cmocka_unit_test(test_rad_conversions),
-        cmocka_unit_test(test_isqrt64),
-        cmocka_unit_test(test_hypot),
-        cmocka_unit_test(test_sin_cos),
-        cmocka_unit_test(test_atan2_axes_quadrants),
-        cmocka_unit_test(test_atan2_sweeps),
-        cmocka_unit_test(test_atan2_of_sincos),
+        cmocka_unit_test(test_sat32_edges),  cmocka_unit_test(test_add_sub_sat),
+        cmocka_unit_test(test_neg_abs_sat),  cmocka_unit_test(test_rshift_round64),
+        cmocka_unit_test(test_mul),          cmocka_unit_test(test_div),
+        cmocka_unit_test(test_shift_sat),    cmocka_unit_test(test_ratio_macros),
+        cmocka_unit_test(test_bang_diff),    cmocka_unit_test(test_rad_conversions),
+        cmocka_unit_test(test_isqrt64),      cmocka_unit_test(test_hypot),
+        cmocka_unit_test(test_sin_cos),      cmocka_unit_test(test_atan2_axes_quadrants),
+        cmocka_unit_test(test_atan2_sweeps), cmocka_unit_test(test_atan2_of_sincos),
     };
     return cmocka_run_group_tests_name("fix", tests, NULL, NULL);
 }
