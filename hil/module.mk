@@ -1,0 +1,83 @@
+# hil/: the bus (DBC → generated codec, LCM types), the transports, and their tests.
+# See docs/bus.md.
+#
+#   $(BUILD)/gen/canmsg.[ch]           codec generated from hil/scara.dbc (part of libcore.a)
+#   $(BUILD)/gen/canmsg_dispatch.[ch]  by-index front end for tools/tests (in libhil.a)
+#   $(BUILD)/gen/lcm/scara_*.[ch]      LCM types (C), $(BUILD)/gen/py/scara/ (Python)
+#   $(BUILD)/host/libhil.a             transports (socketcan, lcm, loopback) + the above
+#   $(BUILD)/host/hil/canpeer          send/receive/probe frames on any transport (tests, debugging)
+#   $(BUILD)/host/hil/codec_helper     drives the generated codec from stdin (cantools cross-check)
+
+GEN_PY ?= python3
+LCM_GEN ?= lcm-gen
+HIL_DBC := hil/scara.dbc
+HIL_GEN_CODEC := $(BUILD)/gen/canmsg.h $(BUILD)/gen/canmsg.c \
+                 $(BUILD)/gen/canmsg_dispatch.h $(BUILD)/gen/canmsg_dispatch.c
+
+$(HIL_GEN_CODEC) &: $(HIL_DBC) tools/gen_codec.py
+	@mkdir -p $(BUILD)/gen
+	$(GEN_PY) tools/gen_codec.py $(HIL_DBC) --out-dir $(BUILD)/gen
+
+CORE_GEN_SRCS += $(BUILD)/gen/canmsg.c
+CORE_GEN_HDRS += $(BUILD)/gen/canmsg.h
+
+# LCM types: C for the processes, Python for the analysis
+HIL_LCM_TYPES := $(sort $(wildcard hil/lcm/*.lcm))
+HIL_LCM_C := $(patsubst hil/lcm/%.lcm,$(BUILD)/gen/lcm/scara_%.c,$(HIL_LCM_TYPES))
+HIL_LCM_H := $(HIL_LCM_C:.c=.h)
+HIL_LCM_PY_STAMP := $(BUILD)/gen/py/.stamp
+$(BUILD)/gen/lcm/scara_%.c $(BUILD)/gen/lcm/scara_%.h &: hil/lcm/%.lcm
+	@mkdir -p $(BUILD)/gen/lcm
+	$(LCM_GEN) -c --c-cpath $(BUILD)/gen/lcm --c-hpath $(BUILD)/gen/lcm $<
+$(HIL_LCM_PY_STAMP): $(HIL_LCM_TYPES)
+	@mkdir -p $(BUILD)/gen/py
+	$(LCM_GEN) -p --ppath $(BUILD)/gen/py $(HIL_LCM_TYPES)
+	touch $@
+
+HIL_CFLAGS := -std=gnu11 $(WARN) -O2 -g -Ihil/transport -I$(BUILD)/gen -I$(BUILD)/gen/lcm \
+              -Ifirmware/core -MMD -MP
+HIL_SRCS := $(sort $(wildcard hil/transport/*.c))
+HIL_OBJS := $(patsubst %.c,$(BUILD)/host/%.o,$(HIL_SRCS)) \
+            $(patsubst $(BUILD)/gen/lcm/%.c,$(BUILD)/host/gen/lcm/%.o,$(HIL_LCM_C)) \
+            $(BUILD)/host/gen/canmsg_dispatch.o
+$(BUILD)/host/hil/%.o: hil/%.c $(HIL_LCM_H) $(HIL_GEN_CODEC)
+	@mkdir -p $(@D)
+	$(CC) $(HIL_CFLAGS) -c $< -o $@
+# lcm-gen's C is not written for -Wconversion
+$(BUILD)/host/gen/lcm/%.o: $(BUILD)/gen/lcm/%.c $(HIL_LCM_H)
+	@mkdir -p $(@D)
+	$(CC) $(HIL_CFLAGS) -Wno-conversion -Wno-unused-parameter -c $< -o $@
+$(BUILD)/host/gen/canmsg_dispatch.o: $(BUILD)/gen/canmsg_dispatch.c $(HIL_GEN_CODEC)
+	@mkdir -p $(@D)
+	$(CC) $(HIL_CFLAGS) -c $< -o $@
+$(BUILD)/host/libhil.a: $(HIL_OBJS)
+	rm -f $@ && ar rcs $@ $^
+HIL_LIBS := $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a -llcm -lpthread
+
+# test and debugging programs (sources in tests/hil/)
+$(BUILD)/host/tests/hil/%.o: tests/hil/%.c $(HIL_LCM_H) $(HIL_GEN_CODEC)
+	@mkdir -p $(@D)
+	$(CC) $(HIL_CFLAGS) -c $< -o $@
+$(BUILD)/host/hil/canpeer: $(BUILD)/host/tests/hil/canpeer.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+	$(CC) -o $@ $< $(HIL_LIBS)
+$(BUILD)/host/hil/codec_helper: $(BUILD)/host/tests/hil/codec_helper.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+	$(CC) -o $@ $< $(HIL_LIBS)
+-include $(HIL_OBJS:.o=.d) $(BUILD)/host/tests/hil/canpeer.d $(BUILD)/host/tests/hil/codec_helper.d
+
+HIL_TOOLS := $(BUILD)/host/hil/canpeer $(BUILD)/host/hil/codec_helper
+ALL_TARGETS += $(BUILD)/host/libhil.a $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
+
+# Python bus tests (tests/hil/test_*.py), run by a small stdlib harness that writes JUnit XML
+.PHONY: test-bus test-busload bus-docs
+test-bus: $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
+	@mkdir -p $(BUILD)/junit
+	BUILD=$(BUILD) $(PY) tests/hil/run_tests.py --junit $(BUILD)/junit/hil-bus.xml tests/hil
+# the schedule's bus load from the DBC (fails above 60 %)
+test-busload:
+	@mkdir -p $(BUILD)/junit
+	$(PY) tools/busload.py $(HIL_DBC) --limit 60 --junit $(BUILD)/junit/busload.xml
+# regenerate the frame table in docs/bus.md from the DBC
+bus-docs:
+	$(PY) tools/busload.py $(HIL_DBC) --update-doc docs/bus.md
+TEST_TARGETS += test-busload test-bus
+.SECONDARY: $(HIL_LCM_C) $(HIL_LCM_H)

@@ -1,0 +1,34 @@
+/* transport_impl.h — what each transport implementation provides (internal to hil/transport). */
+#ifndef SCARA_HIL_TRANSPORT_IMPL_H
+#define SCARA_HIL_TRANSPORT_IMPL_H
+
+#include <stdarg.h>
+
+#include "transport.h"
+
+typedef struct {
+    int (*send)(hil_transport_t *t, const hil_can_frame_t *f);
+    int (*recv)(hil_transport_t *t, hil_can_frame_t *f, int64_t timeout_us);
+    void (*close)(hil_transport_t *t);
+} hil_transport_ops_t;
+
+struct hil_transport {
+    const hil_transport_ops_t *ops;
+    char name[256];
+    char iface[32];
+    char error[512];
+    hil_transport_stats_t stats;
+    void *impl;
+};
+
+/* constructors: fill t->ops, t->impl, t->iface and return 0, or write err and return -1 */
+int hil_socketcan_open(hil_transport_t *t, const char *ifname, char *err, size_t errlen);
+int hil_lcm_open(hil_transport_t *t, const char *url, char *err, size_t errlen);
+int hil_loopback_open(hil_transport_t *t, char *err, size_t errlen);
+
+void hil_set_error(hil_transport_t *t, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+int64_t hil_now_realtime_us(void);
+int64_t hil_now_monotonic_us(void);
+
+#endif
