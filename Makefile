@@ -19,17 +19,26 @@ include mk/core.mk
 include mk/unit.mk
 include mk/lint.mk
 
-.PHONY: all test bench clean
-all: $(ALL_TARGETS)
+.PHONY: all build-all test bench clean
+# `make` first makes sure the dependencies are there (`make deps`, fast when they are), then
+# builds.  The build runs in a sub-make so that `make -j2 all test` cannot build the same file
+# twice at once.
+all: deps
+	@$(MAKE) --no-print-directory build-all
+build-all: $(ALL_TARGETS)
 
-# Every test target runs even if an earlier one failed; the summary says what failed and the
-# exit status is non-zero if anything did.
-test: deps
-	@$(MAKE) --no-print-directory -k $(TEST_TARGETS) ; rc=$$?; \
+# Every test target runs even if an earlier one failed (-k); JUnit XML of this run only (the
+# folder is emptied first); the summary says what failed and the exit status is non-zero if
+# anything did.
+test: all
+	@rm -rf $(BUILD)/junit; mkdir -p $(BUILD)/junit; \
+	  $(MAKE) --no-print-directory -k $(TEST_TARGETS) ; rc=$$?; \
 	  $(PY) tools/test_summary.py $(BUILD)/junit ; rc2=$$?; \
 	  if [ $$rc -ne 0 ] || [ $$rc2 -ne 0 ]; then echo "make test: FAILED"; exit 1; fi
 
-bench: all $(BENCH_TARGETS)
+# Benchmarks print figures; they are never part of `make test`.
+bench: all
+	@$(MAKE) --no-print-directory $(BENCH_TARGETS)
 
 clean:
 	rm -rf $(BUILD)
