@@ -1,0 +1,400 @@
+/*
+ * ilc.c — the seed paper's §IV ILC in a bounded, double-buffered sparse store. See ilc.h for the
+ * law, the representation and the API; docs/ilc.md for the figures.
+ */
+#include "ilc.h"
+
+#include <string.h>
+
+#define Q16_ONE 65536u
+
+/* ---- configuration -------------------------------------------------------------------------- */
+
+static ilc_status_t range_err(ilc_cfg_error_t *err, const char *field, int64_t v, int64_t lo,
+                              int64_t hi)
+{
+    if (err != NULL) {
+        err->field = field;
+        err->value = v;
+        err->min = lo;
+        err->max = hi;
+    }
+    return ILC_ERR_RANGE;
+}
+
+ilc_status_t ilc_config_check(const ilc_config_t *cfg, ilc_cfg_error_t *err)
+{
+    if (err != NULL) {
+        err->field = NULL;
+        err->value = 0;
+        err->min = 0;
+        err->max = 0;
+    }
+    if (cfg == NULL) {
+        return ILC_ERR_NULL;
+    }
+    if (cfg->gain < 0 || cfg->gain > 2 * FIX_Q16_ONE) {
+        return range_err(err, "gain", cfg->gain, 0, 2 * FIX_Q16_ONE);
+    }
+    if (cfg->lambda < 0 || cfg->lambda > (int32_t)Q16_ONE) {
+        return range_err(err, "lambda", cfg->lambda, 0, (int64_t)Q16_ONE);
+    }
+    if (cfg->n1 < 1u || cfg->n1 > ILC_N1_MAX) {
+        return range_err(err, "n1", cfg->n1, 1, ILC_N1_MAX);
+    }
+    if (cfg->n2 < ILC_N2_MIN || cfg->n2 > ILC_N2_MAX) {
+        return range_err(err, "n2", cfg->n2, ILC_N2_MIN, ILC_N2_MAX);
+    }
+    /* q2_max must exceed q2_min by at least one binary-angle LSB per interval */
+    if ((int64_t)cfg->q2_max - (int64_t)cfg->q2_min < (int64_t)cfg->n1) {
+        return range_err(err, "q2_max", cfg->q2_max, (int64_t)cfg->q2_min + cfg->n1, INT32_MAX);
+    }
+    if (cfg->fn_nominal <= 0 || cfg->fn_nominal > 1000 * FIX_Q16_ONE) {
+        return range_err(err, "fn_nominal", cfg->fn_nominal, 1, 1000 * FIX_Q16_ONE);
+    }
+    if (cfg->fn_contact_min < 0 || cfg->fn_contact_min > cfg->fn_nominal) {
+        return range_err(err, "fn_contact_min", cfg->fn_contact_min, 0, cfg->fn_nominal);
+    }
+    if (cfg->corr_limit <= 0 || cfg->corr_limit > 100 * FIX_Q16_ONE) {
+        return range_err(err, "corr_limit", cfg->corr_limit, 1, 100 * FIX_Q16_ONE);
+    }
+    if (cfg->link1_m <= 0) {
+        return range_err(err, "link1_m", cfg->link1_m, 1, INT32_MAX);
+    }
+    if (cfg->link2_m <= 0) {
+        return range_err(err, "link2_m", cfg->link2_m, 1, INT32_MAX);
+    }
+    return ILC_OK;
+}
+
+/* ---- the law's pieces ----------------------------------------------------------------------- */
+
+void ilc_locate(const ilc_config_t *cfg, bang_t q2, bang_t thetar, ilc_where_t *out)
+{
+    /* eq. 7, q2 axis: clamp to [q2_min, q2_max], then scale to N1 intervals (Q16) */
+    const int64_t span = (int64_t)cfg->q2_max - (int64_t)cfg->q2_min;
+    int64_t num = (int64_t)fix_bang_diff(q2, 0u) - (int64_t)cfg->q2_min;
+    if (num < 0) {
+        num = 0;
+    }
+    if (num > span) {
+        num = span;
+    }
+    const uint64_t qt = ((uint64_t)num * cfg->n1 * Q16_ONE) / (uint64_t)span; /* ≤ N1·2^16 */
+    /* eq. 7, θr axis: one turn is 2^32 */
+    const uint64_t tt = ((uint64_t)thetar * cfg->n2) >> 16; /* Q16, < N2·2^16 */
+    /* eqs. 8–9 */
+    out->i = (uint32_t)(qt >> 16);
+    out->fx = (uint32_t)(qt & 0xFFFFu);
+    out->j = (uint32_t)(tt >> 16);
+    out->fy = (uint32_t)(tt & 0xFFFFu);
+    const uint32_t j1 = (out->j + 1u < cfg->n2) ? out->j + 1u : 0u;
+
+    uint32_t p[4];
+    uint32_t psum = 0u;
+    uint32_t best = 0u;
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        const uint32_t di = c >> 1; /* 0: row ĩ, 1: row ĩ+1 */
+        const uint32_t dj = c & 1u; /* 0: column j̃, 1: column j̃+1 */
+        out->ci[c] = out->i + di;
+        out->cj[c] = dj ? j1 : out->j;
+        const int32_t dx = (int32_t)(di ? Q16_ONE - out->fx : out->fx);
+        const int32_t dy = (int32_t)(dj ? Q16_ONE - out->fy : out->fy);
+        /* eq. 10 */
+        out->d[c] = (uint32_t)fix_hypot(dx, dy);
+        /* eq. 6: p⁺(1 − d) */
+        p[c] = (out->d[c] < Q16_ONE) ? Q16_ONE - out->d[c] : 0u;
+        psum += p[c];
+        if (p[c] > p[best]) {
+            best = c;
+        }
+    }
+    /* eq. 11; psum ≥ 65536 − 46341 > 0 */
+    uint32_t wsum = 0u;
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        out->w[c] = (uint32_t)(((uint64_t)p[c] << 16) / psum);
+        wsum += out->w[c];
+    }
+    out->w[best] += Q16_ONE - wsum;
+}
+
+bool ilc_cell_merge(ilc_cell_t *a, int32_t df, int32_t e, uint32_t w)
+{
+    if (w == 0u) {
+        return false;
+    }
+    const uint64_t total = (uint64_t)a->w + w;
+    const int64_t f = (int64_t)(((uint64_t)w << 30) / total); /* Q30, ≤ 2^30 */
+    const int64_t ddf = (int64_t)df - a->df;
+    const int64_t de = (int64_t)e - a->e;
+    a->df = fix_sat32((int64_t)a->df + fix_rshift_round64(ddf * f, 30U));
+    a->e = fix_sat32((int64_t)a->e + fix_rshift_round64(de * f, 30U));
+    if (total > UINT32_MAX) {
+        a->w = UINT32_MAX;
+        return true;
+    }
+    a->w = (uint32_t)total;
+    return false;
+}
+
+int32_t ilc_cell_read(const ilc_config_t *cfg, const ilc_cell_t *c)
+{
+    if (c->w == 0u) {
+        return 0;
+    }
+    return fix_add_sat(c->df, fix_mul(cfg->gain, c->e, 16U));
+}
+
+uint32_t ilc_cell_scale_w(const ilc_config_t *cfg, uint32_t w)
+{
+    return (uint32_t)(((uint64_t)w * (uint64_t)(uint32_t)cfg->lambda + 32768u) >> 16);
+}
+
+/* ---- the store ------------------------------------------------------------------------------ */
+
+uint32_t ilc_key(const ilc_config_t *cfg, uint32_t i, uint32_t j)
+{
+    return 1u + i * cfg->n2 + j;
+}
+
+uint32_t ilc_home(uint32_t key)
+{
+    return (uint32_t)(key * 2654435761u) >> (32u - ILC_HASH_BITS);
+}
+
+/* Robin Hood linear probing: an insertion takes the slot of any cell that is closer to its own
+ * home than the new cell is (that cell moves on), so a lookup can stop as soon as it meets a
+ * cell closer to its home than the probe distance. This keeps every displacement < ILC_PROBE_MAX up to ~95 % load, where plain linear
+ * probing fails at ~60 % (docs/ilc.md). */
+static uint32_t disp(uint32_t slot, uint32_t key)
+{
+    return slot - ilc_home(key);
+}
+
+int32_t ilc_find(const ilc_state_t *st, uint32_t key)
+{
+    const uint32_t h = ilc_home(key);
+    for (uint32_t p = 0u; p < ILC_PROBE_MAX; ++p) {
+        const uint32_t k = st->slot[h + p].key;
+        if (k == key) {
+            return (int32_t)(h + p);
+        }
+        if (k == 0u || disp(h + p, k) < p) {
+            return -1; /* Robin Hood: key would have displaced this cell */
+        }
+    }
+    return -1;
+}
+
+/* Whether inserting key (absent) succeeds: the same walk as store_insert, without moving. */
+static bool insert_fits(const ilc_state_t *st, uint32_t key)
+{
+    uint32_t d = 0u;
+    for (uint32_t pos = ilc_home(key); pos < ILC_SLOTS && d < ILC_PROBE_MAX; ++pos, ++d) {
+        const uint32_t k = st->slot[pos].key;
+        if (k == 0u) {
+            return true;
+        }
+        const uint32_t dk = disp(pos, k);
+        if (dk < d) {
+            d = dk; /* the evicted cell travels on */
+        }
+    }
+    return false;
+}
+
+/* Insert key (absent; insert_fits() true). Cells move towards the end of their chain, none is
+ * lost or changed. Returns the new cell's slot. Bounded by ILC_SLOTS. */
+static int32_t store_insert(ilc_state_t *st, uint32_t key)
+{
+    ilc_slot_t carried;
+    memset(&carried, 0, sizeof carried);
+    carried.key = key;
+    int32_t placed = -1;
+    uint32_t d = 0u;
+    for (uint32_t pos = ilc_home(key); pos < ILC_SLOTS; ++pos, ++d) {
+        ilc_slot_t *s = &st->slot[pos];
+        if (s->key == 0u) {
+            *s = carried;
+            return (placed >= 0) ? placed : (int32_t)pos;
+        }
+        const uint32_t dk = disp(pos, s->key);
+        if (dk < d) {
+            const ilc_slot_t tmp = *s;
+            *s = carried;
+            carried = tmp;
+            if (placed < 0) {
+                placed = (int32_t)pos;
+            }
+            d = dk;
+        }
+    }
+    return placed; /* not reached when insert_fits() held */
+}
+
+int32_t ilc_find_or_insert(ilc_state_t *st, uint32_t key)
+{
+    const int32_t s = ilc_find(st, key);
+    if (s >= 0) {
+        return s;
+    }
+    if (st->full || st->cells_used >= ILC_CELLS_MAX || !insert_fits(st, key)) {
+        st->full = true;
+        return -1;
+    }
+    const int32_t n = store_insert(st, key);
+    st->cells_used++;
+    if (st->cells_used > st->cells_peak) {
+        st->cells_peak = st->cells_used;
+    }
+    return n;
+}
+
+/* Remove the cell in slot `hole` (Robin Hood backward-shift deletion): the following cells of
+ * the chain that are not at home move back by one. Bounded by ILC_SLOTS. */
+static void store_delete(ilc_state_t *st, uint32_t hole)
+{
+    memset(&st->slot[hole], 0, sizeof st->slot[hole]);
+    st->cells_used--;
+    for (uint32_t k = hole + 1u; k < ILC_SLOTS; ++k) {
+        if (st->slot[k].key == 0u || disp(k, st->slot[k].key) == 0u) {
+            return;
+        }
+        st->slot[k - 1u] = st->slot[k];
+        memset(&st->slot[k], 0, sizeof st->slot[k]);
+    }
+}
+
+/* ---- API ------------------------------------------------------------------------------------ */
+
+ilc_status_t ilc_init(const ilc_config_t *cfg, ilc_state_t *st)
+{
+    if (cfg == NULL || st == NULL) {
+        return ILC_ERR_NULL;
+    }
+    memset(st, 0, sizeof *st);
+    return ILC_OK;
+}
+
+ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_t thetar,
+                      q16_t fn_meas, bool learn_enable, q16_t *delta_fn)
+{
+    if (cfg == NULL || st == NULL || delta_fn == NULL) {
+        return ILC_ERR_NULL;
+    }
+    ilc_where_t wh;
+    ilc_locate(cfg, q2, thetar, &wh);
+
+    const bool learn = learn_enable && fn_meas >= cfg->fn_contact_min;
+    int32_t slot[4];
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        slot[c] = -1;
+        if (wh.w[c] == 0u) {
+            continue; /* p⁺ = 0: this cell is outside the 2×2 portion (eq. 6) */
+        }
+        if (learn) {
+            (void)ilc_find_or_insert(st, ilc_key(cfg, wh.ci[c], wh.cj[c]));
+        }
+    }
+    /* found after every insertion: an insertion may move other cells (Robin Hood) */
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        if (wh.w[c] != 0u) {
+            slot[c] = ilc_find(st, ilc_key(cfg, wh.ci[c], wh.cj[c]));
+        }
+    }
+
+    /* eqs. 12–13 from the (k−1)-th tables */
+    int64_t acc = 0;
+    uint8_t hits = 0u;
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        if (slot[c] >= 0 && st->slot[slot[c]].prev.w != 0u) {
+            acc += (int64_t)wh.w[c] * ilc_cell_read(cfg, &st->slot[slot[c]].prev);
+            hits++;
+        }
+    }
+    int32_t delta = fix_shift_sat(fix_sat32(fix_rshift_round64(acc, 16U)), -8);
+    if (delta > cfg->corr_limit) {
+        delta = cfg->corr_limit;
+    }
+    if (delta < -cfg->corr_limit) {
+        delta = -cfg->corr_limit;
+    }
+    const q16_t err = fix_sub_sat(cfg->fn_nominal, fn_meas); /* eq. 14, nominal set-point */
+
+    /* eq. 15 into the k-th tables */
+    if (learn) {
+        const int32_t df24 = fix_shift_sat(delta, 8);
+        const int32_t e24 = fix_shift_sat(err, 8);
+        for (uint32_t c = 0u; c < 4u; ++c) {
+            if (wh.w[c] == 0u) {
+                continue;
+            }
+            if (slot[c] < 0) {
+                st->samples_dropped++;
+                st->dropped_total++;
+                continue;
+            }
+            if (ilc_cell_merge(&st->slot[slot[c]].cur, df24, e24, wh.w[c])) {
+                st->w_saturations++;
+            }
+        }
+        st->ticks_learned++;
+    }
+
+    st->last_i = (uint16_t)wh.i;
+    st->last_j = (uint16_t)wh.j;
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        st->last_w[c] = wh.w[c];
+    }
+    st->last_hits = hits;
+    st->last_learned = learn;
+    st->last_delta = delta;
+    st->last_err = err;
+    *delta_fn = delta;
+    return ILC_OK;
+}
+
+ilc_status_t ilc_end_repetition(const ilc_config_t *cfg, ilc_state_t *st, bool faulted)
+{
+    if (cfg == NULL || st == NULL) {
+        return ILC_ERR_NULL;
+    }
+    /* pass 1: merge (or discard) this repetition's tables */
+    for (uint32_t s = 0u; s < ILC_SLOTS; ++s) {
+        ilc_slot_t *sl = &st->slot[s];
+        if (sl->key == 0u) {
+            continue;
+        }
+        if (!faulted) {
+            ilc_cell_t next = sl->prev;
+            next.w = ilc_cell_scale_w(cfg, sl->prev.w);
+            if (ilc_cell_merge(&next, sl->cur.df, sl->cur.e, sl->cur.w)) {
+                st->w_saturations++;
+            }
+            if (next.w == 0u) {
+                next.df = 0;
+                next.e = 0;
+            }
+            sl->prev = next;
+        }
+        memset(&sl->cur, 0, sizeof sl->cur);
+    }
+    /* pass 2: remove empty cells; a moved cell lands at s and is examined again */
+    for (uint32_t s = 0u; s < ILC_SLOTS; ++s) {
+        for (uint32_t guard = 0u; guard < ILC_SLOTS; ++guard) {
+            if (st->slot[s].key == 0u || st->slot[s].prev.w != 0u) {
+                break;
+            }
+            store_delete(st, s);
+        }
+    }
+    if (faulted) {
+        st->reps_faulted++;
+    } else {
+        st->reps_learned++;
+    }
+    st->full = false;
+    st->samples_dropped = 0u;
+    st->ticks_learned = 0u;
+    return ILC_OK;
+}
