@@ -1,0 +1,79 @@
+// plant_info: print the plant's parameter table, check parameter and workpiece files, and
+// describe the paper's workpieces (pose, material, path length, q2 range along the path).
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "plant.h"
+
+static void usage(FILE* f) {
+  std::fprintf(f,
+               "usage: plant_info --params-md            parameter table (markdown)\n"
+               "       plant_info --params-cfg           all defaults as a parameter file\n"
+               "       plant_info --check-config FILE    load a key = value parameter file\n"
+               "       plant_info --check-workpiece FILE check a workpiece file against the arm\n"
+               "       plant_info --paper                the paper's pieces A-F\n");
+}
+
+static void describe(const scara::Workpiece& wp, const scara::ArmGeometry& g,
+                     const scara::PlantConfig& cfg) {
+  scara::check_workpiece(wp, g, cfg);
+  std::vector<scara::Vec2> p, n;
+  wp.sample_boundary(1e-3, &p, &n);
+  double q2lo = 1e9, q2hi = -1e9;
+  for (size_t i = 0; i < p.size(); ++i) {
+    scara::Vec2 c{p[i].x + n[i].x * cfg.ball_radius, p[i].y + n[i].y * cfg.ball_radius};
+    double q[2];
+    if (scara::ik(g, c, 1, q)) {
+      q2lo = std::fmin(q2lo, q[1]);
+      q2hi = std::fmax(q2hi, q[1]);
+    }
+  }
+  double len = 0;
+  try {
+    len = wp.offset_length(cfg.ball_radius);
+  } catch (const scara::PlantError&) {
+  }
+  scara::Workpiece::Pose ps = wp.pose();
+  std::printf("| %s | %s | (%.0f, %.0f) mm, %.0f deg | %.1f mm | %.1f … %.1f deg |\n",
+              wp.name().c_str(), scara::material_name(wp.material()), ps.x * 1e3, ps.y * 1e3,
+              ps.yaw_deg, len * 1e3, q2lo * 180 / M_PI, q2hi * 180 / M_PI);
+}
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  std::string cmd = argv[1];
+  try {
+    scara::PlantConfig cfg = scara::PlantConfig::defaults();
+    if (cmd == "--help") {
+      usage(stdout);
+      return 0;
+    } else if (cmd == "--params-md") {
+      std::fputs(scara::param_table_markdown().c_str(), stdout);
+    } else if (cmd == "--params-cfg") {
+      std::fputs(scara::param_file_text().c_str(), stdout);
+    } else if (cmd == "--check-config" && argc == 3) {
+      scara::load_config_file(argv[2], cfg);
+      std::printf("%s: ok\n", argv[2]);
+    } else if (cmd == "--check-workpiece" && argc == 3) {
+      scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
+      describe(scara::Workpiece::load(argv[2]), g, cfg);
+    } else if (cmd == "--paper") {
+      scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
+      std::printf("| piece | material | pose | ball-centre path | q2 along it (elbow +) |\n|---|---|---|---|---|\n");
+      for (const char* nm : {"A", "B", "C", "D", "E", "F"}) describe(scara::Workpiece::paper(nm), g, cfg);
+    } else {
+      usage(stderr);
+      return 2;
+    }
+  } catch (const scara::PlantError& e) {
+    std::fprintf(stderr, "plant_info: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
