@@ -38,7 +38,7 @@ def force_first_last(tr: Trace, rows: list[dict], path: str, title: str) -> str 
         ax.set_ylabel("normal force [N]")
         ax.set_title(f"repetition {k}")
         ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8)
+        ax.legend(loc="upper right", fontsize=7)
     axes[1].set_xlabel("time since start of tracking [s]")
     fig.suptitle(f"{title}: normal force, first and last repetition (cf. paper Fig. 9)")
     fig.tight_layout()

@@ -75,13 +75,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
                           doc="contact material of a user workpiece (default aluminium; "
                               "A-F have their own)"),
         "x_mm": Field("float", FIRMWARE_DEFAULT, lo=-700, hi=700, unit="mm",
-                      doc="pose of the workpiece origin in the robot base frame (A-F: the plant's pose if absent; user pieces: required)"),
+                      doc="pose of the workpiece origin in the robot base frame (A-F: the pose in sim/models/workpieces/<X>.wp if absent; user pieces: required)"),
         "y_mm": Field("float", FIRMWARE_DEFAULT, lo=-700, hi=700, unit="mm", doc="see x_mm"),
         "phi_deg": Field("float", FIRMWARE_DEFAULT, lo=-360, hi=360, unit="deg",
                          doc="rotation of the workpiece about z"),
     },
     "workpiece.outline": {
-        "kind": Field("choice", REQUIRED, choices=("polygon", "circle", "ellipse")),
+        "kind": Field("choice", REQUIRED, choices=("polygon", "circle", "ellipse"), doc="shape of the outline"),
         "points_mm": Field("list", FIRMWARE_DEFAULT, unit="mm",
                            doc="polygon vertices [[x, y], ...], at least 3, counter-clockwise"),
         "fillet_mm": Field("float", 0.0, lo=0, hi=100, unit="mm",
@@ -92,13 +92,14 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "start": {
         "x_mm": Field("float", FIRMWARE_DEFAULT, lo=-660, hi=660, unit="mm",
-                      doc="start pose of the probe in the base frame (x_mm and y_mm together; "
-                          "firmware start_x/start_y; default: the firmware's)"),
+                      doc="start pose of the probe (ball centre) in the base frame, x_mm and y_mm together "
+                          "(firmware start_x/start_y); default: derived from the workpiece outline"),
         "y_mm": Field("float", FIRMWARE_DEFAULT, lo=-660, hi=660, unit="mm", doc="see x_mm"),
         "elbow": Field("choice", FIRMWARE_DEFAULT, choices=("up", "down"),
-                       doc="elbow of the start pose: 'up' = q2 > 0, 'down' = q2 < 0 (firmware elbow = +1 / -1)"),
+                       doc="elbow of the start pose: 'up' = q2 > 0, 'down' = q2 < 0 (firmware elbow = +1 / -1); default: the firmware's"),
         "approach_deg": Field("float", FIRMWARE_DEFAULT, lo=-180, hi=180, unit="deg",
-                              doc="direction of the guarded approach move in the base frame (firmware app_dir)"),
+                              doc="direction of the guarded approach move in the base frame (firmware app_dir); "
+                                  "default: derived with the start pose, else the firmware's"),
         "approach_mm_s": Field("float", FIRMWARE_DEFAULT, lo=1, hi=100, unit="mm/s",
                                doc="speed of the guarded approach move (firmware app_speed)"),
     },
@@ -114,7 +115,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "velocity_mm_s": Field("float", 30.0, lo=0, hi=100, lo_open=True, unit="mm/s",
                                doc="tangential-velocity set-point"),
         "laps": Field("float", FIRMWARE_DEFAULT, lo=0, hi=20, lo_open=True,
-                      doc="contour laps per repetition (exactly one of laps / length_mm; default 1 lap)"),
+                      doc="contour laps per repetition (exactly one of laps / length_mm; default 1 lap); "
+                          "converted to length_mm with the ball-centre path length of the outline"),
         "length_mm": Field("float", FIRMWARE_DEFAULT, lo=0, hi=10000, lo_open=True, unit="mm",
                            doc="contour length tracked per repetition"),
         "repetitions": Field("int", 1, lo=1, hi=100, doc="repetitions of the same contour"),
@@ -140,7 +142,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
                             doc="the whole session is stopped (failed) after this wall time"),
     },
     "faults": {  # each [[faults]] entry
-        "kind": Field("choice", REQUIRED, choices=FAULT_KINDS),
+        "kind": Field("choice", REQUIRED, choices=FAULT_KINDS,
+                      doc="kill_* = SIGKILL, hang_* = SIGSTOP of that process (by the runner); "
+                          "frame faults are applied by the process that sends the frame"),
         "at_s": Field("float", 0.0, lo=0, hi=1e5, unit="s",
                       doc="simulated time of a process fault, or first affected frame of a frame fault"),
         "frame": Field("str", FIRMWARE_DEFAULT,
@@ -224,8 +228,9 @@ def _allowed(f: Field) -> str:
     if f.kind == "choice":
         return "one of " + ", ".join(repr(c) for c in f.choices)
     if f.kind in ("int", "float"):
-        lo = "" if f.lo is None else (f"{f.lo:g} < " if f.lo_open else f"{f.lo:g} <= ")
-        hi = "" if f.hi is None else f" <= {f.hi:g}"
+        g = (lambda v: f"{int(v)}") if f.kind == "int" else (lambda v: f"{v:g}")
+        lo = "" if f.lo is None else (f"{g(f.lo)} < " if f.lo_open else f"{g(f.lo)} <= ")
+        hi = "" if f.hi is None else f" <= {g(f.hi)}"
         rng = f"{lo}value{hi}" if (lo or hi) else ""
         unit = f" [{f.unit}]" if f.unit else ""
         return f"{_KIND_NAMES[f.kind]}{', ' + rng if rng else ''}{unit}"
@@ -438,7 +443,7 @@ def _firmware_params(chk: _Checker, sc: Scenario, table) -> dict:
 
 
 def parse(text: str, path: str = "<scenario>", frames: set[str] | None = None,
-          param_table=None) -> Scenario:
+          param_table=None, resolve_geometry: bool = True) -> Scenario:
     chk = _Checker(path)
     try:
         raw = tomllib.loads(text)
@@ -499,6 +504,11 @@ def parse(text: str, path: str = "<scenario>", frames: set[str] | None = None,
     if sec["controller"]["mode"] != "hybrid":
         ilc["enabled"] = False
     faults = _check_faults(chk, raw.get("faults", []), frames)
+    if transport == "loopback":
+        for i, f in enumerate(faults):
+            if f["kind"] in PROCESS_FAULTS:
+                chk.fail(f"faults[{i}].kind", f"value {f['kind']!r} is not allowed with transport = "
+                                              "'loopback' (plant and firmware are one process); use 'lcm'")
     lim = sec["limits"]
     if lim["expect_failure"] is not None:
         kinds = {f["kind"] for f in faults}
@@ -507,8 +517,37 @@ def parse(text: str, path: str = "<scenario>", frames: set[str] | None = None,
     sc = Scenario(path=path, name=name, description=top["description"], seed=top["seed"],
                   transport=transport, workpiece=wp, start=st, controller=sec["controller"],
                   task=task, ilc=ilc, timing=sec["timing"], faults=faults, limits=lim, raw=raw)
+    if resolve_geometry:
+        _resolve_geometry(chk, sc)
     sc.firmware_params = _firmware_params(chk, sc, param_table)
     return sc
+
+
+def _resolve_geometry(chk: _Checker, sc: Scenario) -> None:
+    """Start pose and contour length from the workpiece when the scenario leaves them out."""
+    from . import workpiece as W
+    need_start = sc.start["x_mm"] is None
+    need_len = sc.task["length_mm"] is None
+    if not (need_start or need_len):
+        return
+    try:
+        o = W.outline_of(sc.workpiece)
+        if need_start:
+            x, y, app = W.start_pose(o)
+            sc.start.update(x_mm=round(x, 3), y_mm=round(y, 3))
+            if sc.start["approach_deg"] is None:
+                sc.start["approach_deg"] = round(app, 3)
+            sc.start["derived"] = "from the workpiece outline (hil/runner/workpiece.py)"
+        if need_len:
+            per = W.path_length_m(o)
+            sc.task["length_mm"] = round(sc.task["laps"] * per * 1000.0, 3)
+            sc.task["derived_length"] = f"{sc.task['laps']:g} lap(s) of the {per * 1000.0:.1f} mm ball-centre path"
+    except W.WorkpieceError as e:
+        chk.fail("start" if need_start else "task.laps", str(e))
+    r = math.hypot(sc.start["x_mm"], sc.start["y_mm"])
+    if need_start and not 10.0 <= r <= 655.0:
+        chk.fail("start", f"the start pose derived from the workpiece, ({sc.start['x_mm']:g}, {sc.start['y_mm']:g}) mm, "
+                          f"is {r:.1f} mm from the base, out of reach; give [start]")
 
 
 def load(path: str, frames: set[str] | None = None, param_table=None) -> Scenario:

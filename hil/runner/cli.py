@@ -1,0 +1,334 @@
+"""hil/run: run one HIL session from a scenario file and write its folder.
+
+usage: hil/run SCENARIO.toml [--out DIR] [--build BUILD] [--no-build] [--force] [--quiet]
+       hil/run --check SCENARIO.toml ...     validate scenario files only
+       hil/run --analyze DIR                 recompute report and plots of a session folder
+
+Exit status: 0 the session passed its checks; 1 it failed (the reason is printed and in
+report.json); 2 usage error or bad scenario file; 3 the build or the session set-up failed.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from . import analyze, lcmlog, metrics, params, procs, report, scenario, telemetry
+from .params import ROOT
+from .supervise import Proc, Supervisor
+from .trace import PHASE_NAMES, PHASE_TRACK
+
+DBC_PATH = os.path.join(ROOT, "hil", "scara.dbc")
+SESSION_FILES = ("report.json", "report.md", "junit.xml", "force_first_last.png", "rms_vs_repetition.png",
+                 "path.png", "ilc_table.png", procs.F_SCENARIO, procs.F_PARAMS, procs.F_ILC,
+                 procs.F_TELEMETRY, procs.F_TRUTH, procs.F_CANDUMP, procs.F_WORKPIECE,
+                 "plant.log", "firmware.log", "sil.log", "build.log", "scenario.json")
+
+
+def frame_senders(path: str = DBC_PATH) -> dict[str, str] | None:
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            text = fh.read()
+    except FileNotFoundError:
+        return None
+    import re
+    return dict(re.findall(r"^BO_\s+\d+\s+([A-Za-z_]\w*)\s*:\s*\d+\s+(\w+)", text, flags=re.M))
+
+
+def load_scenario(path: str) -> scenario.Scenario:
+    return scenario.load(path, frames=scenario.dbc_frame_names(DBC_PATH), param_table=params.load_table())
+
+
+def git_commit() -> str | None:
+    try:
+        r = subprocess.run(["git", "-C", ROOT, "describe", "--always", "--dirty", "--abbrev=12"],
+                           capture_output=True, text=True, timeout=10)
+        return r.stdout.strip() or None
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+
+
+class Progress:
+    """Prints one line per finished repetition from the live telemetry; injects process faults."""
+
+    def __init__(self, sc, follower: telemetry.Follower | None, quiet: bool, out=sys.stdout):
+        self.sc = sc
+        self.f = follower
+        self.quiet = quiet
+        self.out = out
+        self.rep = 0
+        self.buf: dict[str, list] = {c: [] for c in ("fn", "fn_ref", "vt", "vt_ref")}
+        self.t_wall0 = time.monotonic()
+        self.pending = [f for f in sc.faults if f["kind"] in scenario.PROCESS_FAULTS]
+        self.sim_s = 0.0
+        self.phase = None
+
+    def say(self, msg: str) -> None:
+        if not self.quiet:
+            print(msg, file=self.out, flush=True)
+
+    def _finish_rep(self) -> None:
+        if self.rep <= 0:
+            return
+        n = self.sc.task["repetitions"]
+        if self.buf["fn"]:
+            m = metrics.repetition_metrics(np.array(self.buf["fn"]), np.array(self.buf["fn_ref"]),
+                                           np.array(self.buf["vt"]), np.array(self.buf["vt_ref"]))
+            self.say(f"  rep {self.rep:>2}/{n}: tracked {m['track_time_s']:6.2f} s  rms fn {m['rms_fn']:.3f} N "
+                     f"(LP {m['rms_fn_lp']:.3f}, HP {m['rms_fn_hp']:.3f})  rms vt {m['rms_vt'] * 1000:.2f} mm/s  "
+                     f"peak {m['peak_fn']:.1f} N   [sim {self.sim_s:.1f} s, wall {time.monotonic() - self.t_wall0:.1f} s]")
+        else:
+            self.say(f"  rep {self.rep:>2}/{n}: no tracking phase   [sim {self.sim_s:.1f} s]")
+        for v in self.buf.values():
+            v.clear()
+
+    def __call__(self, sup: Supervisor) -> None:
+        self.follow(sup)
+        self.inject(sup)
+
+    def follow(self, sup: Supervisor | None) -> None:
+        if self.f is not None:
+            try:
+                cols = self.f.poll()
+            except lcmlog.LogError as e:
+                if sup is not None:
+                    sup._fail("runner", f"cannot follow the telemetry log: {e}")
+                return
+            if cols is not None:
+                self.sim_s = self.f.ticks / 1000.0
+                reps = cols["rep"].astype(int)
+                track = cols["phase"].astype(int) == PHASE_TRACK
+                for r in np.unique(reps):
+                    if r != self.rep:
+                        self._finish_rep()
+                        self.rep = int(r)
+                    m = (reps == r) & track
+                    for c in self.buf:
+                        self.buf[c].extend(cols[c][m].tolist())
+
+    def inject(self, sup: Supervisor) -> None:
+        for f in list(self.pending):
+            if self.sim_s >= f["at_s"]:
+                self.pending.remove(f)
+                what = f"{f['kind']} at simulated t = {f['at_s']:g} s"
+                target = "plant" if f["kind"].endswith("plant") else "firmware"
+                sig = signal.SIGKILL if f["kind"].startswith("kill") else signal.SIGSTOP
+                self.say(f"  fault: {what}")
+                sup.inject(target, sig, what)
+
+    def done(self) -> None:
+        self._finish_rep()
+
+
+def prepare(sc, out: str, force: bool) -> None:
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise SetupError(f"--out {out}: exists and is not a folder")
+    if os.path.isdir(out) and os.listdir(out):
+        known = [f for f in os.listdir(out) if f in SESSION_FILES]
+        other = [f for f in os.listdir(out) if f not in SESSION_FILES]
+        if not force or other:
+            raise SetupError(f"--out {out}: folder is not empty ({', '.join(sorted(os.listdir(out))[:5])}"
+                             f"{' ...' if len(os.listdir(out)) > 5 else ''}); "
+                             + ("choose an empty or new folder" if other else "pass --force to replace the session in it"))
+        for f in known:
+            os.remove(os.path.join(out, f))
+    os.makedirs(out, exist_ok=True)
+
+
+class SetupError(RuntimeError):
+    pass
+
+
+def build(targets: list[str], build_dir: str, log: str, quiet: bool) -> None:
+    if not targets:
+        return
+    cmd = ["make", "-C", ROOT, "--no-print-directory", "-j2", f"BUILD={build_dir}"] + targets
+    if not quiet:
+        print(f"build: {' '.join(cmd[3:])}", flush=True)
+    with open(log, "wb") as fh:
+        r = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT)
+    if r.returncode != 0:
+        with open(log, encoding="utf-8", errors="replace") as fh:
+            lines = fh.read().splitlines()[-15:]
+        raise SetupError(f"build failed (make exit {r.returncode}); last lines of {log}:\n  " + "\n  ".join(lines))
+
+
+def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, quiet: bool) -> dict:
+    """Read the logs of a session folder, write report.json/report.md/junit.xml/plots."""
+    tel = os.path.join(out, procs.F_TELEMETRY)
+    truth = os.path.join(out, procs.F_TRUTH)
+    logs = [p for p in (tel, truth) if os.path.isfile(p)]
+    tr = None
+    try:
+        if os.path.isfile(tel):
+            tr = telemetry.read_trace(logs)
+    except lcmlog.LogError as e:
+        if failure is None:
+            failure = {"process": "runner", "reason": f"cannot read the telemetry: {e}"}
+    n = sc.task["repetitions"]
+    if tr is None:
+        from .trace import COLUMNS, Trace
+        tr = Trace({c: np.array([]) for c in COLUMNS})
+        if failure is None:
+            failure = {"process": "runner", "reason": f"no telemetry log ({tel})"}
+    rows = analyze.repetition_rows(tr, expected=n)
+    tot = analyze.totals(tr)
+    chk = analyze.checks(rows, sc.limits, failure, tot, n)
+    files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
+    for k, f in (("truth_log", procs.F_TRUTH), ("candump", procs.F_CANDUMP), ("params", procs.F_PARAMS),
+                 ("ilc_table", procs.F_ILC)):
+        if os.path.isfile(os.path.join(out, f)):
+            files[k] = f
+    if not os.path.isfile(tel):
+        del files["telemetry_log"]
+    files.update(plots_safe(tr, rows, sc, out))
+    files.update({"report_json": "report.json", "report_md": "report.md", "junit": "junit.xml"})
+    doc = report.build(scenario=sc, rows=rows, summary=analyze.summary(rows), checks=chk, failure=failure,
+                       totals=tot, sim_time_s=tr.sim_time_s(), wall_time_s=wall_s, processes=procs_report,
+                       files=files, git_commit=git_commit())
+    report.write_json(doc, os.path.join(out, "report.json"))
+    with open(os.path.join(out, "report.md"), "w", encoding="utf-8") as fh:
+        fh.write(report.markdown(doc))
+    with open(os.path.join(out, "junit.xml"), "wb") as fh:
+        fh.write(report.junit(doc))
+    return doc
+
+
+def plots_safe(tr, rows, sc, out) -> dict:
+    from . import plots
+    return plots.all_plots(tr, rows, sc.workpiece, out, sc.name)
+
+
+def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet: bool) -> dict:
+    prepare(sc, out, force)
+    say = (lambda m: None) if quiet else (lambda m: print(m, flush=True))
+    roles = ["sil"] if sc.transport_kind == "loopback" else ["plant", "firmware"]
+    cmds = {r: procs.command(r, build_dir) for r in roles}
+    targets = [t for _, t in cmds.values() if t]
+    if not no_build:
+        build(targets, build_dir, os.path.join(out, "build.log"), quiet)
+    for r, (argv, _) in cmds.items():
+        if not (os.path.isfile(argv[0]) and os.access(argv[0], os.X_OK)) and shutil.which(argv[0]) is None:
+            raise SetupError(f"{r} binary {argv[0]} does not exist" +
+                             (" (run without --no-build, or `make`)" if no_build else ""))
+    shutil.copyfile(sc.path, os.path.join(out, procs.F_SCENARIO))
+    with open(os.path.join(out, "scenario.json"), "w", encoding="utf-8") as fh:
+        json.dump(sc.to_dict(), fh, indent=2)
+    params.write_param_file(os.path.join(out, procs.F_PARAMS), sc.firmware_params,
+                            f"parameters of session {sc.name} (from {sc.path})")
+    wpf = procs.workpiece_file(sc)
+    if wpf:
+        with open(os.path.join(out, procs.F_WORKPIECE), "w", encoding="utf-8") as fh:
+            fh.write(wpf)
+    if sc.ilc["table"]:
+        shutil.copyfile(sc.ilc["table"], os.path.join(out, procs.F_ILC))
+    common = procs.common_args(sc)
+    plist = []
+    for r in roles:
+        argv = list(cmds[r][0]) + common
+        if r in ("plant", "sil"):
+            argv += procs.plant_args(sc, out)
+        if r in ("firmware", "sil"):
+            argv += procs.firmware_args(sc, out)
+        argv += procs.fault_args(sc, frame_senders(), r)
+        progress_files = {"plant": [os.path.join(out, procs.F_TRUTH)],
+                          "firmware": [os.path.join(out, procs.F_TELEMETRY)],
+                          "sil": [os.path.join(out, procs.F_TELEMETRY), os.path.join(out, procs.F_TRUTH)]}[r]
+        plist.append(Proc(r, argv, os.path.join(out, f"{r}.log"), progress_files))
+    say(f"session {sc.name}: {sc.task['repetitions']} repetition(s), transport {sc.transport}, "
+        f"timing {sc.timing['mode']}, seed {sc.seed}")
+    say(f"  folder {out}")
+    prog = Progress(sc, telemetry.Follower(os.path.join(out, procs.F_TELEMETRY)), quiet)
+    sup = Supervisor(plist, hang_timeout_s=sc.timing["hang_timeout_s"], max_wall_s=sc.timing["max_wall_s"],
+                     on_poll=prog)
+    t0 = time.monotonic()
+    try:
+        failure = sup.run()
+    except RuntimeError as e:
+        raise SetupError(str(e)) from None
+    wall = time.monotonic() - t0
+    prog.follow(None)  # the rest of the log, written after the last poll
+    prog.done()
+    if failure:
+        say(f"session ended: FAILURE of {failure['process']}: {failure['reason']}")
+    doc = analyse_folder(sc, out, failure, {p.name: p.to_report() for p in plist}, wall, quiet)
+    return doc
+
+
+def print_result(doc: dict, out: str) -> None:
+    s = doc["summary"]
+    for c in doc["checks"]:
+        if not c["passed"]:
+            print(f"  check failed: {c['what']}: {c['value']} (limit {c['limit']})")
+    if s.get("repetitions_complete"):
+        print(f"  rms fn first/last {s['rms_fn_first']:.3f}/{s['rms_fn_last']:.3f} N "
+              f"(ratio {s['rms_fn_ratio'] if s['rms_fn_ratio'] is not None else float('nan'):.3f}), "
+              f"LP ratio {s['rms_fn_lp_ratio'] if s['rms_fn_lp_ratio'] is not None else float('nan'):.3f}")
+    spd = doc["speed"]
+    print(f"  simulated {doc['sim_time_s']:.2f} s in {doc['wall_time_s']:.2f} s wall"
+          + (f" ({spd:.1f}x real time)" if spd else ""))
+    print(f"{'PASSED' if doc['passed'] else 'FAILED'}: report {os.path.join(out, 'report.md')} "
+          f"(and report.json, plots, junit.xml in {out})")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="hil/run", description="Run a scara-fc HIL session from a scenario "
+                                 "file (docs/scenarios.md) and write its folder (docs/report.md).")
+    ap.add_argument("scenario", nargs="*", help="scenario file (TOML)")
+    ap.add_argument("--out", help="session folder (default: sessions/<name>-<UTC time>)")
+    ap.add_argument("--build", default=os.environ.get("BUILD", "build"), help="make BUILD folder (default build)")
+    ap.add_argument("--no-build", action="store_true", help="do not run make first")
+    ap.add_argument("--force", action="store_true", help="replace a previous session in --out")
+    ap.add_argument("--quiet", action="store_true", help="print only the result")
+    ap.add_argument("--check", action="store_true", help="validate the scenario file(s) and exit")
+    ap.add_argument("--analyze", metavar="DIR", help="recompute report and plots of a session folder")
+    a = ap.parse_args(argv)
+    try:
+        if a.analyze:
+            sc = load_scenario(os.path.join(a.analyze, procs.F_SCENARIO))
+            old = {}
+            try:
+                with open(os.path.join(a.analyze, "report.json"), encoding="utf-8") as fh:
+                    old = json.load(fh)
+            except (OSError, ValueError):
+                pass
+            doc = analyse_folder(sc, a.analyze, old.get("failure"), old.get("processes", {}),
+                                 old.get("wall_time_s", 0.0), a.quiet)
+            print_result(doc, a.analyze)
+            return 0 if doc["passed"] else 1
+        if not a.scenario:
+            ap.print_usage(sys.stderr)
+            print("hil/run: error: a scenario file is required", file=sys.stderr)
+            return 2
+        scs = [load_scenario(p) for p in a.scenario]
+        if a.check:
+            for sc in scs:
+                print(f"{sc.path}: ok ({sc.name}: {sc.task['repetitions']} repetition(s), {sc.transport}, "
+                      f"{sc.timing['mode']})")
+            return 0
+        if len(scs) != 1:
+            print("hil/run: error: one scenario per session (use --check to validate several)", file=sys.stderr)
+            return 2
+        sc = scs[0]
+        out = a.out or os.path.join(ROOT, "sessions",
+                                    f"{sc.name}-{datetime.datetime.now(datetime.timezone.utc):%Y%m%d-%H%M%S}")
+        doc = run_session(sc, os.path.abspath(out), a.build, a.no_build, a.force, a.quiet)
+        print_result(doc, out)
+        return 0 if doc["passed"] else 1
+    except scenario.ScenarioError as e:
+        print(f"hil/run: bad scenario: {e}", file=sys.stderr)
+        return 2
+    except SetupError as e:
+        print(f"hil/run: {e}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("hil/run: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,110 @@
+"""The session's processes and their command lines (the contract in docs/scenarios.md).
+
+Binaries (built by `make`; each can be overridden by an environment variable, e.g. to run a
+firmware built elsewhere):
+  firmware   $(BUILD)/bin/scara-fc      SCARA_FIRMWARE
+  plant      $(BUILD)/bin/scara-plant   SCARA_PLANT
+  loopback   $(BUILD)/bin/scara-sil     SCARA_SIL   (plant + firmware in one process)
+An override may be a command with arguments (split like a shell would, no expansion).
+"""
+from __future__ import annotations
+
+import os
+import shlex
+
+from .params import ROOT
+
+BINARIES = {"firmware": ("bin/scara-fc", "SCARA_FIRMWARE"),
+            "plant": ("bin/scara-plant", "SCARA_PLANT"),
+            "sil": ("bin/scara-sil", "SCARA_SIL")}
+
+# file names inside the session folder
+F_SCENARIO = "scenario.toml"
+F_PARAMS = "firmware.params"
+F_ILC = "ilc_table.bin"
+F_TELEMETRY = "telemetry.lcmlog"
+F_TRUTH = "truth.lcmlog"
+F_CANDUMP = "bus.candump"
+F_WORKPIECE = "workpiece.wp"
+
+
+def command(role: str, build: str) -> tuple[list[str], str | None]:
+    """(argv prefix, make target or None when overridden by the environment)."""
+    rel, env = BINARIES[role]
+    if os.environ.get(env):
+        return shlex.split(os.environ[env]), None
+    return [os.path.join(ROOT, build, rel)], os.path.join(build, rel)
+
+
+def fault_args(sc, frame_senders: dict[str, str] | None, role: str) -> list[str]:
+    """--fault SPEC for the frame faults whose frame this process sends.
+
+    SPEC = KIND:FRAME:every=N:count=M:from=T   (count 0 = unlimited, T in simulated seconds)
+    """
+    out = []
+    for f in sc.faults:
+        if f["kind"] not in ("corrupt_crc", "stale_counter", "drop_frame"):
+            continue
+        sender = (frame_senders or {}).get(f["frame"])
+        mine = (role == "sil" or
+                (role == "firmware" and sender == "Controller") or
+                (role == "plant" and sender not in (None, "Controller")) or
+                (sender is None and role == "plant"))
+        if mine:
+            out += ["--fault", f"{f['kind']}:{f['frame']}:every={f['every']}:count={f['count']}:from={f['at_s']:g}"]
+    return out
+
+
+def workpiece_args(sc, session: str) -> list[str]:
+    wp = sc.workpiece
+    if wp["name"] is not None:
+        a = ["--workpiece", wp["name"]]
+        if wp["x_mm"] is not None:
+            a += ["--workpiece-pose", f"{wp['x_mm']:g},{wp['y_mm']:g},{wp['phi_deg']:g}"]
+        return a
+    return ["--workpiece", os.path.join(session, F_WORKPIECE)]
+
+
+def workpiece_file(sc) -> str | None:
+    """The plant's workpiece file (sim/models/workpieces/*.wp syntax) for a user workpiece."""
+    wp = sc.workpiece
+    if wp["name"] is not None:
+        return None
+    lines = [f"# user workpiece of scenario {sc.path}", f"name = {sc.name}", f"material = {wp['material']}"]
+    if wp["mjcf"] is not None:
+        lines += ["shape = mjcf", f"file = {wp['mjcf']}"]
+    else:
+        ol = wp["outline"]
+        lines.append(f"shape = {ol['kind']}")
+        if ol["kind"] == "polygon":
+            lines.append("points_mm = " + "; ".join(f"{x:g} {y:g}" for x, y in ol["points_mm"]))
+            lines.append(f"fillet_mm = {ol['fillet_mm']:g}")
+        elif ol["kind"] == "circle":
+            lines.append(f"radius_mm = {ol['radius_mm']:g}")
+        else:
+            lines += [f"a_mm = {ol['a_mm']:g}", f"b_mm = {ol['b_mm']:g}"]
+    lines.append(f"pose = {wp['x_mm']:g} {wp['y_mm']:g} {wp['phi_deg']:g}")
+    return "\n".join(lines) + "\n"
+
+
+def common_args(sc) -> list[str]:
+    return ["--transport", sc.transport, "--timing", sc.timing["mode"], "--seed", str(sc.seed)]
+
+
+def firmware_args(sc, session: str) -> list[str]:
+    a = ["--params", os.path.join(session, F_PARAMS),
+         "--repetitions", str(sc.task["repetitions"]),
+         "--ilc-table", os.path.join(session, F_ILC),
+         "--telemetry-log", os.path.join(session, F_TELEMETRY),
+         "--candump", os.path.join(session, F_CANDUMP)]
+    return a
+
+
+def plant_args(sc, session: str) -> list[str]:
+    a = workpiece_args(sc, session) + ["--truth-log", os.path.join(session, F_TRUTH)]
+    st = sc.start
+    if st["x_mm"] is not None:
+        a += ["--start", f"{st['x_mm'] / 1000.0:g},{st['y_mm'] / 1000.0:g}"]
+    if st["elbow"] is not None:
+        a += ["--elbow", "1" if st["elbow"] == "up" else "-1"]
+    return a

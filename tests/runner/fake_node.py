@@ -1,0 +1,114 @@
+#!/usr/bin/env python3
+"""A stand-in for the firmware / plant processes, for the runner's own tests.
+
+It takes exactly the command line of the process contract (docs/scenarios.md), so a test that
+runs it also checks that the runner's command lines match the contract (argparse refuses
+anything else with exit 2).  The firmware writes a synthetic telemetry log (tests/runner/synth.py)
+in the RUNNER_TEST format; the plant writes its truth log and exits when the firmware is done
+(the file FAKE_DONE in the session folder stands for the bus's NMT stop).
+
+FAKE_<ROLE>_MODE (ROLE = FIRMWARE or PLANT): ok | crash@T (exit 3 at simulated T s) |
+segv@T (SIGSEGV) | hang@T (stops making progress) | linger (does not exit at the end) |
+child (starts a grandchild `sleep 300` first, prints its pid)
+"""
+import argparse
+import os
+import signal
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..")))
+
+import synth  # noqa: E402
+from hil.runner import lcmlog, telemetry  # noqa: E402
+
+
+def main():
+    role = sys.argv[1]
+    ap = argparse.ArgumentParser(prog=f"fake-{role}")
+    ap.add_argument("--transport", required=True)
+    ap.add_argument("--timing", required=True, choices=("lockstep", "realtime"))
+    ap.add_argument("--seed", required=True, type=int)
+    ap.add_argument("--fault", action="append", default=[])
+    if role == "firmware":
+        ap.add_argument("--params", required=True)
+        ap.add_argument("--repetitions", required=True, type=int)
+        ap.add_argument("--ilc-table", required=True)
+        ap.add_argument("--telemetry-log", required=True)
+        ap.add_argument("--candump", required=True)
+    else:
+        ap.add_argument("--workpiece", required=True)
+        ap.add_argument("--workpiece-pose")
+        ap.add_argument("--truth-log", required=True)
+        ap.add_argument("--start")
+        ap.add_argument("--elbow")
+    a = ap.parse_args(sys.argv[2:])
+    mode = os.environ.get(f"FAKE_{role.upper()}_MODE", "ok")
+    kind, _, at = mode.partition("@")
+    at = float(at) if at else 0.0
+    track_s = float(os.environ.get("FAKE_TRACK_S", "1.0"))
+    print(f"fake {role}: transport {a.transport}, timing {a.timing}, seed {a.seed}, faults {a.fault}", flush=True)
+    if kind == "child":
+        import subprocess
+        c = subprocess.Popen(["sleep", "300"])
+        print(f"grandchild {c.pid}", flush=True)
+    if role == "firmware":
+        session = os.path.dirname(a.telemetry_log)
+        if not os.path.isfile(a.params):
+            print(f"fake firmware: {a.params}: no such file", file=sys.stderr)
+            return 2
+        cols = synth.session(reps=a.repetitions, track_s=track_s, seed=a.seed)
+        w = lcmlog.Writer(a.telemetry_log)
+        with open(a.candump, "w") as cd:
+            cd.write("(0.000000) can0 080#00000000000000\n")
+        n = len(cols["tick"])
+        for i in range(n):
+            t = i / 1000.0
+            if kind in ("crash", "segv", "hang") and t >= at:
+                w.flush()
+                if kind == "crash":
+                    print(f"fake firmware: fault at t = {t:.3f} s, exiting 3", file=sys.stderr, flush=True)
+                    return 3
+                if kind == "segv":
+                    os.kill(os.getpid(), signal.SIGSEGV)
+                while True:
+                    time.sleep(1)
+            w.write(telemetry.TEST_CHANNEL, telemetry.encode_test_record({c: cols[c][i] for c in cols}), i * 1000)
+            if i % 250 == 249:
+                w.flush()
+                time.sleep(0.01)
+        w.close()
+        with open(os.path.join(session, "ilc_table.bin"), "wb") as fh:
+            fh.write(b"fake")
+        open(os.path.join(session, "FAKE_DONE"), "w").close()
+        print(f"fake firmware: {a.repetitions} repetitions done", flush=True)
+    else:
+        session = os.path.dirname(a.truth_log)
+        t0 = time.monotonic()
+        w = lcmlog.Writer(a.truth_log)
+        n = 0
+        if True:
+            while not os.path.exists(os.path.join(session, "FAKE_DONE")):
+                t = time.monotonic() - t0  # the fake plant has no sim clock: wall time stands in
+                if kind in ("crash", "segv", "hang") and t >= at:
+                    if kind == "crash":
+                        print("fake plant: exiting 3", file=sys.stderr, flush=True)
+                        return 3
+                    if kind == "segv":
+                        os.kill(os.getpid(), signal.SIGSEGV)
+                    while True:
+                        time.sleep(1)
+                w.write("FAKE_PLANT_ALIVE", b"x" * 64, n)
+                w.flush()
+                n += 1
+                time.sleep(0.01)
+        print("fake plant: stop received", flush=True)
+    if kind == "linger":
+        while True:
+            time.sleep(1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
