@@ -1,0 +1,724 @@
+/* ctl.c — the controller step, its phase machine and its configuration (see ctl.h). */
+#include "ctl.h"
+
+#include <string.h>
+
+/* ---- small helpers ---------------------------------------------------------------------------- */
+
+static int32_t clamp_s32(int32_t x, int32_t lo, int32_t hi)
+{
+    if (x < lo) {
+        return lo;
+    }
+    if (x > hi) {
+        return hi;
+    }
+    return x;
+}
+
+/* Step x towards target by at most step (step ≥ 0). Saturating. */
+static int32_t ramp_to(int32_t x, int32_t target, int32_t step)
+{
+    if (x < target) {
+        const int32_t n = fix_add_sat(x, step);
+        return (n > target) ? target : n;
+    }
+    if (x > target) {
+        const int32_t n = fix_sub_sat(x, step);
+        return (n < target) ? target : n;
+    }
+    return x;
+}
+
+/* round(num / den) for den > 0, on magnitudes (configuration time only). */
+static int64_t div_round_s64(int64_t num, int64_t den)
+{
+    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
+    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
+    return (num < 0) ? -(int64_t)q : (int64_t)q;
+}
+
+/* Q16 gain · Q16 factor → Q16 gain (the gain schedule). */
+static int32_t gain_scale(int32_t k, q16_t s)
+{
+    return fix_mul(k, s, 16U);
+}
+
+/* a · cos + b · sin style projections: (a·c + b·s) with Q30 unit components, result in the
+ * format of a and b. Exact 64-bit sum, one rounding. */
+static int32_t dot30(int32_t a, q30_t ca, int32_t b, q30_t cb)
+{
+    return fix_sat32(fix_rshift_round64((int64_t)a * ca + (int64_t)b * cb, 30U));
+}
+
+/* ---- configuration ---------------------------------------------------------------------------- */
+
+static int cfg_fail(ctl_cfg_error_t *err, int param, int param2, int32_t value, const char *reason)
+{
+    if (err != NULL) {
+        err->param = param;
+        err->param2 = param2;
+        err->value = value;
+        err->reason = reason;
+    }
+    return -1;
+}
+
+/* Per tick: x [unit/s] Q(f) · tick_us / 1e6, rounded (same Q format). */
+static int32_t per_tick(int32_t x, uint32_t tick_us)
+{
+    return fix_sat32(div_round_s64((int64_t)x * (int64_t)tick_us, 1000000));
+}
+
+int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t *err)
+{
+    unsigned bad = 0U;
+    if (params_check(p, &bad) != 0) {
+        return cfg_fail(err, (int)bad, -1, params_get(p, bad), "outside the range of the table");
+    }
+    memset(cfg, 0, sizeof *cfg);
+    if (p->j1_dir == 0) {
+        return cfg_fail(err, PARAM_J1_DIR, -1, 0, "must be +1 or -1");
+    }
+    if (p->j2_dir == 0) {
+        return cfg_fail(err, PARAM_J2_DIR, -1, 0, "must be +1 or -1");
+    }
+    if (p->elbow == 0) {
+        return cfg_fail(err, PARAM_ELBOW, -1, 0, "must be +1 or -1");
+    }
+    if (p->fs_sign == 0) {
+        return cfg_fail(err, PARAM_FS_SIGN, -1, 0, "must be +1 or -1");
+    }
+    if (p->tf_f_off >= p->tf_f_on) {
+        return cfg_fail(err, PARAM_TF_F_OFF, PARAM_TF_F_ON, p->tf_f_off,
+                        "must be below tf_f_on (hysteresis)");
+    }
+    if (p->tf_f_on > p->app_f_contact) {
+        return cfg_fail(err, PARAM_TF_F_ON, PARAM_APP_F_CONTACT, p->tf_f_on,
+                        "must not exceed app_f_contact (the task frame must see the contact)");
+    }
+    if (p->app_f_contact >= p->sup_f_max) {
+        return cfg_fail(err, PARAM_APP_F_CONTACT, PARAM_SUP_F_MAX, p->app_f_contact,
+                        "must be below sup_f_max");
+    }
+    if (p->fn_set >= p->sup_f_max) {
+        return cfg_fail(err, PARAM_FN_SET, PARAM_SUP_F_MAX, p->fn_set, "must be below sup_f_max");
+    }
+    if (p->q1_min >= p->q1_max) {
+        return cfg_fail(err, PARAM_Q1_MIN, PARAM_Q1_MAX, p->q1_min, "must be below q1_max");
+    }
+    if (p->q2_min >= p->q2_max) {
+        return cfg_fail(err, PARAM_Q2_MIN, PARAM_Q2_MAX, p->q2_min, "must be below q2_max");
+    }
+    if (!(p->q2_min > 0 || p->q2_max < 0)) {
+        return cfg_fail(err, PARAM_Q2_MIN, PARAM_Q2_MAX, p->q2_min,
+                        "q2_min..q2_max must not contain 0 (the arm is singular there)");
+    }
+    if ((p->elbow > 0) != (p->q2_min > 0)) {
+        return cfg_fail(err, PARAM_ELBOW, PARAM_Q2_MIN, p->elbow,
+                        "must have the sign of the q2 range (q2_min..q2_max)");
+    }
+    cfg->tick_us = (uint32_t)p->tick_us;
+    /* encoders: zero angles from the table, or by IK of the start pose */
+    cfg->kin.l1 = p->l1;
+    cfg->kin.l2 = p->l2;
+    cfg->kin.sing_s2 = p->kin_sing_s2;
+    bang_t zero[2] = {fix_bang_from_s32(p->j1_zero), fix_bang_from_s32(p->j2_zero)};
+    if (p->home_at_start != 0) {
+        bang_t qs[2];
+        const kin_status_t ks = kin_ik(&cfg->kin, p->start_x, p->start_y, p->elbow, &qs[0], &qs[1]);
+        if (ks != KIN_OK) {
+            return cfg_fail(err, PARAM_START_X, PARAM_START_Y, p->start_x,
+                            (ks == KIN_UNREACHABLE) ? "start pose out of reach of l1, l2"
+                                                    : "start pose is near-singular (|sin q2| < kin_sing_s2)");
+        }
+        const int32_t q1s = fix_bang_diff(qs[0], 0U);
+        const int32_t q2s = fix_bang_diff(qs[1], 0U);
+        if (q1s < p->q1_min || q1s > p->q1_max || q2s < p->q2_min || q2s > p->q2_max) {
+            return cfg_fail(err, PARAM_START_X, PARAM_START_Y, p->start_x,
+                            "start pose outside the workspace limits q1_min..q2_max");
+        }
+        zero[0] = qs[0];
+        zero[1] = qs[1];
+    }
+    const int32_t dirs[2] = {p->j1_dir, p->j2_dir};
+    for (unsigned j = 0; j < 2U; j++) {
+        cfg->dir[j] = dirs[j];
+        if (!enc_config_init(&cfg->enc[j], (uint32_t)p->enc_ppr, (uint32_t)p->enc_quad,
+                             (uint32_t)p->gear_ratio, (uint32_t)p->enc_counter_bits, dirs[j],
+                             zero[j])) {
+            return cfg_fail(err, PARAM_ENC_PPR, PARAM_GEAR_RATIO, p->enc_ppr,
+                            "enc_ppr * enc_quad * gear_ratio must be at most 2^29");
+        }
+    }
+    if (!vel_config_init(&cfg->vel, p->vel_lp_fc, p->vel_lp_zeta, cfg->tick_us,
+                         cfg->enc[0].counts_per_rev, (uint32_t)p->sup_stale_ticks)) {
+        return cfg_fail(err, PARAM_VEL_LP_FC, PARAM_TICK_US, p->vel_lp_fc,
+                        "must be at most 0.3 x the sample rate (and the encoder fine enough "
+                        "that one count per tick is below 0.5 rad/s)");
+    }
+    if (!fsens_config_init(&cfg->fs, p->fs_full_scale, p->fs_sign, (uint32_t)p->fs_tare_ticks)) {
+        return cfg_fail(err, PARAM_FS_FULL_SCALE, -1, p->fs_full_scale, "invalid force scaling");
+    }
+    cfg->tare_max = p->fs_tare_max;
+    /* task frame: rate limit per tick as a signed binary angle */
+    cfg->tf.f_on = p->tf_f_on;
+    cfg->tf.f_off = p->tf_f_off;
+    {
+        /* rad/s Q16 · tick_us / 1e6 → rad Q16 per tick → Q24 → bang */
+        const int64_t rad_q24 = div_round_s64((int64_t)p->tf_rate_max * p->tick_us * 256, 1000000);
+        const int64_t b = fix_rshift_round64(rad_q24 * FIX_BANG_PER_RAD, 24U);
+        cfg->tf.rate_max_bang = (b >= INT32_MAX || b <= 0) ? ((b <= 0) ? 1 : INT32_MAX) : (int32_t)b;
+    }
+    /* PID configurations */
+    cfg->dt_q32 = (uint32_t)div_round_s64((int64_t)p->tick_us << 32, 1000000);
+    const uint32_t fs_hz = (uint32_t)div_round_s64(1000000, p->tick_us);
+    cfg->pid_v.dt_q32 = cfg->dt_q32;
+    cfg->pid_v.fs_hz = fs_hz;
+    cfg->pid_v.e_frac = 24U;
+    cfg->pid_v.u_max = p->u_v_max;
+    cfg->pid_v.e_max = (int32_t)1 << 30;
+    cfg->pid_f.dt_q32 = cfg->dt_q32;
+    cfg->pid_f.fs_hz = fs_hz;
+    cfg->pid_f.e_frac = 16U;
+    cfg->pid_f.u_max = p->u_f_max;
+    cfg->pid_f.e_max = (int32_t)1 << 22;
+    cfg->kp_v = p->kp_v;
+    cfg->ki_v = p->ki_v;
+    cfg->kd_v = p->kd_v;
+    cfg->kp_f = p->kp_f;
+    cfg->ki_f = p->ki_f;
+    cfg->kvfb = p->kvfb;
+    cfg->kvff = p->kvff;
+    cfg->kfff = p->kfff;
+    cfg->gs_enable = p->gs_enable != 0;
+    fric_config_init(&cfg->fric[0], p->fc1, p->fv1, p->fric_eps);
+    fric_config_init(&cfg->fric[1], p->fc2, p->fv2, p->fric_eps);
+    /* supervisor */
+    cfg->sup.f_max = p->sup_f_max;
+    cfg->sup.tau_max[0] = p->sup_tau1_max;
+    cfg->sup.tau_max[1] = p->sup_tau2_max;
+    cfg->sup.qd_max = p->sup_qd_max;
+    cfg->sup.q_min[0] = p->q1_min;
+    cfg->sup.q_max[0] = p->q1_max;
+    cfg->sup.q_min[1] = p->q2_min;
+    cfg->sup.q_max[1] = p->q2_max;
+    cfg->sup.stale_ticks = (uint32_t)p->sup_stale_ticks;
+    cfg->sup.wd_ticks = (uint32_t)p->sup_wd_ticks;
+    /* set-points and phases */
+    cfg->vt_set = p->vt_set;
+    cfg->vt_step = per_tick(p->vt_acc, cfg->tick_us);
+    cfg->fn_set = p->fn_set;
+    cfg->fn_step = per_tick(p->fn_ramp, cfg->tick_us);
+    if (cfg->vt_step < 1) {
+        cfg->vt_step = 1;
+    }
+    if (cfg->fn_step < 1) {
+        cfg->fn_step = 1;
+    }
+    cfg->app_dir = fix_bang_from_s32(p->app_dir);
+    cfg->app_speed = p->app_speed;
+    cfg->app_max_dist = p->app_max_dist;
+    cfg->app_f_contact = p->app_f_contact;
+    cfg->app_contact_ticks = (uint32_t)p->app_contact_ticks;
+    cfg->trk_len = p->trk_len;
+    cfg->trk_lost_ticks = (uint32_t)p->trk_lost_ticks;
+    cfg->trk_reapproach_max = (uint32_t)p->trk_reapproach_max;
+    cfg->ret_speed = p->ret_speed;
+    cfg->ret_dist = p->ret_dist;
+    {
+        /* 3 × the nominal retract time + 1 s */
+        const int64_t t_us = div_round_s64((int64_t)p->ret_dist * 3000000, p->ret_speed);
+        const int64_t ticks = t_us / p->tick_us + div_round_s64(1000000, p->tick_us);
+        cfg->ret_timeout_ticks = (ticks > (int64_t)UINT32_MAX) ? UINT32_MAX : (uint32_t)ticks;
+    }
+    /* actuation: duty = τ / (gear · kt · i_max), per joint */
+    {
+        const int32_t kt[2] = {p->mot1_kt, p->mot2_kt};
+        const int32_t imax[2] = {p->amp1_i_max, p->amp2_i_max};
+        for (unsigned j = 0; j < 2U; j++) {
+            const int64_t tau_fs_q32 = (int64_t)p->gear_ratio * kt[j] * imax[j]; /* Q32 */
+            if (tau_fs_q32 < ((int64_t)1 << 31) || tau_fs_q32 > ((int64_t)32767 << 32)) {
+                return cfg_fail(err, (j == 0U) ? PARAM_MOT1_KT : PARAM_MOT2_KT,
+                                (j == 0U) ? PARAM_AMP1_I_MAX : PARAM_AMP2_I_MAX, kt[j],
+                                "gear_ratio * kt * i_max (joint torque at full duty) must be in "
+                                "0.5 .. 32767 N.m");
+            }
+            const int32_t dpn = (int32_t)div_round_s64((int64_t)1 << 62, tau_fs_q32); /* Q30 */
+            cfg->duty_per_nm_q30[j] = dpn * cfg->dir[j];
+        }
+    }
+    if (err != NULL) {
+        err->param = -1;
+        err->param2 = -1;
+        err->value = 0;
+        err->reason = NULL;
+    }
+    return 0;
+}
+
+/* ---- ILC hook --------------------------------------------------------------------------------- */
+
+q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, bang_t theta_r,
+                         q16_t fn_meas, bool learn)
+{
+    /* Not wired yet: the ILC module (firmware/core/ilc.h) plugs in here. Adds zero. */
+    (void)cfg;
+    (void)st;
+    (void)q2;
+    (void)theta_r;
+    (void)fn_meas;
+    (void)learn;
+    return 0;
+}
+
+/* End of a tracking run (for the ILC's end of repetition). Nothing to do until ILC is wired. */
+static void ctl_ilc_end_run(const ctl_config_t *cfg, ctl_state_t *st, bool faulted)
+{
+    (void)cfg;
+    (void)st;
+    (void)faulted;
+}
+
+/* ---- phases ----------------------------------------------------------------------------------- */
+
+void ctl_init(const ctl_config_t *cfg, ctl_state_t *st)
+{
+    memset(st, 0, sizeof *st);
+    st->phase = CTL_PHASE_IDLE;
+    for (unsigned j = 0; j < 2U; j++) {
+        enc_reset(&st->enc[j]);
+        vel_reset(&st->vel[j]);
+    }
+    fsens_reset(&st->fs);
+    tframe_reset(&st->tf, cfg->app_dir);
+    pid_reset(&st->pid_t);
+    pid_reset(&st->pid_f);
+    pid_reset(&st->pid_n);
+    sup_reset(&st->sup);
+}
+
+static void set_phase(ctl_state_t *st, ctl_phase_t ph)
+{
+    st->phase = (uint8_t)ph;
+    st->phase_ticks = 0U;
+}
+
+static void enter_approach(const ctl_config_t *cfg, ctl_state_t *st, bool re, q24_t x, q24_t y)
+{
+    (void)cfg;
+    set_phase(st, CTL_PHASE_APPROACH);
+    st->p0[0] = x;
+    st->p0[1] = y;
+    st->contact_count = 0U;
+    if (re) {
+        st->sub = 1U; /* no tare: the bias was taken out of contact at the first approach */
+        st->status_latch |= CTL_ST_REAPPROACH;
+    } else {
+        st->sub = 0U;
+        fsens_tare_start(&st->fs);
+    }
+}
+
+static void enter_retract(ctl_state_t *st, q24_t x, q24_t y)
+{
+    set_phase(st, CTL_PHASE_RETRACT);
+    st->p0[0] = x;
+    st->p0[1] = y;
+}
+
+static void enter_idle(ctl_state_t *st)
+{
+    set_phase(st, CTL_PHASE_IDLE);
+    pid_reset(&st->pid_t);
+    pid_reset(&st->pid_f);
+    pid_reset(&st->pid_n);
+    st->vt_ref = 0;
+    st->u_n_last = 0;
+}
+
+/* ---- the step --------------------------------------------------------------------------------- */
+
+void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, ctl_outputs_t *out)
+{
+    ctl_telemetry_t *tm = &out->tm;
+    /* 1. invalidate the outputs */
+    memset(out, 0, sizeof *out);
+    uint16_t status = 0U;
+
+    /* 2. supervisor: watchdog and stale inputs (every phase) */
+    sup_check_inputs(&cfg->sup, &st->sup, in->tick, in->fresh);
+
+    /* 3. estimate */
+    bang_t q[2];
+    q16_t qd[2];
+    q16_t qd_raw[2];
+    for (unsigned j = 0; j < 2U; j++) {
+        const bool fresh = (in->fresh & (1U << j)) != 0U;
+        int32_t delta = 0;
+        if (fresh) {
+            delta = enc_step(&cfg->enc[j], &st->enc[j], in->enc_raw[j], &q[j]);
+        } else {
+            q[j] = enc_angle(&cfg->enc[j], &st->enc[j]);
+        }
+        qd[j] = vel_step(&cfg->vel, &st->vel[j], delta, fresh, &qd_raw[j]);
+    }
+    const bool f_fresh = (in->fresh & CTL_FRESH_FORCE) != 0U;
+    if (f_fresh) {
+        st->force_raw_last[0] = in->force_raw[0];
+        st->force_raw_last[1] = in->force_raw[1];
+    }
+    q16_t f[2];
+    const bool tare_done = fsens_step(&cfg->fs, &st->fs, st->force_raw_last, f_fresh, f);
+    kin_pose_t kp;
+    kin_fk(&cfg->kin, q[0], q[1], &kp);
+    if (kp.status == KIN_NEAR_SINGULAR) {
+        status |= CTL_ST_SINGULAR;
+    }
+    q24_t v[2];
+    kin_jv(&kp, qd, v);
+    const bool active_move = (st->phase == CTL_PHASE_TRACK || st->phase == CTL_PHASE_RETRACT ||
+                              (st->phase == CTL_PHASE_APPROACH && st->sub == 1U));
+    if (active_move) {
+        (void)tframe_step(&cfg->tf, &st->tf, f[0], f[1]);
+    } else {
+        st->tf.fmag = fix_hypot(f[0], f[1]);
+    }
+    const q16_t fmag = st->tf.fmag;
+
+    /* 4. commands and phase machine */
+    if (st->sup.fault != SUP_FAULT_NONE && st->phase != CTL_PHASE_FAULT) {
+        if (st->phase == CTL_PHASE_TRACK) {
+            ctl_ilc_end_run(cfg, st, true);
+        }
+        set_phase(st, CTL_PHASE_FAULT);
+    }
+    switch ((ctl_phase_t)st->phase) {
+    case CTL_PHASE_IDLE:
+        if (in->cmd == CTL_CMD_START) {
+            if (in->mode != (uint8_t)CTL_MODE_HYBRID) {
+                status |= CTL_ST_REFUSED;
+                break;
+            }
+            sup_check_limits(&cfg->sup, &st->sup, in->tick, fmag, q, qd);
+            if (st->sup.fault != SUP_FAULT_NONE) {
+                set_phase(st, CTL_PHASE_FAULT);
+                break;
+            }
+            st->status_latch = 0U;
+            st->reapproaches = 0U;
+            st->path = 0;
+            st->vt_ref = 0;
+            st->u_n_last = 0;
+            pid_reset(&st->pid_t);
+            pid_reset(&st->pid_f);
+            pid_reset(&st->pid_n);
+            tframe_reset(&st->tf, cfg->app_dir);
+            enter_approach(cfg, st, false, kp.x, kp.y);
+        } else if (in->cmd != CTL_CMD_NONE) {
+            status |= CTL_ST_REFUSED;
+        }
+        break;
+    case CTL_PHASE_APPROACH:
+        if (in->cmd == CTL_CMD_STOP) {
+            enter_retract(st, kp.x, kp.y);
+            break;
+        }
+        if (in->cmd != CTL_CMD_NONE) {
+            status |= CTL_ST_REFUSED;
+        }
+        if (st->sub == 0U) {
+            if (tare_done) {
+                const q16_t b = fix_hypot(st->fs.bias[0], st->fs.bias[1]);
+                if (b > cfg->tare_max) {
+                    (void)sup_trip(&st->sup, SUP_FAULT_TARE, 0U, b, in->tick);
+                    set_phase(st, CTL_PHASE_FAULT);
+                    break;
+                }
+                st->sub = 1U;
+                st->p0[0] = kp.x;
+                st->p0[1] = kp.y;
+                st->phase_ticks = 0U;
+                tframe_reset(&st->tf, cfg->app_dir);
+            }
+            break;
+        }
+        if (fmag > cfg->app_f_contact) {
+            st->contact_count++;
+        } else {
+            st->contact_count = 0U;
+        }
+        if (st->contact_count >= cfg->app_contact_ticks) {
+            set_phase(st, CTL_PHASE_TRACK);
+            st->lost_count = 0U;
+            break;
+        }
+        if (fix_hypot(fix_sub_sat(kp.x, st->p0[0]), fix_sub_sat(kp.y, st->p0[1])) >
+            cfg->app_max_dist) {
+            st->status_latch |= CTL_ST_NO_CONTACT;
+            enter_retract(st, kp.x, kp.y);
+        }
+        break;
+    case CTL_PHASE_TRACK:
+        if (in->cmd == CTL_CMD_STOP) {
+            ctl_ilc_end_run(cfg, st, false);
+            enter_retract(st, kp.x, kp.y);
+            break;
+        }
+        if (in->cmd != CTL_CMD_NONE) {
+            status |= CTL_ST_REFUSED;
+        }
+        if (cfg->trk_len > 0 && st->path >= cfg->trk_len) {
+            st->status_latch |= CTL_ST_TRACK_DONE;
+            ctl_ilc_end_run(cfg, st, false);
+            enter_retract(st, kp.x, kp.y);
+            break;
+        }
+        if (st->tf.contact) {
+            st->lost_count = 0U;
+        } else if (++st->lost_count >= cfg->trk_lost_ticks) {
+            ctl_ilc_end_run(cfg, st, false);
+            if (st->reapproaches < cfg->trk_reapproach_max) {
+                st->reapproaches++;
+                enter_approach(cfg, st, true, kp.x, kp.y);
+            } else {
+                st->status_latch |= CTL_ST_GIVEN_UP;
+                enter_retract(st, kp.x, kp.y);
+            }
+        }
+        break;
+    case CTL_PHASE_RETRACT: {
+        if (in->cmd != CTL_CMD_NONE) {
+            status |= CTL_ST_REFUSED;
+        }
+        const q24_t d = fix_hypot(fix_sub_sat(kp.x, st->p0[0]), fix_sub_sat(kp.y, st->p0[1]));
+        if (d >= cfg->ret_dist) {
+            enter_idle(st);
+        } else if (st->phase_ticks >= cfg->ret_timeout_ticks) {
+            st->status_latch |= CTL_ST_RET_TIMEOUT;
+            enter_idle(st);
+        }
+        break;
+    }
+    case CTL_PHASE_FAULT:
+    default:
+        if (in->cmd == CTL_CMD_RESET) {
+            sup_clear_fault(&st->sup);
+            enter_idle(st);
+        } else if (in->cmd != CTL_CMD_NONE) {
+            status |= CTL_ST_REFUSED;
+        }
+        break;
+    }
+
+    /* 5. supervisor limits while the drives are enabled */
+    const bool enabled = (st->phase == CTL_PHASE_APPROACH || st->phase == CTL_PHASE_TRACK ||
+                          st->phase == CTL_PHASE_RETRACT);
+    if (enabled) {
+        sup_check_limits(&cfg->sup, &st->sup, in->tick, fmag, q, qd);
+        for (unsigned j = 0; j < 2U; j++) {
+            if ((in->drive_ready & (1U << j)) == 0U) {
+                (void)sup_trip(&st->sup, SUP_FAULT_DRIVE, j, 0, in->tick);
+            }
+        }
+    }
+
+    /* 6. control law of the phase */
+    q30_t sn;
+    q30_t cn;
+    fix_sincos(st->tf.theta, &sn, &cn);
+    /* n = (cn, sn), t = (sn, −cn) */
+    const q16_t fn = dot30(f[0], cn, f[1], sn);
+    const q16_t ft = dot30(f[0], sn, f[1], -cn);
+    const q24_t vn = dot30(v[0], cn, v[1], sn);
+    const q24_t vt = dot30(v[0], sn, v[1], -cn);
+    const bang_t theta_r = st->tf.theta - q[0];
+    q16_t s_t = FIX_Q16_ONE;
+    q16_t s_n = FIX_Q16_ONE;
+    q16_t m_n = FIX_Q16_ONE;
+    if (cfg->gs_enable) {
+        const gsched_val_t gn = gsched_lookup(q[1], theta_r);
+        const gsched_val_t gt = gsched_lookup(q[1], theta_r - FIX_BANG_QUARTER);
+        s_t = gt.m_ratio;
+        s_n = gn.sqrt_ratio;
+        m_n = gn.m_ratio;
+    }
+    const int32_t kp_t = gain_scale(cfg->kp_v, s_t);
+    const int32_t ki_t = gain_scale(cfg->ki_v, s_t);
+    const int32_t kd_t = gain_scale(cfg->kd_v, s_t);
+    q16_t u_t = 0;
+    q16_t u_n = 0;
+    q24_t vn_ref = 0;
+    q16_t fn_ref = 0;
+    q16_t fn_ilc = 0;
+    q16_t ff_t = 0;
+    q16_t ff_n = 0;
+    q16_t vfb = 0;
+    q16_t un_app = 0;
+    bool torque_on = false;
+    const bool move_phase = (st->phase == CTL_PHASE_APPROACH && st->sub == 1U) ||
+                            st->phase == CTL_PHASE_RETRACT;
+    if (st->sup.fault == SUP_FAULT_NONE && move_phase) {
+        /* velocity control on both task axes (guarded move / retract) */
+        vn_ref = (st->phase == CTL_PHASE_APPROACH) ? cfg->app_speed : -cfg->ret_speed;
+        st->vt_ref = ramp_to(st->vt_ref, 0, cfg->vt_step);
+        const q16_t ut = pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t,
+                                  fix_sub_sat(st->vt_ref, vt), vt);
+        const int32_t kp_n = gain_scale(cfg->kp_v, m_n);
+        const int32_t ki_n = gain_scale(cfg->ki_v, m_n);
+        const int32_t kd_n = gain_scale(cfg->kd_v, m_n);
+        ff_t = fix_mul(cfg->kvff, st->vt_ref, 24U);
+        ff_n = fix_mul(cfg->kvff, vn_ref, 24U);
+        if (st->phase_ticks == 0U) {
+            /* bumpless: the normal loop continues from the last normal command */
+            pid_preset(&cfg->pid_v, &st->pid_n, fix_sub_sat(st->u_n_last, ff_n),
+                       fix_mul(kp_n, fix_sub_sat(vn_ref, vn), 24U), 0);
+        }
+        un_app = pid_step(&cfg->pid_v, &st->pid_n, kp_n, ki_n, kd_n, fix_sub_sat(vn_ref, vn), vn);
+        u_t = fix_add_sat(ut, ff_t);
+        u_n = fix_add_sat(un_app, ff_n);
+        torque_on = true;
+    } else if (st->sup.fault == SUP_FAULT_NONE && st->phase == CTL_PHASE_TRACK) {
+        /* the hybrid law, paper eq. 2 */
+        st->vt_ref = ramp_to(st->vt_ref, cfg->vt_set, cfg->vt_step);
+        if (st->phase_ticks == 0U) {
+            /* the force ramp starts at the contact force (bumpless), never above fn_set */
+            st->fn_ramp = clamp_s32(fn, 0, cfg->fn_set);
+        } else {
+            st->fn_ramp = ramp_to(st->fn_ramp, cfg->fn_set, cfg->fn_step);
+        }
+        fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact);
+        fn_ref = fix_add_sat(st->fn_ramp, fn_ilc);
+        const q16_t ut = pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t,
+                                  fix_sub_sat(st->vt_ref, vt), vt);
+        const int32_t kvfb = gain_scale(cfg->kvfb, s_n);
+        vfb = fix_mul(kvfb, fix_neg_sat(vn), 24U); /* k_v,fb (v̄n − vn), v̄n = 0 */
+        ff_t = fix_mul(cfg->kvff, st->vt_ref, 24U);
+        ff_n = fix_mul(cfg->kfff, fn_ref, 16U);
+        const q16_t ef = fix_sub_sat(fn_ref, fn);
+        if (st->phase_ticks == 0U) {
+            /* bumpless: U_n continues from the approach's last normal command */
+            const int32_t target = fix_sub_sat(fix_sub_sat(st->u_n_last, vfb), ff_n);
+            pid_preset(&cfg->pid_f, &st->pid_f, target, fix_mul(cfg->kp_f, ef, 16U), 0);
+        }
+        const q16_t uf = pid_step(&cfg->pid_f, &st->pid_f, cfg->kp_f, cfg->ki_f, 0, ef, fn);
+        u_t = fix_add_sat(ut, ff_t);
+        u_n = fix_add_sat(fix_add_sat(uf, vfb), ff_n);
+        /* tangential distance tracked: Σ |vt| dt */
+        st->path = fix_add_sat(st->path,
+                               (q24_t)fix_rshift_round64((int64_t)fix_abs_sat(vt) * cfg->dt_q32, 32U));
+        torque_on = true;
+    }
+    q16_t fc[2] = {0, 0};
+    q16_t tau_task[2] = {0, 0};
+    q16_t tau_fric[2] = {0, 0};
+    q16_t tau[2] = {0, 0};
+    if (torque_on) {
+        /* F(0) = M0T(θ) (U + K_R R) = u_t t + u_n n */
+        fc[0] = dot30(u_t, sn, u_n, cn);
+        fc[1] = dot30(u_t, -cn, u_n, sn);
+        kin_jt(&kp, fc, tau_task);
+        for (unsigned j = 0; j < 2U; j++) {
+            tau_fric[j] = fric_torque(&cfg->fric[j], qd[j]);
+            tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);
+        }
+        st->u_n_last = u_n;
+        /* 7. supervisor: torque limits */
+        sup_check_torque(&cfg->sup, &st->sup, in->tick, tau);
+    }
+
+    /* 8. actuate */
+    if (st->sup.fault != SUP_FAULT_NONE) {
+        if (st->phase != CTL_PHASE_FAULT) {
+            if (st->phase == CTL_PHASE_TRACK) {
+                ctl_ilc_end_run(cfg, st, true);
+            }
+            set_phase(st, CTL_PHASE_FAULT);
+        }
+        out->drive_enable = 0U;
+        out->duty[0] = 0;
+        out->duty[1] = 0;
+    } else if (enabled) {
+        out->drive_enable = CTL_DRIVE1 | CTL_DRIVE2;
+        for (unsigned j = 0; j < 2U; j++) {
+            const int32_t d = fix_mul(tau[j], cfg->duty_per_nm_q30[j], 31U); /* Q16·Q30 → Q15 */
+            if (d > INT16_MAX || d < INT16_MIN) {
+                status |= CTL_ST_DUTY_SAT;
+            }
+            out->duty[j] = fix_sat16(d);
+        }
+    }
+    if (st->phase_ticks < UINT32_MAX) {
+        st->phase_ticks++;
+    }
+
+    /* telemetry and status */
+    if (st->tf.contact) {
+        status |= CTL_ST_CONTACT;
+    }
+    if (st->tf.rate_limited) {
+        status |= CTL_ST_THETA_LIMITED;
+    }
+    if (st->pid_t.sat && torque_on) {
+        status |= CTL_ST_VPID_SAT;
+    }
+    if (st->pid_f.sat && st->phase == CTL_PHASE_TRACK) {
+        status |= CTL_ST_FPI_SAT;
+    }
+    if (st->phase == CTL_PHASE_APPROACH && st->sub == 0U) {
+        status |= CTL_ST_TARING;
+    }
+    out->status = (uint16_t)(status | st->status_latch);
+    out->phase = st->phase;
+    out->fault = (uint8_t)st->sup.fault;
+    tm->q[0] = q[0];
+    tm->q[1] = q[1];
+    tm->qd[0] = qd[0];
+    tm->qd[1] = qd[1];
+    tm->qd_raw[0] = qd_raw[0];
+    tm->qd_raw[1] = qd_raw[1];
+    tm->x = kp.x;
+    tm->y = kp.y;
+    tm->vx = v[0];
+    tm->vy = v[1];
+    tm->fx = f[0];
+    tm->fy = f[1];
+    tm->fmag = fmag;
+    tm->theta = st->tf.theta;
+    tm->theta_r = theta_r;
+    tm->ft = ft;
+    tm->fn = fn;
+    tm->vt = vt;
+    tm->vn = vn;
+    tm->vt_ref = st->vt_ref;
+    tm->vn_ref = vn_ref;
+    tm->fn_ref = fn_ref;
+    tm->fn_ilc = fn_ilc;
+    tm->uv_p = st->pid_t.p;
+    tm->uv_i = st->pid_t.i;
+    tm->uv_d = st->pid_t.d;
+    tm->uv = st->pid_t.u;
+    tm->uf_p = st->pid_f.p;
+    tm->uf_i = st->pid_f.i;
+    tm->uf = st->pid_f.u;
+    tm->un_vfb = vfb;
+    tm->un_app = un_app;
+    tm->ff_t = ff_t;
+    tm->ff_n = ff_n;
+    tm->u_t = u_t;
+    tm->u_n = u_n;
+    for (unsigned j = 0; j < 2U; j++) {
+        tm->f_cmd[j] = fc[j];
+        tm->tau_task[j] = tau_task[j];
+        tm->tau_fric[j] = tau_fric[j];
+        tm->tau[j] = tau[j];
+    }
+    tm->gs_t = s_t;
+    tm->gs_n = s_n;
+    tm->path = st->path;
+    tm->reapproaches = st->reapproaches;
+    tm->sub = st->sub;
+    tm->fault_joint = st->sup.joint;
+    tm->fault_value = st->sup.value;
+    tm->fault_tick = st->sup.tick_fault;
+}

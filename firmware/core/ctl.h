@@ -1,0 +1,266 @@
+/*
+ * ctl.h — the controller: one deterministic step per 1 kHz tick.
+ *
+ * This is the seed paper's explicit hybrid force/velocity controller (eq. 2) with everything
+ * around it: encoder decoding, velocity estimate, force scaling and tare, SCARA kinematics,
+ * task-frame estimate, tangential-velocity PID, normal-force PI with anti-windup, normal velocity
+ * feedback, feedforward, friction compensation, gain scheduling, the phase machine and the
+ * supervisor. Design notes, defaults and measured figures: docs/controller.md.
+ *
+ * How the firmware process uses it (the port, e.g. firmware/port/posix):
+ *
+ *   params_t p;  params_defaults(&p);  [load a parameter file into p]
+ *   ctl_config_t cfg;  ctl_cfg_error_t err;
+ *   if (ctl_config_from_params(&p, &cfg, &err) != 0) { report err; refuse to run; }
+ *   ctl_state_t st;  ctl_init(&cfg, &st);
+ *   every tick (after SYNC, with what the bus delivered for this tick):
+ *     ctl_inputs_t in = { .tick, .enc_raw, .force_raw, .fresh, .drive_ready, .cmd, .mode };
+ *     ctl_outputs_t out;
+ *     ctl_step(&cfg, &st, &in, &out);
+ *     send out.duty[], out.drive_enable; publish out.phase/.fault/.status and out.tm (telemetry)
+ *
+ * ctl_step is a pure function of (cfg, st, in) → (st, out): no globals, no heap, no float, no
+ * clock; the same inputs give the same bits on every target and build.
+ *
+ * Order inside one tick (fixed, STYLE.md):
+ *   1. outputs invalidated (zero duty, drives off)
+ *   2. supervisor: watchdog (tick increment) and stale inputs
+ *   3. estimate: encoders → q, velocity filter → q̇, force scaling/tare → F, kinematics
+ *      (x, y, J), task frame θ, v = J q̇, (vt, vn), (ft, fn)
+ *   4. commands and phase machine
+ *   5. supervisor: force, velocity and workspace limits (while the drives are enabled)
+ *   6. control law of the phase → τ (joint torques)
+ *   7. supervisor: torque limits
+ *   8. actuate: τ → PWM duty; any latched fault gives zero duty and drives off in this tick
+ *
+ * Units and formats are given on every field (fix.h: q16 = Q15.16, q24 = Q7.24, bang = binary
+ * angle, 2^32 = one turn; "sbang" = signed binary angle, 2^31 = π).
+ */
+#ifndef SCARA_CTL_H
+#define SCARA_CTL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#include "enc.h"
+#include "fix.h"
+#include "fric.h"
+#include "fsens.h"
+#include "gsched.h"
+#include "kin.h"
+#include "params_gen.h"
+#include "pid.h"
+#include "sup.h"
+#include "tframe.h"
+#include "vel.h"
+
+/* ---- inputs ---------------------------------------------------------------------------------- */
+
+/* Bits of ctl_inputs_t.fresh: a new, valid (CRC and alive counter checked by the bus layer)
+ * sample arrived for this tick. A sample that is not fresh is not used: the last fresh value is
+ * held, and the supervisor trips after sup_stale_ticks consecutive misses. */
+#define CTL_FRESH_ENC1 0x01U
+#define CTL_FRESH_ENC2 0x02U
+#define CTL_FRESH_FORCE 0x04U
+#define CTL_FRESH_ALL 0x07U
+
+/* Bits of ctl_inputs_t.drive_ready: drive j reports ready (no drive fault). */
+#define CTL_DRIVE1 0x01U
+#define CTL_DRIVE2 0x02U
+
+typedef enum {
+    CTL_CMD_NONE = 0,
+    CTL_CMD_START = 1, /* idle → approach (tare, guarded move) → track; ignored unless idle */
+    CTL_CMD_STOP = 2,  /* approach/track → retract → idle */
+    CTL_CMD_RESET = 3, /* fault → idle (clears the latched fault) */
+} ctl_cmd_t;
+
+/* Controller modes (the book's controllers will be added as modes; chosen only while idle). */
+typedef enum {
+    CTL_MODE_HYBRID = 0, /* the seed paper's explicit hybrid force/velocity control */
+} ctl_mode_t;
+
+typedef struct {
+    uint32_t tick;         /* tick counter of this step; must advance by 1 (wraps) */
+    uint32_t enc_raw[2];   /* raw motor encoder counters (low enc_counter_bits bits used) */
+    int16_t force_raw[2];  /* raw Fx, Fy counts of the F/T sensor (base frame, belt-held) */
+    uint8_t fresh;         /* CTL_FRESH_* bits */
+    uint8_t drive_ready;   /* CTL_DRIVE* bits */
+    uint8_t cmd;           /* ctl_cmd_t, acted on in this tick (edge, not level) */
+    uint8_t mode;          /* ctl_mode_t requested with CTL_CMD_START */
+} ctl_inputs_t;
+
+/* ---- outputs --------------------------------------------------------------------------------- */
+
+typedef enum {
+    CTL_PHASE_IDLE = 0,
+    CTL_PHASE_APPROACH = 1, /* tare, then guarded move along app_dir until contact */
+    CTL_PHASE_TRACK = 2,    /* hybrid force/velocity control along the contour */
+    CTL_PHASE_RETRACT = 3,  /* move away from the surface along −n by ret_dist */
+    CTL_PHASE_FAULT = 4,    /* latched: zero torque, drives off, until CTL_CMD_RESET */
+} ctl_phase_t;
+
+/* Bits of ctl_outputs_t.status (this tick). */
+#define CTL_ST_CONTACT 0x0001U       /* task-frame gate: in contact */
+#define CTL_ST_SINGULAR 0x0002U      /* |sin q2| < kin_sing_s2 */
+#define CTL_ST_THETA_LIMITED 0x0004U /* θ update clipped by tf_rate_max */
+#define CTL_ST_VPID_SAT 0x0008U      /* tangential PID output at ±u_v_max */
+#define CTL_ST_FPI_SAT 0x0010U       /* normal-force PI output at ±u_f_max */
+#define CTL_ST_DUTY_SAT 0x0020U      /* a duty command was clipped to [−1, 1) */
+#define CTL_ST_TARING 0x0040U        /* approach: tare in progress */
+#define CTL_ST_NO_CONTACT 0x0080U    /* the last approach travelled app_max_dist without contact */
+#define CTL_ST_REFUSED 0x0100U       /* a command was refused this tick (wrong phase or mode) */
+#define CTL_ST_TRACK_DONE 0x0200U    /* the last tracking run reached trk_len */
+#define CTL_ST_REAPPROACH 0x0400U    /* the current approach is a re-approach after contact loss */
+#define CTL_ST_GIVEN_UP 0x0800U      /* re-approaches exhausted: tracking given up */
+#define CTL_ST_RET_TIMEOUT 0x1000U   /* the last retract ended by its timeout, not its distance */
+
+/* Every intermediate term worth plotting. */
+typedef struct {
+    bang_t q[2];        /* joint angles */
+    q16_t qd[2];        /* filtered joint velocities [rad/s] */
+    q16_t qd_raw[2];    /* differentiated (unfiltered) joint velocities [rad/s] */
+    q24_t x, y;         /* tip position [m] */
+    q24_t vx, vy;       /* tip velocity [m/s] */
+    q16_t fx, fy;       /* force of the probe on the workpiece, tared [N] */
+    q16_t fmag;         /* |F| [N] */
+    bang_t theta;       /* task-frame angle (normal n = (cos θ, sin θ)) */
+    bang_t theta_r;     /* θ − q1 (gain schedule and ILC index) */
+    q16_t ft, fn;       /* force in the task frame [N] */
+    q24_t vt, vn;       /* velocity in the task frame [m/s] */
+    q24_t vt_ref;       /* tangential set-point after the ramp [m/s] */
+    q24_t vn_ref;       /* normal velocity set-point (approach/retract; 0 in track) [m/s] */
+    q16_t fn_ref;       /* normal-force set-point after ramp + ILC [N] */
+    q16_t fn_ilc;       /* ILC correction Δf̄n [N] (0 outside tracking or without ILC) */
+    q16_t uv_p, uv_i, uv_d, uv; /* tangential velocity PID terms and output [N] */
+    q16_t uf_p, uf_i, uf;       /* normal force PI terms and output [N] */
+    q16_t un_vfb;       /* k_v,fb·(0 − vn) [N] */
+    q16_t un_app;       /* normal velocity loop output in approach/retract [N] */
+    q16_t ff_t, ff_n;   /* K_R R: k_v,ff·v̄t and k_f,ff·f̄n [N] */
+    q16_t u_t, u_n;     /* total task-frame command U + K_R R [N] */
+    q16_t f_cmd[2];     /* Cartesian force command M0T(θ)(U + K_R R) [N] */
+    q16_t tau_task[2];  /* Jᵀ f_cmd [N·m] */
+    q16_t tau_fric[2];  /* f̂(q̇) [N·m] */
+    q16_t tau[2];       /* total joint torque command (before the duty clip) [N·m] */
+    q16_t gs_t, gs_n;   /* gain-schedule factors: tangential gains, k_v,fb */
+    q24_t path;         /* tangential distance tracked in this run [m] */
+    uint8_t reapproaches; /* re-approaches in this run */
+    uint8_t sub;        /* approach sub-phase: 0 tare, 1 guarded move */
+    uint8_t fault_joint;
+    int32_t fault_value; /* value that tripped the fault (format: sup.h) */
+    uint32_t fault_tick;
+} ctl_telemetry_t;
+
+typedef struct {
+    q15_t duty[2];        /* PWM duty per joint, Q0.15 (sign: j*_dir applied) */
+    uint8_t drive_enable; /* CTL_DRIVE* bits */
+    uint8_t phase;        /* ctl_phase_t */
+    uint8_t fault;        /* sup_fault_t (latched), 0 = none */
+    uint16_t status;      /* CTL_ST_* bits */
+    ctl_telemetry_t tm;
+} ctl_outputs_t;
+
+/* ---- configuration (derived from params_t by ctl_config_from_params) -------------------------- */
+
+typedef struct {
+    uint32_t tick_us;
+    enc_config_t enc[2];
+    vel_config_t vel;
+    fsens_config_t fs;
+    q16_t tare_max;
+    kin_config_t kin;
+    tframe_config_t tf;
+    pid_config_t pid_v;   /* tangential velocity PID (also the approach/retract velocity loops) */
+    pid_config_t pid_f;   /* normal force PI */
+    int32_t kp_v, ki_v, kd_v, kp_f, ki_f, kvfb, kvff, kfff; /* Q15.16, see params.csv */
+    bool gs_enable;
+    fric_config_t fric[2];
+    sup_config_t sup;
+    q24_t vt_set;         /* [m/s] */
+    q24_t vt_step;        /* vt ramp per tick [m/s] */
+    q16_t fn_set;         /* [N] */
+    q16_t fn_step;        /* fn ramp per tick [N] */
+    uint32_t dt_q32;      /* tick period [s] Q0.32 */
+    bang_t app_dir;
+    q24_t app_speed, app_max_dist;
+    q16_t app_f_contact;
+    uint32_t app_contact_ticks;
+    q24_t trk_len;
+    uint32_t trk_lost_ticks, trk_reapproach_max;
+    q24_t ret_speed, ret_dist;
+    uint32_t ret_timeout_ticks;
+    int32_t dir[2];       /* joint directions ±1 */
+    int32_t duty_per_nm_q30[2]; /* duty (Q0.15 full scale = 1) per N·m of joint torque, Q30 */
+} ctl_config_t;
+
+/* What ctl_config_from_params refused. */
+typedef struct {
+    int param;           /* param_id_t of the (first) offending parameter, −1 if none */
+    int param2;          /* second parameter of a cross-check, −1 if none */
+    int32_t value;       /* stored value of `param` */
+    const char *reason;  /* static text: what was expected */
+} ctl_cfg_error_t;
+
+/*
+ * ctl_config_from_params: validate p (every range of the parameter table, then the cross-checks
+ * listed in docs/parameters.md) and build cfg. Returns 0, or −1 with *err filled (err may be
+ * NULL) and cfg unspecified. Uses 64-bit divisions; call at start-up, not in the tick.
+ */
+int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t *err);
+
+/* ---- state ------------------------------------------------------------------------------------ */
+
+typedef struct {
+    uint8_t phase;         /* ctl_phase_t */
+    uint8_t sub;           /* approach: 0 = tare, 1 = guarded move */
+    uint16_t status_latch; /* NO_CONTACT, TRACK_DONE, GIVEN_UP, RET_TIMEOUT, REAPPROACH: kept
+                              until the next start */
+    enc_state_t enc[2];
+    vel_state_t vel[2];
+    fsens_state_t fs;
+    int16_t force_raw_last[2];
+    tframe_state_t tf;
+    pid_state_t pid_t;     /* tangential velocity PID */
+    pid_state_t pid_f;     /* normal force PI */
+    pid_state_t pid_n;     /* normal velocity loop in approach/retract */
+    sup_state_t sup;
+    q24_t vt_ref;          /* ramped tangential set-point */
+    q16_t fn_ramp;         /* ramped force set-point (without ILC) */
+    q16_t u_n_last;        /* last normal command U_n + ff (bumpless transfer) */
+    q24_t p0[2];           /* start position of the current approach/retract [m] */
+    q24_t path;            /* tangential distance tracked [m] */
+    uint32_t contact_count;/* approach: consecutive ticks above app_f_contact */
+    uint32_t lost_count;   /* track: consecutive ticks out of contact */
+    uint32_t phase_ticks;  /* ticks in the current phase */
+    uint8_t reapproaches;
+} ctl_state_t;
+
+/* ctl_init: idle, everything cleared. */
+void ctl_init(const ctl_config_t *cfg, ctl_state_t *st);
+
+/*
+ * ctl_step: one tick (order above). Never fails: any problem is a latched fault with zero duty
+ * and the drives disabled in this very tick.
+ * Scaling and overflow: every term is in the format its telemetry field states; each stage
+ * saturates (see the module headers); the duty is clipped to [−1, 1 − 2^-15].
+ */
+void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in,
+              ctl_outputs_t *out);
+
+/*
+ * ctl_ilc_correction: THE ILC HOOK. The normal-force set-point correction Δf̄n for this tick
+ * of the tracking phase. Until the ILC module (firmware/core/ilc.h) is wired in, it returns 0.
+ * learn: the tick may be learned from (tracking, in contact, no fault).
+ */
+q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, bang_t theta_r,
+                         q16_t fn_meas, bool learn);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SCARA_CTL_H */

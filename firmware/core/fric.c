@@ -1,0 +1,20 @@
+/* fric.c — friction compensation (see fric.h). */
+#include "fric.h"
+
+void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps)
+{
+    cfg->fc = fc;
+    cfg->fv = fv;
+    cfg->inv_eps = fix_div(FIX_Q16_ONE, (eps > 0) ? eps : 1, 16U);
+}
+
+q16_t fric_torque(const fric_config_t *cfg, q16_t qd)
+{
+    int32_t r = fix_mul(qd, cfg->inv_eps, 16U);
+    if (r > FIX_Q16_ONE) {
+        r = FIX_Q16_ONE;
+    } else if (r < -FIX_Q16_ONE) {
+        r = -FIX_Q16_ONE;
+    }
+    return fix_add_sat(fix_mul(cfg->fc, r, 16U), fix_mul(cfg->fv, qd, 16U));
+}

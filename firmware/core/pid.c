@@ -1,0 +1,104 @@
+/* pid.c — PID/PI with anti-windup (see pid.h). */
+#include "pid.h"
+
+void pid_reset(pid_state_t *st)
+{
+    st->i_q32 = 0;
+    st->meas_prev = 0;
+    st->init = false;
+    st->p = 0;
+    st->i = 0;
+    st->d = 0;
+    st->u = 0;
+    st->sat = false;
+    st->frozen = false;
+}
+
+int64_t pid_mul_q32(int64_t a, uint32_t b, unsigned s)
+{
+    const bool neg = a < 0;
+    const uint64_t m = neg ? (uint64_t)0 - (uint64_t)a : (uint64_t)a;
+    /* m · b = hi · 2^32 + lo, hi < 2^63 */
+    const uint64_t lo = (m & 0xFFFFFFFFU) * b;
+    const uint64_t hi = (m >> 32) * b + (lo >> 32);
+    const uint64_t lo32 = lo & 0xFFFFFFFFU;
+    /* (hi · 2^32 + lo32 + 2^(s−1)) >> s, with s ≥ 32 */
+    const unsigned s2 = s - 32U;
+    uint64_t r;
+    if (s2 == 0U) {
+        r = hi + (lo32 >> 31);
+    } else {
+        const uint64_t half = (uint64_t)1 << (s2 - 1U);
+        r = (hi >> s2) + (((hi & (((uint64_t)1 << s2) - 1U)) + half) >> s2);
+        (void)lo32; /* below the rounding position: ties resolved by hi's bits only */
+    }
+    if (r > (uint64_t)INT64_MAX) {
+        r = (uint64_t)INT64_MAX;
+    }
+    return neg ? -(int64_t)r : (int64_t)r;
+}
+
+static int32_t clamp32(int32_t x, int32_t lim)
+{
+    if (x > lim) {
+        return lim;
+    }
+    if (x < -lim) {
+        return -lim;
+    }
+    return x;
+}
+
+static int64_t clamp64(int64_t x, int64_t lim)
+{
+    if (x > lim) {
+        return lim;
+    }
+    if (x < -lim) {
+        return -lim;
+    }
+    return x;
+}
+
+q16_t pid_step(const pid_config_t *cfg, pid_state_t *st, int32_t kp, int32_t ki, int32_t kd,
+               int32_t err, int32_t meas)
+{
+    const int32_t e = clamp32(err, cfg->e_max);
+    const int64_t umax_q32 = (int64_t)cfg->u_max << 16;
+    /* P: Q16 · Q(e_frac) → Q16 */
+    st->p = fix_mul(kp, e, cfg->e_frac);
+    /* D on the measurement */
+    q16_t d = 0;
+    if (st->init && kd != 0) {
+        const int32_t dm = clamp32(fix_sub_sat(meas, st->meas_prev), cfg->e_max);
+        const int64_t kdm = (int64_t)kd * dm; /* Q(16 + e_frac) */
+        const int64_t v = fix_rshift_round64(kdm, cfg->e_frac);
+        const int64_t lim = (int64_t)INT32_MAX / (int64_t)(cfg->fs_hz ? cfg->fs_hz : 1U);
+        d = (v > lim) ? INT32_MIN + 1 : ((v < -lim) ? INT32_MAX : (int32_t)(-v * (int64_t)cfg->fs_hz));
+    }
+    st->d = d;
+    st->meas_prev = meas;
+    st->init = true;
+    /* integrator increment ki · e · dt in Q32 (96-bit intermediate) */
+    const int64_t inc = pid_mul_q32((int64_t)ki * e, cfg->dt_q32, 16U + cfg->e_frac);
+    const int32_t i_now = (int32_t)fix_rshift_round64(st->i_q32, 16U);
+    const int64_t u_pre = (int64_t)st->p + i_now + d;
+    const bool push_up = (u_pre > cfg->u_max) && (inc > 0);
+    const bool push_dn = (u_pre < -(int64_t)cfg->u_max) && (inc < 0);
+    st->frozen = push_up || push_dn;
+    if (!st->frozen) {
+        st->i_q32 = clamp64(st->i_q32 + inc, umax_q32);
+    }
+    st->i = (int32_t)fix_rshift_round64(st->i_q32, 16U);
+    const int64_t u = (int64_t)st->p + st->i + d;
+    st->sat = (u > cfg->u_max) || (u < -(int64_t)cfg->u_max);
+    st->u = (q16_t)clamp64(u, cfg->u_max);
+    return st->u;
+}
+
+void pid_preset(const pid_config_t *cfg, pid_state_t *st, q16_t u_target, q16_t p, q16_t d)
+{
+    const int64_t i = (int64_t)u_target - p - d;
+    st->i_q32 = clamp64(i, cfg->u_max) << 16;
+    st->i = (int32_t)fix_rshift_round64(st->i_q32, 16U);
+}

@@ -1,0 +1,94 @@
+/* sup.c — supervisor (see sup.h). */
+#include "sup.h"
+
+void sup_reset(sup_state_t *st)
+{
+    sup_clear_fault(st);
+    st->last_tick = 0U;
+    st->have_tick = false;
+    st->stale[0] = 0U;
+    st->stale[1] = 0U;
+    st->stale[2] = 0U;
+}
+
+void sup_clear_fault(sup_state_t *st)
+{
+    st->fault = SUP_FAULT_NONE;
+    st->joint = 0U;
+    st->value = 0;
+    st->tick_fault = 0U;
+}
+
+bool sup_trip(sup_state_t *st, sup_fault_t code, unsigned joint, int32_t value, uint32_t tick)
+{
+    if (st->fault != SUP_FAULT_NONE) {
+        return false;
+    }
+    st->fault = code;
+    st->joint = (uint8_t)joint;
+    st->value = value;
+    st->tick_fault = tick;
+    return true;
+}
+
+static int32_t sat_u32(uint32_t x)
+{
+    return (x > (uint32_t)INT32_MAX) ? INT32_MAX : (int32_t)x;
+}
+
+void sup_check_inputs(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, uint8_t fresh)
+{
+    if (st->have_tick) {
+        const uint32_t inc = tick - st->last_tick; /* modulo 2^32 */
+        if (inc == 0U || inc > cfg->wd_ticks) {
+            /* report a backwards step as its signed value */
+            const int32_t v = (inc > (uint32_t)INT32_MAX) ? -sat_u32(st->last_tick - tick) : (int32_t)inc;
+            (void)sup_trip(st, SUP_FAULT_WATCHDOG, 0U, v, tick);
+        }
+    }
+    st->last_tick = tick;
+    st->have_tick = true;
+    for (unsigned k = 0; k < 3U; k++) {
+        if ((fresh & (1U << k)) != 0U) {
+            st->stale[k] = 0U;
+        } else if (st->stale[k] < UINT32_MAX) {
+            st->stale[k]++;
+        }
+    }
+    for (unsigned k = 0; k < 2U; k++) {
+        if (st->stale[k] > cfg->stale_ticks) {
+            (void)sup_trip(st, SUP_FAULT_STALE_ENC, k, sat_u32(st->stale[k]), tick);
+        }
+    }
+    if (st->stale[2] > cfg->stale_ticks) {
+        (void)sup_trip(st, SUP_FAULT_STALE_FORCE, 0U, sat_u32(st->stale[2]), tick);
+    }
+}
+
+void sup_check_limits(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, q16_t fmag,
+                      const bang_t q[2], const q16_t qd[2])
+{
+    if (fmag > cfg->f_max) {
+        (void)sup_trip(st, SUP_FAULT_FORCE, 0U, fmag, tick);
+    }
+    for (unsigned j = 0; j < 2U; j++) {
+        if (fix_abs_sat(qd[j]) > cfg->qd_max) {
+            (void)sup_trip(st, SUP_FAULT_VELOCITY, j, qd[j], tick);
+        }
+    }
+    for (unsigned j = 0; j < 2U; j++) {
+        const int32_t qs = fix_bang_diff(q[j], 0U);
+        if (qs < cfg->q_min[j] || qs > cfg->q_max[j]) {
+            (void)sup_trip(st, SUP_FAULT_WORKSPACE, j, qs, tick);
+        }
+    }
+}
+
+void sup_check_torque(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, const q16_t tau[2])
+{
+    for (unsigned j = 0; j < 2U; j++) {
+        if (fix_abs_sat(tau[j]) > cfg->tau_max[j]) {
+            (void)sup_trip(st, SUP_FAULT_TORQUE, j, tau[j], tick);
+        }
+    }
+}
