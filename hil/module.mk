@@ -75,7 +75,7 @@ test-bus: $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
 # the schedule's bus load from the DBC (fails above 60 %)
 test-busload:
 	@mkdir -p $(BUILD)/junit
-	$(PY) tools/busload.py $(HIL_DBC) --limit 60 --junit $(BUILD)/junit/busload.xml
+	$(PY) tools/busload.py $(HIL_DBC) --limit 60 --check-doc docs/bus.md --junit $(BUILD)/junit/busload.xml
 # regenerate the frame table in docs/bus.md from the DBC
 bus-docs:
 	$(PY) tools/busload.py $(HIL_DBC) --update-doc docs/bus.md
