@@ -1,4 +1,6 @@
 // Parameter table, loader and error messages.
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 
@@ -12,7 +14,6 @@ std::string write_tmp(const std::string& name, const std::string& text) {
   return p;
 }
 }  // namespace
-#include <unistd.h>
 
 TEST(params_defaults_valid) {
   scara::PlantConfig c = scara::PlantConfig::defaults();
