@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from . import metrics
-from .trace import PHASE_TRACK, Trace
+from .trace import COUNTERS, PHASE_TRACK, Trace
 
 
 def repetition_rows(tr: Trace, expected: int | None = None) -> list[dict]:
@@ -15,7 +15,6 @@ def repetition_rows(tr: Trace, expected: int | None = None) -> list[dict]:
     reps = tr.repetitions()
     if expected is not None:
         reps = sorted(set(reps) | set(range(1, expected + 1))) if reps else list(range(1, expected + 1))
-    prev_last = None  # counters: count from the last tick of the previous repetition
     for k in reps:
         in_rep = tr["rep"] == k
         idx = np.flatnonzero(in_rep)
@@ -39,16 +38,14 @@ def repetition_rows(tr: Trace, expected: int | None = None) -> list[dict]:
         else:
             row["rms_fn_sensor"] = None
             row["rms_fn_true"] = None
-        for c in ("frames_lost", "crc_errors", "stale_frames", "deadline_misses"):
+        for c in COUNTERS:
+            # counters are cumulative from 0 at process start: a repetition counts from the
+            # tick before its first one
             if idx.size == 0:
                 row[c] = 0
                 continue
-            v = tr[c][idx]
-            base = prev_last[c] if prev_last is not None else v[0]
-            row[c] = int(v[-1] - base)
-        if idx.size:
-            prev_last = {c: tr[c][idx[-1]] for c in ("frames_lost", "crc_errors", "stale_frames",
-                                                     "deadline_misses")}
+            base = int(tr[c][idx[0] - 1]) if idx[0] > 0 else 0
+            row[c] = int(tr[c][idx[-1]]) - base
         f = tr["fault"][idx] if idx.size else np.array([], dtype=np.int64)
         row["faults"] = sorted({int(v) for v in f if v != 0})
         row["ilc_correction_rms"] = (metrics.rms((tr["fn_cmd"] - tr["fn_ref"])[track])
@@ -122,7 +119,8 @@ def checks(rows: list[dict], limits: dict, failure: dict | None, totals: dict,
         if lim is not None:
             add(key, totals[col], lim, totals[col] <= lim, what)
     for key, col, what in (("min_crc_errors", "crc_errors", "bad-CRC frames detected"),
-                           ("min_stale_frames", "stale_frames", "stale-counter frames detected")):
+                           ("min_stale_frames", "stale_frames", "sensor samples missing at their deadline"),
+                           ("min_alive_errors", "alive_errors", "frames with a repeated alive counter detected")):
         lim = limits.get(key)
         if lim is not None:
             add(key, totals[col], lim, totals[col] >= lim, what)
@@ -131,8 +129,7 @@ def checks(rows: list[dict], limits: dict, failure: dict | None, totals: dict,
 
 def totals(tr: Trace) -> dict:
     # cumulative counters start at 0 when the processes start: the session total is the last value
-    t = {c: (int(tr[c][-1]) if len(tr) else 0) for c in
-         ("frames_lost", "crc_errors", "stale_frames", "deadline_misses")}
+    t = {c: (int(tr[c][-1]) if len(tr) else 0) for c in COUNTERS}
     t["telemetry_gaps"] = tr.tick_gaps()
     t["ticks"] = len(tr)
     return t

@@ -94,7 +94,8 @@ def build(*, scenario, rows, summary, checks, failure, totals, sim_time_s, wall_
         "speed": (sim_time_s / wall_time_s) if wall_time_s > 0 else None,
         "telemetry": {"ticks": totals["ticks"], "gaps": totals["telemetry_gaps"],
                       "frames_lost": totals["frames_lost"], "crc_errors": totals["crc_errors"],
-                      "stale_frames": totals["stale_frames"], "deadline_misses": totals["deadline_misses"]},
+                      "stale_frames": totals["stale_frames"], "alive_errors": totals["alive_errors"],
+                      "deadline_misses": totals["deadline_misses"]},
         "processes": processes,
         "files": files,
         "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -147,14 +148,14 @@ def markdown(doc: dict) -> str:
     lines += ["## Repetitions", "",
               "RMS of the normal-force error over the tracking phase, raw and after 2nd-order "
               "Butterworth low-/high-pass filters at 0.25 Hz (causal; see docs/report.md).", "",
-              "| rep | rms fn [N] | LP [N] | HP [N] | rms vt [mm/s] | peak fn [N] | sensor floor [N] | ILC corr. rms [N] | track [s] | faults | lost | CRC | stale | deadline |",
-              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+              "| rep | rms fn [N] | LP [N] | HP [N] | rms vt [mm/s] | peak fn [N] | sensor floor [N] | ILC corr. rms [N] | track [s] | faults | lost | CRC | stale | alive | deadline |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
     for r in doc["repetitions"]:
         lines.append(f"| {r['index']} | {_f(r['rms_fn'])} | {_f(r['rms_fn_lp'])} | {_f(r['rms_fn_hp'])} | "
                      f"{_f(r['rms_vt'], 1000.0, '{:.2f}')} | {_f(r['peak_fn'], fmt='{:.2f}')} | "
                      f"{_f(r['rms_fn_sensor'])} | {_f(r['ilc_correction_rms'])} | {r['track_time_s']:.2f} | "
                      f"{', '.join(map(str, r['faults'])) or '—'} | {r['frames_lost']} | {r['crc_errors']} | "
-                     f"{r['stale_frames']} | {r['deadline_misses']} |")
+                     f"{r['stale_frames']} | {r['alive_errors']} | {r['deadline_misses']} |")
     s = doc["summary"]
     if s.get("repetitions_complete"):
         lines += ["", f"Last / first repetition: raw {_f(s['rms_fn_ratio'])}, LP {_f(s['rms_fn_lp_ratio'])}, "

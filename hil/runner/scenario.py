@@ -173,7 +173,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "min_crc_errors": Field("int", FIRMWARE_DEFAULT, lo=0,
                                 doc="at least this many bad-CRC frames must be detected (fault tests)"),
         "min_stale_frames": Field("int", FIRMWARE_DEFAULT, lo=0,
-                                  doc="at least this many stale-counter frames must be detected"),
+                                  doc="at least this many sensor samples missing at their deadline must be counted"),
+        "min_alive_errors": Field("int", FIRMWARE_DEFAULT, lo=0,
+                                  doc="at least this many frames with a repeated alive counter must be detected "
+                                      "(stale_counter fault tests)"),
         "expect_failure": Field("choice", FIRMWARE_DEFAULT,
                                 choices=("plant", "firmware"),
                                 doc="the session is expected to end because this process failed "

@@ -10,11 +10,12 @@ trace.TRUTH_COLUMNS in order, each a big-endian float64.
 """
 from __future__ import annotations
 
+import os
 from typing import Callable
 
 import numpy as np
 
-from . import lcmlog
+from . import lcmlog, lcmtype
 from .trace import COLUMNS, TRUTH_COLUMNS, Trace
 
 TEST_CHANNEL = "RUNNER_TEST"
@@ -42,9 +43,46 @@ def _decode_test(events: list[lcmlog.Event]) -> dict[str, np.ndarray]:
     return {c: arr[c].astype(np.float64) for c in COLUMNS + TRUTH_COLUMNS}
 
 
+LCM_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lcm")
+TELEMETRY_CHANNEL = "SCARA_TELEMETRY"  # scara.telemetry_t, one per tick (hil/lcm/telemetry_t.lcm)
+TRUTH_CHANNEL = "SCARA_TRUTH"  # scara.plant_truth_t, one per SYNC (hil/lcm/plant_truth_t.lcm)
+_TYPES: dict[str, lcmtype.LcmStruct] = {}
+
+
+def _type(name: str) -> lcmtype.LcmStruct:
+    if name not in _TYPES:
+        _TYPES[name] = lcmtype.LcmStruct(os.path.join(LCM_DIR, f"{name}.lcm"))
+    return _TYPES[name]
+
+
+def _decode_telemetry(events: list[lcmlog.Event]) -> dict[str, np.ndarray]:
+    a = _type("telemetry_t").decode([e.data for e in events], TELEMETRY_CHANNEL)
+    return {
+        "tick": a["tick"], "rep": a["rep"], "phase": a["phase"], "fn": a["fn"],
+        # nominal set-point = commanded set-point minus the ILC correction (paper eq. 14)
+        "fn_ref": a["fn_ref"] - a["fn_ilc"], "fn_cmd": a["fn_ref"],
+        "vt": a["vt"], "vt_ref": a["vt_ref"], "x": a["x"], "y": a["y"],
+        "q1": a["q"][:, 0], "q2": a["q"][:, 1], "theta": a["theta"], "fault": a["fault"],
+        "frames_lost": a["frames_lost"], "crc_errors": a["crc_errors"], "stale_frames": a["stale_frames"],
+        "alive_errors": a["alive_errors"], "deadline_misses": a["deadline_misses"],
+        "exec_us": a["exec_us"], "jitter_us": a["jitter_us"],
+    }
+
+
+def _decode_truth(events: list[lcmlog.Event]) -> dict[str, np.ndarray]:
+    a = _type("plant_truth_t").decode([e.data for e in events], TRUTH_CHANNEL)
+    # the contact force ON the probe along the workpiece's outward normal = the normal force
+    # the probe exerts on the workpiece; 0 without contact
+    fn = np.sum(a["contact_force"] * a["contact_normal"], axis=1)
+    fn = np.where(a["in_contact"] != 0, fn, 0.0)
+    return {"tick": a["tick"], "fn_true": fn, "x_true": a["tip"][:, 0], "y_true": a["tip"][:, 1]}
+
+
 # channel -> (role, decoder); role "controller" gives COLUMNS, "truth" gives TRUTH_COLUMNS + tick
 DECODERS: dict[str, tuple[str, Callable[[list[lcmlog.Event]], dict[str, np.ndarray]]]] = {
     TEST_CHANNEL: ("controller", _decode_test),
+    TELEMETRY_CHANNEL: ("controller", _decode_telemetry),
+    TRUTH_CHANNEL: ("truth", _decode_truth),
 }
 
 
@@ -59,10 +97,16 @@ def trace_from_events(events: list[lcmlog.Event], tick_hz: float = 1000.0) -> Tr
         seen = ", ".join(sorted({e.channel for e in events})) or "none"
         raise lcmlog.LogError(f"no controller telemetry in the log (channels seen: {seen}; "
                               f"the runner reads: {known})")
-    cols = DECODERS[ctl[0]][1](by_ch[ctl[0]])
+    try:
+        cols = DECODERS[ctl[0]][1](by_ch[ctl[0]])
+    except lcmtype.LcmTypeError as e:
+        raise lcmlog.LogError(str(e)) from None
     truth = [ch for ch in by_ch if DECODERS[ch][0] == "truth"]
     if truth:
-        tc = DECODERS[truth[0]][1](by_ch[truth[0]])
+        try:
+            tc = DECODERS[truth[0]][1](by_ch[truth[0]])
+        except lcmtype.LcmTypeError as e:
+            raise lcmlog.LogError(str(e)) from None
         pos = {int(t): i for i, t in enumerate(tc["tick"])}
         idx = np.array([pos.get(int(t), -1) for t in cols["tick"]], dtype=np.int64)
         for c in TRUTH_COLUMNS:
@@ -95,6 +139,9 @@ class Follower:
         evs = [e for e in self.tail.poll() if e.channel in DECODERS and DECODERS[e.channel][0] == "controller"]
         if not evs:
             return None
-        cols = DECODERS[evs[0].channel][1](evs)
+        try:
+            cols = DECODERS[evs[0].channel][1](evs)
+        except lcmtype.LcmTypeError as e:
+            raise lcmlog.LogError(str(e)) from None
         self.ticks += len(evs)
         return cols

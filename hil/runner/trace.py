@@ -7,7 +7,8 @@ A Trace is built from the telemetry log (telemetry.py) or, in tests, synthesised
   rep             repetition the tick belongs to, 1-based (0 = before the first approach)
   phase           firmware phase code (PHASE_* below)
   fn              measured normal force, as the firmware sees it [N]
-  fn_ref          nominal normal-force set-point (scenario force_n, *not* the ILC-corrected one) [N]
+  fn_ref          nominal normal-force set-point: the set-point after its ramp, *without* the ILC
+                  correction (paper eq. 14: the error is against the nominal set-point) [N]
   fn_cmd          set-point actually commanded = fn_ref + ILC correction [N]
   vt, vt_ref      tangential velocity and its set-point [m/s]
   x, y            probe position from forward kinematics [m]
@@ -16,7 +17,8 @@ A Trace is built from the telemetry log (telemetry.py) or, in tests, synthesised
   fault           latched fault code, 0 = none
   frames_lost     cumulative count of frames not received in their tick
   crc_errors      cumulative count of frames refused for a bad CRC
-  stale_frames    cumulative count of frames refused for a repeated alive counter
+  stale_frames    cumulative count of sensor samples missing at the deadline of their tick
+  alive_errors    cumulative count of frames with a repeated or out-of-sequence alive counter
   deadline_misses cumulative count of ticks that missed their deadline (realtime)
 Optional ground truth from the plant (NaN where absent):
   fn_true         true normal contact force [N]
@@ -33,10 +35,12 @@ PHASE_NAMES = {PHASE_IDLE: "idle", PHASE_APPROACH: "approach", PHASE_TRACK: "tra
                PHASE_RETRACT: "retract", PHASE_FAULT: "fault"}
 
 COLUMNS = ("tick", "rep", "phase", "fn", "fn_ref", "fn_cmd", "vt", "vt_ref", "x", "y", "q1", "q2",
-           "theta", "fault", "frames_lost", "crc_errors", "stale_frames", "deadline_misses")
+           "theta", "fault", "frames_lost", "crc_errors", "stale_frames", "alive_errors",
+           "deadline_misses")
+COUNTERS = ("frames_lost", "crc_errors", "stale_frames", "alive_errors", "deadline_misses")
 TRUTH_COLUMNS = ("fn_true", "x_true", "y_true")
-INT_COLUMNS = ("tick", "rep", "phase", "fault", "frames_lost", "crc_errors", "stale_frames",
-               "deadline_misses")
+OPTIONAL_COLUMNS = ("exec_us", "jitter_us")  # NaN where the telemetry lacks them
+INT_COLUMNS = ("tick", "rep", "phase", "fault") + COUNTERS
 
 
 @dataclasses.dataclass
@@ -54,7 +58,7 @@ class Trace:
             if v.shape != (n,):
                 raise ValueError(f"trace: column {c} has shape {v.shape}, expected ({n},)")
             self.cols[c] = v
-        for c in TRUTH_COLUMNS:
+        for c in TRUTH_COLUMNS + OPTIONAL_COLUMNS:
             if c not in self.cols:
                 self.cols[c] = np.full(n, np.nan)
 

@@ -89,6 +89,13 @@ def outline_world_m(o: dict) -> list[tuple[float, float]]:
 
 def start_pose(o: dict) -> tuple[float, float, float]:
     """(x_mm, y_mm, approach_deg) beside the outline, facing the robot base (module doc)."""
+    if o["kind"] == "circle":  # exact: the normal is radial
+        cx, cy = o["x_mm"], o["y_mm"]
+        r = math.hypot(cx, cy)
+        if r < 1.0:
+            raise WorkpieceError("the workpiece centre is at the robot base; give [start]")
+        d = o["radius_mm"] + (BALL_RADIUS_M + STANDOFF_M) * 1000.0
+        return cx - d * cx / r, cy - d * cy / r, math.degrees(math.atan2(cy, cx))
     pts = _world_points(o)
     # area centroid of the outline (shoelace)
     a2 = sum(pts[i - 1][0] * pts[i][1] - pts[i][0] * pts[i - 1][1] for i in range(len(pts)))

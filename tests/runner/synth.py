@@ -26,7 +26,7 @@ def session(reps=3, track_s=10.0, seed=1, decay=0.5, a_lp=2.0, a_hp=0.5, noise_n
             fn_ref=20.0, vt_ref=0.03, vt_noise=0.001, tick_hz=1000.0, start_tick=0):
     rng = np.random.default_rng(seed)
     cols = {k: [] for k in ("tick", "rep", "phase", "fn", "fn_ref", "fn_cmd", "vt", "vt_ref", "x", "y",
-                            "q1", "q2", "theta", "fault", "frames_lost", "crc_errors", "stale_frames",
+                            "q1", "q2", "theta", "fault", "frames_lost", "crc_errors", "stale_frames", "alive_errors",
                             "deadline_misses", "fn_true", "x_true", "y_true")}
     tick = start_tick
     ang = 0.0
@@ -59,7 +59,7 @@ def session(reps=3, track_s=10.0, seed=1, decay=0.5, a_lp=2.0, a_hp=0.5, noise_n
                          ("fn", fn), ("fn_ref", np.full(n, fn_ref)), ("fn_cmd", fcmd), ("vt", vt),
                          ("vt_ref", vr), ("x", x), ("y", y), ("q1", q1), ("q2", q2), ("theta", a),
                          ("fault", np.zeros(n)), ("frames_lost", np.zeros(n)), ("crc_errors", np.zeros(n)),
-                         ("stale_frames", np.zeros(n)), ("deadline_misses", np.zeros(n)),
+                         ("stale_frames", np.zeros(n)), ("alive_errors", np.zeros(n)), ("deadline_misses", np.zeros(n)),
                          ("fn_true", ftrue), ("x_true", x), ("y_true", y)):
                 cols[c].append(np.asarray(v, dtype=float))
             tick += n

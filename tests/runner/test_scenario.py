@@ -269,3 +269,10 @@ def test_every_schema_key_is_documented():
             assert f"`{k}`" in doc, f"docs/scenarios.md does not document [{sec}] {k}"
         if sec:
             assert f"[{sec}]" in doc or f"[[{sec}]]" in doc, sec
+
+
+def test_docs_key_tables_are_generated_from_the_schema():
+    from hil.runner import docgen
+    with open(docgen.DOC, encoding="utf-8") as fh:
+        text = fh.read()
+    assert docgen.render(text) == text, "docs/scenarios.md is stale: python -m hil.runner.docgen"
