@@ -1,0 +1,937 @@
+/*
+ * fw_node.c — the firmware process: ctl_step on the bus of hil/scara.dbc.  See fw_node.h,
+ * docs/bus.md (protocol, counters) and docs/scenarios.md (the process contract).
+ *
+ * One tick k:
+ *   send SYNC(k) → collect Drive1_Feedback, Drive2_Feedback, FT_Data answering SYNC k
+ *   (Alive == k mod 16, E2E checked) until all three are in or the tick's deadline passes →
+ *   ctl_step → send Drive_Command (applied by the drives at SYNC k+1) → telemetry, logs.
+ * Lockstep: SYNC k+1 follows as soon as tick k is done; a missing answer is waited for up to
+ * --wait-ms (then the plant is declared gone).  Real time: SYNC at absolute 1 ms instants
+ * (clock_nanosleep TIMER_ABSTIME); the answers are waited for until --rt-deadline-us after
+ * the SYNC; later ones are stale.  Deadline misses and wake-up jitter are counted.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "buslog.h"
+#include "canmsg.h"
+#include "ctl.h"
+#include "fault_inject.h"
+#include "fw_node.h"
+#include "params_file.h"
+#include "params_gen.h"
+#include "scara_telemetry_t.h"
+#include "transport.h"
+
+#define CH_TELEMETRY "SCARA_TELEMETRY"
+#define HEARTBEAT_TICKS 100u
+#define STARTUP_TIMEOUT_MS 10000
+#define NMT_RETRY_MS 100
+
+static volatile sig_atomic_t g_stop = 0;
+void fw_node_request_stop(void) { g_stop = 1; }
+static void on_signal(int sig)
+{
+    g_stop = sig;
+}
+
+typedef struct {
+    const char *transport, *timing, *params, *ilc_table, *telemetry_log, *candump, *publish;
+    uint64_t seed;
+    uint32_t reps;
+    long wait_ms, rt_deadline_us;
+    double rep_timeout_s;
+    uint64_t max_ticks;
+    int lockstep;
+    hil_fault_t faults[HIL_MAX_FAULTS];
+    int n_faults;
+} opts_t;
+
+/* the three sensor frames of a tick */
+enum { S_D1 = 0, S_D2 = 1, S_FT = 2, S_N = 3 };
+
+typedef struct {
+    opts_t o;
+    hil_transport_t *bus;
+    hil_candump_t *candump;
+    hil_lcmlog_t *tlog;
+    void *pub; /* lcm_t * for live telemetry, or NULL */
+    can_e2e_state_t e2e[CANMSG_COUNT];
+    uint8_t node_state[5]; /* heartbeat states by node id */
+    uint8_t have_hb[5];
+    /* latest accepted samples */
+    uint32_t enc[2];
+    int16_t force[2];
+    uint8_t drive_fault[2];
+    uint8_t got; /* S_* bits fresh in this tick */
+    uint64_t tick;
+    uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
+    uint8_t nmt_alive, hb_alive;
+    /* counters */
+    int64_t rx, tx, crc_errors, alive_errors, stale, lost, malformed, deadline_misses;
+    double exec_us, jitter_us, exec_max_us, jitter_max_us;
+    double exec_sum_us;
+} node_t;
+
+/* ---- command line ---------------------------------------------------------------------------- */
+
+static void usage(FILE *f, const char *prog)
+{
+    fprintf(f,
+            "usage: %s --transport SPEC [options]\n"
+            "The scara-fc firmware as a Linux process on the CAN bus of hil/scara.dbc.\n\n"
+            "  --transport SPEC      bus transport (required), one of:\n%s"
+            "  --timing MODE         lockstep (default: SYNC k+1 as soon as tick k is done) or\n"
+            "                        realtime (1 kHz wall clock, deadline misses counted)\n"
+            "  --params FILE         parameter file (name = value; docs/parameters.md)\n"
+            "  --repetitions N       tracking runs (approach, track, retract) before the end (1)\n"
+            "  --ilc-table FILE      ILC table file (loaded at start, saved after each run)\n"
+            "  --telemetry-log FILE  LCM log of the per-tick telemetry (channel " CH_TELEMETRY ")\n"
+            "  --publish URL         also publish the telemetry live on this LCM URL\n"
+            "  --candump FILE        candump -L log of every frame sent and received\n"
+            "  --fault SPEC          inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
+            "  --seed N              accepted for the common command line (the firmware is\n"
+            "                        deterministic and uses no randomness)\n"
+            "  --wait-ms MS          lockstep: wait this long for a tick's sensor frames (2000)\n"
+            "  --rt-deadline-us US   realtime: sensor frames later than this after SYNC are stale\n"
+            "                        (600)\n"
+            "  --rep-timeout-s S     simulated seconds one run may take before giving up (600)\n"
+            "  --max-ticks N         stop after N ticks (0 = no limit)\n"
+            "  --help                this text\n"
+            "Exit status: 0 normal end, 1 failure, 2 bad command line or configuration.\n",
+            prog, hil_transport_usage());
+}
+
+static int parse_u64(const char *s, uint64_t max, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    if (s[0] == '-' || s[0] == '\0') {
+        return -1;
+    }
+    const unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end != '\0' || v > max) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int is_foreign(const char *a, const char *const *foreign)
+{
+    for (int i = 0; foreign != NULL && foreign[i] != NULL; i++) {
+        if (strcmp(a, foreign[i]) == 0) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* 0 ok, 1 --help printed, 2 usage error (message printed) */
+static int parse_args(int argc, char **argv, const char *const *foreign, opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->timing = "lockstep";
+    o->reps = 1;
+    o->wait_ms = 2000;
+    o->rt_deadline_us = 600;
+    o->rep_timeout_s = 600.0;
+    const char *prog = "scara-fc";
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout, prog);
+            return 1;
+        }
+        if (strncmp(a, "--", 2) != 0) {
+            fprintf(stderr, "%s: unexpected argument '%s' (see --help)\n", prog, a);
+            return 2;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "%s: option %s needs a value (see --help)\n", prog, a);
+            return 2;
+        }
+        const char *v = argv[++i];
+        uint64_t u = 0;
+        if (strcmp(a, "--transport") == 0) {
+            o->transport = v;
+        } else if (strcmp(a, "--timing") == 0) {
+            if (strcmp(v, "lockstep") && strcmp(v, "realtime")) {
+                fprintf(stderr, "%s: --timing '%s': expected lockstep or realtime\n", prog, v);
+                return 2;
+            }
+            o->timing = v;
+        } else if (strcmp(a, "--params") == 0) {
+            o->params = v;
+        } else if (strcmp(a, "--ilc-table") == 0) {
+            o->ilc_table = v;
+        } else if (strcmp(a, "--telemetry-log") == 0) {
+            o->telemetry_log = v;
+        } else if (strcmp(a, "--publish") == 0) {
+            o->publish = v;
+        } else if (strcmp(a, "--candump") == 0) {
+            o->candump = v;
+        } else if (strcmp(a, "--fault") == 0) {
+            char err[512];
+            if (o->n_faults >= HIL_MAX_FAULTS) {
+                fprintf(stderr, "%s: more than %d --fault options\n", prog, HIL_MAX_FAULTS);
+                return 2;
+            }
+            if (hil_fault_parse(v, &o->faults[o->n_faults], err, sizeof err) != 0) {
+                fprintf(stderr, "%s: --fault: %s\n", prog, err);
+                return 2;
+            }
+            const int idx = canmsg_find(o->faults[o->n_faults].can_id);
+            if (strcmp(canmsg_info((uint32_t)idx)->sender, "Controller") != 0) {
+                fprintf(stderr, "%s: --fault %s: frame %s is sent by %s, not by the controller\n",
+                        prog, v, canmsg_info((uint32_t)idx)->name, canmsg_info((uint32_t)idx)->sender);
+                return 2;
+            }
+            o->n_faults++;
+        } else if (strcmp(a, "--seed") == 0) {
+            if (parse_u64(v, UINT64_MAX, &o->seed) != 0) {
+                fprintf(stderr, "%s: --seed '%s': expected a non-negative integer\n", prog, v);
+                return 2;
+            }
+        } else if (strcmp(a, "--repetitions") == 0) {
+            if (parse_u64(v, 100000, &u) != 0 || u == 0) {
+                fprintf(stderr, "%s: --repetitions '%s': expected an integer 1..100000\n", prog, v);
+                return 2;
+            }
+            o->reps = (uint32_t)u;
+        } else if (strcmp(a, "--wait-ms") == 0) {
+            if (parse_u64(v, 600000, &u) != 0 || u == 0) {
+                fprintf(stderr, "%s: --wait-ms '%s': expected an integer 1..600000\n", prog, v);
+                return 2;
+            }
+            o->wait_ms = (long)u;
+        } else if (strcmp(a, "--rt-deadline-us") == 0) {
+            if (parse_u64(v, 950, &u) != 0 || u < 50) {
+                fprintf(stderr, "%s: --rt-deadline-us '%s': expected an integer 50..950\n", prog, v);
+                return 2;
+            }
+            o->rt_deadline_us = (long)u;
+        } else if (strcmp(a, "--rep-timeout-s") == 0) {
+            char *end;
+            errno = 0;
+            const double d = strtod(v, &end);
+            if (errno || *end != '\0' || !(d >= 1.0 && d <= 1e6)) {
+                fprintf(stderr, "%s: --rep-timeout-s '%s': expected seconds 1..1e6\n", prog, v);
+                return 2;
+            }
+            o->rep_timeout_s = d;
+        } else if (strcmp(a, "--max-ticks") == 0) {
+            if (parse_u64(v, UINT64_MAX, &o->max_ticks) != 0) {
+                fprintf(stderr, "%s: --max-ticks '%s': expected a non-negative integer\n", prog, v);
+                return 2;
+            }
+        } else if (is_foreign(a, foreign)) {
+            /* an option of the other program on a shared command line */
+        } else {
+            fprintf(stderr, "%s: unknown option '%s' (see --help)\n", prog, a);
+            return 2;
+        }
+    }
+    if (o->transport == NULL) {
+        fprintf(stderr, "%s: --transport is required (see --help)\n", prog);
+        return 2;
+    }
+    o->lockstep = strcmp(o->timing, "lockstep") == 0;
+    return 0;
+}
+
+/* ---- bus I/O ----------------------------------------------------------------------------------- */
+
+static int64_t now_real_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int64_t now_mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* log time stamp: simulated time in lockstep (reproducible), wall clock in real time */
+static int64_t log_time_us(node_t *n)
+{
+    if (n->o.lockstep) {
+        return (int64_t)n->tick * 1000 + (int64_t)(n->frame_in_tick++ % 1000u);
+    }
+    return now_real_us();
+}
+
+static int send_frame(node_t *n, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    hil_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.len = len;
+    f.flags = HIL_CAN_FD | HIL_CAN_BRS;
+    memcpy(f.data, data, len);
+    if (!hil_fault_apply(n->o.faults, n->o.n_faults, &f, n->tick)) {
+        return 0;
+    }
+    if (hil_transport_send(n->bus, &f) != 0) {
+        fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
+        return -1;
+    }
+    n->tx++;
+    if (n->candump != NULL) {
+        hil_candump_write(n->candump, &f, log_time_us(n));
+    }
+    return 0;
+}
+
+static int send_nmt(node_t *n, uint8_t command)
+{
+    canmsg_nmt_t m = {.alive = (uint8_t)(n->nmt_alive++ & 15u), .command = command, .node = 0};
+    uint8_t b[CANMSG_NMT_LEN];
+    if (canmsg_nmt_encode(b, sizeof b, &m) != CANMSG_OK) {
+        return -1;
+    }
+    return send_frame(n, CANMSG_NMT_ID, b, CANMSG_NMT_LEN);
+}
+
+static int send_heartbeat(node_t *n, uint8_t state)
+{
+    canmsg_heartbeat_controller_t m = {.alive = (uint8_t)(n->hb_alive++ & 15u), .state = state};
+    uint8_t b[CANMSG_HEARTBEAT_CONTROLLER_LEN];
+    if (canmsg_heartbeat_controller_encode(b, sizeof b, &m) != CANMSG_OK) {
+        return -1;
+    }
+    return send_frame(n, CANMSG_HEARTBEAT_CONTROLLER_ID, b, CANMSG_HEARTBEAT_CONTROLLER_LEN);
+}
+
+static void count_e2e(node_t *n, can_e2e_status_t es, canmsg_status_t cs)
+{
+    if (cs == CANMSG_ERR_LENGTH || cs == CANMSG_ERR_RANGE) {
+        n->malformed++;
+    } else if (es == CAN_E2E_BAD_CRC) {
+        n->crc_errors++;
+    } else if (es == CAN_E2E_REPEATED || es == CAN_E2E_WRONG_SEQUENCE) {
+        n->alive_errors++;
+    }
+}
+
+static void report_bad_frame(node_t *n, const hil_can_frame_t *f, const char *why)
+{
+    /* one line per bad frame would flood a log under a fault storm: the first 20 are shown */
+    static const int64_t max_lines = 20;
+    const int64_t bad = n->crc_errors + n->alive_errors + n->malformed;
+    if (bad <= max_lines) {
+        char line[256];
+        hil_can_frame_t g = *f;
+        g.t_us = (int64_t)n->tick * 1000;
+        hil_candump_format(line, sizeof line, hil_transport_iface(n->bus), &g);
+        fprintf(stderr, "scara-fc: tick %" PRIu64 ": frame rejected (%s): %s%s\n", n->tick, why,
+                line, bad == max_lines ? " (further rejections only counted)" : "");
+    }
+}
+
+/* one received frame: E2E check, decode, keep what belongs to this tick */
+static void handle_frame(node_t *n, const hil_can_frame_t *f)
+{
+    n->rx++;
+    if (n->candump != NULL) {
+        hil_candump_write(n->candump, f, log_time_us(n));
+    }
+    const int idx = canmsg_find(f->id);
+    if (idx < 0) {
+        n->malformed++;
+        report_bad_frame(n, f, "unknown id");
+        return;
+    }
+    can_e2e_state_t *e2e = &n->e2e[idx];
+    can_e2e_status_t es = CAN_E2E_OK;
+    canmsg_status_t cs;
+    const uint8_t want = (uint8_t)(n->tick & 15u);
+    switch (idx) {
+    case CANMSG_IDX_DRIVE1_FEEDBACK:
+    case CANMSG_IDX_DRIVE2_FEEDBACK: {
+        /* identical layouts: decode through drive 1's struct type after the E2E check with
+         * the right frame's data id */
+        canmsg_drive1_feedback_t m;
+        if (idx == CANMSG_IDX_DRIVE1_FEEDBACK) {
+            cs = canmsg_drive1_feedback_decode(&m, f->data, f->len, e2e, &es);
+        } else {
+            canmsg_drive2_feedback_t m2;
+            cs = canmsg_drive2_feedback_decode(&m2, f->data, f->len, e2e, &es);
+            m = (canmsg_drive1_feedback_t){m2.crc, m2.alive, m2.enabled, m2.fault,
+                                           m2.current_limit, m2.encoder_error,
+                                           m2.encoder_count, m2.current};
+        }
+        if (cs != CANMSG_OK) {
+            count_e2e(n, es, cs);
+            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
+            return;
+        }
+        const int j = idx == CANMSG_IDX_DRIVE1_FEEDBACK ? 0 : 1;
+        if (m.alive != want) {
+            n->alive_errors++;
+            report_bad_frame(n, f, "sample of another tick");
+            return;
+        }
+        n->enc[j] = m.encoder_count;
+        n->drive_fault[j] = (uint8_t)(m.fault | m.encoder_error);
+        n->got |= (uint8_t)(1u << (j == 0 ? S_D1 : S_D2));
+        break;
+    }
+    case CANMSG_IDX_FT_DATA: {
+        canmsg_ft_data_t m;
+        cs = canmsg_ft_data_decode(&m, f->data, f->len, e2e, &es);
+        if (cs != CANMSG_OK) {
+            count_e2e(n, es, cs);
+            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
+            return;
+        }
+        if (m.alive != want) {
+            n->alive_errors++;
+            report_bad_frame(n, f, "sample of another tick");
+            return;
+        }
+        if (!m.valid || m.fault) {
+            return; /* the sensor says its output is not valid: not fresh */
+        }
+        n->force[0] = m.fx;
+        n->force[1] = m.fy;
+        n->got |= 1u << S_FT;
+        break;
+    }
+    case CANMSG_IDX_HEARTBEAT_DRIVE1:
+    case CANMSG_IDX_HEARTBEAT_DRIVE2:
+    case CANMSG_IDX_HEARTBEAT_FT_SENSOR: {
+        canmsg_heartbeat_drive1_t m; /* the three heartbeat layouts are identical */
+        if (idx == CANMSG_IDX_HEARTBEAT_DRIVE1) {
+            cs = canmsg_heartbeat_drive1_decode(&m, f->data, f->len, e2e, &es);
+        } else if (idx == CANMSG_IDX_HEARTBEAT_DRIVE2) {
+            canmsg_heartbeat_drive2_t h;
+            cs = canmsg_heartbeat_drive2_decode(&h, f->data, f->len, e2e, &es);
+            m = (canmsg_heartbeat_drive1_t){h.crc, h.alive, h.state};
+        } else {
+            canmsg_heartbeat_ft_sensor_t h;
+            cs = canmsg_heartbeat_ft_sensor_decode(&h, f->data, f->len, e2e, &es);
+            m = (canmsg_heartbeat_drive1_t){h.crc, h.alive, h.state};
+        }
+        if (cs != CANMSG_OK && !(cs == CANMSG_ERR_E2E && es == CAN_E2E_WRONG_SEQUENCE)) {
+            /* a heartbeat's counter may jump (boot-up heartbeats are sent on wall time) */
+            count_e2e(n, es, cs);
+            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
+            return;
+        }
+        if (cs != CANMSG_OK) {
+            cs = canmsg_heartbeat_drive1_unpack(&m, f->data, f->len);
+            if (cs != CANMSG_OK) {
+                n->malformed++;
+                return;
+            }
+        }
+        const unsigned node = idx == CANMSG_IDX_HEARTBEAT_DRIVE1   ? 2u
+                              : idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ? 3u
+                                                                   : 4u;
+        n->node_state[node] = m.state;
+        n->have_hb[node] = 1;
+        break;
+    }
+    default:
+        /* controller frames (NMT, SYNC, Drive_Command, our heartbeat) from another controller */
+        n->malformed++;
+        report_bad_frame(n, f, "frame this node sends itself: a second controller on the bus?");
+        break;
+    }
+}
+
+/* ---- telemetry --------------------------------------------------------------------------------- */
+
+static double q16d(int32_t v) { return (double)v / 65536.0; }
+static double q24d(int32_t v) { return (double)v / 16777216.0; }
+static double bangd(uint32_t v)
+{
+    /* signed interpretation without implementation-defined conversion */
+    const int64_t s = v >= 0x80000000u ? (int64_t)v - 4294967296LL : (int64_t)v;
+    return (double)s * (M_PI / 2147483648.0);
+}
+
+static void fill_telemetry(const node_t *n, uint32_t rep, const ctl_inputs_t *in,
+                           const ctl_outputs_t *out, scara_telemetry_t *t)
+{
+    const ctl_telemetry_t *m = &out->tm;
+    memset(t, 0, sizeof *t);
+    t->utime = n->o.lockstep ? (int64_t)n->tick * 1000 : now_real_us();
+    t->tick = (int64_t)n->tick;
+    t->rep = (int32_t)rep;
+    t->phase = (int8_t)out->phase;
+    t->fault = (int8_t)out->fault;
+    t->fault_joint = (int8_t)m->fault_joint;
+    t->fault_value = m->fault_value;
+    t->fault_tick = m->fault_tick;
+    t->status = out->status;
+    t->drive_enable = (int8_t)out->drive_enable;
+    for (int j = 0; j < 2; j++) {
+        t->duty[j] = (double)out->duty[j] / 32768.0;
+        t->enc_raw[j] = in->enc_raw[j];
+        t->force_raw[j] = in->force_raw[j];
+        t->q[j] = bangd(m->q[j]);
+        t->qd[j] = q16d(m->qd[j]);
+        t->qd_raw[j] = q16d(m->qd_raw[j]);
+        t->f_cmd[j] = q16d(m->f_cmd[j]);
+        t->tau_task[j] = q16d(m->tau_task[j]);
+        t->tau_fric[j] = q16d(m->tau_fric[j]);
+        t->tau[j] = q16d(m->tau[j]);
+    }
+    t->fresh = (int8_t)in->fresh;
+    t->x = q24d(m->x);
+    t->y = q24d(m->y);
+    t->vx = q24d(m->vx);
+    t->vy = q24d(m->vy);
+    t->fx = q16d(m->fx);
+    t->fy = q16d(m->fy);
+    t->fmag = q16d(m->fmag);
+    t->theta = bangd(m->theta);
+    t->theta_r = bangd(m->theta_r);
+    t->ft = q16d(m->ft);
+    t->fn = q16d(m->fn);
+    t->vt = q24d(m->vt);
+    t->vn = q24d(m->vn);
+    t->vt_ref = q24d(m->vt_ref);
+    t->vn_ref = q24d(m->vn_ref);
+    t->fn_ref = q16d(m->fn_ref);
+    t->fn_ilc = q16d(m->fn_ilc);
+    t->uv_p = q16d(m->uv_p);
+    t->uv_i = q16d(m->uv_i);
+    t->uv_d = q16d(m->uv_d);
+    t->uv = q16d(m->uv);
+    t->uf_p = q16d(m->uf_p);
+    t->uf_i = q16d(m->uf_i);
+    t->uf = q16d(m->uf);
+    t->un_vfb = q16d(m->un_vfb);
+    t->un_app = q16d(m->un_app);
+    t->ff_t = q16d(m->ff_t);
+    t->ff_n = q16d(m->ff_n);
+    t->u_t = q16d(m->u_t);
+    t->u_n = q16d(m->u_n);
+    t->gs_t = q16d(m->gs_t);
+    t->gs_n = q16d(m->gs_n);
+    t->path = q24d(m->path);
+    t->reapproaches = (int8_t)m->reapproaches;
+    t->sub = (int8_t)m->sub;
+    t->frames_rx = n->rx;
+    t->frames_tx = n->tx;
+    t->crc_errors = n->crc_errors;
+    t->alive_errors = n->alive_errors;
+    t->stale_frames = n->stale;
+    t->frames_lost = n->lost;
+    t->malformed = n->malformed;
+    t->deadline_misses = n->deadline_misses;
+    /* timing figures are wall-clock: only in real time, so lockstep logs stay reproducible */
+    t->exec_us = n->o.lockstep ? 0.0 : n->exec_us;
+    t->jitter_us = n->o.lockstep ? 0.0 : n->jitter_us;
+}
+
+static int write_telemetry(node_t *n, const scara_telemetry_t *t)
+{
+    static uint8_t buf[4096];
+    const int len = scara_telemetry_t_encoded_size(t);
+    if (len <= 0 || len > (int)sizeof buf || scara_telemetry_t_encode(buf, 0, len, t) != len) {
+        fprintf(stderr, "scara-fc: telemetry encoding failed (%d bytes)\n", len);
+        return -1;
+    }
+    if (n->tlog != NULL &&
+        hil_lcmlog_write(n->tlog, CH_TELEMETRY, buf, len, (int64_t)n->tick * 1000) != 0) {
+        fprintf(stderr, "scara-fc: %s: write failed: %s\n", n->o.telemetry_log, strerror(errno));
+        return -1;
+    }
+    if (n->pub != NULL) {
+        scara_telemetry_t_publish((lcm_t *)n->pub, CH_TELEMETRY, t);
+    }
+    return 0;
+}
+
+/* ---- the run ----------------------------------------------------------------------------------- */
+
+static const char *phase_name(uint8_t p)
+{
+    static const char *const names[] = {"idle", "approach", "track", "retract", "fault"};
+    return p < 5 ? names[p] : "?";
+}
+
+static const char *fault_name(uint8_t f)
+{
+    static const char *const names[] = {"none",        "force",       "torque",
+                                        "velocity",    "workspace",   "stale encoder",
+                                        "stale force", "watchdog",    "drive",
+                                        "tare"};
+    return f < 10 ? names[f] : "?";
+}
+
+/* Waits for boot-up/operational heartbeats of the three nodes, sending NMT start. */
+static int bring_up(node_t *n)
+{
+    const int64_t t0 = now_mono_us();
+    int64_t last_nmt = -1000000;
+    for (;;) {
+        if (g_stop) {
+            return -1;
+        }
+        const int64_t now = now_mono_us();
+        if (n->node_state[2] == 5 && n->node_state[3] == 5 && n->node_state[4] == 5) {
+            return 0;
+        }
+        if (now - t0 > (int64_t)STARTUP_TIMEOUT_MS * 1000) {
+            fprintf(stderr,
+                    "scara-fc: the bus nodes did not become operational within %d ms on %s "
+                    "(heartbeat states: Drive1 %s, Drive2 %s, FTSensor %s): is the plant "
+                    "running on the same transport?\n",
+                    STARTUP_TIMEOUT_MS, hil_transport_name(n->bus),
+                    n->have_hb[2] ? "seen" : "none", n->have_hb[3] ? "seen" : "none",
+                    n->have_hb[4] ? "seen" : "none");
+            return -1;
+        }
+        if (now - last_nmt >= NMT_RETRY_MS * 1000) {
+            if (send_nmt(n, CANMSG_NMT_COMMAND_START) != 0 || send_heartbeat(n, 127) != 0) {
+                return -1;
+            }
+            last_nmt = now;
+        }
+        hil_can_frame_t f;
+        const int rc = hil_transport_recv(n->bus, &f, 10000);
+        if (rc < 0) {
+            fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
+            return -1;
+        }
+        if (rc == 1) {
+            handle_frame(n, &f);
+        }
+    }
+}
+
+static void timespec_add_us(struct timespec *t, long us)
+{
+    t->tv_nsec += us * 1000;
+    while (t->tv_nsec >= 1000000000L) {
+        t->tv_nsec -= 1000000000L;
+        t->tv_sec++;
+    }
+}
+
+static int64_t ts_us(const struct timespec *t)
+{
+    return (int64_t)t->tv_sec * 1000000 + t->tv_nsec / 1000;
+}
+
+static int run(node_t *n, const ctl_config_t *cfg)
+{
+    static ctl_state_t st;
+    ctl_init(cfg, &st);
+    uint32_t rep = 0;
+    int running = 0, seen_active = 0, reported_fault = 0, pending_reset = 0;
+    uint64_t rep_start = 0, idle_after_start = 0;
+    uint8_t last_phase = CTL_PHASE_IDLE;
+    struct timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    const long period_us = (long)cfg->tick_us;
+    int rc = 0;
+    for (n->tick = 0;; n->tick++) {
+        if (g_stop) {
+            fprintf(stderr, "scara-fc: stopped by signal at tick %" PRIu64 "\n", n->tick);
+            rc = 1;
+            break;
+        }
+        if (n->o.max_ticks && n->tick >= n->o.max_ticks) {
+            fprintf(stderr, "scara-fc: --max-ticks %" PRIu64 " reached in repetition %u (%s)\n",
+                    n->o.max_ticks, rep, phase_name(last_phase));
+            break;
+        }
+        n->frame_in_tick = 0;
+        int64_t t_sync;
+        if (!n->o.lockstep) {
+            timespec_add_us(&next, period_us);
+            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+            t_sync = now_mono_us();
+            n->jitter_us = (double)(t_sync - ts_us(&next));
+            if (n->jitter_us > n->jitter_max_us) {
+                n->jitter_max_us = n->jitter_us;
+            }
+        } else {
+            t_sync = now_mono_us();
+        }
+        /* 1. SYNC */
+        canmsg_sync_t sync = {.alive = (uint8_t)(n->tick & 15u), .tick = (uint32_t)n->tick};
+        uint8_t b[CANMSG_MAX_LEN];
+        if (canmsg_sync_encode(b, sizeof b, &sync) != CANMSG_OK ||
+            send_frame(n, CANMSG_SYNC_ID, b, CANMSG_SYNC_LEN) != 0) {
+            rc = 1;
+            break;
+        }
+        /* 2. the sensor frames of this tick */
+        n->got = 0;
+        const int64_t deadline =
+            t_sync + (n->o.lockstep ? (int64_t)n->o.wait_ms * 1000 : n->o.rt_deadline_us);
+        while (n->got != 7u && !g_stop) {
+            const int64_t left = deadline - now_mono_us();
+            if (left <= 0) {
+                break;
+            }
+            hil_can_frame_t f;
+            const int r = hil_transport_recv(n->bus, &f, left);
+            if (r < 0) {
+                fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
+                rc = 1;
+                break;
+            }
+            if (r == 1) {
+                handle_frame(n, &f);
+            }
+        }
+        if (rc != 0) {
+            break;
+        }
+        for (int s = 0; s < S_N; s++) {
+            if (!(n->got & (1u << s))) {
+                n->stale++;
+            }
+        }
+        if (n->o.lockstep && n->got == 0 && !g_stop) {
+            fprintf(stderr, "scara-fc: tick %" PRIu64 ": no sensor frame within %ld ms on %s: "
+                            "the plant has stopped answering\n",
+                    n->tick, n->o.wait_ms, hil_transport_name(n->bus));
+            rc = 1;
+            break;
+        }
+        const hil_transport_stats_t ts = hil_transport_stats(n->bus);
+        int64_t lost = (int64_t)ts.rx_dropped;
+        for (uint32_t i = 0; i < CANMSG_COUNT; i++) {
+            lost += n->e2e[i].lost;
+        }
+        n->lost = lost;
+        /* 3. step */
+        const int64_t t_step = now_mono_us();
+        ctl_inputs_t in = {.tick = (uint32_t)n->tick,
+                           .enc_raw = {n->enc[0], n->enc[1]},
+                           .force_raw = {n->force[0], n->force[1]},
+                           .fresh = (uint8_t)(((n->got & (1u << S_D1)) ? CTL_FRESH_ENC1 : 0u) |
+                                              ((n->got & (1u << S_D2)) ? CTL_FRESH_ENC2 : 0u) |
+                                              ((n->got & (1u << S_FT)) ? CTL_FRESH_FORCE : 0u)),
+                           .drive_ready = (uint8_t)((n->drive_fault[0] ? 0u : CTL_DRIVE1) |
+                                                    (n->drive_fault[1] ? 0u : CTL_DRIVE2)),
+                           .cmd = CTL_CMD_NONE,
+                           .mode = CTL_MODE_HYBRID};
+        if (pending_reset) {
+            in.cmd = CTL_CMD_RESET;
+            pending_reset = 0;
+        } else if (!running && last_phase == CTL_PHASE_IDLE && rep < n->o.reps) {
+            in.cmd = CTL_CMD_START;
+            rep++;
+            running = 1;
+            seen_active = 0;
+            reported_fault = 0;
+            rep_start = n->tick;
+            idle_after_start = 0;
+            printf("scara-fc: repetition %u/%u started at tick %" PRIu64 "\n", rep, n->o.reps,
+                   n->tick);
+            fflush(stdout);
+        }
+        ctl_outputs_t out;
+        ctl_step(cfg, &st, &in, &out);
+        n->exec_us = (double)(now_mono_us() - t_step);
+        n->exec_sum_us += n->exec_us;
+        if (n->exec_us > n->exec_max_us) {
+            n->exec_max_us = n->exec_us;
+        }
+        /* 4. actuation for the next tick */
+        canmsg_drive_command_t cmd = {.alive = (uint8_t)(n->tick & 15u),
+                                      .enable1 = (uint8_t)((out.drive_enable & CTL_DRIVE1) ? 1 : 0),
+                                      .enable2 = (uint8_t)((out.drive_enable & CTL_DRIVE2) ? 1 : 0),
+                                      .fault_reset = (uint8_t)(in.cmd == CTL_CMD_RESET),
+                                      .duty1 = out.duty[0],
+                                      .duty2 = out.duty[1]};
+        if (canmsg_drive_command_encode(b, sizeof b, &cmd) != CANMSG_OK ||
+            send_frame(n, CANMSG_DRIVE_COMMAND_ID, b, CANMSG_DRIVE_COMMAND_LEN) != 0) {
+            rc = 1;
+            break;
+        }
+        if (n->tick % HEARTBEAT_TICKS == 0 && send_heartbeat(n, 5) != 0) {
+            rc = 1;
+            break;
+        }
+        /* 5. telemetry */
+        scara_telemetry_t tm;
+        fill_telemetry(n, rep, &in, &out, &tm);
+        if (write_telemetry(n, &tm) != 0) {
+            rc = 1;
+            break;
+        }
+        if (!n->o.lockstep) {
+            struct timespec end_ts;
+            clock_gettime(CLOCK_MONOTONIC, &end_ts);
+            struct timespec next_start = next;
+            timespec_add_us(&next_start, period_us);
+            if (ts_us(&end_ts) > ts_us(&next_start)) {
+                n->deadline_misses++;
+            }
+        }
+        if (n->tick % 200 == 0) {
+            hil_candump_flush(n->candump);
+            hil_lcmlog_flush(n->tlog);
+        }
+        /* 6. the session: repetitions */
+        if (out.phase == CTL_PHASE_FAULT && !reported_fault) {
+            fprintf(stderr, "scara-fc: repetition %u: FAULT %s (joint %u, value %" PRId32
+                            ") at tick %" PRIu32 "\n",
+                    rep, fault_name(out.fault), (unsigned)out.tm.fault_joint, out.tm.fault_value,
+                    out.tm.fault_tick);
+            reported_fault = 1;
+        }
+        if (running) {
+            if (out.phase != CTL_PHASE_IDLE) {
+                seen_active = 1;
+            } else if (!seen_active && ++idle_after_start > 10) {
+                fprintf(stderr, "scara-fc: repetition %u: the controller refused the start "
+                                "command (status 0x%04X)\n", rep, (unsigned)out.status);
+                rc = 1;
+                break;
+            }
+            const int ended = (seen_active && out.phase == CTL_PHASE_IDLE) ||
+                              out.phase == CTL_PHASE_FAULT;
+            if (ended) {
+                running = 0;
+                printf("scara-fc: repetition %u/%u ended at tick %" PRIu64 " (%.3f s)%s%s\n", rep,
+                       n->o.reps, n->tick, (double)(n->tick - rep_start) / 1000.0,
+                       out.phase == CTL_PHASE_FAULT ? ": fault " : "",
+                       out.phase == CTL_PHASE_FAULT ? fault_name(out.fault) : "");
+                fflush(stdout);
+                if (out.phase == CTL_PHASE_FAULT) {
+                    pending_reset = 1;
+                }
+                if (rep >= n->o.reps) {
+                    n->tick++;
+                    break;
+                }
+            } else if ((double)(n->tick - rep_start) / 1000.0 > n->o.rep_timeout_s) {
+                fprintf(stderr, "scara-fc: repetition %u did not end within %.0f s (phase %s)\n",
+                        rep, n->o.rep_timeout_s, phase_name(out.phase));
+                rc = 1;
+                break;
+            }
+        }
+        last_phase = out.phase;
+    }
+    /* the end: drives off, nodes stopped */
+    canmsg_drive_command_t off = {.alive = (uint8_t)(n->tick & 15u)};
+    uint8_t b[CANMSG_MAX_LEN];
+    if (canmsg_drive_command_encode(b, sizeof b, &off) == CANMSG_OK) {
+        (void)send_frame(n, CANMSG_DRIVE_COMMAND_ID, b, CANMSG_DRIVE_COMMAND_LEN);
+    }
+    (void)send_nmt(n, CANMSG_NMT_COMMAND_STOP);
+    return rc;
+}
+
+int fw_node_main(int argc, char **argv, const char *const *foreign)
+{
+    static node_t node; /* large; one per process (the SIL runs one firmware) */
+    node_t *n = &node;
+    memset(n, 0, sizeof *n);
+    const int pa = parse_args(argc, argv, foreign, &n->o);
+    if (pa == 1) {
+        return 0;
+    }
+    if (pa != 0) {
+        return 2;
+    }
+    if (foreign == NULL) {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_signal;
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
+    }
+    /* parameters */
+    static params_t p;
+    params_defaults(&p);
+    char err[1024];
+    if (n->o.params != NULL && params_file_load(n->o.params, &p, err, sizeof err) != 0) {
+        fprintf(stderr, "scara-fc: %s\n", err);
+        return 2;
+    }
+    static ctl_config_t cfg;
+    ctl_cfg_error_t ce;
+    if (ctl_config_from_params(&p, &cfg, &ce) != 0) {
+        const param_meta_t *m = ce.param >= 0 ? params_meta((unsigned)ce.param) : NULL;
+        fprintf(stderr, "scara-fc: %s: parameter '%s' (stored value %" PRId32 "): %s\n",
+                n->o.params ? n->o.params : "default parameters", m ? m->name : "?", ce.value,
+                ce.reason ? ce.reason : "refused");
+        return 2;
+    }
+    if (n->o.lockstep && cfg.tick_us != 1000u) {
+        fprintf(stderr, "scara-fc: parameter 'tick_us' = %" PRIu32 ": lockstep needs 1000 (the "
+                        "plant advances 1 ms per SYNC)\n", cfg.tick_us);
+        return 2;
+    }
+    if (n->o.ilc_table != NULL) {
+        /* ctl.h does not expose ILC state yet (ctl_ilc_correction returns 0): say so */
+        fprintf(stderr, "scara-fc: note: --ilc-table %s: the controller core has no ILC state "
+                        "wired in yet; the table is neither loaded nor saved\n", n->o.ilc_table);
+    }
+    /* bus */
+    n->bus = hil_transport_open(n->o.transport, err, sizeof err);
+    if (n->bus == NULL) {
+        fprintf(stderr, "scara-fc: %s\n", err);
+        return strncmp(err, "transport '", 11) == 0 ? 2 : 1;
+    }
+    printf("scara-fc: transport %s, timing %s, %u repetition(s)\n", hil_transport_name(n->bus),
+           n->o.timing, n->o.reps);
+    fflush(stdout);
+    int rc = 0;
+    if (n->o.candump != NULL &&
+        (n->candump = hil_candump_open(n->o.candump, hil_transport_iface(n->bus), err,
+                                       sizeof err)) == NULL) {
+        fprintf(stderr, "scara-fc: --candump %s\n", err);
+        rc = 2;
+    }
+    if (rc == 0 && n->o.telemetry_log != NULL &&
+        (n->tlog = hil_lcmlog_open(n->o.telemetry_log, err, sizeof err)) == NULL) {
+        fprintf(stderr, "scara-fc: --telemetry-log %s\n", err);
+        rc = 2;
+    }
+    if (rc == 0 && n->o.publish != NULL && (n->pub = lcm_create(n->o.publish)) == NULL) {
+        fprintf(stderr, "scara-fc: --publish %s: lcm_create failed\n", n->o.publish);
+        rc = 2;
+    }
+    for (uint32_t i = 0; i < CANMSG_COUNT; i++) {
+        can_e2e_init(&n->e2e[i]);
+    }
+    if (rc == 0) {
+        rc = bring_up(n) == 0 ? run(n, &cfg) : 1;
+    }
+    const hil_transport_stats_t ts = hil_transport_stats(n->bus);
+    printf("scara-fc: %" PRIu64 " ticks; frames rx %" PRId64 " tx %" PRId64 "; crc errors %" PRId64
+           ", alive errors %" PRId64 ", stale %" PRId64 ", lost %" PRId64 ", malformed %" PRId64
+           ", transport dropped %" PRIu64 "; step time mean %.1f us max %.1f us",
+           n->tick, n->rx, n->tx, n->crc_errors, n->alive_errors, n->stale, n->lost,
+           n->malformed, ts.rx_dropped, n->tick ? n->exec_sum_us / (double)n->tick : 0.0,
+           n->exec_max_us);
+    if (!n->o.lockstep) {
+        printf("; deadline misses %" PRId64 ", max jitter %.1f us", n->deadline_misses,
+               n->jitter_max_us);
+    }
+    printf("\n");
+    hil_candump_close(n->candump);
+    hil_lcmlog_close(n->tlog);
+    if (n->pub != NULL) {
+        lcm_destroy((lcm_t *)n->pub);
+    }
+    hil_transport_close(n->bus);
+    return rc;
+}

@@ -1,0 +1,108 @@
+/* buslog.c — see buslog.h. */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <lcm/eventlog.h>
+
+#include "buslog.h"
+
+struct hil_candump {
+    FILE *f;
+    char iface[32];
+};
+
+struct hil_lcmlog {
+    lcm_eventlog_t *log;
+    int64_t n;
+};
+
+hil_candump_t *hil_candump_open(const char *path, const char *iface, char *err, size_t errlen)
+{
+    hil_candump_t *c = calloc(1, sizeof *c);
+    if (c == NULL) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return NULL;
+    }
+    c->f = fopen(path, "w");
+    if (c->f == NULL) {
+        snprintf(err, errlen, "%s: cannot open for writing: %s", path, strerror(errno));
+        free(c);
+        return NULL;
+    }
+    snprintf(c->iface, sizeof c->iface, "%s", iface);
+    return c;
+}
+
+int hil_candump_write(hil_candump_t *c, const hil_can_frame_t *f, int64_t t_us)
+{
+    hil_can_frame_t g = *f;
+    g.t_us = t_us;
+    char line[256];
+    hil_candump_format(line, sizeof line, c->iface, &g);
+    return fprintf(c->f, "%s\n", line) < 0 ? -1 : 0;
+}
+
+void hil_candump_flush(hil_candump_t *c)
+{
+    if (c != NULL) {
+        fflush(c->f);
+    }
+}
+
+void hil_candump_close(hil_candump_t *c)
+{
+    if (c != NULL) {
+        fclose(c->f);
+        free(c);
+    }
+}
+
+hil_lcmlog_t *hil_lcmlog_open(const char *path, char *err, size_t errlen)
+{
+    hil_lcmlog_t *l = calloc(1, sizeof *l);
+    if (l == NULL) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return NULL;
+    }
+    errno = 0;
+    l->log = lcm_eventlog_create(path, "w");
+    if (l->log == NULL) {
+        snprintf(err, errlen, "%s: cannot open the LCM log for writing%s%s", path,
+                 errno ? ": " : "", errno ? strerror(errno) : "");
+        free(l);
+        return NULL;
+    }
+    return l;
+}
+
+int hil_lcmlog_write(hil_lcmlog_t *l, const char *channel, const void *data, int32_t len,
+                     int64_t t_us)
+{
+    lcm_eventlog_event_t ev = {
+        .eventnum = l->n++,
+        .timestamp = t_us,
+        .channellen = (int32_t)strlen(channel),
+        .datalen = len,
+        .channel = (char *)channel,
+        .data = (void *)data,
+    };
+    return lcm_eventlog_write_event(l->log, &ev);
+}
+
+void hil_lcmlog_flush(hil_lcmlog_t *l)
+{
+    if (l != NULL) {
+        fflush(l->log->f);
+    }
+}
+
+void hil_lcmlog_close(hil_lcmlog_t *l)
+{
+    if (l != NULL) {
+        lcm_eventlog_destroy(l->log);
+        free(l);
+    }
+}
