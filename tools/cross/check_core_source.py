@@ -10,7 +10,7 @@ literals are removed, must not contain:
   - an #include <...> other than <stdint.h> <stddef.h> <stdbool.h> <string.h>;
   - an #include "..." that is not found in one of the --include-dir folders (the core's own).
 Object files (compiled core, host configuration) must define no writable global or static
-variable (nm types b B d D C g G s S): the core keeps no state outside the caller's structs;
+variable (symbols in .data/.bss/COMMON): the core keeps no state outside the caller's structs;
 `static const` tables (type r/R) are fine.
 
 Every violation is printed as FILE:LINE: message naming the symbol; exit status 1 if any.
@@ -24,7 +24,6 @@ import sys
 ALLOWED_SYSTEM_HEADERS = {"stdint.h", "stddef.h", "stdbool.h", "string.h"}
 FLOAT_KEYWORDS = {"float", "double", "_Complex", "_Imaginary"}
 HEAP_FUNCS = {"malloc", "calloc", "realloc", "free", "aligned_alloc", "alloca", "sbrk", "_sbrk"}
-WRITABLE_DATA_TYPES = set("bBdDCgGsS")
 
 IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # pp-number that is a floating constant: decimal with '.' or exponent, or hex with 'p' exponent
@@ -112,19 +111,32 @@ def check_source(path, include_dirs):
     return errors
 
 
-def check_object(path, nm):
+def writable_section(sec):
+    """.data/.bss and their variants are writable; .data.rel.ro (const data with pointers in a
+    position-independent object, read-only after relocation) and .rodata are not."""
+    if sec.startswith(".data.rel.ro") or sec.startswith(".rodata"):
+        return False
+    return sec == "*COM*" or sec.startswith((".data", ".bss", ".sdata", ".sbss", ".tbss",
+                                              ".tdata"))
+
+
+def check_object(path, objdump):
     try:
-        res = subprocess.run([nm, "--defined-only", path], capture_output=True, text=True)
+        res = subprocess.run([objdump, "-t", path], capture_output=True, text=True)
     except OSError as e:
-        return [f"{path}: cannot run {nm}: {e.strerror}"]
+        return [f"{path}: cannot run {objdump}: {e.strerror}"]
     if res.returncode != 0:
-        return [f"{path}: {nm} failed: {res.stderr.strip()}"]
+        return [f"{path}: {objdump} failed: {res.stderr.strip()}"]
     errors = []
+    # "0000000000000000 l     O .bss\t0000000000000004 counter"
+    sym_re = re.compile(r"^[0-9a-fA-F]+\s+([lgu! ]*)\s*[wC ]?[ I]?[ dD]?[ FfO]\s+(\S+)\s+[0-9a-fA-F]+\s+(\S+)$")
     for line in res.stdout.splitlines():
-        parts = line.split()
-        if len(parts) == 3 and parts[1] in WRITABLE_DATA_TYPES:
+        if " O " not in line and "*COM*" not in line:
+            continue
+        m = sym_re.match(line)
+        if m and writable_section(m.group(2)):
             errors.append(
-                f"{path}: writable global/static variable '{parts[2]}' (nm type {parts[1]}): "
+                f"{path}: writable global/static variable '{m.group(3)}' (section {m.group(2)}): "
                 "firmware/core keeps all state in caller-owned structs; "
                 "use 'static const' for tables"
             )
@@ -136,13 +148,13 @@ def main(argv):
     ap.add_argument("--src", nargs="*", default=[], help="core .c/.h files")
     ap.add_argument("--obj", nargs="*", default=[], help="compiled core objects (host)")
     ap.add_argument("--include-dir", nargs="*", default=[], help="folders of core headers")
-    ap.add_argument("--nm", default="nm")
+    ap.add_argument("--objdump", default="objdump")
     args = ap.parse_args(argv[1:])
     errors = []
     for s in args.src:
         errors += check_source(s, args.include_dir)
     for o in args.obj:
-        errors += check_object(o, args.nm)
+        errors += check_object(o, args.objdump)
     for e in errors:
         print(e, file=sys.stderr)
     if errors:

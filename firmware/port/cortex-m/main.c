@@ -1,0 +1,47 @@
+/*
+ * main.c — the Cortex-M4F firmware: SysTick at 1 kHz calls port_tick (the core's step).
+ * Built twice: the product image for an STM32F4-class part (stm32f4.ld) and, with
+ * PORT_QEMU_TICKS defined, an emulator image for qemu-system-arm -M mps2-an386 that runs that
+ * many ticks, reports over semihosting and exits (tests/cross).
+ */
+#include <stdint.h>
+
+#include "cm4.h"
+#include "port.h"
+
+#ifdef PORT_QEMU_TICKS
+#include "semihost.h"
+#endif
+
+port_state_t port_state;
+
+void port_systick_start(void)
+{
+    SYST_CSR = 0U;
+    SYST_RVR = (PORT_CPU_HZ / PORT_TICK_HZ) - 1U; /* 24-bit: fine up to 16.7 GHz / 1 kHz */
+    SYST_CVR = 0U;
+    SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFU) | (0x80U << 24); /* mid priority */
+    SYST_CSR = SYST_CSR_CLKSOURCE | SYST_CSR_TICKINT | SYST_CSR_ENABLE;
+}
+
+void SysTick_Handler(void)
+{
+    port_state.tick++;
+    port_tick(&port_state);
+}
+
+int main(void)
+{
+    port_systick_start();
+#ifdef PORT_QEMU_TICKS
+    while (port_state.tick < (uint32_t)PORT_QEMU_TICKS) {
+        cm4_wfi();
+    }
+    SYST_CSR = 0U;
+    semihost_exit((uint32_t)semihost_report(&port_state));
+#else
+    for (;;) {
+        cm4_wfi();
+    }
+#endif
+}
