@@ -21,7 +21,7 @@ std::string num(double v, int prec = 4) {
 ArmGeometry load_arm_geometry(const std::string& file) {
   char err[1000] = "";
   mjModel* m = mj_loadXML(file.c_str(), nullptr, err, sizeof err);
-  if (!m) throw PlantError(file + ": cannot load SCARA model: " + std::string(err));
+  if (!m) throw PlantError(file + ": cannot load SCARA model: " + mj_error_text(err));
   std::string fail;
   ArmGeometry g{};
   auto id = [&](int type, const char* name) {

@@ -15,6 +15,13 @@
 
 namespace scara {
 
+std::string mj_error_text(const char* err) {
+  std::string s;
+  for (const char* c = err; *c; ++c) s += (*c == '\n' || *c == '\r') ? ' ' : *c;
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
 const char* material_name(Material m) {
   switch (m) {
     case Material::Aluminium: return "aluminium";

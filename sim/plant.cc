@@ -79,7 +79,7 @@ Plant::Plant(const PlantConfig& cfg, const Workpiece* wp) : cfg_(cfg) {
   impl_ = std::make_unique<Impl>();
   char err[1000] = "";
   impl_->m = mj_loadXML(cfg_.model_file.c_str(), nullptr, err, sizeof err);
-  if (!impl_->m) throw PlantError(cfg_.model_file + ": cannot load SCARA model: " + err);
+  if (!impl_->m) throw PlantError(cfg_.model_file + ": cannot load SCARA model: " + mj_error_text(err));
   mjModel* m = impl_->m;
   if (m->nv != 2 || m->nq != 2)
     throw PlantError(cfg_.model_file + ": expected exactly 2 hinge joints (j1, j2), found nq = " +

@@ -37,6 +37,9 @@
 
 namespace scara {
 
+// MuJoCo's loader error text on one line (it contains newlines).
+std::string mj_error_text(const char* err);
+
 struct PlantError : std::runtime_error {
   explicit PlantError(const std::string& what) : std::runtime_error(what) {}
 };

@@ -377,7 +377,7 @@ Workpiece Workpiece::ellipse(const std::string& name, Material m, double a, doub
 Workpiece Workpiece::mjcf(const std::string& name, Material m, const std::string& file, Pose pose) {
   char err[1000] = "";
   mjModel* mdl = mj_loadXML(file.c_str(), nullptr, err, sizeof err);
-  if (!mdl) throw PlantError(file + ": cannot load workpiece MJCF: " + std::string(err));
+  if (!mdl) throw PlantError(file + ": cannot load workpiece MJCF: " + mj_error_text(err));
   mjData* d = mj_makeData(mdl);
   mj_kinematics(mdl, d);
   Workpiece w;
@@ -415,7 +415,8 @@ Workpiece Workpiece::mjcf(const std::string& name, Material m, const std::string
       s.eb = sz[1];
       s.eyaw = gyaw;
     } else {
-      fail = gname + ": geom type " + std::to_string(type) +
+      static const char* const kTypes[] = {"plane", "hfield", "sphere", "capsule", "ellipsoid", "cylinder", "box", "mesh"};
+      fail = gname + ": geom type " + (type >= 0 && type < 8 ? kTypes[type] : std::to_string(type)) +
              " not supported (box, cylinder, sphere, ellipsoid, plane)";
       break;
     }

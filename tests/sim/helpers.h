@@ -42,6 +42,23 @@ inline void spring_cmd(const scara::Plant& p, scara::Vec2 target, double kp, dou
   for (int j = 0; j < 2; ++j) cmd[j] = {duty_for(p.config(), j, tau[j]), true};
 }
 
+// Scripted contour probe: spring-damper to a target on the ball-centre path, plus an explicit
+// pressing force `press` [N] against the nearest surface normal, plus Coulomb friction
+// compensation from the plant's own parameters (smoothed over 5 mrad/s).
+inline void probe_cmd(const scara::Plant& p, scara::Vec2 target, double press, double kp, double kd,
+                      scara::DriveCommand cmd[2]) {
+  const scara::GroundTruth& g = p.truth();
+  scara::Workpiece::Contact c = p.workpiece()->nearest(g.tip);
+  double fx = kp * (target.x - g.tip.x) - kd * g.tip_vel.x - press * c.normal.x;
+  double fy = kp * (target.y - g.tip.y) - kd * g.tip_vel.y - press * c.normal.y;
+  double tau[2];
+  jt_force(p.geometry(), g.q, fx, fy, tau);
+  for (int j = 0; j < 2; ++j) {
+    tau[j] += p.config().drive[j].coulomb * std::tanh(g.qd[j] / 0.005);
+    cmd[j] = {duty_for(p.config(), j, tau[j]), true};
+  }
+}
+
 inline std::string tmp_file(const std::string& name, const std::string& text) {
   std::string path = "/tmp/simtest_" + std::to_string(::getpid()) + "_" + name;
   std::ofstream(path) << text;
