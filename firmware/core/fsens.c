@@ -7,8 +7,9 @@ bool fsens_config_init(fsens_config_t *cfg, q16_t full_scale, int32_t sign, uint
         tare_samples > 4096U) {
         return false;
     }
-    /* full_scale [Q16] / 32767 in Q30 = full_scale · 2^14 / 32767 */
-    const int64_t g = (((int64_t)full_scale << 14) + 16383) / 32767;
+    /* full_scale [Q16] / 32768 in Q30 = full_scale · 2^-1: exact (one count = full_scale/2^15,
+     * as the plant's sensor model and the DBC scale it) */
+    const int64_t g = (int64_t)full_scale / 2 + ((int64_t)full_scale & 1);
     cfg->n_per_count_q30 = (int32_t)(sign * g);
     cfg->tare_samples = tare_samples;
     return true;

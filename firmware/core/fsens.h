@@ -4,7 +4,7 @@
  * Sign convention (docs/controller.md §3): the controller works with the force the probe exerts
  * ON THE WORKPIECE, in the base frame. With fs_sign = −1 (default) the raw counts are taken to be
  * the force acting on the probe (what a wrist F/T sensor measures: the reaction of the
- * workpiece), so F = −raw · full_scale / 32767 − bias. Then θ = atan2(fy, fx) points into the
+ * workpiece), so F = −raw · full_scale / 32768 − bias. Then θ = atan2(fy, fx) points into the
  * workpiece, the normal force fn = F·n is positive in contact, and a positive normal command
  * pushes harder.
  */
@@ -17,7 +17,7 @@
 #include "fix.h"
 
 typedef struct {
-    int32_t n_per_count_q30; /* sign · full_scale / 32767 in Q30 (signed) */
+    int32_t n_per_count_q30; /* sign · full_scale / 32768 in Q30 (signed) */
     uint32_t tare_samples;   /* samples averaged by a tare, ≥ 1 */
 } fsens_config_t;
 
@@ -37,8 +37,8 @@ void fsens_tare_start(fsens_state_t *st);
 /*
  * fsens_scale: raw counts → [N] Q15.16 (sign applied, bias NOT removed).
  * Scaling and overflow: raw (int16) · Q30 gain → Q30 product in int64 (< 2^46), rounded to Q16;
- * |result| ≤ full_scale · 32768/32767 ≤ 1001 N, never saturates. Max error 0.5 LSB + the
- * rounding of the gain (≤ 32768 · 2^-31 LSB of Q16... < 0.01 LSB).
+ * |result| ≤ full_scale ≤ 1000 N, never saturates. Max error 0.5 LSB (the gain full_scale/2^15
+ * is exact in Q30 for an even full_scale in Q16, else off by 2^-31 N per count).
  */
 q16_t fsens_scale(const fsens_config_t *cfg, int16_t raw);
 

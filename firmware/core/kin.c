@@ -38,16 +38,27 @@ kin_status_t kin_ik(const kin_config_t *cfg, q24_t x, q24_t y, int32_t elbow, ba
     const int64_t l1l1 = (int64_t)cfg->l1 * cfg->l1;
     const int64_t l2l2 = (int64_t)cfg->l2 * cfg->l2;
     const int64_t l1l2 = (int64_t)cfg->l1 * cfg->l2;
-    const int32_t num = fix_sat32(fix_rshift_round64(r2 - l1l1 - l2l2, 24U)); /* Q24 */
-    const int32_t den = fix_sat32(fix_rshift_round64(2 * l1l2, 24U));         /* Q24 */
-    int32_t c2 = fix_div(num, den, 30U);                                        /* Q30 */
+    /* c2 = (r² − l1² − l2²) / (2 l1 l2) with both in Q32 (exact products of Q24 values,
+     * rounded once); |num| is clamped to 2^33 (|c2| > 1 there anyway), so num · 2^30 < 2^63 */
+    int64_t num = fix_rshift_round64(r2 - l1l1 - l2l2, 16U);
+    const int64_t lim = (int64_t)1 << 33;
+    num = (num > lim) ? lim : ((num < -lim) ? -lim : num);
+    const int64_t den = fix_rshift_round64(2 * l1l2, 16U); /* > 0 */
+    const uint64_t mag = (num < 0) ? (uint64_t)(-num) : (uint64_t)num;
+    const uint64_t qmag = ((mag << 30) + (uint64_t)den / 2U) / (uint64_t)den;
+    const int64_t c2w = (num < 0) ? -(int64_t)qmag : (int64_t)qmag; /* Q30, |c2w| ≤ 2^36 */
+    /* within 2^-20 of ±1 is the stretched/folded pose itself (rounding), beyond is out of reach */
+    const int64_t tol = (int64_t)1 << 10;
     kin_status_t st = KIN_OK;
-    if (c2 > FIX_Q30_ONE) {
+    int32_t c2;
+    if (c2w > FIX_Q30_ONE) {
         c2 = FIX_Q30_ONE;
-        st = KIN_UNREACHABLE;
-    } else if (c2 < -FIX_Q30_ONE) {
+        st = (c2w > FIX_Q30_ONE + tol) ? KIN_UNREACHABLE : KIN_OK;
+    } else if (c2w < -FIX_Q30_ONE) {
         c2 = -FIX_Q30_ONE;
-        st = KIN_UNREACHABLE;
+        st = (c2w < -FIX_Q30_ONE - tol) ? KIN_UNREACHABLE : KIN_OK;
+    } else {
+        c2 = (int32_t)c2w;
     }
     const uint64_t one60 = (uint64_t)1 << 60;
     const uint64_t c2sq = (uint64_t)((int64_t)c2 * c2); /* ≤ 2^60 */

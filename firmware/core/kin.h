@@ -60,10 +60,13 @@ void kin_jv(const kin_pose_t *k, const q16_t qd[2], q24_t v[2]);
  * kin_ik: joint angles for the tip at (x, y); elbow = +1 gives q2 ≥ 0, −1 gives q2 ≤ 0.
  * Returns KIN_UNREACHABLE (and the nearest stretched/folded pose) outside the annulus,
  * KIN_NEAR_SINGULAR when |sin q2| < sing_s2, else KIN_OK.
- * Scaling and overflow: r² − l1² − l2² in Q24 (exact products of Q24 values, rounded once;
- * |x|, |y| ≤ 4 m keeps r² < 128), c2 = that / (2 l1 l2) in Q30 by fix_div, clamped to ±1;
- * s2 = √(1 − c2²) via fix_isqrt64 in Q60 → Q30; angles by fix_atan2. Error dominated by the
- * Q24 rounding of r² (3e-8 m²): < 1e-6 rad except within 1e-6 of the singular poses.
+ * Scaling and overflow: r² − l1² − l2² and 2 l1 l2 from exact 64-bit products of the Q24
+ * inputs, rounded once to Q32; c2 = their ratio in Q30 by one 64-bit division (numerator
+ * clamped to ±2^33, i.e. |c2| ≤ 64 before the clamp to ±1; |c2| within 2^-20 of 1 counts as the
+ * stretched/folded pose, beyond as unreachable); s2 = √(1 − c2²) via fix_isqrt64 in Q60 → Q30;
+ * angles by fix_atan2. Error: c2 within ~1e-9; q2 within ~1e-9/|sin q2| rad plus the atan2 error
+ * (3e-8 rad); the inputs' own Q24 rounding (3e-8 m) adds ≈ 1e-7/|sin q2| rad.
+ * Uses one 64/64 division (configuration time: the start pose).
  */
 kin_status_t kin_ik(const kin_config_t *cfg, q24_t x, q24_t y, int32_t elbow, bang_t *q1,
                     bang_t *q2);

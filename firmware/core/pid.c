@@ -70,11 +70,13 @@ q16_t pid_step(const pid_config_t *cfg, pid_state_t *st, int32_t kp, int32_t ki,
     /* D on the measurement */
     q16_t d = 0;
     if (st->init && kd != 0) {
-        const int32_t dm = clamp32(fix_sub_sat(meas, st->meas_prev), cfg->e_max);
-        const int64_t kdm = (int64_t)kd * dm; /* Q(16 + e_frac) */
-        const int64_t v = fix_rshift_round64(kdm, cfg->e_frac);
-        const int64_t lim = (int64_t)INT32_MAX / (int64_t)(cfg->fs_hz ? cfg->fs_hz : 1U);
-        d = (v > lim) ? INT32_MIN + 1 : ((v < -lim) ? INT32_MAX : (int32_t)(-v * (int64_t)cfg->fs_hz));
+        /* Δmeas clamped to one unit per tick and |kd| to 2^26 (1024 in Q16): the exact product
+         * kd · Δmeas · fs < 2^26 · 2^24 · 2^12 = 2^62, one rounding */
+        const int32_t one = (int32_t)1 << cfg->e_frac;
+        const int32_t dm = clamp32(fix_sub_sat(meas, st->meas_prev), one);
+        const int32_t kdc = clamp32(kd, (int32_t)1 << 26);
+        const int64_t v = (int64_t)kdc * dm * (int64_t)cfg->fs_hz; /* Q(16 + e_frac) */
+        d = fix_sat32(-fix_rshift_round64(v, cfg->e_frac));
     }
     st->d = d;
     st->meas_prev = meas;

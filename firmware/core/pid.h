@@ -46,8 +46,8 @@ void pid_reset(pid_state_t *st);
  * Scaling and overflow: e clamped to ±e_max (config: 2^(e_frac+6), i.e. ±64 units);
  * P = kp·e rounded to Q16, saturated; ki·e is an exact 64-bit product (< 2^31 · 2^30 = 2^61)
  * multiplied by dt_q32 in 96-bit precision (two 32×32 products) and rounded to Q32; I clamped to
- * ±u_max; D = kd·Δmeas·fs (Δmeas clamped to ±e_max, kd·Δmeas < 2^61, × fs ≤ 4000 → checked
- * saturating); the sum P + I + D is saturating and clamped to ±u_max.
+ * ±u_max; D = −kd·Δmeas·fs as one exact product (Δmeas clamped to ±1 unit per tick, |kd| to
+ * 1024, fs ≤ 4096: < 2^62), rounded once, saturated; the sum P + I + D is saturating and clamped to ±u_max.
  */
 q16_t pid_step(const pid_config_t *cfg, pid_state_t *st, int32_t kp, int32_t ki, int32_t kd,
                int32_t err, int32_t meas);

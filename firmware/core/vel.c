@@ -16,7 +16,7 @@ static int64_t div_round64(int64_t num, int64_t den)
 bool lpf2_design(lpf2_config_t *cfg, int32_t fc_hz_q16, int32_t zeta_q16, uint32_t tick_us)
 {
     if (tick_us == 0U || fc_hz_q16 <= 0 || zeta_q16 < FIX_Q16_RATIO(1, 10) ||
-        zeta_q16 > 4 * FIX_Q16_ONE) {
+        zeta_q16 > 2 * FIX_Q16_ONE) {
         return false;
     }
     /* fc/fs = fc · tick_us / 1e6 ≤ 0.3 */
@@ -29,10 +29,11 @@ bool lpf2_design(lpf2_config_t *cfg, int32_t fc_hz_q16, int32_t zeta_q16, uint32
     q30_t s;
     q30_t c;
     fix_sincos(w, &s, &c);
-    const int64_t k = div_round64((int64_t)s << 28, c);       /* Q28, ≤ 1.38 */
-    const int64_t k2 = fix_rshift_round64(k * k, 28U);        /* Q28 */
-    const int64_t zk2 = fix_rshift_round64(2 * k * zeta_q16, 16U); /* 2ζK, Q28 */
-    const int64_t one = (int64_t)1 << 28;
+    const int64_t k = div_round64((int64_t)s << 30, c);            /* Q30, ≤ 1.38 */
+    const int64_t k2 = fix_rshift_round64(k * k, 30U);             /* Q30, ≤ 1.9 */
+    const int64_t zk2 = fix_rshift_round64(2 * k * zeta_q16, 16U); /* 2ζK, Q30, ≤ 5.5 */
+    const int64_t one = (int64_t)1 << 30;
+    /* every numerator below is < 2^32 in magnitude, so · 2^30 stays < 2^62 */
     const int64_t d = one + zk2 + k2;
     cfg->b0 = (int32_t)div_round64(k2 << 30, d);
     cfg->b1 = (int32_t)div_round64((2 * k2) << 30, d);

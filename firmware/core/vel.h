@@ -30,9 +30,10 @@ typedef struct {
 
 /*
  * lpf2_design: coefficients for natural frequency fc (Hz, Q15.16), damping zeta (Q15.16) at
- * sample period tick_us. Returns false unless 0 < fc ≤ 0.3 fs and 0.1 ≤ ζ ≤ 4.
- * Scaling and overflow: K = tan(π fc/fs) from fix_sincos in Q30 (≤ 1.38 for fc ≤ 0.3 fs),
- * then Q28 intermediates in int64; every coefficient in Q30 within 2 LSB of the exact value.
+ * sample period tick_us. Returns false unless 0 < fc ≤ 0.3 fs and 0.1 ≤ ζ ≤ 2.
+ * Scaling and overflow: K = tan(π fc/fs) = sin/cos (fix_sincos) in Q30 (≤ 1.38 for fc ≤ 0.3 fs),
+ * K², 2ζK and the numerators in Q30 in int64 (each < 2^32, so the · 2^30 before each division
+ * stays < 2^62); every coefficient within 1e-8 of the exact design (tests/unit/test_vel.c).
  * Called at configuration time only (uses 64-bit divisions).
  */
 bool lpf2_design(lpf2_config_t *cfg, int32_t fc_hz_q16, int32_t zeta_q16, uint32_t tick_us);
