@@ -27,8 +27,9 @@ class Param:
     doc: str
 
 
-def load_table(path: str = TABLE_PATH) -> dict[str, Param] | None:
-    """The table, or None when the file does not exist (then names are not checked here)."""
+def load_table(path: str | None = None) -> dict[str, Param] | None:
+    """The table (HIL_PARAM_TABLE overrides the path), or None when the file does not exist."""
+    path = path or os.environ.get("HIL_PARAM_TABLE") or TABLE_PATH
     if not os.path.isfile(path):
         return None
     out = {}

@@ -21,14 +21,35 @@ import time
 from typing import Callable
 
 PR_SET_PDEATHSIG = 1
+PR_SET_CHILD_SUBREAPER = 36
+
+
+def _prctl(option: int, arg: int) -> bool:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(option, arg, 0, 0, 0) == 0
+    except Exception:  # noqa: BLE001 - not Linux: the process-group kill still applies
+        return False
+
+
+def group_members(pgid: int) -> list[int]:
+    """Live (non-zombie) processes of process group pgid, from /proc."""
+    out = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/stat", encoding="ascii", errors="replace") as fh:
+                f = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(f[2]) == pgid and f[0] != "Z":
+            out.append(int(d))
+    return out
 
 
 def _child_setup() -> None:  # runs in the child between fork and exec
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    except Exception:  # noqa: BLE001 - best effort; the process group kill still applies
-        pass
+    _prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
     # default signal dispositions for the child (the runner ignores/handles some)
     for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGPIPE):
         signal.signal(s, signal.SIG_DFL)
@@ -174,6 +195,8 @@ class Supervisor:
         """Run to the end; returns the failure ({process, reason}) or None."""
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
         self.t0 = time.monotonic()
+        # orphaned grandchildren are re-parented to the runner, which reaps them at the end
+        _prctl(PR_SET_CHILD_SUBREAPER, 1)
         try:
             self._start()
             self._loop()
@@ -257,3 +280,27 @@ class Supervisor:
             if p.popen is not None:
                 p.popen.wait()
                 self._reap(p)
+        # the rest of each group (children that left their parent behind): SIGKILL until empty
+        deadline = time.monotonic() + self.term_grace_s + 2.0
+        for p in self.procs:
+            if p.popen is None:
+                continue
+            while group_members(p.popen.pid) and time.monotonic() < deadline:
+                try:
+                    os.killpg(p.popen.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    break
+                self._reap_orphans()
+                time.sleep(0.01)
+        self._reap_orphans()
+
+    @staticmethod
+    def _reap_orphans() -> None:
+        """Reap re-parented grandchildren (the runner is their subreaper); never blocks."""
+        while True:
+            try:
+                pid, _ = os.waitpid(-1, os.WNOHANG)
+            except ChildProcessError:
+                return
+            if pid == 0:
+                return

@@ -5,7 +5,7 @@ It takes exactly the command line of the process contract (docs/scenarios.md), s
 runs it also checks that the runner's command lines match the contract (argparse refuses
 anything else with exit 2).  The firmware writes a synthetic telemetry log (tests/runner/synth.py)
 in the RUNNER_TEST format; the plant writes its truth log and exits when the firmware is done
-(the file FAKE_DONE in the session folder stands for the bus's NMT stop).
+(the firmware's last log line "NMT stop" stands for the bus's NMT stop command).
 
 FAKE_<ROLE>_MODE (ROLE = FIRMWARE or PLANT): ok | crash@T (exit 3 at simulated T s) |
 segv@T (SIGSEGV) | hang@T (stops making progress) | linger (does not exit at the end) |
@@ -22,6 +22,15 @@ sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..",
 
 import synth  # noqa: E402
 from hil.runner import lcmlog, telemetry  # noqa: E402
+
+
+def stop_seen(fw_log):
+    """The fake bus's NMT stop: the fake firmware's last line in its log."""
+    try:
+        with open(fw_log, encoding="utf-8", errors="replace") as fh:
+            return "NMT stop" in fh.read()
+    except OSError:
+        return False
 
 
 def main():
@@ -75,21 +84,20 @@ def main():
                 while True:
                     time.sleep(1)
             w.write(telemetry.TEST_CHANNEL, telemetry.encode_test_record({c: cols[c][i] for c in cols}), i * 1000)
-            if i % 250 == 249:
+            if i % 100 == 99:  # about 10x real time
                 w.flush()
                 time.sleep(0.01)
         w.close()
         with open(os.path.join(session, "ilc_table.bin"), "wb") as fh:
             fh.write(b"fake")
-        open(os.path.join(session, "FAKE_DONE"), "w").close()
-        print(f"fake firmware: {a.repetitions} repetitions done", flush=True)
+        print(f"fake firmware: {a.repetitions} repetitions done, NMT stop", flush=True)
     else:
         session = os.path.dirname(a.truth_log)
         t0 = time.monotonic()
         w = lcmlog.Writer(a.truth_log)
         n = 0
         if True:
-            while not os.path.exists(os.path.join(session, "FAKE_DONE")):
+            while not stop_seen(os.path.join(session, "firmware.log")):
                 t = time.monotonic() - t0  # the fake plant has no sim clock: wall time stands in
                 if kind in ("crash", "segv", "hang") and t >= at:
                     if kind == "crash":
