@@ -17,6 +17,7 @@ HIL_GEN_CODEC := $(BUILD)/gen/canmsg.h $(BUILD)/gen/canmsg.c \
 $(HIL_GEN_CODEC) &: $(HIL_DBC) tools/gen_codec.py
 	@mkdir -p $(BUILD)/gen
 	$(GEN_PY) tools/gen_codec.py $(HIL_DBC) --out-dir $(BUILD)/gen
+	@touch $(HIL_GEN_CODEC)
 
 CORE_GEN_SRCS += $(BUILD)/gen/canmsg.c
 CORE_GEN_HDRS += $(BUILD)/gen/canmsg.h
@@ -81,3 +82,27 @@ bus-docs:
 	$(PY) tools/busload.py $(HIL_DBC) --update-doc docs/bus.md
 TEST_TARGETS += test-busload test-bus
 .SECONDARY: $(HIL_LCM_C) $(HIL_LCM_H)
+
+# The plant as a bus node ($(BUILD)/bin/scara-plant, sim/plant_node.cc) and the
+# software-in-the-loop program ($(BUILD)/bin/scara-sil: plant nodes + firmware in one process).
+# (sim/module.mk is included after this file: its variables are spelled out here.)
+NODE_CXXFLAGS := $(CXX_STD) $(WARN) -O2 -g -MMD -MP -Isim -I/usr/include/eigen3 -Ihil/transport \
+                 -I$(BUILD)/gen -I$(BUILD)/gen/lcm -Ifirmware/core
+$(BUILD)/host/node/plant_node.o: sim/plant_node.cc $(HIL_LCM_H) $(HIL_GEN_CODEC)
+	@mkdir -p $(@D)
+	$(CXX) $(NODE_CXXFLAGS) -c $< -o $@
+$(BUILD)/host/node/plant_node_sil.o: sim/plant_node.cc $(HIL_LCM_H) $(HIL_GEN_CODEC)
+	@mkdir -p $(@D)
+	$(CXX) $(NODE_CXXFLAGS) -DSCARA_SIL -c $< -o $@
+$(BUILD)/host/node/sil_main.o: hil/sil/sil_main.c $(HIL_LCM_H) $(HIL_GEN_CODEC) $(CORE_GEN_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(HIL_CFLAGS) -Ifirmware/port/posix -c $< -o $@
+$(BUILD)/bin/scara-plant: $(BUILD)/host/node/plant_node.o $(BUILD)/sim/libplant.a $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $< $(BUILD)/sim/libplant.a $(HIL_LIBS) -lmujoco -lm
+$(BUILD)/bin/scara-sil: $(BUILD)/host/node/sil_main.o $(BUILD)/host/node/plant_node_sil.o \
+                        $(FW_POSIX_OBJS) $(BUILD)/sim/libplant.a $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $(filter %.o,$^) $(BUILD)/sim/libplant.a $(HIL_LIBS) -lmujoco -lm
+-include $(BUILD)/host/node/plant_node.d $(BUILD)/host/node/plant_node_sil.d $(BUILD)/host/node/sil_main.d
+ALL_TARGETS += $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-sil

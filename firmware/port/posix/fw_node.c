@@ -639,6 +639,9 @@ static int run(node_t *n, const ctl_config_t *cfg)
     int running = 0, seen_active = 0, reported_fault = 0, pending_reset = 0;
     uint64_t rep_start = 0, idle_after_start = 0;
     uint8_t last_phase = CTL_PHASE_IDLE;
+    /* the frames of the bring-up depend on wall-clock timing: count from tick 0 on, so that
+     * lockstep telemetry is reproducible */
+    n->rx = n->tx = 0;
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
     const long period_us = (long)cfg->tick_us;
