@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from . import analyze, lcmlog, metrics, params, procs, report, scenario, telemetry
+from . import analyze, lcmlog, lcmtype, metrics, params, procs, report, scenario, telemetry
 from .params import ROOT
 from .supervise import Proc, Supervisor
 from .trace import PHASE_NAMES, PHASE_TRACK
@@ -181,6 +181,10 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
             failure = {"process": "runner", "reason": f"no telemetry log ({tel})"}
     rows = analyze.repetition_rows(tr, expected=n)
     tot = analyze.totals(tr)
+    try:
+        tot["content_hash"] = telemetry.content_hash(logs)
+    except (lcmlog.LogError, lcmtype.LcmTypeError):
+        tot["content_hash"] = None
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
     for k, f in (("truth_log", procs.F_TRUTH), ("candump", procs.F_CANDUMP), ("params", procs.F_PARAMS),

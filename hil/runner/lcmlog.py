@@ -46,6 +46,8 @@ def parse(buf: bytes, path: str = "<log>", offset: int = 0) -> tuple[list[Event]
         ch = buf[offset + _HDR.size: offset + _HDR.size + clen].decode("ascii", errors="replace")
         out.append(Event(num, ut, ch, bytes(buf[offset + _HDR.size + clen: end])))
         offset = end
+    if n - offset >= 4 and struct.unpack_from(">I", buf, offset)[0] != SYNC:
+        raise LogError(f"{path}: byte {offset}: bad sync word (expected 0x{SYNC:08X}): not an LCM log or corrupt")
     return out, offset
 
 

@@ -124,6 +124,34 @@ def read_trace(paths: list[str], tick_hz: float = 1000.0) -> Trace:
     return trace_from_events(events, tick_hz)
 
 
+# fields that depend on the wall clock or the machine's speed, left out of the content hash
+UNREPRODUCIBLE = {"utime", "exec_us", "jitter_us", "_fingerprint"}
+
+
+def content_hash(paths: list[str]) -> str | None:
+    """SHA-256 over the decoded telemetry and truth messages in order, without the fields that
+    depend on the wall clock (UNREPRODUCIBLE) and without the log's event timestamps: two
+    lockstep sessions with the same seed must give the same hash (bit-reproducible)."""
+    import hashlib
+    h = hashlib.sha256()
+    seen = False
+    events: list[lcmlog.Event] = []
+    for p in paths:
+        if os.path.isfile(p):
+            events += lcmlog.read(p)
+    for ch, typ in ((TELEMETRY_CHANNEL, "telemetry_t"), (TRUTH_CHANNEL, "plant_truth_t")):
+        data = [e.data for e in events if e.channel == ch]
+        if not data:
+            continue
+        a = _type(typ).decode(data, ch)
+        for name in a.dtype.names:
+            if name not in UNREPRODUCIBLE:
+                h.update(name.encode())
+                h.update(np.ascontiguousarray(a[name]).tobytes())
+        seen = True
+    return h.hexdigest() if seen else None
+
+
 class Follower:
     """Follows the controller telemetry while the session runs: sim time, repetition, phase."""
 
