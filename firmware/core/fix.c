@@ -152,20 +152,20 @@ void fix_sincos(bang_t a, q30_t *sin_out, q30_t *cos_out)
     }
 }
 
+/* sin(a) from one polynomial only: in quadrant q, sin a = ±sin r (q even) or ±cos r (q odd),
+ * and the octant fold swaps sin r and cos r. Bit for bit the value fix_sincos gives. */
 q30_t fix_sin(bang_t a)
 {
-    q30_t s;
-    q30_t c;
-    fix_sincos(a, &s, &c);
-    return s;
+    const octant_t o = octant_reduce(a);
+    const int use_cos_poly = ((o.quadrant & 1U) != 0U) != (o.swap != 0);
+    const int32_t v = use_cos_poly ? poly_cos(o.w) : poly_sin(o.u, o.w);
+    return (o.quadrant >= 2U) ? -v : v;
 }
 
+/* cos a = sin(a + π/2), exactly (the quadrant shifts by one, the octant fold is the same) */
 q30_t fix_cos(bang_t a)
 {
-    q30_t s;
-    q30_t c;
-    fix_sincos(a, &s, &c);
-    return c;
+    return fix_sin(a + FIX_BANG_QUARTER);
 }
 
 /*
