@@ -601,7 +601,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             const int32_t target = fix_sub_sat(fix_sub_sat(st->u_n_last, vfb), ff_n);
             pid_preset(&cfg->pid_f, &st->pid_f, target, fix_mul(cfg->kp_f, ef, 16U), 0);
         }
-        const q16_t uf = pid_step(&cfg->pid_f, &st->pid_f, cfg->kp_f, cfg->ki_f, 0, ef, fn);
+        /* out of contact the force error is meaningless (it is the whole set-point): hold the
+         * integrator so that a contact loss does not wind it up (paper-notes §6.4) */
+        const int32_t ki_f = st->tf.contact ? cfg->ki_f : 0;
+        const q16_t uf = pid_step(&cfg->pid_f, &st->pid_f, cfg->kp_f, ki_f, 0, ef, fn);
         u_t = fix_add_sat(ut, ff_t);
         u_n = fix_add_sat(fix_add_sat(uf, vfb), ff_n);
         /* tangential distance tracked: Σ |vt| dt */

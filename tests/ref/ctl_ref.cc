@@ -553,7 +553,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         const double ff_t = r->kvff * r->vt_ref, ff_n = r->kfff * fn_ref;
         const double ef = fn_ref - fn;
         if (r->phase_ticks == 0) r->pid_f.preset(r->u_n_last - vfb - ff_n, r->kp_f * ef, 0);
-        const double uf = r->pid_f.step(r->kp_f, r->ki_f, 0, ef, fn);
+        const double uf = r->pid_f.step(r->kp_f, r->contact ? r->ki_f : 0.0, 0, ef, fn);
         u_t = ut + ff_t;
         u_n = uf + vfb + ff_n;
         r->path += std::fabs(vt) * r->dt;

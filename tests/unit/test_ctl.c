@@ -1,0 +1,486 @@
+/* test_ctl.c — the controller step: every phase transition (incl. contact loss during tracking,
+ * re-approach and giving up), bumpless transfer, commands, and each supervisor limit tripping in
+ * the very tick it is exceeded with zero duty and the drives disabled.
+ *
+ * The inputs are scripted (a tiny kinematic harness moves the joints and sets the contact
+ * force); the closed loop with the real plant is the HIL's job. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <string.h>
+
+#include "ctl.h"
+#include "ctl_ref.h"
+#include "fixconv.h"
+
+#define CPR 800000.0
+
+typedef struct {
+    params_t p;
+    ctl_config_t cfg;
+    ctl_state_t st;
+    ctl_outputs_t out, prev;
+    uint32_t tick;
+    double q[2];       /* joint angles the harness reports [rad] */
+    double f_env[2];   /* force of the probe on the workpiece [N] */
+    double bias[2];    /* sensor bias [N] (sensor frame: force on the probe) */
+    uint8_t fresh;
+    uint8_t drive_ready;
+} rig_t;
+
+static rig_t R;
+
+static void rig_init(rig_t *r, const params_t *p)
+{
+    memset(r, 0, sizeof *r);
+    r->p = *p;
+    ctl_cfg_error_t e;
+    assert_int_equal(ctl_config_from_params(&r->p, &r->cfg, &e), 0);
+    ctl_init(&r->cfg, &r->st);
+    r->tick = 1000;
+    r->q[0] = 0.3;
+    r->q[1] = 1.6;
+    r->bias[0] = 0.8;
+    r->bias[1] = -0.5;
+    r->fresh = CTL_FRESH_ALL;
+    r->drive_ready = CTL_DRIVE1 | CTL_DRIVE2;
+}
+
+static void rig_defaults(void)
+{
+    params_t p;
+    params_defaults(&p);
+    rig_init(&R, &p);
+}
+
+static int16_t fcount(double f)
+{
+    const double c = round(f / 65.0 * 32768.0);
+    return (int16_t)(c > 32767 ? 32767 : (c < -32768 ? -32768 : c));
+}
+
+static void step(uint8_t cmd)
+{
+    ctl_inputs_t in;
+    memset(&in, 0, sizeof in);
+    in.tick = R.tick++;
+    for (int j = 0; j < 2; j++) {
+        in.enc_raw[j] = (uint32_t)(int64_t)llround(R.q[j] * CPR / (2 * FIXCONV_PI));
+        /* the sensor reports the force ON the probe: −f_env, plus its bias */
+        in.force_raw[j] = fcount(-R.f_env[j] + R.bias[j]);
+    }
+    in.fresh = R.fresh;
+    in.drive_ready = R.drive_ready;
+    in.cmd = cmd;
+    in.mode = CTL_MODE_HYBRID;
+    R.prev = R.out;
+    ctl_step(&R.cfg, &R.st, &in, &R.out);
+}
+
+static void steps(int n)
+{
+    for (int k = 0; k < n; k++) {
+        step(CTL_CMD_NONE);
+    }
+}
+
+/* Move the tip by (dx, dy) [m] over n ticks (IK, elbow +1). */
+static void move_tip(double dx, double dy, int n)
+{
+    double x, y, j[2][2];
+    ctl_ref_fk(0.33, 0.33, R.q[0], R.q[1], &x, &y, j);
+    for (int k = 1; k <= n; k++) {
+        ctl_ref_ik(0.33, 0.33, x + dx * k / n, y + dy * k / n, 1, &R.q[0], &R.q[1]);
+        step(CTL_CMD_NONE);
+    }
+}
+
+static void set_force_dir(double mag, double ang)
+{
+    R.f_env[0] = mag * cos(ang);
+    R.f_env[1] = mag * sin(ang);
+}
+
+/* START → approach (tare) → guarded move → track. */
+static void to_track(void)
+{
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    assert_true(R.out.status & CTL_ST_TARING);
+    /* the tare averages the fs_tare_ticks samples after the START tick */
+    steps((int)R.p.fs_tare_ticks - 1);
+    assert_int_equal(R.out.tm.sub, 0);
+    step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    assert_int_equal(R.out.tm.sub, 1); /* the tare completed in this tick */
+    /* the bias was removed: the tared force is ~0 */
+    assert_true(fabs(fixconv_from_q16(R.out.tm.fmag)) < 0.01);
+    steps(20);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    assert_int_equal(R.out.drive_enable, CTL_DRIVE1 | CTL_DRIVE2);
+    assert_true(R.out.tm.u_n > 0); /* pushing along the approach direction */
+    set_force_dir(6.0, 0.0);       /* contact along app_dir = +x */
+    steps((int)R.p.app_contact_ticks - 1);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+}
+
+static void full_cycle(void **state)
+{
+    (void)state;
+    rig_defaults();
+    step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_int_equal(R.out.drive_enable, 0);
+    assert_int_equal(R.out.duty[0], 0);
+    to_track();
+    /* bumpless approach → track: the normal command continues (within one PI increment) */
+    assert_true(fabs(fixconv_from_q16(R.out.tm.u_n) - fixconv_from_q16(R.prev.tm.u_n)) < 0.05);
+    /* the force set-point ramps from the contact force up to fn_set */
+    assert_true(fabs(fixconv_from_q16(R.out.tm.fn_ref) - 6.0) < 0.3);
+    set_force_dir(20.0, 0.0);
+    steps(200);
+    assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+    assert_true(fabs(fixconv_from_q16(R.out.tm.fn_ref) - 20.0) < 1e-3);
+    assert_true(fabs(fixconv_from_q16(R.out.tm.fn) - 20.0) < 0.01);
+    assert_true(R.out.status & CTL_ST_CONTACT);
+    /* the tangential set-point ramps to vt_set */
+    assert_true(fabs(fixconv_from_q24(R.out.tm.vt_ref) - 0.02) < 1e-6);
+    /* STOP → retract (bumpless), then the arm moves 11 mm away along −n → idle, drives off */
+    step(CTL_CMD_STOP);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    assert_true(fabs(fixconv_from_q16(R.out.tm.u_n) - fixconv_from_q16(R.prev.tm.u_n)) < 0.5);
+    set_force_dir(0, 0);
+    move_tip(-0.0095, 0, 500);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    move_tip(-0.001, 0, 50);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_int_equal(R.out.drive_enable, 0);
+    assert_int_equal(R.out.duty[0], 0);
+    assert_int_equal(R.out.duty[1], 0);
+    /* and it can start again */
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+}
+
+/* Contact loss during tracking: θ is held, after trk_lost_ticks the controller re-approaches
+ * along the held normal without a new tare; contact again → track. After trk_reapproach_max
+ * re-approaches the next loss gives up (retract, GIVEN_UP). */
+static void contact_loss_reapproach(void **state)
+{
+    (void)state;
+    rig_defaults();
+    to_track();
+    set_force_dir(20.0, 0.4);
+    steps(300);
+    const bang_t theta = R.out.tm.theta;
+    assert_true(fabs(fixconv_angle_err(fixconv_rad(theta), 0.4)) < 1e-4);
+    for (int k = 0; k < R.p.trk_reapproach_max; k++) {
+        set_force_dir(0.5, 2.0); /* lost: below tf_f_off, direction meaningless */
+        steps((int)R.p.trk_lost_ticks - 1);
+        assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+        assert_int_equal(R.out.tm.theta, theta); /* held */
+        step(CTL_CMD_NONE);
+        assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+        assert_int_equal(R.out.tm.sub, 1); /* no tare */
+        assert_true(R.out.status & CTL_ST_REAPPROACH);
+        assert_int_equal(R.out.tm.reapproaches, k + 1);
+        /* bumpless track → approach */
+        assert_true(fabs(fixconv_from_q16(R.out.tm.u_n) - fixconv_from_q16(R.prev.tm.u_n)) < 0.5);
+        assert_true(R.out.tm.vn_ref > 0);
+        steps(10);
+        set_force_dir(20.0, 0.4);
+        steps((int)R.p.app_contact_ticks);
+        assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+        steps(100);
+    }
+    set_force_dir(0.0, 0.0);
+    steps((int)R.p.trk_lost_ticks);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    assert_true(R.out.status & CTL_ST_GIVEN_UP);
+}
+
+/* Guarded move without contact: after app_max_dist of travel → retract with NO_CONTACT; a
+ * retract that cannot move ends by its timeout (RET_TIMEOUT) in idle. */
+static void approach_without_contact(void **state)
+{
+    (void)state;
+    rig_defaults();
+    step(CTL_CMD_START);
+    steps((int)R.p.fs_tare_ticks);
+    assert_int_equal(R.out.tm.sub, 1);
+    move_tip(0.099, 0, 1000);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    move_tip(0.002, 0, 20);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    assert_true(R.out.status & CTL_ST_NO_CONTACT);
+    steps((int)R.cfg.ret_timeout_ticks - 21);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    steps(21);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_true(R.out.status & CTL_ST_RET_TIMEOUT);
+}
+
+/* STOP during the approach → retract; trk_len reached → retract with TRACK_DONE. */
+static void stop_and_track_length(void **state)
+{
+    (void)state;
+    rig_defaults();
+    step(CTL_CMD_START);
+    steps(300);
+    step(CTL_CMD_STOP);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    params_t p;
+    params_defaults(&p);
+    p.trk_len = fixconv_q24(0.005);
+    rig_init(&R, &p);
+    to_track();
+    set_force_dir(20.0, 0.0);
+    /* slide along y (tangent of a normal along +x is (0, −1)) at 20 mm/s */
+    for (int k = 0; k < 300 && R.out.phase == CTL_PHASE_TRACK; k++) {
+        move_tip(0, -0.00002, 1);
+    }
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    assert_true(R.out.status & CTL_ST_TRACK_DONE);
+    assert_true(fixconv_from_q24(R.out.tm.path) >= 0.005 - 1e-5);
+    assert_true(fixconv_from_q24(R.out.tm.path) < 0.0052);
+}
+
+/* Commands in the wrong phase are refused and say so; a wrong mode is refused. */
+static void commands(void **state)
+{
+    (void)state;
+    rig_defaults();
+    ctl_inputs_t in;
+    memset(&in, 0, sizeof in);
+    step(CTL_CMD_STOP);
+    assert_true(R.out.status & CTL_ST_REFUSED);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    /* START with an unknown mode */
+    in.tick = R.tick++;
+    in.fresh = CTL_FRESH_ALL;
+    in.drive_ready = 3;
+    in.cmd = CTL_CMD_START;
+    in.mode = 7;
+    in.enc_raw[0] = (uint32_t)llround(R.q[0] * CPR / (2 * FIXCONV_PI));
+    in.enc_raw[1] = (uint32_t)llround(R.q[1] * CPR / (2 * FIXCONV_PI));
+    ctl_step(&R.cfg, &R.st, &in, &R.out);
+    assert_true(R.out.status & CTL_ST_REFUSED);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    step(CTL_CMD_START);
+    step(CTL_CMD_START);
+    assert_true(R.out.status & CTL_ST_REFUSED);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    /* START outside the workspace → fault, not a move */
+    rig_defaults();
+    R.q[1] = 0.05;
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
+    assert_int_equal(R.out.fault, SUP_FAULT_WORKSPACE);
+    assert_int_equal(R.out.drive_enable, 0);
+    step(CTL_CMD_START);
+    assert_true(R.out.status & CTL_ST_REFUSED);
+    R.q[1] = 1.6;
+    step(CTL_CMD_RESET);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+}
+
+/* Each supervisor limit: in the tick it is exceeded the fault is latched with its code, the
+ * duty is zero and the drives are disabled; the tick before was still running. */
+static void expect_trip(sup_fault_t code)
+{
+    assert_int_equal(R.prev.fault, SUP_FAULT_NONE);
+    assert_int_not_equal(R.prev.drive_enable, 0);
+    assert_int_equal(R.out.fault, code);
+    assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
+    assert_int_equal(R.out.drive_enable, 0);
+    assert_int_equal(R.out.duty[0], 0);
+    assert_int_equal(R.out.duty[1], 0);
+    /* latched: stays until RESET even when the cause is gone */
+    step(CTL_CMD_STOP);
+    assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
+    assert_int_equal(R.out.duty[0], 0);
+}
+
+static void tracking_rig(void)
+{
+    rig_defaults();
+    to_track();
+    set_force_dir(20.0, 0.0);
+    steps(100);
+    assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+    assert_int_not_equal(R.out.duty[0], 0);
+}
+
+static void supervisor_limits(void **state)
+{
+    (void)state;
+    /* force */
+    tracking_rig();
+    set_force_dir(60.2, 0.0);
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_FORCE);
+    assert_true(fixconv_from_q16(R.out.tm.fault_value) > 60.0);
+    /* velocity: the joint starts moving at 1 rad/s; trips in the first tick |q̇| > 0.5 rad/s */
+    params_t pv;
+    params_defaults(&pv);
+    pv.sup_qd_max = fixconv_q16(0.5);
+    rig_init(&R, &pv);
+    to_track();
+    set_force_dir(20.0, 0.0);
+    steps(100);
+    for (int k = 0; k < 100 && R.out.fault == SUP_FAULT_NONE; k++) {
+        R.q[0] += 0.001;
+        step(CTL_CMD_NONE);
+        if (R.out.fault == SUP_FAULT_NONE) {
+            assert_true(fabs(fixconv_from_q16(R.out.tm.qd[0])) <= 0.5);
+        }
+    }
+    expect_trip(SUP_FAULT_VELOCITY);
+    assert_true(fixconv_from_q16(R.out.tm.qd[0]) > 0.5);
+    /* workspace: q2 moves slowly (0.2 rad/s) below q2_min = 10° */
+    rig_defaults();
+    R.q[1] = 0.18;
+    to_track();
+    set_force_dir(20.0, 0.0);
+    steps(100);
+    const double q2min = 10.0 * FIXCONV_PI / 180.0;
+    for (int k = 0; k < 1000 && R.out.fault == SUP_FAULT_NONE; k++) {
+        R.q[1] -= 0.0002;
+        step(CTL_CMD_NONE);
+        if (R.out.fault == SUP_FAULT_NONE) {
+            assert_true(fixconv_rad(R.out.tm.q[1]) >= q2min);
+        }
+    }
+    assert_true(fixconv_rad(R.out.tm.q[1]) < q2min);
+    expect_trip(SUP_FAULT_WORKSPACE);
+    assert_int_equal(R.out.tm.fault_joint, 1);
+    /* stale encoder: 3 missing samples are held, the 4th trips */
+    tracking_rig();
+    R.fresh = CTL_FRESH_ALL & ~CTL_FRESH_ENC2;
+    steps(3);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_STALE_ENC);
+    /* stale force */
+    tracking_rig();
+    R.fresh = CTL_FRESH_ENC1 | CTL_FRESH_ENC2;
+    steps(3);
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_STALE_FORCE);
+    /* watchdog: a tick skipped by more than sup_wd_ticks */
+    tracking_rig();
+    R.tick += 2;
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_WATCHDOG);
+    assert_int_equal(R.out.tm.fault_value, 3);
+    /* drive not ready */
+    tracking_rig();
+    R.drive_ready = CTL_DRIVE1;
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_DRIVE);
+    assert_int_equal(R.out.tm.fault_joint, 1);
+    /* torque: a limit below what the law commands */
+    params_t p;
+    params_defaults(&p);
+    p.sup_tau1_max = fixconv_q16(10.0);
+    rig_init(&R, &p);
+    to_track();
+    set_force_dir(20.0, 0.0);
+    for (int k = 0; k < 2000 && R.out.fault == SUP_FAULT_NONE; k++) {
+        step(CTL_CMD_NONE);
+        if (R.out.fault == SUP_FAULT_NONE) {
+            assert_true(fabs(fixconv_from_q16(R.out.tm.tau[0])) <= 10.0);
+        }
+    }
+    expect_trip(SUP_FAULT_TORQUE);
+    /* the latched record says why (expect_trip stepped once more: the torque is now 0) */
+    assert_true(fabs(fixconv_from_q16(R.out.tm.fault_value)) > 10.0);
+    assert_int_equal(R.out.tm.tau[0], 0);
+    assert_int_equal(R.out.tm.fault_joint, 0);
+    /* tare: a bias above fs_tare_max at the end of the tare */
+    rig_defaults();
+    R.bias[0] = 6.0;
+    step(CTL_CMD_START);
+    steps((int)R.p.fs_tare_ticks - 1);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_TARE);
+    /* reset → idle; it then starts normally */
+    R.bias[0] = 0.8;
+    step(CTL_CMD_RESET);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+}
+
+/* The configuration: defaults are valid, every cross-check refuses with the parameter named. */
+static void config_checks(void **state)
+{
+    (void)state;
+    params_t p;
+    ctl_config_t c;
+    ctl_cfg_error_t e;
+    params_defaults(&p);
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), 0);
+    p.fn_set = fixconv_q16(61);
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_FN_SET); /* out of the table's range */
+    params_defaults(&p);
+    p.tf_f_off = p.tf_f_on;
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_TF_F_OFF);
+    assert_int_equal(e.param2, PARAM_TF_F_ON);
+    assert_non_null(e.reason);
+    params_defaults(&p);
+    p.q2_min = (int32_t)fixconv_bang(-0.1);
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_Q2_MIN);
+    params_defaults(&p);
+    p.j2_dir = 0;
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_J2_DIR);
+    params_defaults(&p);
+    p.vel_lp_fc = fixconv_q16(350);
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_VEL_LP_FC);
+    /* IK homing: the encoders read 0 at the start pose */
+    params_defaults(&p);
+    p.home_at_start = 1;
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), 0);
+    double q1, q2;
+    ctl_ref_ik(0.33, 0.33, 0.40, 0.20, 1, &q1, &q2);
+    assert_true(fabs(fixconv_angle_err(fixconv_rad(c.enc[0].zero), q1)) < 1e-6);
+    assert_true(fabs(fixconv_angle_err(fixconv_rad(c.enc[1].zero), q2)) < 1e-6);
+    p.start_x = fixconv_q24(0.6);
+    p.start_y = fixconv_q24(0.3); /* 0.67 m: out of reach */
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_START_X);
+    /* duty scale: 108 N·m at full duty on joint 1 (100 · 0.09 N·m/A · 12 A) */
+    params_defaults(&p);
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), 0);
+    const double t1 = 100 * fixconv_from_q16(p.mot1_kt) * fixconv_from_q16(p.amp1_i_max);
+    const double t2 = 100 * fixconv_from_q16(p.mot2_kt) * fixconv_from_q16(p.amp2_i_max);
+    assert_true(fabs(t1 - 108.0) < 0.01 && fabs(t2 - 48.0) < 0.01);
+    assert_true(fabs(fixconv_from_q30(c.duty_per_nm_q30[0]) - 1.0 / t1) < 1e-9);
+    assert_true(fabs(fixconv_from_q30(c.duty_per_nm_q30[1]) - 1.0 / t2) < 1e-9);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(full_cycle),
+        cmocka_unit_test(contact_loss_reapproach),
+        cmocka_unit_test(approach_without_contact),
+        cmocka_unit_test(stop_and_track_length),
+        cmocka_unit_test(commands),
+        cmocka_unit_test(supervisor_limits),
+        cmocka_unit_test(config_checks),
+    };
+    return cmocka_run_group_tests_name("ctl", tests, NULL, NULL);
+}
