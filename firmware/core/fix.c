@@ -74,8 +74,9 @@ int32_t fix_hypot(int32_t a, int32_t b)
 /*
  * Polynomials on the first octant. u = x / (π/4) in Q30, 0 ≤ u ≤ 1, so x = u·π/4 ∈ [0, π/4].
  * Coefficients: Taylor series of sin(u·π/4) and cos(u·π/4), c_n = ±(π/4)^n / n! in Q30
- * (docs/fixed-point.md). Truncation error: the first omitted terms are (π/4)^13/13! = 7e-12 and
- * (π/4)^14/14! = 4e-13. Each Horner step rounds once (≤ 0.5 LSB).
+ * (docs/fixed-point.md). Truncation error: the first omitted terms are (π/4)^13/13! = 7e-12
+ * (sin) and (π/4)^12/12! = 1.2e-10 (cos; it rounds to 0 in Q30). Each Horner step rounds once
+ * (≤ 0.5 LSB).
  */
 static const int32_t sin_coef[6] = {843314857, -86699834, 2674041, -39273, 336, -2};
 static const int32_t cos_coef[6] = {1073741824, -331168970, 17023473, -350031, 3856, -26};

@@ -286,10 +286,11 @@ int32_t fix_hypot(int32_t a, int32_t b);
  * fix_sin, fix_cos: sine and cosine of a binary angle, in Q1.30.
  * Scaling and overflow: the result is in [−2^30, 2^30], never saturates; sin(0) = 0 and
  * cos(0) = 2^30 exactly, as are the values at every multiple of π/2.
- * Method: reduction to [0, π/4] by octant symmetry (exact), then a degree-11/12 polynomial in
- * Q30 with 64-bit products (truncation error < 1e-11).
- * Max error: see docs/fixed-point.md (a few LSB of Q30, i.e. < 5e-9, measured by
- * tests/unit/test_fix.c; the contract asserted there is 1e-6).
+ * Method: reduction to [0, π/4] by octant symmetry (exact), then the Taylor polynomial of
+ * degree 11 (sin) or 10 (cos) in Q30 with 64-bit products (truncation error ≤ 1.2e-10).
+ * fix_cos(a) is fix_sin(a + π/2) exactly.
+ * Max error: 4 LSB of Q30 (3.7e-9), asserted by tests/unit/test_fix.c (measured 3.2 LSB);
+ * the contract is 1e-6. Details: docs/fixed-point.md.
  */
 q30_t fix_sin(bang_t a);
 q30_t fix_cos(bang_t a);
@@ -304,7 +305,8 @@ void fix_sincos(bang_t a, q30_t *sin_out, q30_t *cos_out);
  * the axes (0, π/2, π, 3π/2).
  * Method: octant reduction, one rounded 64-bit division for t = min/max in Q30, a degree-17 odd
  * polynomial (Abramowitz & Stegun 4.4.49, |ε| ≤ 2e-8 rad), octant reconstruction.
- * Max error: see docs/fixed-point.md (≈3e-8 rad for every input; asserted ≤ 1e-5 rad).
+ * Max error: 5e-8 rad for every input (measured 1.5e-8 rad); the contract is 1e-5 rad for
+ * |v| ≥ 16 LSB. Details: docs/fixed-point.md.
  */
 bang_t fix_atan2(int32_t y, int32_t x);
 
