@@ -70,7 +70,7 @@ ALL_TARGETS += $(BUILD)/host/libhil.a $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
 
 # Python bus tests (tests/hil/test_*.py), run by a small stdlib harness that writes JUnit XML
 .PHONY: test-bus test-busload bus-docs
-test-bus: $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
+test-bus: $(HIL_TOOLS) $(HIL_LCM_PY_STAMP) $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-sil
 	@mkdir -p $(BUILD)/junit
 	BUILD=$(BUILD) $(PY) tests/hil/run_tests.py --junit $(BUILD)/junit/hil-bus.xml tests/hil
 # the schedule's bus load from the DBC (fails above 60 %)

@@ -73,7 +73,7 @@ void usage(FILE* f) {
       "  --truth-log FILE          LCM log of the ground truth (channel SCARA_TRUTH)\n"
       "  --seed N                  noise seed (1)\n"
       "  --fault SPEC              inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
-      "  --wait-ms MS              end with an error when no SYNC arrives for MS ms (5000)\n"
+      "  --sync-timeout-ms MS      end with an error when no SYNC arrives for MS ms (5000)\n"
       "  --help                    this text\n"
       "Exit status: 0 after NMT stop, 1 failure, 2 bad command line or configuration.\n",
       hil_transport_usage());
@@ -162,11 +162,11 @@ int parse_args(int argc, char** argv, const char* const* foreign, Opts* o) {
         return 2;
       }
       o->seed = s;
-    } else if (!std::strcmp(a, "--wait-ms")) {
+    } else if (!std::strcmp(a, "--sync-timeout-ms")) {
       char* end = nullptr;
       const long w = std::strtol(v, &end, 10);
       if (*end || w < 1 || w > 600000) {
-        std::fprintf(stderr, "scara-plant: --wait-ms '%s': expected an integer 1..600000\n", v);
+        std::fprintf(stderr, "scara-plant: --sync-timeout-ms '%s': expected an integer 1..600000\n", v);
         return 2;
       }
       o->wait_ms = w;

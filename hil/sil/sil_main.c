@@ -19,11 +19,11 @@ int plant_node_main(int argc, char **argv, const char *const *foreign);
 void plant_node_request_stop(void);
 
 /* options with a value, by owner ("both" = common) */
-static const char *const plant_only[] = {"--workpiece", "--workpiece-pose", "--start", "--elbow",
+static const char *const plant_only[] = {"--workpiece", "--workpiece-pose", "--start", "--elbow", "--sync-timeout-ms",
                                          "--plant-config", "--truth-log", NULL};
 static const char *const fw_only[] = {"--params", "--repetitions", "--ilc-table",
                                       "--telemetry-log", "--publish", "--candump",
-                                      "--rt-deadline-us", "--rep-timeout-s", "--max-ticks", NULL};
+                                      "--rt-deadline-us", "--rep-timeout-s", "--max-ticks", "--wait-ms", NULL};
 static const char *const embedded[] = {NULL}; /* non-NULL: no signal handlers of their own */
 
 static int in_list(const char *a, const char *const *l)

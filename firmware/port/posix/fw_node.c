@@ -71,11 +71,14 @@ typedef struct {
     uint32_t enc[2];
     int16_t force[2];
     uint8_t drive_fault[2];
-    uint8_t got; /* S_* bits fresh in this tick */
+    uint8_t got;      /* S_* bits fresh in this tick */
+    uint8_t answered; /* S_* bits answered in this tick, good or rejected (no point waiting) */
+    uint32_t rejected_since_ok[CANMSG_COUNT]; /* rejected frames since the last accepted one */
     uint64_t tick;
     uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
     uint8_t nmt_alive, hb_alive;
     /* counters */
+    int64_t transport_dropped;
     int64_t rx, tx, crc_errors, alive_errors, stale, lost, malformed, deadline_misses;
     double exec_us, jitter_us, exec_max_us, jitter_max_us;
     double exec_sum_us;
@@ -341,6 +344,99 @@ static void report_bad_frame(node_t *n, const hil_can_frame_t *f, const char *wh
     }
 }
 
+static int slot_of(int idx)
+{
+    return idx == CANMSG_IDX_DRIVE1_FEEDBACK   ? S_D1
+           : idx == CANMSG_IDX_DRIVE2_FEEDBACK ? S_D2
+           : idx == CANMSG_IDX_FT_DATA         ? S_FT
+                                               : -1;
+}
+
+/* Frames lost = counter gaps not explained by frames that did arrive but were rejected. */
+static void account(node_t *n, int idx, can_e2e_status_t es, uint32_t lost_before)
+{
+    if (can_e2e_accepted(es)) {
+        const uint32_t gap = n->e2e[idx].lost - lost_before;
+        const uint32_t rej = n->rejected_since_ok[idx];
+        n->lost += gap > rej ? (int64_t)(gap - rej) : 0;
+        n->rejected_since_ok[idx] = 0;
+    } else {
+        n->rejected_since_ok[idx]++;
+    }
+    const int s = slot_of(idx);
+    if (s >= 0) {
+        n->answered |= (uint8_t)(1u << s);
+    }
+}
+
+/* a sensor frame: E2E check, decode, and whether it is the sample of this tick */
+static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t want)
+{
+    can_e2e_state_t *e2e = &n->e2e[idx];
+    can_e2e_status_t es = CAN_E2E_OK;
+    canmsg_status_t cs;
+    const uint32_t lost_before = e2e->lost;
+    switch (idx) {
+    case CANMSG_IDX_DRIVE1_FEEDBACK:
+    case CANMSG_IDX_DRIVE2_FEEDBACK: {
+        /* identical layouts: decode through drive 1's struct type after the E2E check with
+         * the right frame's data id */
+        canmsg_drive1_feedback_t m;
+        if (idx == CANMSG_IDX_DRIVE1_FEEDBACK) {
+            cs = canmsg_drive1_feedback_decode(&m, f->data, f->len, e2e, &es);
+        } else {
+            canmsg_drive2_feedback_t m2;
+            cs = canmsg_drive2_feedback_decode(&m2, f->data, f->len, e2e, &es);
+            m = (canmsg_drive1_feedback_t){m2.crc, m2.alive, m2.enabled, m2.fault,
+                                           m2.current_limit, m2.encoder_error,
+                                           m2.encoder_count, m2.current};
+        }
+        if (cs != CANMSG_OK) {
+            account(n, idx, es, lost_before);
+            count_e2e(n, es, cs);
+            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
+            return;
+        }
+        const int j = idx == CANMSG_IDX_DRIVE1_FEEDBACK ? 0 : 1;
+        account(n, idx, es, lost_before);
+        if (m.alive != want) {
+            n->alive_errors++;
+            report_bad_frame(n, f, "sample of another tick");
+            return;
+        }
+        n->enc[j] = m.encoder_count;
+        n->drive_fault[j] = (uint8_t)(m.fault | m.encoder_error);
+        n->got |= (uint8_t)(1u << (j == 0 ? S_D1 : S_D2));
+        break;
+    }
+    case CANMSG_IDX_FT_DATA: {
+        canmsg_ft_data_t m;
+        cs = canmsg_ft_data_decode(&m, f->data, f->len, e2e, &es);
+        if (cs != CANMSG_OK) {
+            account(n, idx, es, lost_before);
+            count_e2e(n, es, cs);
+            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
+            return;
+        }
+        account(n, idx, es, lost_before);
+        if (m.alive != want) {
+            n->alive_errors++;
+            report_bad_frame(n, f, "sample of another tick");
+            return;
+        }
+        if (!m.valid || m.fault) {
+            return; /* the sensor says its output is not valid: not fresh */
+        }
+        n->force[0] = m.fx;
+        n->force[1] = m.fy;
+        n->got |= 1u << S_FT;
+        break;
+    }
+    default:
+        return;
+    }
+}
+
 /* one received frame: E2E check, decode, keep what belongs to this tick */
 static void handle_frame(node_t *n, const hil_can_frame_t *f)
 {
@@ -358,58 +454,13 @@ static void handle_frame(node_t *n, const hil_can_frame_t *f)
     can_e2e_status_t es = CAN_E2E_OK;
     canmsg_status_t cs;
     const uint8_t want = (uint8_t)(n->tick & 15u);
+    const uint32_t lost_before = e2e->lost;
+    if (slot_of(idx) >= 0) {
+        handle_sensor(n, f, idx, want);
+        return;
+    }
+    (void)lost_before;
     switch (idx) {
-    case CANMSG_IDX_DRIVE1_FEEDBACK:
-    case CANMSG_IDX_DRIVE2_FEEDBACK: {
-        /* identical layouts: decode through drive 1's struct type after the E2E check with
-         * the right frame's data id */
-        canmsg_drive1_feedback_t m;
-        if (idx == CANMSG_IDX_DRIVE1_FEEDBACK) {
-            cs = canmsg_drive1_feedback_decode(&m, f->data, f->len, e2e, &es);
-        } else {
-            canmsg_drive2_feedback_t m2;
-            cs = canmsg_drive2_feedback_decode(&m2, f->data, f->len, e2e, &es);
-            m = (canmsg_drive1_feedback_t){m2.crc, m2.alive, m2.enabled, m2.fault,
-                                           m2.current_limit, m2.encoder_error,
-                                           m2.encoder_count, m2.current};
-        }
-        if (cs != CANMSG_OK) {
-            count_e2e(n, es, cs);
-            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
-            return;
-        }
-        const int j = idx == CANMSG_IDX_DRIVE1_FEEDBACK ? 0 : 1;
-        if (m.alive != want) {
-            n->alive_errors++;
-            report_bad_frame(n, f, "sample of another tick");
-            return;
-        }
-        n->enc[j] = m.encoder_count;
-        n->drive_fault[j] = (uint8_t)(m.fault | m.encoder_error);
-        n->got |= (uint8_t)(1u << (j == 0 ? S_D1 : S_D2));
-        break;
-    }
-    case CANMSG_IDX_FT_DATA: {
-        canmsg_ft_data_t m;
-        cs = canmsg_ft_data_decode(&m, f->data, f->len, e2e, &es);
-        if (cs != CANMSG_OK) {
-            count_e2e(n, es, cs);
-            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
-            return;
-        }
-        if (m.alive != want) {
-            n->alive_errors++;
-            report_bad_frame(n, f, "sample of another tick");
-            return;
-        }
-        if (!m.valid || m.fault) {
-            return; /* the sensor says its output is not valid: not fresh */
-        }
-        n->force[0] = m.fx;
-        n->force[1] = m.fy;
-        n->got |= 1u << S_FT;
-        break;
-    }
     case CANMSG_IDX_HEARTBEAT_DRIVE1:
     case CANMSG_IDX_HEARTBEAT_DRIVE2:
     case CANMSG_IDX_HEARTBEAT_FT_SENSOR: {
@@ -680,9 +731,10 @@ static int run(node_t *n, const ctl_config_t *cfg)
         }
         /* 2. the sensor frames of this tick */
         n->got = 0;
+        n->answered = 0;
         const int64_t deadline =
             t_sync + (n->o.lockstep ? (int64_t)n->o.wait_ms * 1000 : n->o.rt_deadline_us);
-        while (n->got != 7u && !g_stop) {
+        while ((n->got | n->answered) != 7u && !g_stop) {
             const int64_t left = deadline - now_mono_us();
             if (left <= 0) {
                 break;
@@ -713,12 +765,10 @@ static int run(node_t *n, const ctl_config_t *cfg)
             rc = 1;
             break;
         }
+        /* frames the transport knows it dropped count as lost too */
         const hil_transport_stats_t ts = hil_transport_stats(n->bus);
-        int64_t lost = (int64_t)ts.rx_dropped;
-        for (uint32_t i = 0; i < CANMSG_COUNT; i++) {
-            lost += n->e2e[i].lost;
-        }
-        n->lost = lost;
+        n->lost += (int64_t)ts.rx_dropped - n->transport_dropped;
+        n->transport_dropped = (int64_t)ts.rx_dropped;
         /* 3. step */
         const int64_t t_step = now_mono_us();
         ctl_inputs_t in = {.tick = (uint32_t)n->tick,
