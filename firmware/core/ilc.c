@@ -100,8 +100,9 @@ void ilc_locate(const ilc_config_t *cfg, bang_t q2, bang_t thetar, ilc_where_t *
         out->cj[c] = dj ? j1 : out->j;
         const int32_t dx = (int32_t)(di ? Q16_ONE - out->fx : out->fx);
         const int32_t dy = (int32_t)(dj ? Q16_ONE - out->fy : out->fy);
-        /* eq. 10 */
-        out->d[c] = (uint32_t)fix_hypot(dx, dy);
+        /* eq. 10; a corner at distance ≥ 1 needs no square root: its p⁺ is 0 either way */
+        const uint64_t sq = (uint64_t)((int64_t)dx * dx) + (uint64_t)((int64_t)dy * dy);
+        out->d[c] = (sq >= ((uint64_t)1 << 32)) ? Q16_ONE : (uint32_t)fix_hypot(dx, dy);
         /* eq. 6: p⁺(1 − d) */
         p[c] = (out->d[c] < Q16_ONE) ? Q16_ONE - out->d[c] : 0u;
         psum += p[c];

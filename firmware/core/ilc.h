@@ -155,7 +155,7 @@ typedef struct {
     uint32_t fy;    /* θ̃r − j̃, Q16 ∈ [0, 65536) */
     uint32_t ci[4]; /* row of each of the 4 cells: ĩ, ĩ, ĩ+1, ĩ+1 */
     uint32_t cj[4]; /* column: j̃, j̃+1, j̃, j̃+1 (modulo N2) */
-    uint32_t d[4];  /* eq. 10 distance, Q16 (65536 = one cell), rounded */
+    uint32_t d[4];  /* eq. 10 distance, Q16 (65536 = one cell), rounded; capped at 65536 */
     uint32_t w[4];  /* eq. 11 weight, Q16; Σ w = 65536 exactly */
 } ilc_where_t;
 
@@ -166,7 +166,8 @@ typedef struct {
  * cells ĩ+1 = N1+1 get weight 0).
  * Scaling and overflow: q̃2 = (q2 − q2min)·N1·2^16/(q2max − q2min) in a 64-bit intermediate
  * (≤ 2^32·2^12·2^16 = 2^60), floor (eq. 9's trunc of a non-negative number); θ̃r =
- * θr·N2/2^16 (≤ 2^44), floor. Distances: fix_hypot of Q16 offsets (rounded, ≤ 92682). Weights:
+ * θr·N2/2^16 (≤ 2^44), floor. Distances: fix_hypot of Q16 offsets (rounded), or 65536 without
+ * a square root when the squared distance is ≥ 1 (the weight is 0 either way). Weights:
  * p = max(0, 65536 − d); w = floor(p·2^16/Σp) with Σp ≥ 19195 (the nearest corner is within
  * √2/2), the remainder (0..3 LSB) added to the largest p so that Σw = 65536 exactly. Weights of
  * corners at distance ≥ 1 are exactly 0.

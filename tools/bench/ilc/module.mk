@@ -47,6 +47,7 @@ bench-ilc: $(BENCH_ILC)
 	  arm-none-eabi-size $(BUILD)/m4-ilc/ilc.o $(BUILD)/m4-ilc/ilc_persist.o && \
 	  printf '#include "ilc.h"\nilc_state_t ilc_bench_state;\n' > $(BUILD)/m4-ilc/sz.c && \
 	  arm-none-eabi-gcc $(ILC_M4_FLAGS) -fno-common -c $(BUILD)/m4-ilc/sz.c -o $(BUILD)/m4-ilc/sz.o && \
-	  arm-none-eabi-nm -S $(BUILD)/m4-ilc/sz.o | awk '{printf "sizeof(ilc_state_t) on Cortex-M4: %d bytes\n", strtonum("0x" $$2)}'; \
+	  hex=$$(arm-none-eabi-nm -S $(BUILD)/m4-ilc/sz.o | awk '/ilc_bench_state/ {print $$2}'); \
+	  echo "sizeof(ilc_state_t) on Cortex-M4: $$((16#$$hex)) bytes (RAM, one instance)"; \
 	else echo "arm-none-eabi-gcc not installed"; fi
 BENCH_TARGETS += bench-ilc
