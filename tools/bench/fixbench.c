@@ -6,7 +6,6 @@
  * Run without valgrind it only prints a checksum (so the loops cannot be optimised away).
  */
 #include <stdint.h>
-#include <stdio.h>
 
 #include "fix.h"
 
@@ -75,26 +74,61 @@ LOOP(fix_sincos, sincos_sum((bang_t)a) ^ b)
 LOOP(fix_atan2, fix_atan2(a, b))
 LOOP(fix_bang_diff, fix_bang_diff((bang_t)a, (bang_t)b))
 
+typedef uint32_t (*bench_fn)(void);
+static const struct {
+    const char *name;
+    bench_fn fn;
+} benches[] = {
+    {"baseline", bench_baseline},       {"fix_sat32", bench_fix_sat32},
+    {"fix_add_sat", bench_fix_add_sat}, {"fix_sub_sat", bench_fix_sub_sat},
+    {"fix_abs_sat", bench_fix_abs_sat}, {"fix_mul_q16", bench_fix_mul_q16},
+    {"fix_mul_q30", bench_fix_mul_q30}, {"fix_shift_sat", bench_fix_shift_sat},
+    {"fix_div", bench_fix_div},         {"fix_isqrt64", bench_fix_isqrt64},
+    {"fix_hypot", bench_fix_hypot},     {"fix_sin", bench_fix_sin},
+    {"fix_cos", bench_fix_cos},         {"fix_sincos", bench_fix_sincos},
+    {"fix_atan2", bench_fix_atan2},     {"fix_bang_diff", bench_fix_bang_diff},
+};
+#define N_BENCHES (sizeof benches / sizeof benches[0])
+
+#ifndef FIXBENCH_TARGET
+#include <stdio.h>
+
+/* host: run every loop once (callgrind counts them from outside) */
 int main(void)
 {
     prepare();
     uint32_t sum = 0;
-    sum ^= bench_baseline();
-    sum ^= bench_fix_sat32();
-    sum ^= bench_fix_add_sat();
-    sum ^= bench_fix_sub_sat();
-    sum ^= bench_fix_abs_sat();
-    sum ^= bench_fix_mul_q16();
-    sum ^= bench_fix_mul_q30();
-    sum ^= bench_fix_shift_sat();
-    sum ^= bench_fix_div();
-    sum ^= bench_fix_isqrt64();
-    sum ^= bench_fix_hypot();
-    sum ^= bench_fix_sin();
-    sum ^= bench_fix_cos();
-    sum ^= bench_fix_sincos();
-    sum ^= bench_fix_atan2();
-    sum ^= bench_fix_bang_diff();
+    for (unsigned i = 0; i < N_BENCHES; ++i) {
+        sum ^= benches[i].fn();
+    }
     printf("fixbench: %d calls per function, checksum 0x%08x\n", FIXBENCH_N, (unsigned)sum);
     return 0;
 }
+#else
+#include "cm4.h"
+#include "semihost.h"
+
+/*
+ * Cortex-M4 under qemu-system-arm -icount shift=0 (one instruction = 1 ns of virtual time):
+ * SysTick, free-running from the 25 MHz processor clock, advances once per 40 instructions, so
+ * (SysTick counts) × 40 / FIXBENCH_N is the number of Thumb-2 instructions per iteration.
+ */
+int main(void)
+{
+    prepare();
+    SYST_CSR = 0U;
+    SYST_RVR = 0x00FFFFFFU;
+    SYST_CVR = 0U;
+    SYST_CSR = SYST_CSR_CLKSOURCE | SYST_CSR_ENABLE; /* no interrupt */
+    uint32_t sum = 0;
+    for (unsigned i = 0; i < N_BENCHES; ++i) {
+        const uint32_t t0 = SYST_CVR;
+        sum ^= benches[i].fn();
+        const uint32_t t1 = SYST_CVR;
+        semihost_write0(benches[i].name);
+        semihost_write_hex(" ", (t0 - t1) & 0x00FFFFFFU); /* counts down */
+    }
+    semihost_write_hex("checksum ", sum);
+    semihost_exit(0U);
+}
+#endif
