@@ -23,7 +23,7 @@ import busenv
 
 BIN = os.path.join(busenv.BUILD, 'bin')
 FW, PLANT, SIL = (os.path.join(BIN, n) for n in ('scara-fc', 'scara-plant', 'scara-sil'))
-LCM = 'lcm:' + busenv.LCM_URL
+LCM = 'lcm:' + busenv.private_lcm_url()
 TICKS = 1500
 
 

@@ -38,7 +38,7 @@ def kernel_has_can():
 
 
 def test_lcm_tunnel_two_processes_without_loss():
-    spec = 'lcm:' + busenv.LCM_URL
+    spec = 'lcm:' + busenv.private_lcm_url()
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, 'rx.candump')
         t0 = time.monotonic()

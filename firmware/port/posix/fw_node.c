@@ -15,6 +15,8 @@
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
+#include <sched.h>
+#include <sys/mman.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,7 +49,7 @@ typedef struct {
     const char *transport, *timing, *params, *ilc_table, *telemetry_log, *candump, *publish;
     uint64_t seed;
     uint32_t reps;
-    long wait_ms, rt_deadline_us;
+    long wait_ms, rt_deadline_us, rt_priority;
     double rep_timeout_s;
     uint64_t max_ticks;
     int lockstep;
@@ -106,6 +108,8 @@ static void usage(FILE *f, const char *prog)
             "  --wait-ms MS          lockstep: wait this long for a tick's sensor frames (2000)\n"
             "  --rt-deadline-us US   realtime: sensor frames later than this after SYNC are stale\n"
             "                        (600)\n"
+            "  --rt-priority P       realtime: run under SCHED_FIFO priority P (1..99) with memory\n"
+            "                        locked (needs root or CAP_SYS_NICE; refused otherwise)\n"
             "  --rep-timeout-s S     simulated seconds one run may take before giving up (600)\n"
             "  --max-ticks N         stop after N ticks (0 = no limit)\n"
             "  --help                this text\n"
@@ -222,6 +226,12 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
                 return 2;
             }
             o->rt_deadline_us = (long)u;
+        } else if (strcmp(a, "--rt-priority") == 0) {
+            if (parse_u64(v, 99, &u) != 0 || u < 1) {
+                fprintf(stderr, "%s: --rt-priority '%s': expected an integer 1..99\n", prog, v);
+                return 2;
+            }
+            o->rt_priority = (long)u;
         } else if (strcmp(a, "--rep-timeout-s") == 0) {
             char *end;
             errno = 0;
@@ -931,6 +941,18 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
         fprintf(stderr, "scara-fc: parameter 'tick_us' = %" PRIu32 ": lockstep needs 1000 (the "
                         "plant advances 1 ms per SYNC)\n", cfg.tick_us);
         return 2;
+    }
+    if (n->o.rt_priority > 0) {
+        if (n->o.lockstep) {
+            fprintf(stderr, "scara-fc: --rt-priority applies to --timing realtime only\n");
+            return 2;
+        }
+        const struct sched_param sp = {.sched_priority = (int)n->o.rt_priority};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0 || mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+            fprintf(stderr, "scara-fc: --rt-priority %ld: %s (needs root or CAP_SYS_NICE and "
+                            "CAP_IPC_LOCK)\n", n->o.rt_priority, strerror(errno));
+            return 2;
+        }
     }
     if (n->o.ilc_table != NULL) {
         /* ctl.h does not expose ILC state yet (ctl_ilc_correction returns 0): say so */
