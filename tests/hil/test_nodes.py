@@ -73,7 +73,7 @@ def test_lcm_two_processes_equal_loopback_bit_for_bit():
                 p.kill()
         assert fw.returncode == 0, fw.stdout + fw.stderr
         assert p.returncode == 0, pout
-        assert 'transport lcm:udpm://239.255.76.67:7667?ttl=0' in fw.stdout
+        assert f'transport {LCM}' in fw.stdout  # the chosen transport is printed
         assert 'NMT stop' in pout
         s = summary(fw.stdout)
         assert s['ticks'] == TICKS
