@@ -49,8 +49,8 @@ bool can_e2e_protect(uint16_t data_id, uint8_t counter, uint8_t *frame, size_t l
     if (len < CAN_E2E_MIN_LEN || len > CAN_E2E_MAX_LEN) {
         return false;
     }
-    frame[CAN_E2E_COUNTER_BYTE] = (uint8_t)((frame[CAN_E2E_COUNTER_BYTE] & 0xF0u) |
-                                            (counter & CAN_E2E_COUNTER_MASK));
+    frame[CAN_E2E_COUNTER_BYTE] =
+        (uint8_t)((frame[CAN_E2E_COUNTER_BYTE] & 0xF0u) | (counter & CAN_E2E_COUNTER_MASK));
     frame[CAN_E2E_CRC_BYTE] = can_e2e_frame_crc(data_id, frame, len);
     return true;
 }

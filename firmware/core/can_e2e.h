@@ -37,18 +37,18 @@
 #define CAN_E2E_MAX_LEN 64u
 
 typedef enum {
-    CAN_E2E_OK = 0,           /* CRC good, counter advanced by exactly 1 */
-    CAN_E2E_OK_SOME_LOST,     /* CRC good, counter advanced by 2..max_delta */
-    CAN_E2E_INITIAL,          /* CRC good, first frame: no reference counter yet */
-    CAN_E2E_REPEATED,         /* CRC good, counter unchanged: stale frame */
-    CAN_E2E_WRONG_SEQUENCE,   /* CRC good, counter jumped by more than max_delta */
-    CAN_E2E_BAD_CRC,          /* CRC mismatch */
-    CAN_E2E_BAD_LENGTH        /* length differs from the configured frame length */
+    CAN_E2E_OK = 0,         /* CRC good, counter advanced by exactly 1 */
+    CAN_E2E_OK_SOME_LOST,   /* CRC good, counter advanced by 2..max_delta */
+    CAN_E2E_INITIAL,        /* CRC good, first frame: no reference counter yet */
+    CAN_E2E_REPEATED,       /* CRC good, counter unchanged: stale frame */
+    CAN_E2E_WRONG_SEQUENCE, /* CRC good, counter jumped by more than max_delta */
+    CAN_E2E_BAD_CRC,        /* CRC mismatch */
+    CAN_E2E_BAD_LENGTH      /* length differs from the configured frame length */
 } can_e2e_status_t;
 
 typedef struct {
-    uint16_t data_id; /* per-frame data id (DBC attribute E2E_DataID) */
-    uint8_t len;      /* expected frame length [bytes], CAN_E2E_MIN_LEN..CAN_E2E_MAX_LEN */
+    uint16_t data_id;  /* per-frame data id (DBC attribute E2E_DataID) */
+    uint8_t len;       /* expected frame length [bytes], CAN_E2E_MIN_LEN..CAN_E2E_MAX_LEN */
     uint8_t max_delta; /* largest accepted counter step, 1..15 (1: no frame may be lost) */
 } can_e2e_config_t;
 
