@@ -91,11 +91,13 @@ int main(int argc, char** argv) {
   }
   double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
   if (!junit.empty()) {
+    std::string suite = junit.substr(junit.rfind('/') + 1);
+    if (suite.size() > 4 && suite.compare(suite.size() - 4, 4, ".xml") == 0) suite.resize(suite.size() - 4);
     std::ofstream x(junit);
-    x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"sim\" tests=\""
+    x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"" << suite << "\" tests=\""
       << results.size() << "\" failures=\"" << failed << "\" errors=\"0\" time=\"" << total << "\">\n";
     for (auto& r : results) {
-      x << "  <testcase classname=\"sim\" name=\"" << r.name << "\" time=\"" << r.secs << "\">";
+      x << "  <testcase classname=\"" << suite << "\" name=\"" << r.name << "\" time=\"" << r.secs << "\">";
       for (auto& f : r.failures) x << "<failure message=\"" << simtest::xml_escape(f) << "\"/>";
       x << "</testcase>\n";
     }
