@@ -165,9 +165,14 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->tf.f_on = p->tf_f_on;
     cfg->tf.f_off = p->tf_f_off;
     {
-        /* rad/s Q16 · tick_us / 1e6 → rad Q16 per tick → Q24 → bang */
-        const int64_t rad_q24 = div_round_s64((int64_t)p->tf_rate_max * p->tick_us * 256, 1000000);
-        const int64_t b = fix_rshift_round64(rad_q24 * FIX_BANG_PER_RAD, 24U);
+        /* bang per tick = rate [Q16] · tick_us · (2^32/2π) / (2^16 · 1e6), split at 1e6 so that
+         * every product stays below 2^50 (a = rate · tick_us < 2^40) */
+        const int64_t a = (int64_t)p->tf_rate_max * p->tick_us;
+        const int64_t qa = a / 1000000;
+        const int64_t ra = a % 1000000;
+        const int64_t b = fix_rshift_round64(qa * FIX_BANG_PER_RAD +
+                                                 div_round_s64(ra * FIX_BANG_PER_RAD, 1000000),
+                                             16U);
         cfg->tf.rate_max_bang = (b >= INT32_MAX || b <= 0) ? ((b <= 0) ? 1 : INT32_MAX) : (int32_t)b;
     }
     /* PID configurations */
@@ -198,7 +203,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->sup.f_max = p->sup_f_max;
     cfg->sup.tau_max[0] = p->sup_tau1_max;
     cfg->sup.tau_max[1] = p->sup_tau2_max;
-    cfg->sup.qd_max = p->sup_qd_max;
+    cfg->sup.qd_max = fix_shift_sat(p->sup_qd_max, 8); /* Q16 → Q24 (≤ 100 rad/s) */
     cfg->sup.q_min[0] = p->q1_min;
     cfg->sup.q_max[0] = p->q1_max;
     cfg->sup.q_min[1] = p->q2_min;
@@ -351,8 +356,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
 
     /* 3. estimate */
     bang_t q[2];
-    q16_t qd[2];
-    q16_t qd_raw[2];
+    int32_t qd[2];     /* [rad/s] Q7.24 */
+    int32_t qd_raw[2]; /* [rad/s] Q7.24 */
     for (unsigned j = 0; j < 2U; j++) {
         const bool fresh = (in->fresh & (1U << j)) != 0U;
         int32_t delta = 0;

@@ -122,8 +122,8 @@ typedef enum {
 /* Every intermediate term worth plotting. */
 typedef struct {
     bang_t q[2];        /* joint angles */
-    q16_t qd[2];        /* filtered joint velocities [rad/s] */
-    q16_t qd_raw[2];    /* differentiated (unfiltered) joint velocities [rad/s] */
+    int32_t qd[2];      /* filtered joint velocities [rad/s] Q7.24 */
+    int32_t qd_raw[2];  /* differentiated (unfiltered) joint velocities [rad/s] Q7.24 */
     q24_t x, y;         /* tip position [m] */
     q24_t vx, vy;       /* tip velocity [m/s] */
     q16_t fx, fy;       /* force of the probe on the workpiece, tared [N] */

@@ -23,10 +23,11 @@ typedef struct {
 void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps);
 
 /*
- * fric_torque: f̂ for the joint velocity qd [rad/s] Q15.16 → [N·m] Q15.16.
- * Scaling and overflow: qd · inv_eps rounded to Q16 and clamped to ±1 (saturating); fc · ramp
- * and fv · qd by fix_mul (rounded, saturating); sum saturating. Error ≤ 1.5 LSB + fc · 2^-17.
+ * fric_torque: f̂ for the joint velocity qd [rad/s] Q7.24 → [N·m] Q15.16.
+ * Scaling and overflow: the ramp qd · inv_eps is rounded to Q24 (shift 16) and clamped to ±1
+ * (saturating); fc · ramp (shift 24) and fv · qd (shift 24) by fix_mul (rounded, saturating);
+ * sum saturating. Error ≤ 1 LSB + fc · 2^-25 (the ramp's rounding), i.e. < 3e-5 N·m.
  */
-q16_t fric_torque(const fric_config_t *cfg, q16_t qd);
+q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24);
 
 #endif /* SCARA_FRIC_H */

@@ -25,10 +25,11 @@ void kin_jt(const kin_pose_t *k, const q16_t f[2], q16_t tau[2])
     tau[1] = fix_sat32(fix_rshift_round64((int64_t)k->j[0][1] * f[0] + (int64_t)k->j[1][1] * f[1], 24U));
 }
 
-void kin_jv(const kin_pose_t *k, const q16_t qd[2], q24_t v[2])
+void kin_jv(const kin_pose_t *k, const int32_t qd_q24[2], q24_t v[2])
 {
-    v[0] = fix_sat32(fix_rshift_round64((int64_t)k->j[0][0] * qd[0] + (int64_t)k->j[0][1] * qd[1], 16U));
-    v[1] = fix_sat32(fix_rshift_round64((int64_t)k->j[1][0] * qd[0] + (int64_t)k->j[1][1] * qd[1], 16U));
+    const int32_t *qd = qd_q24;
+    v[0] = fix_sat32(fix_rshift_round64((int64_t)k->j[0][0] * qd[0] + (int64_t)k->j[0][1] * qd[1], 24U));
+    v[1] = fix_sat32(fix_rshift_round64((int64_t)k->j[1][0] * qd[0] + (int64_t)k->j[1][1] * qd[1], 24U));
 }
 
 kin_status_t kin_ik(const kin_config_t *cfg, q24_t x, q24_t y, int32_t elbow, bang_t *q1,

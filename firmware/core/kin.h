@@ -50,11 +50,11 @@ void kin_fk(const kin_config_t *cfg, bang_t q1, bang_t q2, kin_pose_t *out);
 void kin_jt(const kin_pose_t *k, const q16_t f[2], q16_t tau[2]);
 
 /*
- * kin_jv: tip velocity v = J q̇ for q̇ [rad/s] Q15.16 → [m/s] Q7.24.
- * Scaling and overflow: Q24 × Q16 products summed exactly in int64, one rounding (shift 16) to
- * Q24, saturated at ±128 m/s. Error ≤ 0.5 LSB.
+ * kin_jv: tip velocity v = J q̇ for q̇ [rad/s] Q7.24 → [m/s] Q7.24.
+ * Scaling and overflow: Q24 × Q24 products summed exactly in int64 (< 2^63 for |J| < 128,
+ * |q̇| < 128), one rounding (shift 24) to Q24, saturated at ±128 m/s. Error ≤ 0.5 LSB.
  */
-void kin_jv(const kin_pose_t *k, const q16_t qd[2], q24_t v[2]);
+void kin_jv(const kin_pose_t *k, const int32_t qd_q24[2], q24_t v[2]);
 
 /*
  * kin_ik: joint angles for the tip at (x, y); elbow = +1 gives q2 ≥ 0, −1 gives q2 ≤ 0.

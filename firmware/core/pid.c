@@ -83,17 +83,31 @@ q16_t pid_step(const pid_config_t *cfg, pid_state_t *st, int32_t kp, int32_t ki,
     st->init = true;
     /* integrator increment ki · e · dt in Q32 (96-bit intermediate) */
     const int64_t inc = pid_mul_q32((int64_t)ki * e, cfg->dt_q32, 16U + cfg->e_frac);
-    const int32_t i_now = (int32_t)fix_rshift_round64(st->i_q32, 16U);
-    const int64_t u_pre = (int64_t)st->p + i_now + d;
-    const bool push_up = (u_pre > cfg->u_max) && (inc > 0);
-    const bool push_dn = (u_pre < -(int64_t)cfg->u_max) && (inc < 0);
-    st->frozen = push_up || push_dn;
-    if (!st->frozen) {
-        st->i_q32 = clamp64(st->i_q32 + inc, umax_q32);
+    /* clamping anti-windup, continuous in its inputs: the integrator may grow only up to the
+     * headroom the other terms leave (u_max − P − D), never beyond ±u_max, and is never pulled
+     * back by the clamp itself (a continuous rule, so that the fixed-point and the reference
+     * take the same path at the limit) */
+    const int64_t pd_q32 = ((int64_t)st->p + d) * 65536;
+    const int64_t i_old = st->i_q32;
+    int64_t i_new = i_old + inc;
+    st->frozen = false;
+    if (inc > 0) {
+        const int64_t room = umax_q32 - pd_q32;
+        if (i_new > room) {
+            i_new = (i_old > room) ? i_old : room;
+            st->frozen = true;
+        }
+    } else if (inc < 0) {
+        const int64_t room = -umax_q32 - pd_q32;
+        if (i_new < room) {
+            i_new = (i_old < room) ? i_old : room;
+            st->frozen = true;
+        }
     }
+    st->i_q32 = clamp64(i_new, umax_q32);
     st->i = (int32_t)fix_rshift_round64(st->i_q32, 16U);
     const int64_t u = (int64_t)st->p + st->i + d;
-    st->sat = (u > cfg->u_max) || (u < -(int64_t)cfg->u_max);
+    st->sat = (u >= cfg->u_max) || (u <= -(int64_t)cfg->u_max); /* at or beyond the limit */
     st->u = (q16_t)clamp64(u, cfg->u_max);
     return st->u;
 }

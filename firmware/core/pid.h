@@ -4,9 +4,11 @@
  *
  *   u = P + I + D,  P = kp·e,  I += ki·e·dt,  D = −kd·d(meas)/dt  (derivative on the measurement,
  *   so a set-point step gives no derivative kick),  u clamped to ±u_max.
- * Anti-windup (clamping / conditional integration): I itself is clamped to ±u_max, and I is not
- * integrated in a tick where the unclamped output is beyond ±u_max and the error would push it
- * further. When the output comes back inside the limit the integrator has not wound up.
+ * Anti-windup (clamping): I may grow only up to the headroom the other terms leave,
+ * u_max − P − D (and down to −u_max − P − D), and stays within ±u_max; the clamp never pulls I
+ * back, it only stops it growing. The rule is continuous in its inputs (no on/off decision with a
+ * one-increment jump), so the fixed-point and the double reference stay together at the limit.
+ * When the error reverses, the output leaves the limit at once: the integrator has not wound up.
  * Bumpless transfer: pid_preset sets I so that the next output equals a given value.
  *
  * Formats: the error and the measurement are in Q(e_frac) (24 for [m/s] Q7.24, 16 for [N]
@@ -35,7 +37,7 @@ typedef struct {
     bool init;        /* meas_prev valid */
     /* the terms of the last step, for telemetry, output unit Q15.16 */
     q16_t p, i, d, u;
-    bool sat;         /* the output was clamped */
+    bool sat;         /* the output is at (or was clamped to) ±u_max */
     bool frozen;      /* integration was suspended (anti-windup) */
 } pid_state_t;
 

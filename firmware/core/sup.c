@@ -66,8 +66,9 @@ void sup_check_inputs(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, u
 }
 
 void sup_check_limits(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, q16_t fmag,
-                      const bang_t q[2], const q16_t qd[2])
+                      const bang_t q[2], const int32_t qd_q24[2])
 {
+    const int32_t *qd = qd_q24;
     if (fmag > cfg->f_max) {
         (void)sup_trip(st, SUP_FAULT_FORCE, 0U, fmag, tick);
     }

@@ -16,7 +16,7 @@ typedef enum {
     SUP_FAULT_NONE = 0,
     SUP_FAULT_FORCE = 1,       /* |F| > f_max; value = |F| [N] Q15.16 */
     SUP_FAULT_TORQUE = 2,      /* |τ_j| > tau_max_j; joint j; value = τ_j [N·m] Q15.16 */
-    SUP_FAULT_VELOCITY = 3,    /* |q̇_j| > qd_max; joint j; value = q̇_j [rad/s] Q15.16 */
+    SUP_FAULT_VELOCITY = 3,    /* |q̇_j| > qd_max; joint j; value = q̇_j [rad/s] Q7.24 */
     SUP_FAULT_WORKSPACE = 4,   /* q_j outside [min, max]; joint j; value = q_j (2^31 = π) */
     SUP_FAULT_STALE_ENC = 5,   /* no fresh encoder sample for > stale ticks; joint j; value = ticks */
     SUP_FAULT_STALE_FORCE = 6, /* no fresh force sample for > stale ticks; value = ticks */
@@ -28,7 +28,7 @@ typedef enum {
 typedef struct {
     q16_t f_max;           /* [N] */
     q16_t tau_max[2];      /* [N·m] */
-    q16_t qd_max;          /* [rad/s] */
+    int32_t qd_max;        /* [rad/s] Q7.24 */
     int32_t q_min[2];      /* signed binary angles (2^31 = π) */
     int32_t q_max[2];
     uint32_t stale_ticks;  /* ≥ 1 */
@@ -61,7 +61,7 @@ void sup_check_inputs(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, u
 
 /* sup_check_limits: force magnitude, joint velocities, workspace. Comparisons only. */
 void sup_check_limits(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, q16_t fmag,
-                      const bang_t q[2], const q16_t qd[2]);
+                      const bang_t q[2], const int32_t qd_q24[2]);
 
 /* sup_check_torque: the joint torque commands. Comparisons only. */
 void sup_check_torque(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, const q16_t tau[2]);

@@ -93,8 +93,8 @@ void vel_reset(vel_state_t *st)
     st->gap = 1U;
 }
 
-q16_t vel_step(const vel_config_t *cfg, vel_state_t *st, int32_t delta, bool fresh,
-               q16_t *raw_q16)
+int32_t vel_step(const vel_config_t *cfg, vel_state_t *st, int32_t delta, bool fresh,
+                 int32_t *raw_q24)
 {
     if (fresh) {
         int64_t r = fix_rshift_round64((int64_t)delta * cfg->rad_s_per_count_q32, 8U);
@@ -109,8 +109,8 @@ q16_t vel_step(const vel_config_t *cfg, vel_state_t *st, int32_t delta, bool fre
         st->gap++;
     }
     const int32_t y = lpf2_step(&cfg->lp, &st->lp, st->raw_q24);
-    if (raw_q16 != NULL) {
-        *raw_q16 = fix_shift_sat(st->raw_q24, -8);
+    if (raw_q24 != NULL) {
+        *raw_q24 = st->raw_q24;
     }
-    return fix_shift_sat(y, -8);
+    return y;
 }

@@ -69,12 +69,13 @@ void vel_reset(vel_state_t *st);
 /*
  * vel_step: one tick. delta = counts since the last fresh sample, fresh = a new sample arrived
  * this tick. A missing sample holds the previous raw velocity; when samples return after a gap
- * of g ticks the delta is divided by g. Returns the filtered velocity in rad/s Q15.16; writes
- * the raw one to *raw_q16 (may be NULL).
+ * of g ticks the delta is divided by g. Returns the filtered velocity in rad/s Q7.24; writes
+ * the raw one to *raw_q24 (may be NULL). Q7.24 rather than Q15.16 because the friction ramp
+ * and the velocity loops multiply it by large gains (docs/controller.md §7).
  * Scaling and overflow: raw = delta · rad_s_per_count_q32 / 2^8 in Q24 with a 64-bit product,
- * saturated to ±64 rad/s by lpf2_step; Q24 → Q16 rounded.
+ * saturated to int32 and clamped to ±64 rad/s by lpf2_step.
  */
-q16_t vel_step(const vel_config_t *cfg, vel_state_t *st, int32_t delta, bool fresh,
-               q16_t *raw_q16);
+int32_t vel_step(const vel_config_t *cfg, vel_state_t *st, int32_t delta, bool fresh,
+                 int32_t *raw_q24);
 
 #endif /* SCARA_VEL_H */

@@ -49,9 +49,10 @@ struct Pid {
         meas_prev = meas;
         init = true;
         const double inc = ki * e * dt;
-        const double upre = p + i + d;
-        const bool frozen = (upre > umax && inc > 0) || (upre < -umax && inc < 0);
-        if (!frozen) i = clampd(i + inc, umax);
+        double inew = i + inc;
+        if (inc > 0 && inew > umax - p - d) inew = std::max(i, umax - p - d);
+        if (inc < 0 && inew < -umax - p - d) inew = std::min(i, -umax - p - d);
+        i = clampd(inew, umax);
         const double uu = p + i + d;
         sat = uu > umax || uu < -umax;
         u = clampd(uu, umax);

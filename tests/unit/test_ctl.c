@@ -338,11 +338,11 @@ static void supervisor_limits(void **state)
         R.q[0] += 0.001;
         step(CTL_CMD_NONE);
         if (R.out.fault == SUP_FAULT_NONE) {
-            assert_true(fabs(fixconv_from_q16(R.out.tm.qd[0])) <= 0.5);
+            assert_true(fabs(fixconv_from_q24(R.out.tm.qd[0])) <= 0.5);
         }
     }
     expect_trip(SUP_FAULT_VELOCITY);
-    assert_true(fixconv_from_q16(R.out.tm.qd[0]) > 0.5);
+    assert_true(fixconv_from_q24(R.out.tm.qd[0]) > 0.5);
     /* workspace: q2 moves slowly (0.2 rad/s) below q2_min = 10° */
     rig_defaults();
     R.q[1] = 0.18;

@@ -64,7 +64,7 @@ static void jt_jv_random(void **state)
         kin_pose_t p;
         kin_fk(&c, fixconv_bang(q1), fixconv_bang(q2), &p);
         const q16_t ff[2] = {fixconv_q16(f[0]), fixconv_q16(f[1])};
-        const q16_t qq[2] = {fixconv_q16(qd[0]), fixconv_q16(qd[1])};
+        const int32_t qq[2] = {fixconv_q24(qd[0]), fixconv_q24(qd[1])};
         q16_t tau[2];
         q24_t v[2];
         kin_jt(&p, ff, tau);
@@ -72,7 +72,7 @@ static void jt_jv_random(void **state)
         double x, y, j[2][2];
         ctl_ref_fk(L1, L2, q1, q2, &x, &y, j);
         const double fq[2] = {fixconv_from_q16(ff[0]), fixconv_from_q16(ff[1])};
-        const double qdq[2] = {fixconv_from_q16(qq[0]), fixconv_from_q16(qq[1])};
+        const double qdq[2] = {fixconv_from_q24(qq[0]), fixconv_from_q24(qq[1])};
         for (int r = 0; r < 2; r++) {
             const double t = j[0][r] * fq[0] + j[1][r] * fq[1];
             const double vv = j[r][0] * qdq[0] + j[r][1] * qdq[1];

@@ -42,8 +42,8 @@ static void terms(void **state)
 }
 
 /* Anti-windup: a large error for 5 s with the output clamped at 10 N. Without anti-windup the
- * integrator would hold 15·20·5 = 1500 N; with it, I stays ≤ u_max, integration is frozen while
- * saturated, and the output leaves saturation within a few ticks after the error reverses. */
+ * integrator would hold 15·20·5 = 1500 N; with it, I stops at the headroom u_max − P, and the
+ * output leaves saturation in the very tick the error reverses. */
 static void anti_windup(void **state)
 {
     (void)state;
@@ -60,9 +60,8 @@ static void anti_windup(void **state)
     assert_true(st.sat);
     assert_true(frozen > 4000);
     assert_true(st.i <= c.u_max);
-    /* integration stops once P + I exceeds the limit: I ends within one increment
-     * (ki·e·dt = 0.3 N) above u_max − P = 4 N */
-    assert_true(fixconv_from_q16(st.i) >= 4.0 && fixconv_from_q16(st.i) <= 4.3 + 1e-4);
+    /* I stops exactly at the headroom u_max − P = 10 − 0.3·20 = 4 N */
+    assert_true(fabs(fixconv_from_q16(st.i) - 4.0) < 1e-4);
     /* error reverses: the output drops below the limit at once (P jumps), no wind-down delay */
     const q16_t u = pid_step(&c, &st, kp, ki, 0, fixconv_q16(-1.0), 0);
     assert_false(st.sat);

@@ -12,7 +12,7 @@
 
 static sup_config_t cfg(void)
 {
-    sup_config_t c = {fixconv_q16(60), {fixconv_q16(80), fixconv_q16(36)}, fixconv_q16(3),
+    sup_config_t c = {fixconv_q16(60), {fixconv_q16(80), fixconv_q16(36)}, fixconv_q24(3),
                       {(int32_t)fixconv_bang(-2.9), (int32_t)fixconv_bang(0.17)},
                       {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)}, 3U, 2U};
     return c;
@@ -24,7 +24,7 @@ static void limits(void **state)
     const sup_config_t c = cfg();
     sup_state_t st;
     const bang_t qok[2] = {fixconv_bang(0.2), fixconv_bang(1.5)};
-    const q16_t qd0[2] = {0, 0};
+    const int32_t qd0[2] = {0, 0};
     sup_reset(&st);
     sup_check_limits(&c, &st, 1, fixconv_q16(59.9), qok, qd0);
     assert_int_equal(st.fault, SUP_FAULT_NONE);
@@ -33,7 +33,7 @@ static void limits(void **state)
     assert_int_equal(st.value, fixconv_q16(60.1));
     assert_int_equal(st.tick_fault, 2);
     /* latched: a later, different violation does not overwrite the reason */
-    const q16_t qdbad[2] = {0, fixconv_q16(-3.5)};
+    const int32_t qdbad[2] = {0, fixconv_q24(-3.5)};
     sup_check_limits(&c, &st, 3, 0, qok, qdbad);
     assert_int_equal(st.fault, SUP_FAULT_FORCE);
     sup_clear_fault(&st);

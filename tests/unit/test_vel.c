@@ -124,19 +124,19 @@ static void differentiation(void **state)
     assert_true(vel_config_init(&c, fixconv_q16(100), fixconv_q16(1.0), 1000, 800000, 3));
     vel_state_t st;
     vel_reset(&st);
-    q16_t raw = 0, y = 0;
+    int32_t raw = 0, y = 0;
     for (int n = 0; n < 300; n++) {
         y = vel_step(&c, &st, 10, true, &raw);
     }
     const double expect = 10 * 2 * FIXCONV_PI * 1000 / 800000;
-    assert_true(fabs(fixconv_from_q16(raw) - expect) < 2e-5);
-    assert_true(fabs(fixconv_from_q16(y) - expect) < 2e-5);
+    assert_true(fabs(fixconv_from_q24(raw) - expect) < 2e-5);
+    assert_true(fabs(fixconv_from_q24(y) - expect) < 2e-5);
     /* two missing samples: the held raw value is used, then 30 counts over 3 ticks */
     (void)vel_step(&c, &st, 0, false, &raw);
-    assert_true(fabs(fixconv_from_q16(raw) - expect) < 2e-5);
+    assert_true(fabs(fixconv_from_q24(raw) - expect) < 2e-5);
     (void)vel_step(&c, &st, 0, false, &raw);
     (void)vel_step(&c, &st, 30, true, &raw);
-    assert_true(fabs(fixconv_from_q16(raw) - expect) < 2e-5);
+    assert_true(fabs(fixconv_from_q24(raw) - expect) < 2e-5);
     /* a glitch of 2^31 counts saturates instead of overflowing */
     y = vel_step(&c, &st, INT32_MAX, true, &raw);
     assert_true(raw > 0 && y > 0);

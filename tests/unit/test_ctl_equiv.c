@@ -1,0 +1,256 @@
+/* test_ctl_equiv.c — the fixed-point controller against the double-precision reference
+ * (tests/ref/ctl_ref.cc) over 120 000 ticks of scripted + randomized inputs, and the hash of
+ * every output for the determinism check across builds (make test-ctl-determinism).
+ *
+ * Bound: the joint torque commands agree within one PWM duty step of their joint
+ * (τ_full_scale / 32768: 3.3e-3 N·m for joint 1, 1.5e-3 N·m for joint 2 at the defaults), and
+ * the quantised duties within 1 LSB. One duty step is the smallest change the amplifier can
+ * apply, so a smaller difference cannot change what the motor does by more than the rounding
+ * the fixed-point duty itself has; the phase, the fault code and every discrete decision must
+ * be identical in every tick.
+ *
+ * The inputs react to the controller's phase (contact appears some time into the approach,
+ * lasts a random time with corners, noise, dropouts and contact losses, then a stop; now and
+ * then a force spike trips the supervisor and a reset follows), so every phase and transition
+ * is visited many times. The joint trajectories cross the 32-bit encoder counter wrap. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctl.h"
+#include "ctl_ref.h"
+#include "fixconv.h"
+
+#define N_TICKS 120000
+#define CPR 800000.0
+
+static uint64_t rng_s = 0x243F6A8885A308D3ULL;
+static uint64_t rnd(void)
+{
+    rng_s ^= rng_s << 13;
+    rng_s ^= rng_s >> 7;
+    rng_s ^= rng_s << 17;
+    return rng_s;
+}
+static double urand(void) { return (double)(rnd() >> 11) / 9007199254740992.0; }
+static double nrand(void)
+{
+    /* sum of 4 uniforms: cheap, bounded, roughly normal (σ ≈ 0.577) */
+    return (urand() + urand() + urand() + urand() - 2.0) * 1.732;
+}
+
+static uint64_t fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++) {
+        h ^= b[i];
+        h *= 0x100000001B3ULL;
+    }
+    return h;
+}
+
+static int16_t fcount(double f)
+{
+    const double c = round(f / 65.0 * 32768.0);
+    return (int16_t)(c > 32767 ? 32767 : (c < -32768 ? -32768 : c));
+}
+
+static void equivalence(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    ctl_config_t cfg;
+    ctl_cfg_error_t e;
+    assert_int_equal(ctl_config_from_params(&p, &cfg, &e), 0);
+    static ctl_state_t st;
+    ctl_init(&cfg, &st);
+    ctl_ref_t *ref = ctl_ref_new(&p);
+    assert_non_null(ref);
+    const double tau_fs[2] = {100 * fixconv_from_q16(p.mot1_kt) * fixconv_from_q16(p.amp1_i_max),
+                              100 * fixconv_from_q16(p.mot2_kt) * fixconv_from_q16(p.amp2_i_max)};
+    const double bound[2] = {tau_fs[0] / 32768.0, tau_fs[1] / 32768.0};
+
+    /* joint trajectory: q1 crosses 0 (the 32-bit counter wraps there), q2 stays in its range */
+    double q[2] = {0.05, 1.2};
+    double qv[2] = {0, 0};
+    double fdir = 0.0, fmag = 0.0;
+    const double bias[2] = {0.8, -0.5};
+    int contact_at = -1, stop_at = -1, lost_until = -1, idle_wait = 50, fault_reset_at = -1;
+    uint8_t last_phase = CTL_PHASE_IDLE;
+    uint64_t hash = 0xCBF29CE484222325ULL;
+    double worst[2] = {0, 0}, worst_duty = 0, worst_theta = 0, worst_fn = 0;
+    long mismatch_phase = 0, visits[5] = {0, 0, 0, 0, 0}, transitions = 0, faults = 0;
+    int drop_run = 0;
+    for (long t = 0; t < N_TICKS; t++) {
+        ctl_outputs_t out;
+        ctl_ref_out_t ro;
+        ctl_inputs_t in;
+        memset(&in, 0, sizeof in);
+        in.tick = (uint32_t)(0xFFFF0000U + (uint32_t)t); /* the tick counter wraps too */
+        const uint8_t ph = last_phase;
+        /* --- the script --- */
+        uint8_t cmd = CTL_CMD_NONE;
+        if (ph == CTL_PHASE_IDLE) {
+            contact_at = stop_at = lost_until = -1;
+            fmag = 0;
+            if (--idle_wait <= 0) {
+                cmd = CTL_CMD_START;
+                idle_wait = 50 + (int)(urand() * 300);
+                fdir = urand() * 2 * FIXCONV_PI;
+            }
+        } else if (ph == CTL_PHASE_APPROACH) {
+            if (st.sub == 1 && contact_at < 0) {
+                contact_at = (int)t + 30 + (int)(urand() * 400);
+            }
+            if (contact_at >= 0 && t >= contact_at) {
+                fmag = fmin(fmag + 0.4, 21.0); /* the force builds up at contact */
+            }
+        } else if (ph == CTL_PHASE_TRACK) {
+            if (stop_at < 0) {
+                stop_at = (int)t + 500 + (int)(urand() * 6000);
+            }
+            if (t == stop_at) {
+                cmd = CTL_CMD_STOP;
+            }
+            if (lost_until < 0 && urand() < 0.0005) {
+                lost_until = (int)t + 20 + (int)(urand() * 100); /* sometimes longer than 50 */
+            }
+            if (lost_until >= 0 && t < lost_until) {
+                fmag = 0.3 * urand();
+            } else {
+                lost_until = -1;
+                fmag = 20.0 + 2.0 * nrand();
+                fdir += 0.002 * nrand() + 0.0008;
+                if (urand() < 0.0008) {
+                    fdir += (urand() < 0.5 ? -1 : 1) * FIXCONV_PI / 2; /* a corner */
+                }
+            }
+            if (urand() < 0.00005) {
+                fmag = 70.0; /* a spike: force-limit fault */
+            }
+            if (urand() < 0.001) {
+                cmd = CTL_CMD_START; /* refused while tracking */
+            }
+        } else if (ph == CTL_PHASE_RETRACT) {
+            fmag = fmax(fmag - 0.5, 0.0);
+        } else {
+            if (fault_reset_at < 0) {
+                fault_reset_at = (int)t + 100 + (int)(urand() * 200);
+                faults++;
+            }
+            fmag = 0;
+            if (t >= fault_reset_at) {
+                cmd = CTL_CMD_RESET;
+                fault_reset_at = -1;
+            }
+        }
+        /* joint motion: a bounded random walk in velocity (|q̇| < 0.8 rad/s) */
+        for (int j = 0; j < 2; j++) {
+            qv[j] = 0.995 * qv[j] + 0.01 * nrand();
+            qv[j] = fmax(-0.8, fmin(0.8, qv[j]));
+            q[j] += qv[j] * 1e-3;
+        }
+        if (q[1] < 0.4 || q[1] > 2.7) {
+            qv[1] = -qv[1];
+        }
+        if (fabs(q[0]) > 0.5) {
+            qv[0] = -qv[0];
+        }
+        in.enc_raw[0] = (uint32_t)(int64_t)llround(q[0] * CPR / (2 * FIXCONV_PI));
+        in.enc_raw[1] = (uint32_t)(int64_t)llround(q[1] * CPR / (2 * FIXCONV_PI));
+        const double fe[2] = {fmag * cos(fdir), fmag * sin(fdir)};
+        in.force_raw[0] = fcount(-fe[0] + bias[0] + 0.03 * nrand());
+        in.force_raw[1] = fcount(-fe[1] + bias[1] + 0.03 * nrand());
+        in.fresh = CTL_FRESH_ALL;
+        if (drop_run < 2 && urand() < 0.01) {
+            in.fresh &= (uint8_t)~(1U << (rnd() % 3U)); /* a lost frame now and then */
+            drop_run++;
+        } else {
+            drop_run = 0;
+        }
+        in.drive_ready = CTL_DRIVE1 | CTL_DRIVE2;
+        in.cmd = cmd;
+        in.mode = CTL_MODE_HYBRID;
+        /* --- both controllers --- */
+        ctl_step(&cfg, &st, &in, &out);
+        ctl_ref_step(ref, &in, &ro);
+        hash = fnv(hash, &out, sizeof out);
+        if (out.phase != last_phase) {
+            transitions++;
+        }
+        last_phase = out.phase;
+        visits[out.phase]++;
+        if (out.phase != ro.phase || out.fault != ro.fault || out.drive_enable != ro.drive_enable) {
+            if (mismatch_phase < 5) {
+                print_message("tick %ld: phase %d/%d fault %d/%d (fixed/ref)\n", t, out.phase,
+                              ro.phase, out.fault, ro.fault);
+            }
+            mismatch_phase++;
+            continue;
+        }
+        for (int j = 0; j < 2; j++) {
+            const double d = fabs(fixconv_from_q16(out.tm.tau[j]) - ro.tau[j]);
+            if (d > worst[j]) {
+                worst[j] = d;
+                if (getenv("CTL_EQUIV_DEBUG") != NULL && d > 1e-3) {
+                    print_message("t %ld j %d d %.4g phase %d qd %.6f/%.6f tau %.5f/%.5f fric %.5f "
+                                  "theta %.7f/%.7f u_t %.5f/%.5f u_n %.5f/%.5f gs %.5f/%.5f\n",
+                                  t, j, d, out.phase, fixconv_from_q24(out.tm.qd[j]), ro.qd[j],
+                                  fixconv_from_q16(out.tm.tau[j]), ro.tau[j],
+                                  fixconv_from_q16(out.tm.tau_fric[j]), fixconv_rad(out.tm.theta),
+                                  ro.theta, fixconv_from_q16(out.tm.u_t), ro.u_t,
+                                  fixconv_from_q16(out.tm.u_n), ro.u_n,
+                                  fixconv_from_q16(out.tm.gs_t), ro.gs_t);
+                }
+            }
+            const double dq = fabs((double)out.duty[j] - round(ro.duty[j] * 32768.0));
+            worst_duty = fmax(worst_duty, dq);
+        }
+        if (out.status & CTL_ST_CONTACT) {
+            worst_theta = fmax(worst_theta, fabs(fixconv_angle_err(fixconv_rad(out.tm.theta), ro.theta)));
+        }
+        if (out.phase == CTL_PHASE_TRACK) {
+            worst_fn = fmax(worst_fn, fabs(fixconv_from_q16(out.tm.fn) - ro.fn));
+        }
+    }
+    ctl_ref_free(ref);
+    print_message("ticks %d, transitions %ld, faults %ld; ticks idle %ld approach %ld track %ld "
+                  "retract %ld fault %ld\n", N_TICKS, transitions, faults, visits[0], visits[1],
+                  visits[2], visits[3], visits[4]);
+    print_message("max |tau_fixed - tau_ref|: j1 %.3g N.m (bound %.3g), j2 %.3g N.m (bound %.3g); "
+                  "max duty diff %.0f LSB; theta %.3g rad; fn %.3g N; phase mismatches %ld\n",
+                  worst[0], bound[0], worst[1], bound[1], worst_duty, worst_theta, worst_fn,
+                  mismatch_phase);
+    print_message("ctl_equiv hash 0x%016llx\n", (unsigned long long)hash);
+    const char *hf = getenv("CTL_HASH_FILE");
+    if (hf != NULL) {
+        FILE *f = fopen(hf, "w");
+        assert_non_null(f);
+        fprintf(f, "0x%016llx\n", (unsigned long long)hash);
+        fclose(f);
+    }
+    assert_int_equal(mismatch_phase, 0);
+    assert_true(worst[0] < bound[0]);
+    assert_true(worst[1] < bound[1]);
+    assert_true(worst_duty <= 1.0);
+    /* the script must have exercised everything */
+    assert_true(transitions > 50 && faults >= 1);
+    for (int k = 0; k < 5; k++) {
+        assert_true(visits[k] > 100);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(equivalence),
+    };
+    return cmocka_run_group_tests_name("ctl_equiv", tests, NULL, NULL);
+}
