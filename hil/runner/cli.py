@@ -234,6 +234,10 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
             fh.write(wpf)
     if sc.ilc["table"]:
         shutil.copyfile(sc.ilc["table"], os.path.join(out, procs.F_ILC))
+    try:
+        sc.transport = procs.session_transport(sc)
+    except RuntimeError as e:
+        raise SetupError(str(e)) from None
     common = procs.common_args(sc)
     plist = []
     for r in roles:
@@ -292,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-build", action="store_true", help="do not run make first")
     ap.add_argument("--force", action="store_true", help="replace a previous session in --out")
     ap.add_argument("--quiet", action="store_true", help="print only the result")
+    ap.add_argument("--seed", type=int, help="override the scenario's seed (0 .. 2^31-1)")
     ap.add_argument("--check", action="store_true", help="validate the scenario file(s) and exit")
     ap.add_argument("--analyze", metavar="DIR", help="recompute report and plots of a session folder")
     a = ap.parse_args(argv)
@@ -322,6 +327,11 @@ def main(argv: list[str] | None = None) -> int:
             print("hil/run: error: one scenario per session (use --check to validate several)", file=sys.stderr)
             return 2
         sc = scs[0]
+        if a.seed is not None:
+            if not 0 <= a.seed <= 2**31 - 1:
+                print(f"hil/run: error: --seed {a.seed}: expected 0 .. {2**31 - 1}", file=sys.stderr)
+                return 2
+            sc.seed = a.seed
         out = a.out or os.path.join(ROOT, "sessions",
                                     f"{sc.name}-{datetime.datetime.now(datetime.timezone.utc):%Y%m%d-%H%M%S}")
         doc = run_session(sc, os.path.abspath(out), a.build, a.no_build, a.force, a.quiet)

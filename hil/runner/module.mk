@@ -21,6 +21,6 @@ hil-paper: deps
 
 test-runner: deps
 	@mkdir -p $(BUILD)/junit
-	PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/runner --junitxml=$(BUILD)/junit/runner.xml
+	BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/runner --junitxml=$(BUILD)/junit/runner.xml
 
 TEST_TARGETS += test-runner

@@ -25,8 +25,11 @@ def force_first_last(tr: Trace, rows: list[dict], path: str, title: str) -> str 
     if not done:
         return None
     first, last = done[0], done[-1]
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True, sharey=True)
-    for ax, k in zip(axes, (first, last)):
+    show = (first, last) if last != first else (first,)
+    fig, axes = plt.subplots(len(show), 1, figsize=(9, 3 + 3 * len(show)), sharex=True, sharey=True,
+                             squeeze=False)
+    axes = axes[:, 0]
+    for ax, k in zip(axes, show):
         m = _track(tr, k)
         t = (np.arange(int(m.sum())) / tr.tick_hz)
         ax.plot(t, tr["fn"][m], lw=0.6, label="measured $f_n$")
@@ -39,7 +42,7 @@ def force_first_last(tr: Trace, rows: list[dict], path: str, title: str) -> str 
         ax.set_title(f"repetition {k}")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=7)
-    axes[1].set_xlabel("time since start of tracking [s]")
+    axes[-1].set_xlabel("time since start of tracking [s]")
     fig.suptitle(f"{title}: normal force, first and last repetition (cf. paper Fig. 9)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

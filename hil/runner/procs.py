@@ -87,6 +87,36 @@ def workpiece_file(sc) -> str | None:
     return "\n".join(lines) + "\n"
 
 
+def udp_ports_in_use() -> set[int]:
+    ports = set()
+    for f in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            with open(f, encoding="ascii") as fh:
+                for ln in fh.readlines()[1:]:
+                    ports.add(int(ln.split()[1].rsplit(":", 1)[1], 16))
+        except (OSError, IndexError, ValueError):
+            pass
+    return ports
+
+
+def session_transport(sc) -> str:
+    """The transport URL of this session.  `lcm` (no URL in the scenario) gets the default
+    multicast group on a UDP port no other socket on this machine uses: two sessions on one
+    group and port would see each other's frames (a second controller on the bus), so
+    concurrent sessions (CI, several users, the test suite) each get their own port.  An
+    explicit `lcm:<url>` is used exactly as given."""
+    if not (sc.transport_kind == "lcm" and sc.raw.get("transport", "lcm") == "lcm"):
+        return sc.transport
+    import random
+    used = udp_ports_in_use()
+    rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little"))
+    for _ in range(200):
+        port = rng.randrange(17000, 27000)
+        if port not in used:
+            return f"lcm:udpm://239.255.76.67:{port}?ttl=0"
+    raise RuntimeError("no free UDP port for the LCM tunnel in 17000-26999")
+
+
 def common_args(sc) -> list[str]:
     return ["--transport", sc.transport, "--timing", sc.timing["mode"], "--seed", str(sc.seed)]
 

@@ -62,8 +62,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "seed": Field("int", 1, lo=0, hi=2**31 - 1,
                       doc="seed of every random source (sensor noise, ...); same seed + lockstep = same bits"),
         "transport": Field("str", "lcm",
-                           doc="`lcm` (LCM tunnel on the default udpm URL), `lcm:<udpm url>`, "
-                               "`loopback` (in-process), or `socketcan:<interface>`"),
+                           doc="`lcm` (LCM tunnel: group 239.255.76.67, TTL 0, on a UDP port that no "
+                               "other socket uses, chosen per session so that concurrent sessions do "
+                               "not mix), `lcm:<udpm url>` (exactly that URL), `loopback` (plant and "
+                               "firmware in one process), or `socketcan:<interface>`"),
     },
     "workpiece": {
         "name": Field("choice", FIRMWARE_DEFAULT, choices=PAPER_WORKPIECES,
@@ -421,6 +423,11 @@ def _firmware_params(chk: _Checker, sc: Scenario, table) -> dict:
             continue
         if sec == "ilc" and not sc.ilc["enabled"] and k != "enabled":
             continue
+        if key == "ilc.enabled" and table is not None and pname not in table:
+            if not v:
+                continue  # a firmware without ILC parameters does not learn: "off" holds
+            chk.fail(key, f"the firmware's parameter table has no ILC parameters ({pname}, ilc_gain, "
+                          "ilc_lambda): this firmware cannot run the ILC; set [ilc] enabled = false")
         val = conv(v)
         if sec == "task" and k == "velocity_mm_s" and sc.task["direction"] == "cw":
             val = -val

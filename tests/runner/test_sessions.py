@@ -1,0 +1,99 @@
+"""Integration: real HIL sessions with the real firmware and plant processes (short scenarios of
+hil/scenarios/test/).  Skipped, with the reason, only while the Makefile has no rule for the
+process binaries (docs/scenarios.md, "process contract"); once it has, a build failure fails."""
+import json
+import os
+import subprocess
+
+import pytest
+
+from hil.runner import procs, report
+from hil.runner.supervise import group_members
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+BUILD = os.environ.get("BUILD", "build")
+SCEN = os.path.join(ROOT, "hil", "scenarios", "test")
+
+
+def have_rule(target):
+    r = subprocess.run(["make", "-C", ROOT, "-n", f"BUILD={BUILD}", target], capture_output=True, text=True)
+    return r.returncode == 0
+
+
+def require(*roles):
+    for role in roles:
+        _, target = procs.command(role, BUILD)
+        if target and not have_rule(target):
+            pytest.skip(f"no make rule for the {role} binary {target} yet")
+
+
+def session(tmp_path, name, *extra, roles=("plant", "firmware")):
+    require(*roles)
+    out = tmp_path / name
+    r = subprocess.run([os.path.join(ROOT, "hil", "run"), os.path.join(SCEN, f"{name}.toml"), "--out", str(out),
+                        "--build", BUILD, *extra], capture_output=True, text=True, timeout=900,
+                       env=dict(os.environ, HIL_PYTHON=os.path.join(ROOT, ".venv", "bin", "python")))
+    doc = None
+    if (out / "report.json").is_file():
+        doc = json.loads((out / "report.json").read_text())
+        assert report.validate(doc) == []
+    return r, doc
+
+
+def no_leftovers(doc):
+    for p in doc["processes"].values():
+        if p.get("pid"):
+            assert group_members(p["pid"]) == [], f"process group {p['pid']} still has members"
+
+
+def test_short_session_over_the_lcm_tunnel(tmp_path):
+    r, doc = session(tmp_path, "short-lcm")
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert doc["transport"].startswith("lcm:udpm://") and doc["passed"]
+    assert [x["index"] for x in doc["repetitions"]] == [1, 2] and all(x["complete"] for x in doc["repetitions"])
+    assert doc["telemetry"]["gaps"] == 0 and doc["telemetry"]["frames_lost"] == 0
+    assert doc["repetitions"][0]["rms_fn"] is not None
+    no_leftovers(doc)
+
+
+def test_short_session_in_process_loopback(tmp_path):
+    r, doc = session(tmp_path, "short-loopback", roles=("sil",))
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert doc["transport"] == "loopback" and doc["passed"]
+    assert doc["telemetry"]["gaps"] == 0
+
+
+@pytest.mark.parametrize("role", ["plant", "firmware"])
+def test_killed_process_ends_the_session_with_the_reason(tmp_path, role):
+    r, doc = session(tmp_path, f"kill-{role}")
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]  # the expected failure happened
+    assert doc["failure"]["process"] == role
+    assert f"{role} was killed by SIGKILL (injected fault: kill_{role}" in doc["failure"]["reason"]
+    no_leftovers(doc)
+
+
+def test_corrupted_crc_frames_are_detected_and_counted(tmp_path):
+    r, doc = session(tmp_path, "bad-crc")
+    assert doc is not None, r.stderr
+    assert doc["telemetry"]["crc_errors"] >= 20, doc["telemetry"]
+    assert r.returncode == 0, r.stdout[-3000:]
+
+
+def test_stale_counter_is_detected_and_counted(tmp_path):
+    r, doc = session(tmp_path, "stale-counter")
+    assert doc is not None, r.stderr
+    assert doc["telemetry"]["alive_errors"] >= 20, doc["telemetry"]
+    assert r.returncode == 0, r.stdout[-3000:]
+
+
+def test_lockstep_is_bit_reproducible(tmp_path):
+    r1, d1 = session(tmp_path / "a", "repro")
+    r2, d2 = session(tmp_path / "b", "repro")
+    assert r1.returncode == 0 and r2.returncode == 0, r1.stdout[-2000:] + r2.stdout[-2000:]
+    assert d1["transport"] != d2["transport"]  # each session on its own port
+    assert d1["telemetry"]["content_hash"] and d1["telemetry"]["content_hash"] == d2["telemetry"]["content_hash"]
+    assert d1["repetitions"] == d2["repetitions"]
+    # another seed changes the bits (the plant's sensor noise)
+    r3, d3 = session(tmp_path / "c", "repro", "--seed", "12")
+    assert r3.returncode == 0 and d3["seed"] == 12
+    assert d3["telemetry"]["content_hash"] != d1["telemetry"]["content_hash"]
