@@ -7,7 +7,8 @@
 # `qemu-system-arm -M mps2-an386` (semihosting, PORT_QEMU_TICKS ticks, then a report).
 #
 # Variables for the check tests (tests/cross): CROSS_IMG = folder of the image (default
-# $(CROSS)); CROSS_SCRATCH = one extra C file compiled with the core's flags and treated as core.
+# $(CROSS)); CROSS_SCRATCH = one extra C file compiled with the core's flags and treated as core;
+# CROSS_STACK_ROOTS = the roots of the worst-case stack analysis.
 ARM_PREFIX ?= arm-none-eabi-
 ARM_CC := $(ARM_PREFIX)gcc
 ARM_AR := $(ARM_PREFIX)ar
@@ -15,8 +16,10 @@ ARM_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 CROSS := $(BUILD)/cortex-m
 CROSS_IMG ?= $(CROSS)
 CROSS_SCRATCH ?=
+# functions whose worst-case stack is summed (interrupts on top of main); tests add more
+CROSS_STACK_ROOTS ?= main SysTick_Handler
 CROSS_CFLAGS := $(ARM_ARCH) $(CORE_STD) $(WARN) -O2 -g -ffunction-sections -fdata-sections \
-  -fstack-usage -MMD -MP
+  -fstack-usage -fcallgraph-info=su -MMD -MP
 PORT_DIR := firmware/port/cortex-m
 CROSS_INC := -Ifirmware/core -I$(BUILD)/gen -I$(PORT_DIR)
 
@@ -75,7 +78,9 @@ $(QEMU_IMAGE): $(QEMU_OBJS) $(CROSS)/libcore.a $(PORT_DIR)/mps2-an386.ld $(PORT_
 
 CHECK_IMAGE = $(PY) tools/cross/check_image.py --elf $(CROSS_IMAGE) --map $(CROSS_IMAGE).map \
   --flash 0x08000000:0x100000 --ram 0x20000000:0x20000 --ccm 0x10000000:0x10000 \
-  --core-objs $(CROSS_CORE_OBJS) $(CROSS_SCRATCH_OBJ)
+  --core-objs $(CROSS_CORE_OBJS) $(CROSS_SCRATCH_OBJ) \
+  --callgraph $(patsubst %.o,%.ci,$(PORT_OBJS) $(CROSS_CORE_OBJS) $(CROSS_SCRATCH_OBJ)) \
+  --stack-root $(CROSS_STACK_ROOTS) --stack-reserve 8192
 
 .PHONY: cross cross-image
 # deps first (the toolchain and the venv), then the image in a sub-make, then the checks

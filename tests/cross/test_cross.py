@@ -5,7 +5,8 @@
 2. Each check fires: the image is rebuilt with one scratch "core" file (tests/cross/scratch_*.c)
    and must fail with a message naming the offending symbol or function:
      malloc → heap allocation 'malloc'; float → floating-point instruction in 'scratch_float';
-     double → soft-float helper '__aeabi_d...'; VLA → dynamic stack frame of 'scratch_vla'.
+     double → soft-float helper '__aeabi_d...'; VLA → dynamic stack frame of 'scratch_vla';
+     a 9 KiB frame → worst-case stack exceeds the reserve; recursion → named cycle.
 3. The emulator image runs under qemu-system-arm -M mps2-an386 (Cortex-M4F): SysTick fires the
    1 kHz tick the expected number of times, and the tick's outputs and the digest of every
    fixed-point function (tests/cross/fix_digest.c) are bit-identical to the host's.
@@ -33,6 +34,12 @@ SCRATCH_CASES = [
       r".*scratch_double\.o"]),
     ("vla", "tests/cross/scratch_vla.c",
      [r"function 'scratch_vla' has a dynamic[a-z,]* stack frame"]),
+    ("stack overflow", "tests/cross/scratch_stack.c",
+     [r"stack: worst case \d+ B exceeds the 8192 B reserve",
+      r"scratch_big_frame 92\d\d B"], "main SysTick_Handler scratch_big_frame"),
+    ("recursion", "tests/cross/scratch_recursion.c",
+     [r"recursion scratch_recursion -> scratch_recursion"],
+     "main SysTick_Handler scratch_recursion"),
 ]
 
 
@@ -71,10 +78,11 @@ def test_clean_image(build):
     return c
 
 
-def test_scratch(build, name, path, patterns):
+def test_scratch(build, name, path, patterns, roots=None):
     c = Case(f"check fires: {name}")
-    img = f"{build}/cross-scratch/{name}"
-    rc, out = make(build, "cross-image", f"CROSS_IMG={img}", f"CROSS_SCRATCH={path}")
+    img = f"{build}/cross-scratch/{name.replace(' ', '-')}"
+    extra = [f"CROSS_STACK_ROOTS={roots}"] if roots else []
+    rc, out = make(build, "cross-image", f"CROSS_IMG={img}", f"CROSS_SCRATCH={path}", *extra)
     c.output = out
     if rc == 0:
         c.failure = f"make cross with {path} passed; it must fail\n{out[-2000:]}"
@@ -187,8 +195,7 @@ def main(argv):
     args = ap.parse_args(argv[1:])
     cases = []
     steps = [lambda: test_clean_image(args.build)]
-    steps += [lambda n=n, p=p, pat=pat: test_scratch(args.build, n, p, pat)
-              for n, p, pat in SCRATCH_CASES]
+    steps += [lambda case=case: test_scratch(args.build, *case) for case in SCRATCH_CASES]
     steps += [lambda n=n, a=a, pat=pat: test_source_rules(n, a, pat) for n, a, pat in SOURCE_CASES]
     steps.append(lambda: test_global_rule(args.build))
     steps.append(lambda: test_qemu(args.build, args.host_digest, args.qemu_ticks))

@@ -12,6 +12,11 @@ Checks (each violation names the symbol or function, and the build fails):
      the core objects (firmware/core built for the target);
   4. no dynamic or unbounded stack frame in the core: every line of the core objects' -fstack-usage
      files (OBJ with .su instead of .o) must say "static".
+  5. worst-case stack: from the -fcallgraph-info=su call graphs (--callgraph FILE.ci ...), the
+     deepest call chain from each --stack-root (main, SysTick_Handler), plus the exception
+     frame, must fit the --stack-reserve; recursion reachable from a root makes the depth
+     unbounded and fails the check. Targets of indirect calls cannot be followed: the report
+     says where they are (they are not counted).
 Memory regions for the report: --flash ORIGIN:LENGTH, --ram ORIGIN:LENGTH, optional --ccm.
 """
 import argparse
@@ -171,6 +176,86 @@ def check_stack_usage(objs):
     return errors, worst
 
 
+# Library routines (libgcc, newlib) have no call-graph information; this much stack is assumed
+# for each, and the report names them. __aeabi_uldivmod → __udivmoddi4 uses < 40 B on
+# Cortex-M (gcc 12, -O2 libgcc); memcpy/memset of newlib-nano are leaf functions.
+LIB_STACK_ASSUMED = 64
+NODE_RE = re.compile(r'^node: \{ title: "([^"]+)" label: "([^"]*)"')
+EDGE_RE = re.compile(r'^edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+FRAME_RE = re.compile(r"\\n(\d+) bytes \((static|dynamic[a-z,]*)\)")
+
+
+def parse_callgraphs(paths):
+    frames, edges = {}, {}
+    for path in paths:
+        try:
+            with open(path, encoding="utf-8") as f:
+                for line in f:
+                    m = NODE_RE.match(line)
+                    if m:
+                        fm = FRAME_RE.search(m.group(2))
+                        if fm:
+                            frames[m.group(1)] = int(fm.group(1))
+                        else:
+                            frames.setdefault(m.group(1), None)  # external: no information
+                        continue
+                    m = EDGE_RE.match(line)
+                    if m:
+                        edges.setdefault(m.group(1), set()).add(m.group(2))
+        except OSError as e:
+            sys.exit(f"check_image: cannot read {path}: {e.strerror}")
+    return frames, edges
+
+
+def worst_stack(root, frames, edges):
+    """(bytes, chain, problems, assumed externals) of the deepest chain from root; iterative DFS
+    with an explicit stack so that a deep graph cannot exhaust Python's recursion."""
+    problems, assumed, indirect = [], set(), set()
+    memo = {}
+    state = {}  # 1 = on the current path, 2 = done
+
+    def cost(n):
+        f = frames.get(n)
+        if f is None:
+            if "indirect" in n:
+                return 0
+            assumed.add(n)
+            return LIB_STACK_ASSUMED
+        return f
+
+    work = [(root, iter(sorted(edges.get(root, ()))))]
+    state[root] = 1
+    path = [root]
+    while work:
+        node, it = work[-1]
+        child = next(it, None)
+        if child is None:
+            best, best_chain = 0, []
+            for c in edges.get(node, ()):
+                if c in memo and memo[c][0] > best:
+                    best, best_chain = memo[c]
+            memo[node] = (cost(node) + best, [node] + best_chain)
+            state[node] = 2
+            work.pop()
+            path.pop()
+            continue
+        if "indirect" in child:
+            indirect.add(node)
+            continue
+        if state.get(child) == 1:
+            cyc = path[path.index(child):] + [child]
+            problems.append(f"recursion {' -> '.join(cyc)} (reachable from {root}): stack "
+                            "depth is unbounded")
+            continue
+        if state.get(child) == 2:
+            continue
+        state[child] = 1
+        path.append(child)
+        work.append((child, iter(sorted(edges.get(child, ())))))
+    total, chain = memo.get(root, (0, [root]))
+    return total, chain, problems, assumed, indirect
+
+
 def sizes(elf, size_tool, regions):
     out = run([size_tool, "-A", "-d", elf])
     used = {name: 0 for name in regions}
@@ -202,6 +287,11 @@ def main(argv):
     ap.add_argument("--ccm")
     ap.add_argument("--prefix", default="arm-none-eabi-")
     ap.add_argument("--quiet", action="store_true", help="no size report")
+    ap.add_argument("--callgraph", nargs="*", default=[], help="-fcallgraph-info=su .ci files")
+    ap.add_argument("--stack-root", nargs="*", default=["main", "SysTick_Handler"])
+    ap.add_argument("--stack-reserve", type=int, default=8192)
+    ap.add_argument("--exception-frame", type=int, default=104,
+                    help="bytes an interrupt pushes (104 with the FP context)")
     args = ap.parse_args(argv[1:])
     if not os.path.exists(args.elf):
         sys.exit(f"check_image: {args.elf}: no such file")
@@ -215,6 +305,31 @@ def main(argv):
     errors += insn_errors
     su_errors, worst = check_stack_usage(args.core_objs)
     errors += su_errors
+    stack_lines = []
+    if args.callgraph:
+        frames, edges = parse_callgraphs(args.callgraph)
+        total = 0
+        for i, root in enumerate(args.stack_root):
+            if root not in frames:
+                errors.append(f"stack: root function '{root}' is not in the call graphs")
+                continue
+            depth, chain, problems, assumed, indirect = worst_stack(root, frames, edges)
+            errors += problems
+            extra = args.exception_frame if i > 0 else 0  # interrupts stack on top of main
+            total += depth + extra
+            note = (f"; assumed {LIB_STACK_ASSUMED} B for {', '.join(sorted(assumed))}"
+                    if assumed else "")
+            if indirect:
+                note += ("; NOT counted: targets of indirect calls in "
+                         + ", ".join(sorted(n.rsplit(":", 1)[-1] for n in indirect)))
+            stack_lines.append(f"  stack: {root} {depth} B"
+                               + (f" + {extra} B exception frame" if extra else "")
+                               + f" via {' -> '.join(c.rsplit(':', 1)[-1] for c in chain)}{note}")
+        stack_lines.append(f"  stack: worst case {total} B of the {args.stack_reserve} B reserve "
+                           f"({100.0 * total / args.stack_reserve:.1f} %)")
+        if total > args.stack_reserve:
+            errors.append(f"stack: worst case {total} B exceeds the {args.stack_reserve} B "
+                          "reserve (STACK_SIZE in the linker script)")
 
     if not args.quiet:
         print(run([args.prefix + "size", args.elf]).rstrip())
@@ -225,6 +340,8 @@ def main(argv):
                   f"[{', '.join(detail[name]) or 'empty'}]")
         print(f"  core: {len(args.core_objs)} object(s); largest stack frame {worst[0]} B "
               f"({worst[1]})")
+        for line in stack_lines:
+            print(line)
         if fp_moves:
             print(f"  note: {len(fp_moves)} core function(s) use FPU registers only to move integer "
                   "data (GCC register allocation, no floating-point computation): "
@@ -235,7 +352,8 @@ def main(argv):
         print(f"check_image: {len(errors)} violation(s): {args.elf} FAILS the image checks",
               file=sys.stderr)
         return 1
-    print(f"check_image: {args.elf}: no heap, no floating point, bounded static stack frames: ok")
+    print(f"check_image: {args.elf}: no heap, no floating point, bounded static stack frames"
+          + (", worst-case stack fits" if args.callgraph else "") + ": ok")
     return 0
 
 
