@@ -203,6 +203,11 @@ bool ik(const ArmGeometry& g, Vec2 p, int elbow, double q[2]);
 // reachable workspace (joint limits, |q2| >= q2_margin).
 void check_workpiece(const Workpiece& wp, const ArmGeometry& g, const PlantConfig& cfg);
 
+// A viewable MJCF scene (arm + workpiece outline as thin walls at the probe's height) for
+// mujoco-simulate.  Visual only: the contact uses the exact outline.  The text uses
+// <compiler angle="radian"> from the arm model.
+std::string scene_mjcf(const PlantConfig& cfg, const Workpiece& wp);
+
 // A start pose beside the workpiece: the probe ball `standoff` [m] off the surface point that
 // lies furthest in direction side_deg (frame 0) from the workpiece centre.
 struct StartPose {

@@ -14,7 +14,8 @@ static void usage(FILE* f) {
                "       plant_info --params-cfg           all defaults as a parameter file\n"
                "       plant_info --check-config FILE    load a key = value parameter file\n"
                "       plant_info --check-workpiece FILE check a workpiece file against the arm\n"
-               "       plant_info --paper                the paper's pieces A-F\n");
+               "       plant_info --paper                the paper's pieces A-F\n"
+               "       plant_info --scene A..F|FILE      MJCF scene (arm + workpiece) for mujoco-simulate\n");
 }
 
 static void describe(const scara::Workpiece& wp, const scara::ArmGeometry& g,
@@ -63,6 +64,10 @@ int main(int argc, char** argv) {
     } else if (cmd == "--check-workpiece" && argc == 3) {
       scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
       describe(scara::Workpiece::load(argv[2]), g, cfg);
+    } else if (cmd == "--scene" && argc == 3) {
+      std::string w = argv[2];
+      scara::Workpiece wp = w.size() == 1 ? scara::Workpiece::paper(w) : scara::Workpiece::load(w);
+      std::fputs(scara::scene_mjcf(cfg, wp).c_str(), stdout);
     } else if (cmd == "--paper") {
       scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
       std::printf("| piece | material | pose | ball-centre path | q2 along it (elbow +) |\n|---|---|---|---|---|\n");

@@ -1,6 +1,8 @@
 // Workpiece geometry (exact distances, fillets, offsets, ellipse, MJCF import), the paper's
 // pieces in the workspace, start poses, and every bad workpiece or model refused with its
 // file, field and reason.
+#include <mujoco/mujoco.h>
+
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -213,4 +215,23 @@ TEST(model_bad_files_refused) {
   cfg.model_file = notip;
   CHECK_THROWS_WITH(scara::Plant(cfg, nullptr), notip.c_str(), "missing element 'link2'");
   for (auto& p : {broken, nolim, notip}) std::remove(p.c_str());
+}
+
+// The viewable scene (arm + outline walls) is valid MJCF and carries the outline.
+TEST(workpiece_scene_mjcf_loads) {
+  scara::PlantConfig cfg = scara::PlantConfig::defaults();
+  for (const char* name : {"D", "F"}) {
+    scara::Workpiece wp = scara::Workpiece::paper(name);
+    // written next to the arm model would need write access there; the scene has no
+    // relative includes, so any folder works
+    std::string f = tmp_file(std::string("scene_") + name + ".xml", scara::scene_mjcf(cfg, wp));
+    char err[1000] = "";
+    mjModel* m = mj_loadXML(f.c_str(), nullptr, err, sizeof err);
+    REQUIRE(m != nullptr);
+    note(std::string(name) + fmt(": scene with %.0f geoms", m->ngeom));
+    CHECK(m->ngeom > 100);
+    CHECK(m->nq == 2);
+    mj_deleteModel(m);
+    std::remove(f.c_str());
+  }
 }
