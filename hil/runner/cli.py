@@ -43,8 +43,20 @@ def frame_senders(path: str = DBC_PATH) -> dict[str, str] | None:
     return dict(re.findall(r"^BO_\s+\d+\s+([A-Za-z_]\w*)\s*:\s*\d+\s+(\w+)", text, flags=re.M))
 
 
-def load_scenario(path: str) -> scenario.Scenario:
-    return scenario.load(path, frames=scenario.dbc_frame_names(DBC_PATH), param_table=params.load_table())
+def load_scenario(path: str, transport: str | None = None) -> scenario.Scenario:
+    """A scenario file, validated against the DBC and the firmware's parameter table;
+    transport overrides its `transport` key (validated by the same rule)."""
+    if transport is None:
+        return scenario.load(path, frames=scenario.dbc_frame_names(DBC_PATH), param_table=params.load_table())
+    try:
+        with open(path, "rb") as fh:
+            raw = scenario.tomllib.loads(fh.read().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, scenario.tomllib.TOMLDecodeError):
+        return load_scenario(path)  # the normal path reports the error
+    raw["transport"] = transport
+    import tomli_w
+    return scenario.parse(tomli_w.dumps(raw), path, frames=scenario.dbc_frame_names(DBC_PATH),
+                          param_table=params.load_table())
 
 
 def git_commit() -> str | None:
@@ -208,7 +220,12 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
 
 def plots_safe(tr, rows, sc, out) -> dict:
     from . import plots
-    return plots.all_plots(tr, rows, sc.workpiece, out, sc.name)
+    table = params.load_table() or {}
+    q2 = []
+    for k, dflt in (("q2_min", 10.0), ("q2_max", 165.0)):
+        v = sc.controller["params"].get(k)
+        q2.append(float(v) if v is not None else (table[k].default if k in table else dflt))
+    return plots.all_plots(tr, rows, sc.workpiece, out, sc.name, (q2[0], q2[1]))
 
 
 def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet: bool) -> dict:
@@ -297,6 +314,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--force", action="store_true", help="replace a previous session in --out")
     ap.add_argument("--quiet", action="store_true", help="print only the result")
     ap.add_argument("--seed", type=int, help="override the scenario's seed (0 .. 2^31-1)")
+    ap.add_argument("--transport", help="override the scenario's transport (same values as its `transport` key)")
     ap.add_argument("--check", action="store_true", help="validate the scenario file(s) and exit")
     ap.add_argument("--analyze", metavar="DIR", help="recompute report and plots of a session folder")
     a = ap.parse_args(argv)
@@ -317,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
             ap.print_usage(sys.stderr)
             print("hil/run: error: a scenario file is required", file=sys.stderr)
             return 2
-        scs = [load_scenario(p) for p in a.scenario]
+        scs = [load_scenario(p, a.transport) for p in a.scenario]
         if a.check:
             for sc in scs:
                 print(f"{sc.path}: ok ({sc.name}: {sc.task['repetitions']} repetition(s), {sc.transport}, "

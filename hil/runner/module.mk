@@ -24,3 +24,9 @@ test-runner: deps
 	BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/runner --junitxml=$(BUILD)/junit/runner.xml
 
 TEST_TARGETS += test-runner
+
+# the paper's suite with and without ILC and the session speed, recorded in docs/hil-results.md
+.PHONY: bench-hil
+bench-hil: deps
+	PYTHONPATH=$(CURDIR) BUILD=$(BUILD) $(PY) -m hil.runner.bench --build $(BUILD)
+BENCH_TARGETS += bench-hil

@@ -122,7 +122,7 @@ def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title:
 
 
 def ilc_heatmap(tr: Trace, rows: list[dict], path: str, title: str,
-                q2_range: tuple[float, float] = (-math.pi * 150 / 180, math.pi * 150 / 180)) -> str | None:
+                q2_range: tuple[float, float] = (math.radians(10.0), math.radians(165.0))) -> str | None:
     """The ILC correction applied in the last repetition, binned on the paper's (q2, theta_r) grid.
 
     This is what the table returned along the path (fn_cmd - fn_ref), not a dump of the
@@ -168,12 +168,15 @@ def ilc_heatmap(tr: Trace, rows: list[dict], path: str, title: str,
     return path
 
 
-def all_plots(tr: Trace, rows: list[dict], wp: dict, outdir: str, title: str) -> dict[str, str]:
+def all_plots(tr: Trace, rows: list[dict], wp: dict, outdir: str, title: str,
+              q2_range_deg: tuple[float, float] = (10.0, 165.0)) -> dict[str, str]:
+    """q2_range_deg: the ILC grid's q2 interval (the firmware's q2_min, q2_max)."""
     out = {}
+    q2r = (math.radians(q2_range_deg[0]), math.radians(q2_range_deg[1]))
     for key, fn in (("plot_force", lambda p: force_first_last(tr, rows, p, title)),
                     ("plot_rms", lambda p: rms_vs_repetition(rows, p, title)),
                     ("plot_path", lambda p: path_over_workpiece(tr, rows, wp, p, title)),
-                    ("plot_ilc", lambda p: ilc_heatmap(tr, rows, p, title))):
+                    ("plot_ilc", lambda p: ilc_heatmap(tr, rows, p, title, q2r))):
         name = {"plot_force": "force_first_last.png", "plot_rms": "rms_vs_repetition.png",
                 "plot_path": "path.png", "plot_ilc": "ilc_table.png"}[key]
         p = fn(os.path.join(outdir, name))

@@ -80,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--build", default=os.environ.get("BUILD", "build"))
     ap.add_argument("--no-build", action="store_true")
     ap.add_argument("--summarize", metavar="DIR")
+    ap.add_argument("--transport", help="run every scenario on this transport instead of its own")
     a = ap.parse_args(argv)
     if a.summarize:
         rows, ok = summarize(a.summarize)
@@ -92,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     built = a.no_build
     for s in a.scenarios:
         try:
-            sc = cli.load_scenario(s)
+            sc = cli.load_scenario(s, a.transport)
         except cli.scenario.ScenarioError as e:
             print(f"hil-suite: bad scenario: {e}", file=sys.stderr)
             return 2
@@ -100,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
         args = [s, "--out", os.path.join(a.out, sc.name), "--build", a.build, "--force"]
         if built:
             args.append("--no-build")
+        if a.transport:
+            args += ["--transport", a.transport]
         rc = cli.main(args)
         built = True  # build once
         if rc in (2, 3):

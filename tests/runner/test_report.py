@@ -125,3 +125,21 @@ def test_plots_of_a_session_without_tracking_are_skipped(tmp_path):
     rows = analyze.repetition_rows(none, 1)
     files = plots.all_plots(none, rows, sc.workpiece, str(tmp_path), "empty")
     assert set(files) == {"plot_path"}
+
+
+def test_suite_summary_table(tmp_path):
+    from hil.runner import suite
+    for name, reps in (("paper-A", 3), ("paper-C", 2)):
+        _, _, _, doc = make_doc(reps=reps)
+        doc["scenario"]["name"] = name
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "report.json").write_text(json.dumps(doc))
+    rows, ok = suite.summarize(str(tmp_path))
+    assert [r["session"] for r in rows] == ["paper-A", "paper-C"]
+    assert rows[0]["ratio"] == pytest.approx(0.25, rel=0.05) and rows[1]["ratio"] == pytest.approx(0.5, rel=0.05)
+    # C's ratio 0.5 fails the scenario's 0.3 limit: the suite fails, and the table says which
+    assert not ok and rows[0]["passed"] == "yes" and rows[1]["passed"].startswith("**no**")
+    md = (tmp_path / "summary.md").read_text()
+    assert md.count("\n| paper-") == 2
+    assert f"| {rows[0]['ratio']:.3f} |" in md
+    assert json.loads((tmp_path / "summary.json").read_text()) == rows
