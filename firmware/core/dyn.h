@@ -111,8 +111,10 @@ void dyn_jdot_mul(const q24_t j[2][2], const q16_t v[2], const q16_t w[2], q16_t
  * is replaced by ±det_min (sign of det J, + at 0) and DYN_NEAR_SINGULAR is returned — a damped
  * inverse, as the book allows near singularities (Ch.2 §2.1).
  * Scaling and overflow: adj(J)·b exact in int64 (|J| < 2^30 LSB, i.e. < 64 m), one rounded
- * 64-bit division by det (Q24), saturation to int32. Error ≤ 0.5 LSB + |x|·(0.5 LSB(det)/|det|),
- * i.e. relative < 3e-6 for |det| ≥ 0.02 m² (|sin q2| ≥ 0.2 with 0.33 m links).
+ * 64-bit division by det (Q24), saturation to int32. Error ≤ 0.5 LSB + |x|·0.5 LSB(det)/|det|,
+ * i.e. relative < 2e-6 for |det| ≥ 0.02 m² (|sin q2| ≥ 0.2 with 0.33 m links); with the FK
+ * rounding of J itself (kin_fk, ≤ 2 LSB per entry) the error against exact J⁻¹(q)·b is
+ * ≤ |x|·4·2^-24/|det| (asserted in test_dyn).
  */
 uint32_t dyn_jsolve(const q24_t j[2][2], q24_t det_min, const int32_t b[2], int32_t x[2]);
 

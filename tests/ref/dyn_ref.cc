@@ -6,7 +6,8 @@
 
 #include <Eigen/Dense>
 
-namespace {
+namespace
+{
 
 using M2 = Eigen::Matrix2d;
 using V2 = Eigen::Vector2d;
@@ -60,7 +61,7 @@ void put(const M2 &a, double out[2][2])
             out[r][c] = a(r, c);
 }
 
-}  // namespace
+} // namespace
 
 extern "C" {
 
@@ -70,9 +71,15 @@ void dynref_fk(const dynref_model_t *m, const double q[2], double p[2])
     p[1] = m->l1 * std::sin(q[0]) + m->l2 * std::sin(q[0] + q[1]);
 }
 
-void dynref_jac(const dynref_model_t *m, const double q[2], double j[2][2]) { put(jac(*m, q), j); }
+void dynref_jac(const dynref_model_t *m, const double q[2], double j[2][2])
+{
+    put(jac(*m, q), j);
+}
 
-void dynref_mass(const dynref_model_t *m, const double q[2], double b[2][2]) { put(mass(*m, q), b); }
+void dynref_mass(const dynref_model_t *m, const double q[2], double b[2][2])
+{
+    put(mass(*m, q), b);
+}
 
 void dynref_coriolis(const dynref_model_t *m, const double q[2], const double v[2], double c[2][2])
 {
@@ -141,4 +148,4 @@ void dynref_forward(const dynref_model_t *m, const double q[2], const double qd[
     qdd[1] = a(1);
 }
 
-}  // extern "C"
+} // extern "C"

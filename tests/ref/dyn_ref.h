@@ -12,10 +12,10 @@ extern "C" {
 #endif
 
 typedef struct {
-    double l1, l2;          /* [m] */
-    double pa, pb, pc, pd;  /* πA [kg·m²], πB [kg·m²], πC [kg·m], πD [kg·m] */
-    double pe, pek;         /* πE [kg·m²], πE/k_r2 [kg·m²] */
-    double pf1, pf2;        /* viscous [N·m·s/rad] */
+    double l1, l2;         /* [m] */
+    double pa, pb, pc, pd; /* πA [kg·m²], πB [kg·m²], πC [kg·m], πD [kg·m] */
+    double pe, pek;        /* πE [kg·m²], πE/k_r2 [kg·m²] */
+    double pf1, pf2;       /* viscous [N·m·s/rad] */
 } dynref_model_t;
 
 void dynref_fk(const dynref_model_t *m, const double q[2], double p[2]);
@@ -25,8 +25,7 @@ void dynref_mass(const dynref_model_t *m, const double q[2], double b[2][2]);
 void dynref_coriolis_mul(const dynref_model_t *m, const double q[2], const double v[2],
                          const double w[2], double out[2]);
 /* C(q, v) as a matrix */
-void dynref_coriolis(const dynref_model_t *m, const double q[2], const double v[2],
-                     double c[2][2]);
+void dynref_coriolis(const dynref_model_t *m, const double q[2], const double v[2], double c[2][2]);
 /* J̇(q, v) w */
 void dynref_jdot_mul(const dynref_model_t *m, const double q[2], const double v[2],
                      const double w[2], double out[2]);

@@ -6,12 +6,16 @@
 
 #include <Eigen/Dense>
 
-namespace {
+namespace
+{
 
 using M2 = Eigen::Matrix2d;
 using V2 = Eigen::Vector2d;
 
-V2 v2(const double a[2]) { return V2(a[0], a[1]); }
+V2 v2(const double a[2])
+{
+    return V2(a[0], a[1]);
+}
 M2 m2(const double a[2][2])
 {
     M2 r;
@@ -34,7 +38,7 @@ V2 force_error(const moderef_cfg_t &c, const moderef_in_t &in)
     return df;
 }
 
-}  // namespace
+} // namespace
 
 extern "C" {
 
@@ -61,7 +65,7 @@ void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_i
     const moderef_cfg_t &c = *cfg;
     moderef_in_t in = *in_;
     int scheme = c.scheme;
-    if (scheme == 14 || scheme == 15) {  // S16/S17 with p_d held at p_c0 (erratum 7)
+    if (scheme == 14 || scheme == 15) { // S16/S17 with p_d held at p_c0 (erratum 7)
         for (int i = 0; i < 2; ++i) {
             in.pd[i] = st->pc0[i];
             in.pd_d[i] = 0.0;
@@ -107,7 +111,7 @@ void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_i
         const V2 pcdd = pddd + V2(net(0) / c.mp[0], net(1) / c.mp[1]);
         ap = pcdd + kdp.cwiseProduct(pcd - v) + kpp.cwiseProduct(pc - p);
         out2(pcdd, st->pcdd);
-        for (int i = 0; i < 2; ++i) {  // semi-implicit Euler
+        for (int i = 0; i < 2; ++i) { // semi-implicit Euler
             st->pcd[i] += c.dt * pcdd(i);
             st->pc[i] += c.dt * st->pcd[i];
         }
@@ -133,15 +137,15 @@ void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_i
     case 18:
     case 20: {
         const V2 pc = v2(st->pc), pcd = v2(st->pcd);
-        V2 drive = df;  // (4.32): Δf; (4.52): φ
+        V2 drive = df; // (4.32): Δf; (4.52): φ
         if (scheme == 20) {
-            const V2 fc = c.kap * v2(in.fd_dd) + c.kvp * v2(in.fd_d) + df;  // (4.54)
+            const V2 fc = c.kap * v2(in.fd_dd) + c.kvp * v2(in.fd_d) + df; // (4.54)
             const V2 psi = v2(st->psi);
-            const double eps_dot = c.adapt ? c.gamma * psi.dot(df) : 0.0;  // (4.59)
+            const double eps_dot = c.adapt ? c.gamma * psi.dot(df) : 0.0; // (4.59)
             drive = st->eps * fc + eps_dot * psi;                         // (4.57), corrected
             out2(drive, st->phi);
             for (int i = 0; i < 2; ++i)
-                st->psi[i] += c.dt * (fc(i) - c.lambda * psi(i));  // (4.58)
+                st->psi[i] += c.dt * (fc(i) - c.lambda * psi(i)); // (4.58)
             st->eps = std::clamp(st->eps + c.dt * eps_dot, c.eps_min, c.eps_max);
         }
         const V2 pcdd = (drive - c.kvp * pcd) / c.kap;
@@ -154,8 +158,7 @@ void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_i
         idyn = true;
         break;
     }
-    default:
-        break;
+    default: break;
     }
     if (idyn) {
         out2(ap, st->ap);
@@ -166,4 +169,4 @@ void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_i
     out2(t, tau);
 }
 
-}  // extern "C"
+} // extern "C"

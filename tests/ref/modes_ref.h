@@ -22,16 +22,16 @@ typedef struct {
     double dt;        /* control period [s] */
     int scheme;       /* 1, 8, 10, 11, 14, 15, 16, 17, 18, 20 */
     bool along_n, adapt;
-    double kp[2][2];  /* S8 K_P [N/m] */
-    double kd[2];     /* S8 K_D, S14/S16 K_D joint damping [N·m·s/rad] */
-    double mp[2];     /* S10/S11 M_p [kg] */
-    double dp[2][2];  /* S10/S11 D_p [N·s/m] */
-    double kpi[2][2]; /* S10/S11 K_p [N/m] */
-    double kpp[2];    /* inner K_Pp [1/s²] */
-    double kdp[2];    /* inner K_Dp [1/s] */
-    double kp_nm;     /* S14/S16 k_Pp [N/m] */
+    double kp[2][2];          /* S8 K_P [N/m] */
+    double kd[2];             /* S8 K_D, S14/S16 K_D joint damping [N·m·s/rad] */
+    double mp[2];             /* S10/S11 M_p [kg] */
+    double dp[2][2];          /* S10/S11 D_p [N·s/m] */
+    double kpi[2][2];         /* S10/S11 K_p [N/m] */
+    double kpp[2];            /* inner K_Pp [1/s²] */
+    double kdp[2];            /* inner K_Dp [1/s] */
+    double kp_nm;             /* S14/S16 k_Pp [N/m] */
     double kfp, kip, int_max; /* force PI (S14–S17) */
-    double kap, kvp;  /* S18 [kg], [N·s/m]; S20 [s²], [s] */
+    double kap, kvp;          /* S18 [kg], [N·s/m]; S20 [s²], [s] */
     double lambda, gamma, eps0, eps_min, eps_max; /* S20 */
 } moderef_cfg_t;
 
