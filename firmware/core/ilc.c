@@ -34,7 +34,7 @@ ilc_status_t ilc_config_check(const ilc_config_t *cfg, ilc_cfg_error_t *err)
         return ILC_ERR_NULL;
     }
     if (cfg->gain < 0 || cfg->gain > 2 * FIX_Q16_ONE) {
-        return range_err(err, "gain", cfg->gain, 0, 2 * FIX_Q16_ONE);
+        return range_err(err, "gain", cfg->gain, 0, (int64_t)2 * FIX_Q16_ONE);
     }
     if (cfg->lambda < 0 || cfg->lambda > (int32_t)Q16_ONE) {
         return range_err(err, "lambda", cfg->lambda, 0, (int64_t)Q16_ONE);
@@ -50,13 +50,13 @@ ilc_status_t ilc_config_check(const ilc_config_t *cfg, ilc_cfg_error_t *err)
         return range_err(err, "q2_max", cfg->q2_max, (int64_t)cfg->q2_min + cfg->n1, INT32_MAX);
     }
     if (cfg->fn_nominal <= 0 || cfg->fn_nominal > 1000 * FIX_Q16_ONE) {
-        return range_err(err, "fn_nominal", cfg->fn_nominal, 1, 1000 * FIX_Q16_ONE);
+        return range_err(err, "fn_nominal", cfg->fn_nominal, 1, (int64_t)1000 * FIX_Q16_ONE);
     }
     if (cfg->fn_contact_min < 0 || cfg->fn_contact_min > cfg->fn_nominal) {
         return range_err(err, "fn_contact_min", cfg->fn_contact_min, 0, cfg->fn_nominal);
     }
     if (cfg->corr_limit <= 0 || cfg->corr_limit > 100 * FIX_Q16_ONE) {
-        return range_err(err, "corr_limit", cfg->corr_limit, 1, 100 * FIX_Q16_ONE);
+        return range_err(err, "corr_limit", cfg->corr_limit, 1, (int64_t)100 * FIX_Q16_ONE);
     }
     if (cfg->link1_m <= 0) {
         return range_err(err, "link1_m", cfg->link1_m, 1, INT32_MAX);

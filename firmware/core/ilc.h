@@ -120,25 +120,25 @@ typedef struct {
 typedef struct {
     ilc_slot_t slot[ILC_SLOTS];
     /* store */
-    uint32_t cells_used;       /* occupied slots */
-    uint32_t cells_peak;       /* most occupied slots ever */
-    uint32_t samples_dropped;  /* (cell, sample) pairs not stored this repetition: store full */
-    uint32_t dropped_total;    /* same, over every repetition */
-    uint32_t w_saturations;    /* merges where W reached 2^32 − 1 (oldest data fades) */
-    bool full;                 /* latched this repetition: a new cell found no free slot */
+    uint32_t cells_used;      /* occupied slots */
+    uint32_t cells_peak;      /* most occupied slots ever */
+    uint32_t samples_dropped; /* (cell, sample) pairs not stored this repetition: store full */
+    uint32_t dropped_total;   /* same, over every repetition */
+    uint32_t w_saturations;   /* merges where W reached 2^32 − 1 (oldest data fades) */
+    bool full;                /* latched this repetition: a new cell found no free slot */
     /* repetitions */
-    uint32_t reps_learned;     /* repetitions merged into the tables (k − 1 during the k-th) */
-    uint32_t reps_faulted;     /* repetitions discarded because they ended in a fault */
-    uint32_t ticks_learned;    /* ticks of this repetition that were learned from */
+    uint32_t reps_learned;  /* repetitions merged into the tables (k − 1 during the k-th) */
+    uint32_t reps_faulted;  /* repetitions discarded because they ended in a fault */
+    uint32_t ticks_learned; /* ticks of this repetition that were learned from */
     /* last tick (telemetry) */
-    uint16_t last_i;           /* ĩ of eq. 8 */
-    uint16_t last_j;           /* j̃ of eq. 8 */
-    uint32_t last_w[4];        /* w of eq. 11, Q16 (65536 = 1.0), order (ĩ,j̃), (ĩ,j̃+1),
+    uint16_t last_i;    /* ĩ of eq. 8 */
+    uint16_t last_j;    /* j̃ of eq. 8 */
+    uint32_t last_w[4]; /* w of eq. 11, Q16 (65536 = 1.0), order (ĩ,j̃), (ĩ,j̃+1),
                                   (ĩ+1,j̃), (ĩ+1,j̃+1) */
-    uint8_t last_hits;         /* how many of the 4 cells had k−1 data */
-    bool last_learned;         /* this tick was learned from */
-    q16_t last_delta;          /* Δf̄n of eq. 13 [N] Q15.16 (after the clamp) */
-    q16_t last_err;            /* e of eq. 14 [N] Q15.16 */
+    uint8_t last_hits;  /* how many of the 4 cells had k−1 data */
+    bool last_learned;  /* this tick was learned from */
+    q16_t last_delta;   /* Δf̄n of eq. 13 [N] Q15.16 (after the clamp) */
+    q16_t last_err;     /* e of eq. 14 [N] Q15.16 */
 } ilc_state_t;
 
 #ifndef __cplusplus

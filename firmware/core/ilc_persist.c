@@ -97,8 +97,8 @@ size_t ilc_persist_size(const ilc_state_t *st)
     return ILC_PERSIST_HEADER + ILC_PERSIST_CELL * (size_t)st->cells_used + 4u;
 }
 
-ilc_persist_result_t ilc_persist_save(const ilc_config_t *cfg, const ilc_state_t *st,
-                                      uint8_t *buf, size_t cap, size_t *len)
+ilc_persist_result_t ilc_persist_save(const ilc_config_t *cfg, const ilc_state_t *st, uint8_t *buf,
+                                      size_t cap, size_t *len)
 {
     if (cfg == NULL || st == NULL || buf == NULL || len == NULL) {
         return res(ILC_PERSIST_NULL, NULL, 0, 0, 0);
@@ -161,7 +161,7 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
     }
     const uint32_t n = get32(buf + 28);
     if (n > ILC_CELLS_MAX) {
-        return res(ILC_PERSIST_TOO_MANY_CELLS, "cells", n, ILC_CELLS_MAX, 0);
+        return res(ILC_PERSIST_TOO_MANY_CELLS, "cells", n, (int64_t)ILC_CELLS_MAX, 0);
     }
     const size_t body = ILC_PERSIST_HEADER + ILC_PERSIST_CELL * (size_t)n;
     if (len < body + 4u) {
@@ -188,12 +188,12 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
         return res(ILC_PERSIST_GRID_MISMATCH, "q2_max", to_s32(get32(buf + 16)), cfg->q2_max, 0);
     }
     if (to_s32(get32(buf + 20)) != cfg->link1_m) {
-        return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link1_m", to_s32(get32(buf + 20)),
-                   cfg->link1_m, 0);
+        return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link1_m", to_s32(get32(buf + 20)), cfg->link1_m,
+                   0);
     }
     if (to_s32(get32(buf + 24)) != cfg->link2_m) {
-        return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link2_m", to_s32(get32(buf + 24)),
-                   cfg->link2_m, 0);
+        return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link2_m", to_s32(get32(buf + 24)), cfg->link2_m,
+                   0);
     }
     const uint32_t keymax = (uint32_t)(cfg->n1 + 2u) * cfg->n2; /* 1 + (N1+1)·N2 + N2 − 1 */
     for (uint32_t k = 0; k < n; ++k) {
@@ -209,8 +209,8 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
     return res(ILC_PERSIST_OK, NULL, 0, 0, 0);
 }
 
-ilc_persist_result_t ilc_persist_load(const ilc_config_t *cfg, ilc_state_t *st,
-                                      const uint8_t *buf, size_t len)
+ilc_persist_result_t ilc_persist_load(const ilc_config_t *cfg, ilc_state_t *st, const uint8_t *buf,
+                                      size_t len)
 {
     if (st == NULL) {
         return res(ILC_PERSIST_NULL, NULL, 0, 0, 0);

@@ -78,8 +78,8 @@ uint32_t ilc_crc32(const uint8_t *buf, size_t len);
 size_t ilc_persist_size(const ilc_state_t *st);
 
 /* Serialize the committed tables into buf (capacity cap); *len = bytes written. */
-ilc_persist_result_t ilc_persist_save(const ilc_config_t *cfg, const ilc_state_t *st,
-                                      uint8_t *buf, size_t cap, size_t *len);
+ilc_persist_result_t ilc_persist_save(const ilc_config_t *cfg, const ilc_state_t *st, uint8_t *buf,
+                                      size_t cap, size_t *len);
 
 /* Validate an image against cfg without touching any state: everything ilc_persist_load checks
  * except duplicates and fitting (which need the store). */
@@ -87,8 +87,8 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
 
 /* Validate, then load the image into st (replacing its tables). On any error st is left empty
  * (as after ilc_init): learning starts from zero, nothing is half-applied. */
-ilc_persist_result_t ilc_persist_load(const ilc_config_t *cfg, ilc_state_t *st,
-                                      const uint8_t *buf, size_t len);
+ilc_persist_result_t ilc_persist_load(const ilc_config_t *cfg, ilc_state_t *st, const uint8_t *buf,
+                                      size_t len);
 
 #ifdef __cplusplus
 }
