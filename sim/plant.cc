@@ -57,7 +57,9 @@ struct Plant::Impl {
   uint64_t substep_count = 0;
   double h = 1e-4;
   double dsp_period = 1.0 / 7800.0;
-  double dsp_next = 0;        // time of the next DSP sample
+  double dsp_next = 0;        // time of the next DSP sample = dsp_phase + dsp_count · period
+  double dsp_phase = 0;
+  uint64_t dsp_count = 0;
   double f_prev[2] = {0, 0};  // sensor-frame true force at the previous substep start
   double v_prev[2] = {0, 0};  // tip velocity at the previous substep start
   double jac[3 * 2] = {0};
@@ -96,8 +98,10 @@ Plant::Plant(const PlantConfig& cfg, const Workpiece* wp) : cfg_(cfg) {
   impl_->d = mj_makeData(m);
   impl_->scratch = mj_makeData(m);
   impl_->dsp_period = 1.0 / cfg_.dsp_rate_hz;
+  // a defined state until the caller's reset(); no workpiece check (the caller's start
+  // pose decides where the probe begins)
   double q0[2] = {0.5 * (geom_.q_min[0] + geom_.q_max[0]), 1.0};
-  reset(0, q0);
+  init_state(0, q0);
 }
 
 Plant::~Plant() = default;
@@ -129,6 +133,10 @@ void Plant::reset(uint64_t seed, const double q_start[2]) {
                        fmt((cfg_.ball_radius - c.distance) * 1000) + " mm into workpiece '" +
                        wp_->name() + "' (start outside the workpiece, e.g. with start_pose())");
   }
+  init_state(seed, q_start);
+}
+
+void Plant::init_state(uint64_t seed, const double q_start[2]) {
   Impl& I = *impl_;
   mj_resetData(I.m, I.d);
   for (int j = 0; j < 2; ++j) {
@@ -141,7 +149,9 @@ void Plant::reset(uint64_t seed, const double q_start[2]) {
   uint64_t s = seed;
   uint64_t dsp_seed = splitmix64(s);
   // DSP clock phase relative to the 1 kHz SYNC: seeded, in [0, 1 DSP period)
-  I.dsp_next = static_cast<double>(splitmix64(s) >> 11) * (1.0 / 9007199254740992.0) * I.dsp_period;
+  I.dsp_phase = static_cast<double>(splitmix64(s) >> 11) * (1.0 / 9007199254740992.0) * I.dsp_period;
+  I.dsp_count = 0;
+  I.dsp_next = I.dsp_phase;
   I.dsp = std::make_unique<FtDsp>(cfg_, dsp_seed);
   I.t = 0;
   I.substep_count = 0;
@@ -227,7 +237,8 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
       double a = I.substep_count == 0 ? 1.0 : 1.0 - (I.t - I.dsp_next) / h;
       double fi[2] = {I.f_prev[0] + a * (fs[0] - I.f_prev[0]), I.f_prev[1] + a * (fs[1] - I.f_prev[1])};
       I.dsp->adc_sample(fi);
-      I.dsp_next += I.dsp_period;
+      ++I.dsp_count;
+      I.dsp_next = I.dsp_phase + static_cast<double>(I.dsp_count) * I.dsp_period;
     }
     I.f_prev[0] = fs[0];
     I.f_prev[1] = fs[1];
@@ -302,8 +313,8 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
     if (d->warning[mjWARN_BADQACC].number > 0 || !std::isfinite(d->qpos[0]) || !std::isfinite(d->qpos[1]))
       throw PlantError("plant: MuJoCo reports an unstable simulation at t = " + fmt(I.t) +
                        " s (bad qacc); check the stiffness parameters against sim.substeps");
-    I.t += h;
     ++I.substep_count;
+    I.t = static_cast<double>(I.substep_count) * h;
   }
   for (int j = 0; j < 2; ++j) I.prev_cmd[j] = cmd[j];
   // --- SYNC: what the nodes report

@@ -246,6 +246,7 @@ struct GroundTruth {
   Vec2 tip, tip_vel;         // ball centre [m], [m/s]
   bool in_contact;
   int n_contacts;
+  // contact quantities are those of the last substep (0.1 ms before the SYNC by default)
   Vec2 contact_force;        // total contact force ON the probe, frame 0 [N]
   Vec2 contact_point;        // surface point of the deepest contact
   Vec2 contact_normal;       // outward normal there
@@ -278,6 +279,7 @@ class Plant {
   struct Impl;
 
  private:
+  void init_state(uint64_t seed, const double q_start[2]);
   PlantConfig cfg_;
   ArmGeometry geom_;
   std::unique_ptr<Workpiece> wp_;

@@ -147,6 +147,21 @@ TEST(workpiece_paper_pieces_in_workspace) {
     scara::Plant p(cfg, &wp);  // accepted
   }
   CHECK_THROWS_WITH(scara::Workpiece::paper("G"), "'G'", "A, B, C, D, E, F");
+  // a paper piece at another pose: the whole outline moves and turns with it
+  scara::Workpiece f0 = scara::Workpiece::paper("F");
+  scara::Workpiece f1 = scara::Workpiece::paper("F", {0.30, -0.25, 90});
+  CHECK_NEAR(f1.centre().x, 0.30, 1e-15);
+  // F is 100 x 60 mm: at yaw 90 deg its long side runs along y
+  CHECK_NEAR(f1.nearest({0.30 + 0.030 + 0.004, -0.25}).distance, 0.004, 1e-12);
+  CHECK_NEAR(f1.nearest({0.30, -0.25 + 0.050 + 0.004}).distance, 0.004, 1e-12);
+  CHECK_NEAR(f0.offset_length(0.004), f1.offset_length(0.004), 1e-12);
+  // a plant whose default pose would touch a workpiece is fine until reset()
+  scara::ArmGeometry g0 = scara::load_arm_geometry(cfg.model_file);
+  double qd[2] = {0.5 * (g0.q_min[0] + g0.q_max[0]), 1.0};
+  scara::Vec2 td = scara::fk(g0, qd);
+  scara::Workpiece at_default = scara::Workpiece::circle("d", scara::Material::Wood, 0.02, {td.x, td.y, 0});
+  scara::Plant pd(cfg, &at_default);
+  CHECK_THROWS_WITH(pd.reset(1, qd), "into workpiece 'd'");
 }
 
 TEST(workpiece_bad_inputs_refused) {
