@@ -330,3 +330,24 @@ TEST(drive_free_motion_step_matches_inertia) {
     CHECK_NEAR(a2, e2, 0.03 * std::fabs(e1));
   }
 }
+
+// The command takes effect sim.cmd_delay_us after the SYNC (rounded up to a substep): the
+// previous command runs until then.
+TEST(drive_command_delay) {
+  for (double delay_us : {0.0, 250.0, 600.0}) {
+    scara::PlantConfig cfg = scara::PlantConfig::defaults();
+    cfg.cmd_delay_us = delay_us;
+    scara::Plant p(cfg, nullptr);
+    double q0[2] = {0.0, 1.0};
+    p.reset(1, q0);
+    const scara::DriveParams& d = cfg.drive[0];
+    scara::DriveCommand c[2] = {{16384, true}, {0, false}};
+    p.step_1ms(c);
+    double h_us = 1000.0 / cfg.substeps;
+    double active_us = 1000.0 - std::ceil(delay_us / h_us) * h_us;
+    double iref = std::nearbyint(0.5 * 1024) / 1024 * d.i_fullscale;
+    double expect = iref * (1 - std::exp(-active_us * 1e-6 / d.current_tau));
+    note(fmt("delay %.0f µs: current after 1 ms %.4f A (expect %.4f A)", delay_us, p.truth().current[0], expect));
+    CHECK_NEAR(p.truth().current[0], expect, 1e-9);
+  }
+}
