@@ -115,6 +115,6 @@ q16_t pid_step(const pid_config_t *cfg, pid_state_t *st, int32_t kp, int32_t ki,
 void pid_preset(const pid_config_t *cfg, pid_state_t *st, q16_t u_target, q16_t p, q16_t d)
 {
     const int64_t i = (int64_t)u_target - p - d;
-    st->i_q32 = clamp64(i, cfg->u_max) << 16;
+    st->i_q32 = clamp64(i, cfg->u_max) * 65536; /* Q16 → Q32 (a multiply: i may be negative) */
     st->i = (int32_t)fix_rshift_round64(st->i_q32, 16U);
 }

@@ -36,7 +36,7 @@ static double scale_of(const param_meta_t *m)
     }
 }
 
-int params_format_value(unsigned id, int32_t stored, char *buf, size_t len)
+static int format_value(unsigned id, int32_t stored, char *buf, size_t len, int digits)
 {
     const param_meta_t *m = params_meta(id);
     if (m == NULL) {
@@ -47,7 +47,12 @@ int params_format_value(unsigned id, int32_t stored, char *buf, size_t len)
     }
     /* 12 significant digits: < 0.01 LSB of any stored format, so the text converts back to the
      * same stored value */
-    return snprintf(buf, len, "%.12g", (double)stored / scale_of(m));
+    return snprintf(buf, len, "%.*g", digits, (double)stored / scale_of(m));
+}
+
+int params_format_value(unsigned id, int32_t stored, char *buf, size_t len)
+{
+    return format_value(id, stored, buf, len, 12);
 }
 
 static char *trim(char *s)
@@ -160,11 +165,14 @@ int params_text_load(const char *text, const char *name, params_t *p, char *err,
         int32_t stored = 0;
         const char *why = convert(m, val, &stored);
         if (why != NULL) {
-            set_err(err, errlen, "%s:%u: parameter '%s': value '%s' %s; allowed: %s%s%s .. %s %s",
-                    name, lineno, key, val, why,
-                    (m->kind == PARAM_KIND_INT) ? "integer " : "",
-                    (m->kind == PARAM_KIND_BOOL) ? "0 or 1, " : "", m->min_txt, m->max_txt,
-                    m->unit);
+            if (m->kind == PARAM_KIND_BOOL) {
+                set_err(err, errlen, "%s:%u: parameter '%s': value '%s' %s", name, lineno, key,
+                        val, why);
+            } else {
+                set_err(err, errlen, "%s:%u: parameter '%s': value '%s' %s; allowed: %s%s .. %s %s",
+                        name, lineno, key, val, why, (m->kind == PARAM_KIND_INT) ? "integer " : "",
+                        m->min_txt, m->max_txt, m->unit);
+            }
             return -1;
         }
         params_set(&copy, (unsigned)id, stored);
@@ -173,8 +181,8 @@ int params_text_load(const char *text, const char *name, params_t *p, char *err,
     ctl_cfg_error_t ce;
     if (ctl_config_from_params(&copy, &cfg, &ce) != 0) {
         char v1[48];
-        (void)params_format_value((unsigned)ce.param, params_get(&copy, (unsigned)ce.param), v1,
-                                  sizeof v1);
+        (void)format_value((unsigned)ce.param, params_get(&copy, (unsigned)ce.param), v1,
+                           sizeof v1, 7);
         const param_meta_t *m1 = params_meta((unsigned)ce.param);
         const unsigned l1 = (ce.param >= 0) ? line_of[ce.param] : 0U;
         char where1[32] = "default";
@@ -184,8 +192,8 @@ int params_text_load(const char *text, const char *name, params_t *p, char *err,
         if (ce.param2 >= 0) {
             const param_meta_t *m2 = params_meta((unsigned)ce.param2);
             char v2[48];
-            (void)params_format_value((unsigned)ce.param2, params_get(&copy, (unsigned)ce.param2),
-                                      v2, sizeof v2);
+            (void)format_value((unsigned)ce.param2, params_get(&copy, (unsigned)ce.param2), v2,
+                               sizeof v2, 7);
             const unsigned l2 = line_of[ce.param2];
             char where2[32] = "default";
             if (l2 != 0U) {
