@@ -30,31 +30,26 @@ void mode_impedance_init(const mode_impedance_config_t *cfg, mode_impedance_stat
 }
 
 void mode_impedance_reset(const mode_impedance_config_t *cfg, mode_impedance_state_t *st,
-                          const q24_t pc0[2], const q24_t pcd0[2])
+                          const q24_t e0[2], const q24_t ed0[2])
 {
     mode_impedance_init(cfg, st);
     for (unsigned i = 0; i < 2U; ++i) {
-        st->pc[i] = (int64_t)pc0[i] * ((int64_t)1 << 24); /* Q24 → Q48, exact */
-        st->pcd[i] = (int64_t)pcd0[i] * ((int64_t)1 << 24);
+        st->e[i] = (int64_t)e0[i] * ((int64_t)1 << 24); /* Q24 → Q48, exact */
+        st->ed[i] = (int64_t)ed0[i] * ((int64_t)1 << 24);
     }
 }
 
-/* p̈ = p̈_d + M_p⁻¹ (D_p (ṗ_d − v) + K_p (p_d − p) − f) [m/s²] Q16, for p = p_c (S11) or p_e (S10) */
+/* M_p⁻¹ (D_p dvel + K_p dpos − f) [m/s²] Q16 */
 static void impedance_accel(const mode_impedance_config_t *cfg, const mode_in_t *in,
-                            const q24_t p[2], const q24_t v[2], q24_t dpos[2], q16_t out[2])
+                            const q24_t dpos[2], const q24_t dvel[2], q16_t out[2])
 {
-    q24_t dvel[2];
-    for (unsigned i = 0; i < 2U; ++i) {
-        dpos[i] = fix_sub_sat(in->pd[i], p[i]);
-        dvel[i] = fix_sub_sat(in->pd_d[i], v[i]);
-    }
     int32_t fd[2];
     int32_t fk[2];
     mode_kx(cfg->dp, 12U, dvel, 24U, 16U, fd);
     mode_kx(cfg->kp, 12U, dpos, 24U, 16U, fk);
     for (unsigned i = 0; i < 2U; ++i) {
         const int32_t net = fix_sat32((int64_t)fd[i] + fk[i] - in->f[i]); /* [N] Q16 */
-        out[i] = fix_add_sat(in->pd_dd[i], fix_div(net, cfg->mp[i], 16U));
+        out[i] = fix_div(net, cfg->mp[i], 16U);
     }
 }
 
@@ -74,23 +69,41 @@ uint32_t mode_impedance_step(const mode_impedance_config_t *cfg, mode_impedance_
         mode_inner_accel(cfg->kpp, cfg->kdp, in->pd, in->pd_d, in->pd_dd, &s, tm->dp, ap);
         with_f = false;
     } else if (cfg->variant == MODE_IMP_S10) {
-        impedance_accel(cfg, in, s.pe, s.ve, tm->dp, ap);
+        q24_t dvel[2];
+        q16_t acc[2];
+        for (unsigned i = 0; i < 2U; ++i) {
+            tm->dp[i] = fix_sub_sat(in->pd[i], s.pe[i]);
+            dvel[i] = fix_sub_sat(in->pd_d[i], s.ve[i]);
+        }
+        impedance_accel(cfg, in, tm->dp, dvel, acc); /* (3.18) */
+        for (unsigned i = 0; i < 2U; ++i) {
+            ap[i] = fix_add_sat(in->pd_dd[i], acc[i]);
+        }
     } else {
+        /* (3.25) on Δp_dc: Δp̈_dc = −M_p⁻¹ (D_p Δṗ_dc + K_p Δp_dc − f) */
+        q24_t e[2];
+        q24_t ed[2];
+        q16_t edd[2];
+        for (unsigned i = 0; i < 2U; ++i) {
+            e[i] = mode_acc_to(st->e[i], 24U);
+            ed[i] = mode_acc_to(st->ed[i], 24U);
+        }
+        impedance_accel(cfg, in, e, ed, edd);
         q24_t pc[2];
         q24_t pcd[2];
-        q24_t dpc[2];
         for (unsigned i = 0; i < 2U; ++i) {
-            pc[i] = mode_acc_to(st->pc[i], 24U);
-            pcd[i] = mode_acc_to(st->pcd[i], 24U);
-        }
-        impedance_accel(cfg, in, pc, pcd, dpc, tm->pcdd);
-        mode_inner_accel(cfg->kpp, cfg->kdp, pc, pcd, tm->pcdd, &s, tm->dp, ap);
-        /* semi-implicit Euler: ṗ_c += T p̈_c, then p_c += T ṗ_c(new) */
-        for (unsigned i = 0; i < 2U; ++i) {
+            edd[i] = fix_neg_sat(edd[i]);
+            pc[i] = fix_sub_sat(in->pd[i], e[i]);
+            pcd[i] = fix_sub_sat(in->pd_d[i], ed[i]);
+            tm->pcdd[i] = fix_sub_sat(in->pd_dd[i], edd[i]);
             tm->pc[i] = pc[i];
             tm->pcd[i] = pcd[i];
-            bool sat = mode_integ(&st->pcd[i], tm->pcdd[i], 16U, cfg->arm.dt_q32, MODE_ACC_LIM);
-            sat = mode_integ(&st->pc[i], mode_acc_to(st->pcd[i], 24U), 24U, cfg->arm.dt_q32,
+        }
+        mode_inner_accel(cfg->kpp, cfg->kdp, pc, pcd, tm->pcdd, &s, tm->dp, ap);
+        /* semi-implicit Euler: Δṗ_dc += T Δp̈_dc, then Δp_dc += T Δṗ_dc(new) */
+        for (unsigned i = 0; i < 2U; ++i) {
+            bool sat = mode_integ(&st->ed[i], edd[i], 16U, cfg->arm.dt_q32, MODE_ACC_LIM);
+            sat = mode_integ(&st->e[i], mode_acc_to(st->ed[i], 24U), 24U, cfg->arm.dt_q32,
                              MODE_ACC_LIM) ||
                   sat;
             if (sat) {

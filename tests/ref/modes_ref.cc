@@ -105,14 +105,15 @@ void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_i
         idyn = true;
         break;
     }
-    case 11: {
-        const V2 pc = v2(st->pc), pcd = v2(st->pcd);
-        const V2 net = m2(c.dp) * (pdd - pcd) + m2(c.kpi) * (pd - pc) - f;
-        const V2 pcdd = pddd + V2(net(0) / c.mp[0], net(1) / c.mp[1]);
+    case 11: {  // (3.25) integrated on Δp_dc = p_d − p_c (pc/pcd hold Δp_dc, Δṗ_dc)
+        const V2 e = v2(st->pc), ed = v2(st->pcd);
+        const V2 net = m2(c.dp) * ed + m2(c.kpi) * e - f;
+        const V2 edd = -V2(net(0) / c.mp[0], net(1) / c.mp[1]);
+        const V2 pc = pd - e, pcd = pdd - ed, pcdd = pddd - edd;
         ap = pcdd + kdp.cwiseProduct(pcd - v) + kpp.cwiseProduct(pc - p);
         out2(pcdd, st->pcdd);
-        for (int i = 0; i < 2; ++i) { // semi-implicit Euler
-            st->pcd[i] += c.dt * pcdd(i);
+        for (int i = 0; i < 2; ++i) {  // semi-implicit Euler
+            st->pcd[i] += c.dt * edd(i);
             st->pc[i] += c.dt * st->pcd[i];
         }
         idyn = true;

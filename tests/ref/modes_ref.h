@@ -40,7 +40,7 @@ typedef struct {
 } moderef_in_t;
 
 typedef struct {
-    double pc[2], pcd[2]; /* S11 compliant frame (absolute); S18/S20 offset */
+    double pc[2], pcd[2]; /* S11: Δp_dc, Δṗ_dc; S18/S20: p_c offset and ṗ_c */
     double fint[2];       /* ∫Δf */
     double psi[2], eps;   /* S20 */
     double pc0[2];        /* S14/S15 held pose */
@@ -48,7 +48,7 @@ typedef struct {
     double pe[2], ve[2], ap[2], df[2], pcdd[2], phi[2], alpha[2];
 } moderef_state_t;
 
-/* reset: zeros, eps = eps0, pc = pc0 argument for S11 (with pcd0) and S14/S15 (pc0) */
+/* reset: zeros, eps = eps0; S11: Δp_dc = pc0, Δṗ_dc = pcd0; S14/S15: held pose pc0 */
 void moderef_reset(const moderef_cfg_t *cfg, moderef_state_t *st, const double pc0[2],
                    const double pcd0[2]);
 void moderef_step(const moderef_cfg_t *cfg, moderef_state_t *st, const moderef_in_t *in,

@@ -30,10 +30,14 @@ static uint32_t step(void *p, const mode_in_t *in, q16_t tau[2])
 static void reset(void *p, const moderef_cfg_t *cq, moderef_state_t *rs, const moderef_in_t *in0)
 {
     ctx_t *c = p;
-    const q24_t pc0[2] = {fixconv_q24(in0->pd[0]), fixconv_q24(in0->pd[1])};
-    const q24_t pcd0[2] = {fixconv_q24(in0->pd_d[0]), fixconv_q24(in0->pd_d[1])};
-    mode_impedance_reset(&c->cfg, &c->st, pc0, pcd0);
-    moderef_reset(cq, rs, in0->pd, in0->pd_d);
+    /* a non-zero start error Δp_dc(0), Δṗ_dc(0) (quantized the same for both) */
+    (void)in0;
+    const q24_t e0[2] = {fixconv_q24(0.01), fixconv_q24(-0.005)};
+    const q24_t ed0[2] = {fixconv_q24(0.02), 0};
+    const double e0d[2] = {fixconv_from_q24(e0[0]), fixconv_from_q24(e0[1])};
+    const double ed0d[2] = {fixconv_from_q24(ed0[0]), fixconv_from_q24(ed0[1])};
+    mode_impedance_reset(&c->cfg, &c->st, e0, ed0);
+    moderef_reset(cq, rs, e0d, ed0d);
 }
 
 static void run_variant(int scheme)
