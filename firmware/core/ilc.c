@@ -283,6 +283,11 @@ ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_
     if (cfg == NULL || st == NULL || delta_fn == NULL) {
         return ILC_ERR_NULL;
     }
+    if (st->commit_phase != 0u) {
+        *delta_fn = 0; /* the tables are being merged: no correction, nothing learned */
+        st->last_learned = false;
+        return ILC_ERR_BUSY;
+    }
     ilc_where_t wh;
     ilc_locate(cfg, q2, thetar, &wh);
 
@@ -355,47 +360,99 @@ ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_
     return ILC_OK;
 }
 
-ilc_status_t ilc_end_repetition(const ilc_config_t *cfg, ilc_state_t *st, bool faulted)
+/* pass 1 on one slot: merge (or discard) this repetition's tables */
+static void commit_merge(const ilc_config_t *cfg, ilc_state_t *st, uint32_t s)
+{
+    ilc_slot_t *sl = &st->slot[s];
+    if (sl->key == 0u) {
+        return;
+    }
+    if (!st->commit_faulted) {
+        ilc_cell_t next = sl->prev;
+        next.w = ilc_cell_scale_w(cfg, sl->prev.w);
+        if (ilc_cell_merge(&next, sl->cur.df, sl->cur.e, sl->cur.w)) {
+            st->w_saturations++;
+        }
+        if (next.w == 0u) {
+            next.df = 0;
+            next.e = 0;
+        }
+        sl->prev = next;
+    }
+    memset(&sl->cur, 0, sizeof sl->cur);
+}
+
+/* pass 2 on one slot: remove an empty cell; the cell moved into s is examined again */
+static void commit_compact(ilc_state_t *st, uint32_t s)
+{
+    for (uint32_t guard = 0u; guard < ILC_SLOTS; ++guard) {
+        if (st->slot[s].key == 0u || st->slot[s].prev.w != 0u) {
+            return;
+        }
+        store_delete(st, s);
+    }
+}
+
+ilc_status_t ilc_end_repetition_begin(const ilc_config_t *cfg, ilc_state_t *st, bool faulted)
 {
     if (cfg == NULL || st == NULL) {
         return ILC_ERR_NULL;
     }
-    /* pass 1: merge (or discard) this repetition's tables */
-    for (uint32_t s = 0u; s < ILC_SLOTS; ++s) {
-        ilc_slot_t *sl = &st->slot[s];
-        if (sl->key == 0u) {
-            continue;
-        }
-        if (!faulted) {
-            ilc_cell_t next = sl->prev;
-            next.w = ilc_cell_scale_w(cfg, sl->prev.w);
-            if (ilc_cell_merge(&next, sl->cur.df, sl->cur.e, sl->cur.w)) {
-                st->w_saturations++;
-            }
-            if (next.w == 0u) {
-                next.df = 0;
-                next.e = 0;
-            }
-            sl->prev = next;
-        }
-        memset(&sl->cur, 0, sizeof sl->cur);
+    if (st->commit_phase != 0u) {
+        return ILC_ERR_BUSY;
     }
-    /* pass 2: remove empty cells; a moved cell lands at s and is examined again */
-    for (uint32_t s = 0u; s < ILC_SLOTS; ++s) {
-        for (uint32_t guard = 0u; guard < ILC_SLOTS; ++guard) {
-            if (st->slot[s].key == 0u || st->slot[s].prev.w != 0u) {
-                break;
+    st->commit_phase = 1u;
+    st->commit_faulted = faulted;
+    st->commit_cursor = 0u;
+    return ILC_OK;
+}
+
+bool ilc_commit_step(const ilc_config_t *cfg, ilc_state_t *st, uint32_t max_slots)
+{
+    if (cfg == NULL || st == NULL) {
+        return false;
+    }
+    for (uint32_t n = 0u; n < max_slots && st->commit_phase != 0u; ++n) {
+        if (st->commit_cursor >= ILC_SLOTS) {
+            st->commit_cursor = 0u;
+            if (st->commit_phase == 1u) {
+                st->commit_phase = 2u;
+                continue;
             }
-            store_delete(st, s);
+            /* done */
+            if (st->commit_faulted) {
+                st->reps_faulted++;
+            } else {
+                st->reps_learned++;
+            }
+            st->full = false;
+            st->samples_dropped = 0u;
+            st->ticks_learned = 0u;
+            st->commit_phase = 0u;
+            break;
         }
+        if (st->commit_phase == 1u) {
+            commit_merge(cfg, st, st->commit_cursor);
+        } else {
+            commit_compact(st, st->commit_cursor);
+        }
+        st->commit_cursor++;
     }
-    if (faulted) {
-        st->reps_faulted++;
-    } else {
-        st->reps_learned++;
+    return st->commit_phase == 0u;
+}
+
+bool ilc_committing(const ilc_state_t *st)
+{
+    return st != NULL && st->commit_phase != 0u;
+}
+
+ilc_status_t ilc_end_repetition(const ilc_config_t *cfg, ilc_state_t *st, bool faulted)
+{
+    const ilc_status_t r = ilc_end_repetition_begin(cfg, st, faulted);
+    if (r != ILC_OK) {
+        return r;
     }
-    st->full = false;
-    st->samples_dropped = 0u;
-    st->ticks_learned = 0u;
+    /* 2 passes of ILC_SLOTS slots and the final step */
+    (void)ilc_commit_step(cfg, st, 2u * ILC_SLOTS + 2u);
     return ILC_OK;
 }

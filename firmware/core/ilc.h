@@ -40,7 +40,7 @@
  *     at the end (retract/idle):        ilc_end_repetition(&cfg, &st, faulted)
  *                                       [ilc_persist_save(...)]
  *
- * sizeof(ilc_state_t) = 58 280 bytes with the default ILC_HASH_BITS = 11 (checked by a
+ * sizeof(ilc_state_t) = 58 284 bytes with the default ILC_HASH_BITS = 11 (checked by a
  * static assertion below: it must stay within 64 KiB).
  */
 #ifndef SCARA_ILC_H
@@ -92,6 +92,7 @@ typedef enum {
     ILC_OK = 0,
     ILC_ERR_NULL,  /* a NULL pointer */
     ILC_ERR_RANGE, /* a config field out of range: see ilc_cfg_error_t */
+    ILC_ERR_BUSY,  /* the end of the repetition is still being merged (ilc_commit_step) */
 } ilc_status_t;
 
 /* What ilc_config_check refused: field name, its value and the allowed range (same unit and
@@ -137,8 +138,12 @@ typedef struct {
                                   (ĩ+1,j̃), (ĩ+1,j̃+1) */
     uint8_t last_hits;  /* how many of the 4 cells had k−1 data */
     bool last_learned;  /* this tick was learned from */
-    q16_t last_delta;   /* Δf̄n of eq. 13 [N] Q15.16 (after the clamp) */
-    q16_t last_err;     /* e of eq. 14 [N] Q15.16 */
+    /* end of repetition in progress (ilc_end_repetition_begin / ilc_commit_step) */
+    uint8_t commit_phase;   /* 0 none, 1 merging, 2 compacting */
+    bool commit_faulted;    /* the repetition being closed ended in a fault */
+    uint32_t commit_cursor; /* next slot */
+    q16_t last_delta;       /* Δf̄n of eq. 13 [N] Q15.16 (after the clamp) */
+    q16_t last_err;         /* e of eq. 14 [N] Q15.16 */
 } ilc_state_t;
 
 #ifndef __cplusplus
@@ -232,6 +237,17 @@ ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_
  * docs/ilc.md. Call it outside the tracking phase (retract or idle).
  */
 ilc_status_t ilc_end_repetition(const ilc_config_t *cfg, ilc_state_t *st, bool faulted);
+
+/*
+ * The same, spread over ticks (for a target where the whole pass would overrun one tick):
+ * ilc_end_repetition_begin, then ilc_commit_step(cfg, st, n) once per tick (it handles at most
+ * n slots; 2·ILC_SLOTS + 1 slot-steps in all) until it returns true. Meanwhile ilc_step returns
+ * ILC_ERR_BUSY with a zero correction, and the tables must not be saved (ilc_committing).
+ * The result is bit-identical to ilc_end_repetition whatever n is (tested).
+ */
+ilc_status_t ilc_end_repetition_begin(const ilc_config_t *cfg, ilc_state_t *st, bool faulted);
+bool ilc_commit_step(const ilc_config_t *cfg, ilc_state_t *st, uint32_t max_slots);
+bool ilc_committing(const ilc_state_t *st);
 
 /* ---- store access (persistence, tests, telemetry) ------------------------------------------- */
 

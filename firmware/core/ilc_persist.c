@@ -42,6 +42,7 @@ const char *ilc_persist_code_str(ilc_persist_code_t code)
     case ILC_PERSIST_GEOMETRY_MISMATCH: return "learned for another robot geometry";
     case ILC_PERSIST_BAD_CELL: return "invalid cell";
     case ILC_PERSIST_DUPLICATE_CELL: return "duplicate cell";
+    case ILC_PERSIST_BUSY: return "end of repetition still being merged";
     case ILC_PERSIST_DOES_NOT_FIT: return "cell does not fit the store";
     default: return "unknown error";
     }
@@ -104,6 +105,9 @@ ilc_persist_result_t ilc_persist_save(const ilc_config_t *cfg, const ilc_state_t
         return res(ILC_PERSIST_NULL, NULL, 0, 0, 0);
     }
     *len = 0;
+    if (ilc_committing(st)) {
+        return res(ILC_PERSIST_BUSY, NULL, 0, 0, 0);
+    }
     const size_t need = ilc_persist_size(st);
     if (cap < need) {
         return res(ILC_PERSIST_BUFFER_SMALL, NULL, (int64_t)cap, (int64_t)need, 0);

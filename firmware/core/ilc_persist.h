@@ -58,6 +58,7 @@ typedef enum {
     ILC_PERSIST_BAD_CELL,          /* cell `index`: `field` = `got`, allowed up to `expected` */
     ILC_PERSIST_DUPLICATE_CELL,    /* cell `index` repeats key `got` */
     ILC_PERSIST_DOES_NOT_FIT,      /* cell `index` finds no slot in this store */
+    ILC_PERSIST_BUSY,              /* save: the end of a repetition is still being merged */
 } ilc_persist_code_t;
 
 typedef struct {

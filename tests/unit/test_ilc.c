@@ -492,6 +492,53 @@ static void test_store_compaction_keeps_every_cell_findable(void **unused)
     free(st);
 }
 
+static void test_commit_spread_over_ticks_is_identical(void **unused)
+{
+    (void)unused;
+    const uint32_t chunks[3] = {1, 7, 100};
+    ilc_config_t c = paper_cfg();
+    c.lambda = 16384; /* 0.25: merges, scaling and removals all happen */
+    ilc_state_t *ref = new_state(&c);
+    ilc_state_t *st = malloc(sizeof *st);
+    q16_t dfn;
+    /* two repetitions over partly different cells, then the one to close */
+    for (int rep = 0; rep < 12; ++rep) {
+        for (int n = 0; n < 300; ++n) {
+            ilc_step(&c, ref, q2_at(&c, 100 + (rep * 7 + n) % 40 + 0.3), tr_at(&c, n * 1.3),
+                     (q16_t)(FIX_Q16_ONE * (15 + n % 5)), true, &dfn);
+        }
+        if (rep < 11) {
+            ilc_end_repetition(&c, ref, false);
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        memcpy(st, ref, sizeof *st);
+        assert_int_equal(ilc_end_repetition_begin(&c, st, false), ILC_OK);
+        assert_int_equal(ilc_end_repetition_begin(&c, st, false), ILC_ERR_BUSY);
+        uint32_t ticks = 0;
+        while (!ilc_commit_step(&c, st, chunks[k])) {
+            ticks++;
+            assert_true(ilc_committing(st));
+            dfn = 123;
+            /* meanwhile: no correction, nothing learned, no save */
+            assert_int_equal(ilc_step(&c, st, q2_at(&c, 110), tr_at(&c, 5), 10 * FIX_Q16_ONE,
+                                      true, &dfn),
+                             ILC_ERR_BUSY);
+            assert_int_equal(dfn, 0);
+            assert_true(ticks <= 2 * ILC_SLOTS + 2);
+        }
+        assert_int_equal(ticks + 1, (2 * ILC_SLOTS + 2 + chunks[k] - 1) / chunks[k]);
+        ilc_state_t *blk = malloc(sizeof *blk);
+        memcpy(blk, ref, sizeof *blk);
+        ilc_end_repetition(&c, blk, false);
+        blk->last_learned = false; /* the only difference: the BUSY steps' telemetry */
+        assert_memory_equal(st, blk, sizeof *st);
+        free(blk);
+    }
+    free(st);
+    free(ref);
+}
+
 /* ---- config ---- */
 
 static void test_config_check_names_the_field(void **unused)
@@ -543,6 +590,7 @@ int main(void)
         cmocka_unit_test(test_merge_saturates_weight_not_average),
         cmocka_unit_test(test_store_full_keeps_learned_cells),
         cmocka_unit_test(test_store_compaction_keeps_every_cell_findable),
+        cmocka_unit_test(test_commit_spread_over_ticks_is_identical),
         cmocka_unit_test(test_config_check_names_the_field),
     };
     return cmocka_run_group_tests_name("ilc", tests, NULL, NULL);
