@@ -15,13 +15,13 @@
 #include "mode_common.h"
 
 typedef struct {
-    dynref_model_t m;  /* the arm (may differ from the controller's model: mismatch tests) */
+    dynref_model_t m; /* the arm (may differ from the controller's model: mismatch tests) */
     bool wall;
-    double n[2];       /* wall normal, unit, from the EE into the wall */
-    double po[2];      /* a point of the undeformed wall surface [m] */
-    double k;          /* wall stiffness [N/m] */
-    double mu;         /* Coulomb friction coefficient at the wall (0: frictionless) */
-    int substeps;      /* per 1 ms tick (10) */
+    double n[2];  /* wall normal, unit, from the EE into the wall */
+    double po[2]; /* a point of the undeformed wall surface [m] */
+    double k;     /* wall stiffness [N/m] */
+    double mu;    /* Coulomb friction coefficient at the wall (0: frictionless) */
+    int substeps; /* per 1 ms tick (10) */
     /* state */
     double q[2], qd[2], t;
 } armsim_t;

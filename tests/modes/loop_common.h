@@ -13,9 +13,9 @@
 #include "modes_ref_conv.h"
 #include "modes_ref_rand.h"
 
-static const double LOOP_Q0[2] = {0.3, 1.6};   /* start pose [rad]: |sin q2| ≈ 1 */
-static const double LOOP_NDEG = 30.0;          /* wall normal direction [deg] */
-static const double LOOP_GAP = 0.005;          /* wall 5 mm ahead of the start [m] */
+static const double LOOP_Q0[2] = {0.3, 1.6}; /* start pose [rad]: |sin q2| ≈ 1 */
+static const double LOOP_NDEG = 30.0;        /* wall normal direction [deg] */
+static const double LOOP_GAP = 0.005;        /* wall 5 mm ahead of the start [m] */
 
 typedef struct {
     double n[2], t[2], po[2], p0[2];

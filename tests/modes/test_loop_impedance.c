@@ -99,16 +99,16 @@ static void test_free_motion_mismatch(void **state)
     printf("  free motion, +2 kg unmodelled at the tip (0.117 m in 1 s): RMS / max error\n"
            "    S1  %.3f / %.3f mm\n    S10 %.3f / %.3f mm\n    S11 %.3f / %.3f mm\n"
            "    S11 exact model %.4f / %.4f mm\n",
-           1e3 * s1.rms, 1e3 * s1.max, 1e3 * s10.rms, 1e3 * s10.max, 1e3 * s11.rms,
-           1e3 * s11.max, 1e3 * s11x.rms, 1e3 * s11x.max);
-    assert_true(s11.rms < s10.rms / 5.0);  /* the inner loop rejects the disturbance */
-    assert_true(s11.max < 1e-3);           /* accurate: below 1 mm throughout */
-    assert_true(s11.rms < 1.5 * s1.rms);   /* as good as the motion controller alone */
+           1e3 * s1.rms, 1e3 * s1.max, 1e3 * s10.rms, 1e3 * s10.max, 1e3 * s11.rms, 1e3 * s11.max,
+           1e3 * s11x.rms, 1e3 * s11x.max);
+    assert_true(s11.rms < s10.rms / 5.0); /* the inner loop rejects the disturbance */
+    assert_true(s11.max < 1e-3);          /* accurate: below 1 mm throughout */
+    assert_true(s11.rms < 1.5 * s1.rms);  /* as good as the motion controller alone */
     /* exact model: what remains is the 1 ms zero-order hold of the torque (≈ 0.2 mm on this
      * motion), and the mismatch adds less than 30 % to it */
     assert_true(s11x.max < 5e-4);
     assert_true(s11.rms < 1.3 * s11x.rms);
-    assert_true(s10.max > 2e-3);           /* and the mismatch is not trivial */
+    assert_true(s10.max > 2e-3); /* and the mismatch is not trivial */
 }
 
 static void test_wall_steady_force(void **state)
