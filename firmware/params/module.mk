@@ -56,7 +56,7 @@ $(BUILD)/host/tests/bench/bench_ctl.o: tests/bench/bench_ctl.c $(CORE_GEN_HDRS)
 	@mkdir -p $(@D)
 	$(CC) -std=c11 $(WARN) -Wno-conversion $(CFG_host_CFLAGS) $(TEST_CPPFLAGS) -c $< -o $@
 $(BENCH_CTL): $(BUILD)/host/tests/bench/bench_ctl.o $(BUILD)/host/libcore.a
-	$(CC) -o $@ $^
+	$(CC) -o $@ $^ -lm
 .PHONY: bench-ctl
 bench-ctl: $(BENCH_CTL)
 	@$(GEN_PY) tools/bench_ctl.py --bin $(BENCH_CTL) --out-dir $(BUILD)/bench-ctl
