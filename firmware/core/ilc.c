@@ -412,14 +412,17 @@ bool ilc_commit_step(const ilc_config_t *cfg, ilc_state_t *st, uint32_t max_slot
     if (cfg == NULL || st == NULL) {
         return false;
     }
-    for (uint32_t n = 0u; n < max_slots && st->commit_phase != 0u; ++n) {
-        if (st->commit_cursor >= ILC_SLOTS) {
-            st->commit_cursor = 0u;
+    /* one step per slot, plus one per pass transition; a run of slots in a tight loop */
+    uint32_t budget = max_slots;
+    uint32_t cur = st->commit_cursor;
+    for (uint32_t guard = 0u; guard < 4u && budget > 0u && st->commit_phase != 0u; ++guard) {
+        if (cur >= ILC_SLOTS) {
+            budget--;
+            cur = 0u;
             if (st->commit_phase == 1u) {
                 st->commit_phase = 2u;
                 continue;
             }
-            /* done */
             if (st->commit_faulted) {
                 st->reps_faulted++;
             } else {
@@ -431,13 +434,20 @@ bool ilc_commit_step(const ilc_config_t *cfg, ilc_state_t *st, uint32_t max_slot
             st->commit_phase = 0u;
             break;
         }
+        const uint32_t end = (budget < ILC_SLOTS - cur) ? cur + budget : ILC_SLOTS;
         if (st->commit_phase == 1u) {
-            commit_merge(cfg, st, st->commit_cursor);
+            for (uint32_t s = cur; s < end; ++s) {
+                commit_merge(cfg, st, s);
+            }
         } else {
-            commit_compact(st, st->commit_cursor);
+            for (uint32_t s = cur; s < end; ++s) {
+                commit_compact(st, s);
+            }
         }
-        st->commit_cursor++;
+        budget -= end - cur;
+        cur = end;
     }
+    st->commit_cursor = cur;
     return st->commit_phase == 0u;
 }
 
