@@ -22,13 +22,14 @@
  * past that the oldest data is forgotten very slowly — counted in `w_saturations`).
  *
  * Storage: only visited cells are stored, in an open-addressing hash table of ILC_SLOTS slots
- * (Robin Hood linear probing, at most ILC_PROBE_MAX probes, no wrap-around). Each slot holds the cell's
- * tables of repetition k−1 (read by repetition k) and of repetition k (being written): the
- * paper's double buffering. When the store holds ILC_CELLS_MAX cells, or a new cell finds no
+ * (Robin Hood linear probing, at most ILC_PROBE_MAX probes, no wrap-around). Each slot holds
+ * the cell's tables of repetition k−1 (read by repetition k) and of repetition k (being
+ * written): the paper's double buffering. When the store holds ILC_CELLS_MAX cells, or a new cell finds no
  * free slot within ILC_PROBE_MAX probes, `full` latches for the rest of the repetition: no new
  * cell is added (samples for cells not in the store are dropped and counted in
- * `samples_dropped`), the cells already learned keep learning and are never overwritten. The corrections are bit-identical to the dense 702 × 360 layout
- * (tests/ref/ilc_dense.cc) as long as nothing was dropped.
+ * `samples_dropped`), the cells already learned keep learning and are never overwritten.
+ * The corrections are bit-identical to the dense 702 × 360 layout (tests/ref/ilc_dense.cc) as
+ * long as nothing was dropped.
  *
  * Call sequence (one instance per arm; the control core owns the state):
  *   ilc_config_check(&cfg, &err)          once, refuse a bad config (err names the field)
@@ -37,7 +38,8 @@
  *   per repetition:
  *     every 1 kHz tick while tracking:  ilc_step(&cfg, &st, q2, thetar, fn_meas, learn, &dfn)
  *                                       set-point = fn_nominal + dfn
- *     at the end (retract/idle):        ilc_end_repetition(&cfg, &st, faulted)
+ *     at the end (retract/idle):        ilc_end_repetition(&cfg, &st, faulted), or spread over
+ *                                       ticks: ilc_end_repetition_begin + ilc_commit_step
  *                                       [ilc_persist_save(...)]
  *
  * sizeof(ilc_state_t) = 58 284 bytes with the default ILC_HASH_BITS = 11 (checked by a
