@@ -9,6 +9,7 @@
   NMT stop ends the plant with exit 0;
 - --help and bad command lines.
 """
+import math
 import os
 import re
 import signal
@@ -87,6 +88,19 @@ def test_lcm_two_processes_equal_loopback_bit_for_bit():
             assert len(da) > 100000 and da == db_, f'{a} and {b} differ'
         tm = telemetry(os.path.join(tmp, 'lcm.tlog'))
         assert [t.tick for t in tm] == list(range(TICKS))  # no gap
+        # the fixed-point formats are converted right: the differentiated joint velocity is the
+        # 1 ms difference of the joint angle, and the tip position is the forward kinematics
+        # of the joint angles (default links 0.33 m)
+        moved = 0
+        for j in (0, 1):
+            rate = [(tm[i].q[j] - tm[i - 1].q[j]) / 0.001 for i in range(1, len(tm))]
+            raw = [t.qd_raw[j] for t in tm[1:]]
+            assert max(abs(a - b) for a, b in zip(rate, raw)) < 1e-4
+            moved += max(abs(x) for x in raw) > 0.01
+        assert moved >= 1  # the arm moved during the session
+        for t in tm:
+            assert abs(t.x - 0.33 * (math.cos(t.q[0]) + math.cos(t.q[0] + t.q[1]))) < 1e-6
+            assert abs(t.y - 0.33 * (math.sin(t.q[0]) + math.sin(t.q[0] + t.q[1]))) < 1e-6
         db = cantools.database.load_file(busenv.DBC)
         n = 0
         with open(os.path.join(tmp, 'lcm.candump')) as f:

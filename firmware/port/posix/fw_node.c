@@ -545,8 +545,8 @@ static void fill_telemetry(const node_t *n, uint32_t rep, const ctl_inputs_t *in
         t->enc_raw[j] = in->enc_raw[j];
         t->force_raw[j] = in->force_raw[j];
         t->q[j] = bangd(m->q[j]);
-        t->qd[j] = q16d(m->qd[j]);
-        t->qd_raw[j] = q16d(m->qd_raw[j]);
+        t->qd[j] = q24d(m->qd[j]);         /* Q7.24 [rad/s] */
+        t->qd_raw[j] = q24d(m->qd_raw[j]); /* Q7.24 [rad/s] */
         t->f_cmd[j] = q16d(m->f_cmd[j]);
         t->tau_task[j] = q16d(m->tau_task[j]);
         t->tau_fric[j] = q16d(m->tau_fric[j]);
