@@ -1,13 +1,14 @@
 #!/bin/bash
 # Runs under tools/vcan/run-on-vcan (natively or in the guest); called by tests/vcan/test-vcan.sh.
-#   guest-exchange.sh OUTDIR TOOL N NC
+#   guest-exchange.sh OUTDIR TOOL N NC [FRAMES]
 # Checks, each printed as "check NAME: ok|FAILED ...", writing OUTDIR/exchange.txt (read by the host):
 #   env/cwd:   RUN_ON_VCAN is native|vm, VCAN_TEST_TOKEN came through, the cwd is the caller's
 #   raw:       N classic frames from the host-built CAN_RAW TOOL are received, in order, by TOOL
 #   candump:   NC frames sent with cansend are recorded by candump -L on vcan0 (OUTDIR/candump.log)
+#   dbc:       (with FRAMES) every line of FRAMES is sent with cansend (recorded, decoded by the host)
 #   fd:        a 64-byte CAN FD frame sent with cansend arrives intact at candump
 set -u
-OUT=$1 TOOL=$2 N=$3 NC=$4
+OUT=$1 TOOL=$2 N=$3 NC=$4 FRAMES=${5:-}
 res=$OUT/exchange.txt
 : > "$res"
 fails=0
@@ -57,6 +58,11 @@ done
 for ((k = 0; k < NC; k++)); do
 	cansend vcan0 "$(printf '123#%08X%02X' "$k" $((k & 255)))" || break
 done
+if [ -n "$FRAMES" ]; then
+	nd=0
+	while read -r fr; do cansend vcan0 "$fr" && nd=$((nd + 1)); done < "$FRAMES"
+	check dbc ok "$nd DBC frames sent"
+fi
 cansend vcan0 '123##1'"$(printf '%02X' $(seq 0 63) | tr -d ' ')"
 cansend vcan0 7FE#00
 bounded_wait "$OUT/candump.all" ' 7FE#' 100

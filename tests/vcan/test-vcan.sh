@@ -4,6 +4,8 @@
 #   exchange       frames flow on vcan0 (host-built CAN_RAW program and can-utils, classic + FD),
 #                  environment, cwd and the read-write project share work; the path is printed
 #   exit-status    a failing command's exit status (7) comes back, with its stdout and stderr
+#   dbc-decode     DBC-encoded frames of every message of hil/scara.dbc, sent with cansend during the
+#                  exchange run, are read from the candump -L log by python-can and decoded by cantools
 #   bad-options    a bad --mtu, a missing --rw folder and a bad VCAN_MODE are refused with a
 #                  message naming the value, before anything boots (exit status 125)
 #   timeout        (vm path only) a guest that does not finish in time is killed: exit status 124
@@ -18,6 +20,8 @@ TOOL=$(cd "$(dirname "$TOOL")" && pwd -P)/$(basename "$TOOL")
 RWARGS=(--rw "$PROJECT")
 case $OUT/ in "$(cd "$PROJECT" && pwd -P)"/*) ;; *) RWARGS+=(--rw "$OUT") ;; esac
 export VM_TIMEOUT=${VM_TIMEOUT:-180}
+PY=${PY:-$PROJECT/.venv/bin/python}
+case $PY in /*) ;; *) PY=$PROJECT/$PY ;; esac
 
 # which path must be used: the same probe as run-on-vcan, done independently here
 if python3 -c 'import socket; socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)' 2> /dev/null; then
@@ -49,21 +53,31 @@ fail_in() { echo "FAILED: $*" >> "$LOG"; st=FAIL; }
 
 # ---- exchange
 LOG=$OUT/exchange.log st=PASS t0=$(now)
-rm -f "$OUT/exchange.txt" "$OUT/candump.log"
+rm -f "$OUT/exchange.txt" "$OUT/candump.log" "$OUT/candump.all" "$OUT/dbc-frames.txt"
+"$PY" "$HERE/dbc_frames.py" gen "$PROJECT/hil/scara.dbc" "$OUT/dbc-frames.txt" "$OUT/dbc-expected.json" > "$OUT/dbc-gen.log" 2>&1 ||
+	echo "dbc_frames.py gen failed: $(cat "$OUT/dbc-gen.log")" >&2
 token="tok-$$-$RANDOM"
 (cd "$OUT" && VCAN_TEST_TOKEN=$token VCAN_TEST_EXPECT=$token VCAN_TEST_CWD=$OUT \
-	"$RUN" "${RWARGS[@]}" "$HERE/guest-exchange.sh" "$OUT" "$TOOL" 1000 50) > "$LOG" 2>&1
+	"$RUN" "${RWARGS[@]}" "$HERE/guest-exchange.sh" "$OUT" "$TOOL" 1000 50 "$OUT/dbc-frames.txt") > "$LOG" 2>&1
 rc=$?
 [ $rc = 0 ] || fail_in "exit status $rc, expected 0"
 grep -q "^run-on-vcan: SocketCAN path: $expect " "$LOG" || fail_in "no 'run-on-vcan: SocketCAN path: $expect' line"
 # the results were written by the command into the read-write share: the host reads them here
 [ -f "$OUT/exchange.txt" ] || fail_in "the command's results ($OUT/exchange.txt) did not reach the host"
-for c in env token cwd mtu raw candump fd; do
+for c in env token cwd mtu raw candump dbc fd; do
 	grep -q "^check $c: ok" "$OUT/exchange.txt" 2> /dev/null || fail_in "check '$c' did not pass"
 done
 grep -q "^check env: ok (RUN_ON_VCAN=$expect)" "$OUT/exchange.txt" 2> /dev/null || fail_in "RUN_ON_VCAN is not $expect"
 [ "$(wc -l < "$OUT/candump.log" 2> /dev/null)" = 50 ] || fail_in "the host sees no 50-frame candump log"
 record exchange $st "$(elapsed "$t0")" "$LOG"
+
+# ---- dbc-decode: the frames recorded on vcan0, read by python-can and decoded by cantools
+LOG=$OUT/dbc-decode.log st=PASS t0=$(now)
+cat "$OUT/dbc-gen.log" > "$LOG"
+"$PY" "$HERE/dbc_frames.py" check "$PROJECT/hil/scara.dbc" "$OUT/candump.all" "$OUT/dbc-expected.json" >> "$LOG" 2>&1 ||
+	fail_in "the DBC frames in $OUT/candump.all were not all decoded as sent"
+grep -q ', 0 problems$' "$LOG" || fail_in "no clean decode summary"
+record dbc-decode $st "$(elapsed "$t0")" "$LOG"
 
 # ---- exit-status: the failing command's status, stdout and stderr come back
 LOG=$OUT/exit-status.log st=PASS t0=$(now)
@@ -92,6 +106,9 @@ bad "read-write share '/nonexistent-vcan-dir' is not a folder" env VCAN_MODE=vm 
 bad "VCAN_MODE='sideways': expected auto, native or vm" env VCAN_MODE=sideways "$RUN"
 bad "interface name 'bad name!'" "$RUN" --iface 'bad name!'
 bad "timeout 'soon': expected a positive whole number" env VCAN_MODE=vm "$RUN" --timeout soon
+if [ "$expect" = vm ]; then
+	bad "VCAN_MODE=native, but this kernel \(.*\) has no CAN: socket\(AF_CAN, SOCK_RAW, CAN_RAW\)" env VCAN_MODE=native "$RUN"
+fi
 record bad-options $st "$(elapsed "$t0")" "$LOG"
 
 # ---- timeout (the vm path): a guest that cannot finish in 1 s is killed, status 124

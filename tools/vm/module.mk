@@ -17,7 +17,7 @@ $(VCAN_TOOL): tests/vcan/can_raw_tool.c
 	$(CC) -std=c11 $(WARN) -O2 -o $@ $<
 
 test-vcan: $(VCAN_TOOL)
-	tests/vcan/test-vcan.sh $(BUILD) $(VCAN_TOOL)
+	PY=$(PY) tests/vcan/test-vcan.sh $(BUILD) $(VCAN_TOOL)
 
 bench-vcan: $(VCAN_TOOL)
 	tools/vm/bench-vcan.sh $(BUILD) $(VCAN_TOOL)
