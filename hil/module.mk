@@ -106,3 +106,14 @@ $(BUILD)/bin/scara-sil: $(BUILD)/host/node/sil_main.o $(BUILD)/host/node/plant_n
 	$(CXX) -o $@ $(filter %.o,$^) $(BUILD)/sim/libplant.a $(HIL_LIBS) -lmujoco -lm
 -include $(BUILD)/host/node/plant_node.d $(BUILD)/host/node/plant_node_sil.d $(BUILD)/host/node/sil_main.d
 ALL_TARGETS += $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-sil
+
+# Figures (not tests): the bus's share of a lockstep tick over the LCM tunnel (canpeer ping
+# against a canpeer pong in another process, 5000 ticks, on a private port), and the bus load.
+.PHONY: bench-bus
+bench-bus: $(BUILD)/host/hil/canpeer
+	@port=$$(( 20000 + RANDOM % 40000 )); url="lcm:udpm://239.255.76.67:$$port?ttl=0"; \
+	  $(BUILD)/host/hil/canpeer pong "$$url" --count 0 >/dev/null 2>&1 & pid=$$!; sleep 0.5; \
+	  $(BUILD)/host/hil/canpeer ping "$$url" --count 5000; rc=$$?; kill $$pid; wait $$pid 2>/dev/null; \
+	  echo "load average: $$(cut -d' ' -f1-3 /proc/loadavg)"; exit $$rc
+	@$(PY) tools/busload.py $(HIL_DBC) | tail -1
+BENCH_TARGETS += bench-bus

@@ -5,6 +5,10 @@
  *   canpeer send SPEC --count N [--period-us P]
  *   canpeer recv SPEC --count N [--timeout-ms T] [--candump FILE]
  *   canpeer selftest loopback --count N      (sender and receiver threads in one process)
+ *   canpeer pong SPEC [--count N]            answer each SYNC with 3 sensor-sized frames
+ *   canpeer ping SPEC --count N              N lockstep ticks against a pong: SYNC, wait for
+ *                                            the 3 answers, send a command; prints the time
+ *                                            per tick (the bus's share of a lockstep tick)
  *
  * send: N FT_Data frames made with the generated codec (E2E-protected), SampleIndex = n mod
  * 2^16, Fx = n mod 2^15, paced every P µs (absolute clock_nanosleep).
@@ -40,6 +44,7 @@ static void usage(FILE *f)
             "       canpeer send SPEC --count N [--period-us P]\n"
             "       canpeer recv SPEC --count N [--timeout-ms T] [--candump FILE]\n"
             "       canpeer selftest loopback --count N\n"
+            "       canpeer pong SPEC [--count N]    /    canpeer ping SPEC --count N\n"
             "SPEC is one of:\n%s",
             hil_transport_usage());
 }
@@ -154,6 +159,73 @@ static int do_recv(hil_transport_t *t, long count, long timeout_ms, const char *
     return (got == count && out_of_order == 0 && decode_errors == 0 && st.rx_dropped == 0) ? 0 : 1;
 }
 
+static int do_pong(hil_transport_t *t, long count)
+{
+    printf("ready %s\n", hil_transport_name(t));
+    fflush(stdout);
+    long n = 0;
+    while (!stop_flag && (count == 0 || n < count)) {
+        hil_can_frame_t f;
+        const int rc = hil_transport_recv(t, &f, 100000);
+        if (rc < 0) {
+            fprintf(stderr, "canpeer: recv: %s\n", hil_transport_error(t));
+            return 1;
+        }
+        if (rc == 0 || f.id != CANMSG_SYNC_ID) {
+            continue;
+        }
+        for (uint32_t k = 0; k < 3; k++) {
+            hil_can_frame_t a;
+            if (make_frame((uint32_t)n, &a) != 0) {
+                return 1;
+            }
+            a.id = CANMSG_DRIVE1_FEEDBACK_ID + k;
+            if (hil_transport_send(t, &a) != 0) {
+                fprintf(stderr, "canpeer: send: %s\n", hil_transport_error(t));
+                return 1;
+            }
+        }
+        n++;
+    }
+    return 0;
+}
+
+static int do_ping(hil_transport_t *t, long count)
+{
+    hil_can_frame_t sync, cmd;
+    memset(&sync, 0, sizeof sync);
+    sync.id = CANMSG_SYNC_ID;
+    sync.len = CANMSG_SYNC_LEN;
+    sync.flags = HIL_CAN_FD | HIL_CAN_BRS;
+    cmd = sync;
+    cmd.id = CANMSG_DRIVE_COMMAND_ID;
+    cmd.len = CANMSG_DRIVE_COMMAND_LEN;
+    const int64_t t0 = now_us();
+    for (long n = 0; n < count && !stop_flag; n++) {
+        if (hil_transport_send(t, &sync) != 0) {
+            fprintf(stderr, "canpeer: send: %s\n", hil_transport_error(t));
+            return 1;
+        }
+        int got = 0;
+        while (got < 3) {
+            hil_can_frame_t f;
+            const int rc = hil_transport_recv(t, &f, 2000000);
+            if (rc <= 0) {
+                fprintf(stderr, "canpeer: tick %ld: no answer from a pong within 2 s\n", n);
+                return 1;
+            }
+            got += f.id >= CANMSG_DRIVE1_FEEDBACK_ID && f.id <= CANMSG_FT_DATA_ID;
+        }
+        if (hil_transport_send(t, &cmd) != 0) {
+            return 1;
+        }
+    }
+    const double us = (double)(now_us() - t0) / (double)count;
+    printf("lockstep ticks on %s: %ld, %.1f us per tick (SYNC -> 3 answers -> command)\n",
+           hil_transport_name(t), count, us);
+    return 0;
+}
+
 typedef struct {
     hil_transport_t *t;
     long count;
@@ -218,8 +290,9 @@ int main(int argc, char **argv)
         i++;
     }
     if (strcmp(cmd, "probe") && strcmp(cmd, "send") && strcmp(cmd, "recv") &&
-        strcmp(cmd, "selftest")) {
-        fprintf(stderr, "canpeer: unknown command '%s' (expected probe, send, recv, selftest)\n",
+        strcmp(cmd, "selftest") && strcmp(cmd, "ping") && strcmp(cmd, "pong")) {
+        fprintf(stderr, "canpeer: unknown command '%s' (expected probe, send, recv, selftest, "
+                        "ping, pong)\n",
                 cmd);
         return 2;
     }
@@ -239,6 +312,10 @@ int main(int argc, char **argv)
         rc = do_send(t, count, period_us);
     } else if (strcmp(cmd, "recv") == 0) {
         rc = do_recv(t, count, timeout_ms, candump);
+    } else if (strcmp(cmd, "pong") == 0) {
+        rc = do_pong(t, count);
+    } else if (strcmp(cmd, "ping") == 0) {
+        rc = do_ping(t, count);
     } else {
         hil_transport_t *tx = hil_transport_open(spec, err, sizeof err);
         if (tx == NULL) {
