@@ -250,3 +250,17 @@ TEST(workpiece_scene_mjcf_loads) {
     std::remove(f.c_str());
   }
 }
+
+// The example user workpieces (polygon with fillets, ellipse, MJCF) load, are accepted by the
+// plant, and the probe can start beside them.
+TEST(workpiece_examples_load) {
+  scara::PlantConfig cfg = scara::PlantConfig::defaults();
+  for (const char* f : {"ellipse.wp", "cam.wp", "bracket.wp"}) {
+    scara::Workpiece wp = scara::Workpiece::load(std::string(PLANT_MODEL_DIR) + "/workpieces/examples/" + f);
+    scara::Plant p(cfg, &wp);
+    scara::StartPose sp = scara::start_pose(wp, p.geometry(), 0, 0.002, 1, cfg.ball_radius);
+    p.reset(1, sp.q);
+    CHECK_NEAR(wp.nearest(sp.tip).distance, cfg.ball_radius + 0.002, 1e-6);
+    note(std::string(f) + ": " + wp.name() + ", " + scara::material_name(wp.material()));
+  }
+}
