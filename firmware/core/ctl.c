@@ -253,6 +253,32 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
             cfg->duty_per_nm_q30[j] = dpn * cfg->dir[j];
         }
     }
+    /* ILC: the grid spans the q2 workspace; e = f̄n (nominal) − fn */
+    cfg->ilc_enable = p->ilc_enable != 0;
+    cfg->ilc_commit_slots = (uint32_t)p->ilc_commit_slots;
+    cfg->ilc.gain = p->ilc_gain;
+    cfg->ilc.lambda = p->ilc_lambda;
+    cfg->ilc.q2_min = p->q2_min;
+    cfg->ilc.q2_max = p->q2_max;
+    cfg->ilc.n1 = (uint16_t)p->ilc_n1;
+    cfg->ilc.n2 = (uint16_t)p->ilc_n2;
+    cfg->ilc.fn_nominal = p->fn_set;
+    cfg->ilc.fn_contact_min = p->ilc_fn_min;
+    cfg->ilc.corr_limit = p->ilc_corr_max;
+    cfg->ilc.link1_m = p->l1;
+    cfg->ilc.link2_m = p->l2;
+    if (p->ilc_fn_min > p->fn_set) {
+        return cfg_fail(err, PARAM_ILC_FN_MIN, PARAM_FN_SET, p->ilc_fn_min,
+                        "must not exceed fn_set (the ILC would never learn)");
+    }
+    if (p->fn_set <= 0) {
+        return cfg_fail(err, PARAM_FN_SET, -1, p->fn_set, "must be > 0");
+    }
+    ilc_cfg_error_t ie;
+    if (ilc_config_check(&cfg->ilc, &ie) != ILC_OK) {
+        return cfg_fail(err, PARAM_ILC_GAIN, -1, p->ilc_gain,
+                        "the ILC configuration is refused by ilc_config_check");
+    }
     if (err != NULL) {
         err->param = -1;
         err->param2 = -1;
@@ -267,22 +293,25 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
 q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, bang_t theta_r,
                          q16_t fn_meas, bool learn)
 {
-    /* Not wired yet: the ILC module (firmware/core/ilc.h) plugs in here. Adds zero. */
-    (void)cfg;
-    (void)st;
-    (void)q2;
-    (void)theta_r;
-    (void)fn_meas;
-    (void)learn;
-    return 0;
+    if (!cfg->ilc_enable) {
+        return 0;
+    }
+    st->ilc_run_open = true;
+    q16_t dfn = 0;
+    if (ilc_step(&cfg->ilc, &st->ilc, q2, theta_r, fn_meas, learn, &dfn) != ILC_OK) {
+        return 0; /* busy merging the previous run: no correction */
+    }
+    return dfn;
 }
 
-/* End of a tracking run (for the ILC's end of repetition). Nothing to do until ILC is wired. */
+/* End of a tracking run: start merging it into the tables (spread over the next ticks). */
 static void ctl_ilc_end_run(const ctl_config_t *cfg, ctl_state_t *st, bool faulted)
 {
-    (void)cfg;
-    (void)st;
-    (void)faulted;
+    if (!cfg->ilc_enable || !st->ilc_run_open) {
+        return;
+    }
+    st->ilc_run_open = false;
+    (void)ilc_end_repetition_begin(&cfg->ilc, &st->ilc, faulted);
 }
 
 /* ---- phases ----------------------------------------------------------------------------------- */
@@ -301,6 +330,7 @@ void ctl_init(const ctl_config_t *cfg, ctl_state_t *st)
     pid_reset(&st->pid_f);
     pid_reset(&st->pid_n);
     sup_reset(&st->sup);
+    (void)ilc_init(&cfg->ilc, &st->ilc);
 }
 
 static void set_phase(ctl_state_t *st, ctl_phase_t ph)
@@ -393,9 +423,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
 
     /* 4. commands and phase machine */
     if (st->sup.fault != SUP_FAULT_NONE && st->phase != CTL_PHASE_FAULT) {
-        if (st->phase == CTL_PHASE_TRACK) {
-            ctl_ilc_end_run(cfg, st, true);
-        }
+        ctl_ilc_end_run(cfg, st, true);
         set_phase(st, CTL_PHASE_FAULT);
     }
     switch ((ctl_phase_t)st->phase) {
@@ -426,6 +454,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         break;
     case CTL_PHASE_APPROACH:
         if (in->cmd == CTL_CMD_STOP) {
+            ctl_ilc_end_run(cfg, st, false); /* a stop during a re-approach ends the run */
             enter_retract(st, kp.x, kp.y);
             break;
         }
@@ -461,6 +490,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         if (fix_hypot(fix_sub_sat(kp.x, st->p0[0]), fix_sub_sat(kp.y, st->p0[1])) >
             cfg->app_max_dist) {
             st->status_latch |= CTL_ST_NO_CONTACT;
+            ctl_ilc_end_run(cfg, st, false);
             enter_retract(st, kp.x, kp.y);
         }
         break;
@@ -482,12 +512,12 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         if (st->tf.contact) {
             st->lost_count = 0U;
         } else if (++st->lost_count >= cfg->trk_lost_ticks) {
-            ctl_ilc_end_run(cfg, st, false);
             if (st->reapproaches < cfg->trk_reapproach_max) {
                 st->reapproaches++;
                 enter_approach(cfg, st, true, kp.x, kp.y);
             } else {
                 st->status_latch |= CTL_ST_GIVEN_UP;
+                ctl_ilc_end_run(cfg, st, false);
                 enter_retract(st, kp.x, kp.y);
             }
         }
@@ -592,7 +622,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         } else {
             st->fn_ramp = ramp_to(st->fn_ramp, cfg->fn_set, cfg->fn_step);
         }
-        fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact);
+        fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn,
+                                    st->tf.contact && st->vt_ref != 0);
         fn_ref = fix_add_sat(st->fn_ramp, fn_ilc);
         const q16_t ut = pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t,
                                   fix_sub_sat(st->vt_ref, vt), vt);
@@ -638,9 +669,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     /* 8. actuate */
     if (st->sup.fault != SUP_FAULT_NONE) {
         if (st->phase != CTL_PHASE_FAULT) {
-            if (st->phase == CTL_PHASE_TRACK) {
-                ctl_ilc_end_run(cfg, st, true);
-            }
+            ctl_ilc_end_run(cfg, st, true);
             set_phase(st, CTL_PHASE_FAULT);
         }
         out->drive_enable = 0U;
@@ -658,6 +687,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     }
     if (st->phase_ticks < UINT32_MAX) {
         st->phase_ticks++;
+    }
+    /* the end of the last ILC run is merged a few slots per tick, in any phase */
+    if (cfg->ilc_enable && ilc_committing(&st->ilc)) {
+        (void)ilc_commit_step(&cfg->ilc, &st->ilc, cfg->ilc_commit_slots);
     }
 
     /* telemetry and status */

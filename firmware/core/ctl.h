@@ -51,6 +51,7 @@ extern "C" {
 #include "fric.h"
 #include "fsens.h"
 #include "gsched.h"
+#include "ilc.h"
 #include "kin.h"
 #include "params_gen.h"
 #include "pid.h"
@@ -195,6 +196,9 @@ typedef struct {
     uint32_t ret_timeout_ticks;
     int32_t dir[2];       /* joint directions ±1 */
     int32_t duty_per_nm_q30[2]; /* duty (Q0.15 full scale = 1) per N·m of joint torque, Q30 */
+    bool ilc_enable;
+    ilc_config_t ilc;           /* ILC of the normal-force set-point (firmware/core/ilc.h) */
+    uint32_t ilc_commit_slots;  /* end of repetition: slots merged per tick */
 } ctl_config_t;
 
 /* What ctl_config_from_params refused. */
@@ -237,7 +241,12 @@ typedef struct {
     uint32_t lost_count;   /* track: consecutive ticks out of contact */
     uint32_t phase_ticks;  /* ticks in the current phase */
     uint8_t reapproaches;
+    bool ilc_run_open;     /* a tracking run (an ILC repetition) is in progress */
+    ilc_state_t ilc;       /* the learned tables (58 KB): the port may persist them
+                              (ilc_persist.h) between runs, never while ilc_committing() */
 } ctl_state_t;
+
+/* Note: ctl_state_t is large (the ILC tables): give it static storage, not the stack. */
 
 /* ctl_init: idle, everything cleared. */
 void ctl_init(const ctl_config_t *cfg, ctl_state_t *st);
@@ -252,9 +261,15 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in,
               ctl_outputs_t *out);
 
 /*
- * ctl_ilc_correction: THE ILC HOOK. The normal-force set-point correction Δf̄n for this tick
- * of the tracking phase. Until the ILC module (firmware/core/ilc.h) is wired in, it returns 0.
- * learn: the tick may be learned from (tracking, in contact, no fault).
+ * ctl_ilc_correction: the ILC hook. The normal-force set-point correction Δf̄n for this tick
+ * of the tracking phase from the ILC module (firmware/core/ilc.h): the tables of the previous
+ * runs indexed by (q2, θr = θ − q1); 0 when ilc_enable = 0, in the first run, or while the end
+ * of the previous run is still being merged. learn: the tick may be learned from (tracking, in
+ * contact, tangential set-point non-zero, no fault; the ILC adds fn ≥ ilc_fn_min).
+ * A run (one ILC repetition) starts at the first contact of a START and ends at its retract
+ * (STOP, trk_len, re-approaches exhausted) or at a fault (then it is discarded); re-approaches
+ * after a contact loss stay within the run. The end is merged over the following ticks,
+ * ilc_commit_slots slots per tick.
  */
 q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, bang_t theta_r,
                          q16_t fn_meas, bool learn);

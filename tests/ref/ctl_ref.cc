@@ -205,6 +205,7 @@ struct ctl_ref {
     double vt_ref = 0, fn_ramp = 0, u_n_last = 0, p0[2] = {0, 0}, path = 0;
     unsigned contact_count = 0, lost_count = 0, reapproaches = 0;
     uint32_t phase_ticks = 0;
+    double ilc_dfn = 0;
     // supervisor
     int fault = 0;
     bool have_tick = false;
@@ -343,6 +344,8 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
 }
 
 extern "C" void ctl_ref_free(ctl_ref_t *r) { delete r; }
+
+extern "C" void ctl_ref_set_ilc(ctl_ref_t *r, double dfn) { r->ilc_dfn = dfn; }
 
 extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t *out)
 {
@@ -548,7 +551,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
             r->fn_ramp = std::min(std::max(fn, 0.0), r->fn_set);
         else
             r->fn_ramp = ramp_to(r->fn_ramp, r->fn_set, r->fn_step);
-        const double fn_ref = r->fn_ramp;  // + ILC correction (0 until wired)
+        const double fn_ref = r->fn_ramp + r->ilc_dfn;
         const double ut = r->pid_t.step(r->kp_v * s_t, r->ki_v * s_t, r->kd_v * s_t, r->vt_ref - vt, vt);
         const double vfb = -r->kvfb * s_n * vn;
         const double ff_t = r->kvff * r->vt_ref, ff_n = r->kfff * fn_ref;

@@ -40,6 +40,10 @@ typedef struct {
 ctl_ref_t *ctl_ref_new(const params_t *p);
 void ctl_ref_free(ctl_ref_t *r);
 void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t *out);
+/* The ILC set-point correction [N] to add in the next step while tracking (the ILC itself has
+ * its own references, tests/ref/ilc_dense.cc; here it is an input, taken from the fixed-point
+ * controller's telemetry). */
+void ctl_ref_set_ilc(ctl_ref_t *r, double dfn);
 
 /* Pieces, for the module tests. */
 void ctl_ref_fk(double l1, double l2, double q1, double q2, double *x, double *y, double j[2][2]);

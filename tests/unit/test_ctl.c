@@ -419,6 +419,52 @@ static void supervisor_limits(void **state)
     assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
 }
 
+/* ILC wired into tracking: run 1 tracks 2 N below the set-point at a fixed pose; run 2 at the
+ * same (q2, θr) gets Δf̄n = g·e = 0.5 · 2 N = 1 N added to the set-point. With ilc_enable = 0
+ * the correction stays 0. */
+static double ilc_two_runs(int enable)
+{
+    params_t p;
+    params_defaults(&p);
+    p.ilc_enable = enable;
+    rig_init(&R, &p);
+    const double q0[2] = {R.q[0], R.q[1]};
+    double second = 0;
+    for (int run = 0; run < 2; run++) {
+        R.q[0] = q0[0];
+        R.q[1] = q0[1];
+        set_force_dir(0, 0);
+        steps(100); /* the velocity estimate settles after the jump back */
+        to_track();
+        set_force_dir(18.0, 0.0);
+        steps(1500);
+        assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+        if (run == 0) {
+            assert_int_equal(R.out.tm.fn_ilc, 0); /* nothing learned yet in the first run */
+        } else {
+            second = fixconv_from_q16(R.out.tm.fn_ilc);
+            assert_true(fabs(fixconv_from_q16(R.out.tm.fn_ref) - (20.0 + second)) < 1e-3);
+        }
+        step(CTL_CMD_STOP);
+        set_force_dir(0, 0);
+        move_tip(-0.011, 0, 600);
+        assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+        steps(50); /* the end of the run is merged over a few ticks */
+        assert_false(ilc_committing(&R.st.ilc));
+    }
+    return second;
+}
+
+static void ilc_wiring(void **state)
+{
+    (void)state;
+    const double on = ilc_two_runs(1);
+    print_message("ILC correction in run 2: %.4f N\n", on);
+    assert_true(fabs(on - 1.0) < 0.01);
+    assert_int_equal(R.st.ilc.reps_learned, 2);
+    assert_true(ilc_two_runs(0) == 0.0);
+}
+
 /* The configuration: defaults are valid, every cross-check refuses with the parameter named. */
 static void config_checks(void **state)
 {
@@ -480,6 +526,7 @@ int main(void)
         cmocka_unit_test(stop_and_track_length),
         cmocka_unit_test(commands),
         cmocka_unit_test(supervisor_limits),
+        cmocka_unit_test(ilc_wiring),
         cmocka_unit_test(config_checks),
     };
     return cmocka_run_group_tests_name("ctl", tests, NULL, NULL);

@@ -85,7 +85,7 @@ static void equivalence(void **state)
     int contact_at = -1, stop_at = -1, lost_until = -1, idle_wait = 50, fault_reset_at = -1;
     uint8_t last_phase = CTL_PHASE_IDLE;
     uint64_t hash = 0xCBF29CE484222325ULL;
-    double worst[2] = {0, 0}, worst_duty = 0, worst_theta = 0, worst_fn = 0;
+    double worst[2] = {0, 0}, worst_duty = 0, worst_theta = 0, worst_fn = 0, worst_ilc = 0;
     long mismatch_phase = 0, visits[5] = {0, 0, 0, 0, 0}, transitions = 0, faults = 0;
     int drop_run = 0;
     for (long t = 0; t < N_TICKS; t++) {
@@ -180,7 +180,10 @@ static void equivalence(void **state)
         in.mode = CTL_MODE_HYBRID;
         /* --- both controllers --- */
         ctl_step(&cfg, &st, &in, &out);
+        /* the ILC correction is an input of the reference (the ILC has its own references) */
+        ctl_ref_set_ilc(ref, fixconv_from_q16(out.tm.fn_ilc));
         ctl_ref_step(ref, &in, &ro);
+        worst_ilc = fmax(worst_ilc, fabs(fixconv_from_q16(out.tm.fn_ilc)));
         hash = fnv(hash, &out, sizeof out);
         if (out.phase != last_phase) {
             transitions++;
@@ -228,6 +231,7 @@ static void equivalence(void **state)
                   "max duty diff %.0f LSB; theta %.3g rad; fn %.3g N; phase mismatches %ld\n",
                   worst[0], bound[0], worst[1], bound[1], worst_duty, worst_theta, worst_fn,
                   mismatch_phase);
+    print_message("largest ILC correction applied: %.3g N\n", worst_ilc);
     print_message("ctl_equiv hash 0x%016llx\n", (unsigned long long)hash);
     const char *hf = getenv("CTL_HASH_FILE");
     if (hf != NULL) {
@@ -245,6 +249,7 @@ static void equivalence(void **state)
     for (int k = 0; k < 5; k++) {
         assert_true(visits[k] > 100);
     }
+    assert_true(worst_ilc > 0.1); /* the ILC was active in later runs */
 }
 
 int main(void)
