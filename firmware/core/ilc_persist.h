@@ -18,7 +18,8 @@
  *   36   4     repetitions faulted
  *   40   4     λ it was learned with, Q16 (information only)
  *   44   4     reserved, 0
- *   48   16·n  cells in slot order: key u32 (1 + i·N2 + j), ΔF/W i32 Q7.24, E/W i32 Q7.24, W u32 Q16
+ *   48   16·n  cells in slot order: key u32 (1 + i·N2 + j), ΔF/W i32 Q7.24, E/W i32 Q7.24,
+ *              W u32 Q16
  *   ..   4     CRC-32 (IEEE 802.3, reflected 0xEDB88320, init and final xor 0xFFFFFFFF) of
  *              every byte before it
  * Only the committed tables (what the next repetition reads) are saved: call after

@@ -7,7 +7,8 @@
 #include <cstring>
 #include <vector>
 
-namespace {
+namespace
+{
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -17,7 +18,8 @@ constexpr double kPi = 3.14159265358979323846;
 int64_t rshift_round(int64_t x, unsigned s)
 {
     const uint64_t half = uint64_t(1) << (s - 1);
-    if (x >= 0) return int64_t((uint64_t(x) + half) >> s);
+    if (x >= 0)
+        return int64_t((uint64_t(x) + half) >> s);
     return -int64_t(((uint64_t(0) - uint64_t(x)) + half) >> s);
 }
 
@@ -33,7 +35,8 @@ struct Cell {
 
 void merge(Cell &a, int32_t df, int32_t e, uint32_t w)
 {
-    if (w == 0) return;
+    if (w == 0)
+        return;
     const uint64_t total = uint64_t(a.w) + w;
     const int64_t f = int64_t((uint64_t(w) << 30) / total);
     a.df = sat32(int64_t(a.df) + rshift_round((int64_t(df) - a.df) * f, 30));
@@ -41,7 +44,7 @@ void merge(Cell &a, int32_t df, int32_t e, uint32_t w)
     a.w = total > UINT32_MAX ? UINT32_MAX : uint32_t(total);
 }
 
-}  // namespace
+} // namespace
 
 struct ilc_dense {
     ilc_config_t cfg;
@@ -53,22 +56,24 @@ extern "C" ilc_dense_t *ilc_dense_new(const ilc_config_t *cfg)
 {
     auto *d = new ilc_dense;
     d->cfg = *cfg;
-    d->rows = cfg->n1 + 2u;  // ĩ + 1 can reach N1 + 1
+    d->rows = cfg->n1 + 2u; // ĩ + 1 can reach N1 + 1
     d->cols = cfg->n2;
     d->prev.assign(size_t(d->rows) * d->cols, Cell{});
     d->cur.assign(size_t(d->rows) * d->cols, Cell{});
     return d;
 }
 
-extern "C" void ilc_dense_free(ilc_dense_t *d) { delete d; }
+extern "C" void ilc_dense_free(ilc_dense_t *d)
+{
+    delete d;
+}
 
-extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t fn_meas,
-                                bool learn)
+extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t fn_meas, bool learn)
 {
     const ilc_config_t &c = d->cfg;
     // eq. 7 with the clamp, eqs. 8–9 (floor)
     const int64_t span = int64_t(c.q2_max) - c.q2_min;
-    int64_t num = int64_t(int32_t(q2)) - c.q2_min;  // q2 read as a signed angle
+    int64_t num = int64_t(int32_t(q2)) - c.q2_min; // q2 read as a signed angle
     num = num < 0 ? 0 : (num > span ? span : num);
     const uint64_t qt = (uint64_t(num) * c.n1 * 65536u) / uint64_t(span);
     const uint64_t tt = (uint64_t(thetar) * c.n2) >> 16;
@@ -85,7 +90,8 @@ extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t 
             const uint32_t dist = uint32_t(fix_hypot(dx, dy));
             p[k] = dist < 65536u ? 65536u - dist : 0u;
             psum += p[k];
-            if (p[k] > p[best]) best = uint32_t(k);
+            if (p[k] > p[best])
+                best = uint32_t(k);
             idx[k] = (i + uint32_t(a)) * d->cols + (j + uint32_t(b)) % c.n2;
         }
     }
@@ -99,21 +105,25 @@ extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t 
     int64_t acc = 0;
     for (int k = 0; k < 4; ++k) {
         const Cell &cl = d->prev[idx[k]];
-        if (w[k] == 0 || cl.w == 0) continue;
+        if (w[k] == 0 || cl.w == 0)
+            continue;
         const int32_t ge = sat32(rshift_round(int64_t(c.gain) * cl.e, 16));
         const int32_t r = sat32(int64_t(cl.df) + ge);
         acc += int64_t(w[k]) * r;
     }
     const int32_t d24 = int32_t(rshift_round(acc, 16));
     int32_t delta = int32_t(rshift_round(d24, 8));
-    if (delta > c.corr_limit) delta = c.corr_limit;
-    if (delta < -c.corr_limit) delta = -c.corr_limit;
+    if (delta > c.corr_limit)
+        delta = c.corr_limit;
+    if (delta < -c.corr_limit)
+        delta = -c.corr_limit;
     // eqs. 14–15
     if (learn && fn_meas >= c.fn_contact_min) {
         const int32_t err = sat32(int64_t(c.fn_nominal) - fn_meas);
         const int32_t e24 = sat32(int64_t(err) * 256);
         const int32_t df24 = delta * 256;
-        for (int k = 0; k < 4; ++k) merge(d->cur[idx[k]], df24, e24, w[k]);
+        for (int k = 0; k < 4; ++k)
+            merge(d->cur[idx[k]], df24, e24, w[k]);
     }
     return delta;
 }
@@ -126,7 +136,8 @@ extern "C" void ilc_dense_end_repetition(ilc_dense_t *d, bool faulted)
             Cell next = d->prev[n];
             next.w = uint32_t((uint64_t(next.w) * lam + 32768u) >> 16);
             merge(next, d->cur[n].df, d->cur[n].e, d->cur[n].w);
-            if (next.w == 0) next = Cell{};
+            if (next.w == 0)
+                next = Cell{};
             d->prev[n] = next;
         }
         d->cur[n] = Cell{};
@@ -146,7 +157,8 @@ extern "C" ilc_cell_t ilc_dense_cell(const ilc_dense_t *d, uint32_t i, uint32_t 
 extern "C" uint32_t ilc_dense_cells_used(const ilc_dense_t *d)
 {
     uint32_t n = 0;
-    for (const Cell &c : d->prev) n += c.w != 0;
+    for (const Cell &c : d->prev)
+        n += c.w != 0;
     return n;
 }
 
@@ -167,20 +179,22 @@ extern "C" void ilc_sums_weights(const ilc_config_t *cfg, double q2, double thet
 {
     const double q2min = double(cfg->q2_min) * kPi / 2147483648.0;
     const double q2max = double(cfg->q2_max) * kPi / 2147483648.0;
-    double qt = (q2 - q2min) / (q2max - q2min) * cfg->n1;  // eq. 7
+    double qt = (q2 - q2min) / (q2max - q2min) * cfg->n1; // eq. 7
     qt = qt < 0 ? 0 : (qt > cfg->n1 ? cfg->n1 : qt);
     double tr = std::fmod(thetar, 2 * kPi);
-    if (tr < 0) tr += 2 * kPi;
+    if (tr < 0)
+        tr += 2 * kPi;
     const double tt = tr / (2 * kPi) * cfg->n2;
-    const double i = std::floor(qt), j = std::floor(tt);  // eqs. 8–9
+    const double i = std::floor(qt), j = std::floor(tt); // eqs. 8–9
     double p[4], sum = 0;
     for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b) {
-            const double d = std::hypot(i + a - qt, j + b - tt);  // eq. 10
-            p[2 * a + b] = std::max(0.0, 1.0 - d);                // eq. 6
+            const double d = std::hypot(i + a - qt, j + b - tt); // eq. 10
+            p[2 * a + b] = std::max(0.0, 1.0 - d);               // eq. 6
             sum += p[2 * a + b];
         }
-    for (int k = 0; k < 4; ++k) w[k] = p[k] / sum;  // eq. 11
+    for (int k = 0; k < 4; ++k)
+        w[k] = p[k] / sum; // eq. 11
 }
 
 extern "C" ilc_sums_t *ilc_sums_new(const ilc_config_t *cfg, double g, double lambda,
@@ -198,7 +212,10 @@ extern "C" ilc_sums_t *ilc_sums_new(const ilc_config_t *cfg, double g, double la
     return s;
 }
 
-extern "C" void ilc_sums_free(ilc_sums_t *s) { delete s; }
+extern "C" void ilc_sums_free(ilc_sums_t *s)
+{
+    delete s;
+}
 
 extern "C" double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double fn_nominal,
                                 double fn_meas, bool learn)
@@ -209,7 +226,8 @@ extern "C" double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double 
     double qt = (q2 - q2min) / (q2max - q2min) * c.n1;
     qt = qt < 0 ? 0 : (qt > c.n1 ? c.n1 : qt);
     double tr = std::fmod(thetar, 2 * kPi);
-    if (tr < 0) tr += 2 * kPi;
+    if (tr < 0)
+        tr += 2 * kPi;
     const double tt = tr / (2 * kPi) * c.n2;
     const uint32_t i = uint32_t(std::floor(qt)), j = uint32_t(std::floor(tt)) % c.n2;
     double w[4];
@@ -221,12 +239,13 @@ extern "C" double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double 
             const int k = 2 * a + b;
             idx[k] = size_t(i + a) * s->cols + (j + b) % c.n2;
             const SumCell &cl = s->prev[idx[k]];
-            if (cl.w > 0) delta += w[k] * (cl.df / cl.w + s->g * cl.e / cl.w);  // eqs. 12–13
+            if (cl.w > 0)
+                delta += w[k] * (cl.df / cl.w + s->g * cl.e / cl.w); // eqs. 12–13
         }
     delta = std::max(-s->corr_limit, std::min(s->corr_limit, delta));
     if (learn && fn_meas >= double(c.fn_contact_min) / 65536.0) {
-        const double e = fn_nominal - fn_meas;  // eq. 14
-        for (int k = 0; k < 4; ++k) {           // eq. 15
+        const double e = fn_nominal - fn_meas; // eq. 14
+        for (int k = 0; k < 4; ++k) {          // eq. 15
             s->cur[idx[k]].df += w[k] * delta;
             s->cur[idx[k]].e += w[k] * e;
             s->cur[idx[k]].w += w[k];
@@ -250,7 +269,8 @@ extern "C" void ilc_sums_end_repetition(ilc_sums_t *s, bool faulted)
 
 // ---------------------------------------------------------------- paths
 
-namespace {
+namespace
+{
 
 constexpr double kL1 = 0.33, kL2 = 0.33, kProbe = 0.004;
 
@@ -262,7 +282,10 @@ uint64_t xorshift(uint64_t &s)
     return s;
 }
 
-double uniform(uint64_t &s) { return double(xorshift(s) >> 11) * (1.0 / 9007199254740992.0); }
+double uniform(uint64_t &s)
+{
+    return double(xorshift(s) >> 11) * (1.0 / 9007199254740992.0);
+}
 
 struct Pt {
     double x, y;
@@ -271,7 +294,7 @@ struct Pt {
 // A dense outline (probe-centre path) and its outward normals.
 struct Outline {
     std::vector<Pt> p;
-    std::vector<double> nrm;  // normal angle at each point
+    std::vector<double> nrm; // normal angle at each point
     bool closed;
 };
 
@@ -285,18 +308,19 @@ Outline rounded_polygon(const std::vector<Pt> &v, double R, Pt c, double rot)
     auto tf = [&](Pt a) { return Pt{c.x + cr * a.x - sr * a.y, c.y + sr * a.x + cr * a.y}; };
     for (size_t k = 0; k < n; ++k) {
         const Pt a = v[k], b = v[(k + 1) % n], nx = v[(k + 2) % n];
-        const double ang = std::atan2(b.y - a.y, b.x - a.x) - kPi / 2;  // outward of edge a→b
+        const double ang = std::atan2(b.y - a.y, b.x - a.x) - kPi / 2; // outward of edge a→b
         const double ang2 = std::atan2(nx.y - b.y, nx.x - b.x) - kPi / 2;
         const double len = std::hypot(b.x - a.x, b.y - a.y);
         const int ns = int(len / 0.0001) + 1;
-        for (int s = 0; s < ns; ++s) {  // edge, offset by R
+        for (int s = 0; s < ns; ++s) { // edge, offset by R
             const double t = double(s) / ns;
             o.p.push_back(tf(Pt{a.x + t * (b.x - a.x) + R * std::cos(ang),
                                 a.y + t * (b.y - a.y) + R * std::sin(ang)}));
             o.nrm.push_back(ang + rot);
         }
-        double da = ang2 - ang;  // arc around vertex b
-        while (da < 0) da += 2 * kPi;
+        double da = ang2 - ang; // arc around vertex b
+        while (da < 0)
+            da += 2 * kPi;
         const int na = int(da * R / 0.0001) + 2;
         for (int s = 0; s < na; ++s) {
             const double t = ang + da * s / na;
@@ -322,7 +346,8 @@ Outline smooth_outline(double r0, double a3, double a5, Pt c, double scale)
     for (int k = 0; k < n; ++k) {
         const Pt a = q[(k + n - 1) % n], b = q[(k + 1) % n];
         const double nn = std::atan2(b.y - a.y, b.x - a.x) - kPi / 2;
-        o.p.push_back(Pt{c.x + q[k].x + kProbe * std::cos(nn), c.y + q[k].y + kProbe * std::sin(nn)});
+        o.p.push_back(
+            Pt{c.x + q[k].x + kProbe * std::cos(nn), c.y + q[k].y + kProbe * std::sin(nn)});
         o.nrm.push_back(nn);
     }
     return o;
@@ -332,7 +357,7 @@ Outline bar(Pt a, Pt b)
 {
     Outline o;
     o.closed = false;
-    const double nn = std::atan2(b.y - a.y, b.x - a.x) - kPi / 2;  // the side facing right of a→b
+    const double nn = std::atan2(b.y - a.y, b.x - a.x) - kPi / 2; // the side facing right of a→b
     const double len = std::hypot(b.x - a.x, b.y - a.y);
     const int ns = int(len / 0.0001) + 1;
     for (int s = 0; s <= ns; ++s) {
@@ -347,29 +372,30 @@ Outline bar(Pt a, Pt b)
 Outline outline_of(ilc_shape_t s, double k)
 {
     switch (s) {
-    case ILC_SHAPE_A_BAR300:
-        return bar(Pt{0.42, -0.15 * k}, Pt{0.42, 0.15 * k});
-    case ILC_SHAPE_B_BAR200:
-        return bar(Pt{0.30, 0.05}, Pt{0.30 + 0.1414 * k, 0.05 + 0.1414 * k});
-    case ILC_SHAPE_C_DISK90:
-        return smooth_outline(0.045, 0, 0, Pt{0.45, 0.0}, k);
-    case ILC_SHAPE_D_COMPLEX:
-        return smooth_outline(0.055, 0.18, 0.08, Pt{0.40, -0.12}, k);
+    case ILC_SHAPE_A_BAR300: return bar(Pt{0.42, -0.15 * k}, Pt{0.42, 0.15 * k});
+    case ILC_SHAPE_B_BAR200: return bar(Pt{0.30, 0.05}, Pt{0.30 + 0.1414 * k, 0.05 + 0.1414 * k});
+    case ILC_SHAPE_C_DISK90: return smooth_outline(0.045, 0, 0, Pt{0.45, 0.0}, k);
+    case ILC_SHAPE_D_COMPLEX: return smooth_outline(0.055, 0.18, 0.08, Pt{0.40, -0.12}, k);
     case ILC_SHAPE_E_DIECAST: {
-        std::vector<Pt> v{{0.03 * k, -0.035 * k}, {0.05 * k, 0.01 * k}, {0.0, 0.045 * k},
-                          {-0.045 * k, 0.015 * k}, {-0.03 * k, -0.04 * k}};
+        std::vector<Pt> v{{0.03 * k, -0.035 * k},
+                          {0.05 * k, 0.01 * k},
+                          {0.0, 0.045 * k},
+                          {-0.045 * k, 0.015 * k},
+                          {-0.03 * k, -0.04 * k}};
         return rounded_polygon(v, 0.010 + kProbe, Pt{0.35, 0.18}, 0.2);
     }
     case ILC_SHAPE_F_RECT:
     default: {
-        std::vector<Pt> v{{-0.06 * k, -0.04 * k}, {0.06 * k, -0.04 * k}, {0.06 * k, 0.04 * k},
+        std::vector<Pt> v{{-0.06 * k, -0.04 * k},
+                          {0.06 * k, -0.04 * k},
+                          {0.06 * k, 0.04 * k},
                           {-0.06 * k, 0.04 * k}};
         return rounded_polygon(v, kProbe, Pt{0.42, 0.05}, 0.26);
     }
     }
 }
 
-}  // namespace
+} // namespace
 
 extern "C" const char *ilc_shape_name(ilc_shape_t s)
 {
@@ -382,19 +408,17 @@ extern "C" double ilc_shape_speed(ilc_shape_t s)
 {
     switch (s) {
     case ILC_SHAPE_C_DISK90:
-    case ILC_SHAPE_E_DIECAST:
-        return 0.010;
-    case ILC_SHAPE_D_COMPLEX:
-        return 0.020;
-    default:
-        return 0.030;
+    case ILC_SHAPE_E_DIECAST: return 0.010;
+    case ILC_SHAPE_D_COMPLEX: return 0.020;
+    default: return 0.030;
     }
 }
 
 extern "C" double ilc_ref_gauss(uint64_t *state)
 {
     double u1 = uniform(*state), u2 = uniform(*state);
-    if (u1 < 1e-300) u1 = 1e-300;
+    if (u1 < 1e-300)
+        u1 = 1e-300;
     return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
 }
 
@@ -414,8 +438,10 @@ extern "C" ilc_path_t ilc_path_make(ilc_shape_t s, uint32_t rep_seed, double jit
         cum[k] = cum[k - 1] + std::hypot(b.x - a.x, b.y - a.y);
     }
     const double total = o.closed ? cum[n] : cum[n - 1];
-    uint64_t rng = 0x9E3779B97F4A7C15ull ^ (uint64_t(rep_seed) * 0xD1B54A32D192ED03ull) ^ uint64_t(s);
-    if (rng == 0) rng = 1;
+    uint64_t rng =
+        0x9E3779B97F4A7C15ull ^ (uint64_t(rep_seed) * 0xD1B54A32D192ED03ull) ^ uint64_t(s);
+    if (rng == 0)
+        rng = 1;
     double speed = ilc_shape_speed(s), start = 0, ph1 = 0, ph2 = 0, a1 = 0, a2 = 0;
     if (rep_seed != 0) {
         speed *= 1.0 + 0.03 * (2 * uniform(rng) - 1);
@@ -439,10 +465,14 @@ extern "C" ilc_path_t ilc_path_make(ilc_shape_t s, uint32_t rep_seed, double jit
     size_t seg = 0;
     for (size_t k = 0; k < ns; ++k) {
         double sl = start + speed * dt * double(k);
-        if (o.closed) sl = std::fmod(sl, total);
-        if (sl < cum[seg]) seg = 0;
-        while (seg + 1 < n && cum[seg + 1] <= sl) ++seg;
-        const double t = (cum[seg + 1] > cum[seg]) ? (sl - cum[seg]) / (cum[seg + 1] - cum[seg]) : 0;
+        if (o.closed)
+            sl = std::fmod(sl, total);
+        if (sl < cum[seg])
+            seg = 0;
+        while (seg + 1 < n && cum[seg + 1] <= sl)
+            ++seg;
+        const double t =
+            (cum[seg + 1] > cum[seg]) ? (sl - cum[seg]) / (cum[seg + 1] - cum[seg]) : 0;
         const Pt a = o.p[seg], b = o.p[(seg + 1) % n];
         const double nn = o.nrm[seg];
         const double off = a1 * std::sin(2 * kPi * 3 * sl / total + ph1) +
@@ -452,7 +482,8 @@ extern "C" ilc_path_t ilc_path_make(ilc_shape_t s, uint32_t rep_seed, double jit
         const double th = nn + (rep_seed != 0 ? theta_noise_rad * ilc_ref_gauss(&rng) : 0.0);
         const double c2 = (x * x + y * y - kL1 * kL1 - kL2 * kL2) / (2 * kL1 * kL2);
         const double q2 = std::acos(std::max(-1.0, std::min(1.0, c2)));
-        const double q1 = std::atan2(y, x) - std::atan2(kL2 * std::sin(q2), kL1 + kL2 * std::cos(q2));
+        const double q1 =
+            std::atan2(y, x) - std::atan2(kL2 * std::sin(q2), kL1 + kL2 * std::cos(q2));
         p.x[k] = x;
         p.y[k] = y;
         p.theta[k] = th;

@@ -40,8 +40,8 @@ typedef struct ilc_sums ilc_sums_t;
 ilc_sums_t *ilc_sums_new(const ilc_config_t *cfg, double g, double lambda, double corr_limit);
 void ilc_sums_free(ilc_sums_t *s);
 /* q2, θr in radians; fn_nominal, fn_meas in N; returns Δf̄n [N] */
-double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double fn_nominal,
-                     double fn_meas, bool learn);
+double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double fn_nominal, double fn_meas,
+                     bool learn);
 void ilc_sums_end_repetition(ilc_sums_t *s, bool faulted);
 /* eqs. 7–11 in double: the 4 weights in the order of ilc_where_t */
 void ilc_sums_weights(const ilc_config_t *cfg, double q2, double thetar, double w[4]);
@@ -58,9 +58,9 @@ typedef enum {
 } ilc_shape_t;
 
 typedef struct {
-    size_t n;       /* samples (1 kHz) */
-    double *x, *y;  /* probe centre [m] */
-    double *theta;  /* contact normal direction θ [rad] */
+    size_t n;        /* samples (1 kHz) */
+    double *x, *y;   /* probe centre [m] */
+    double *theta;   /* contact normal direction θ [rad] */
     double *q1, *q2; /* IK, elbow with q2 > 0 [rad] */
     double *thetar;  /* θ − q1 [rad] */
     double length_m; /* contour length traced */
@@ -72,8 +72,8 @@ double ilc_shape_speed(ilc_shape_t s);
 /* One repetition's path. rep_seed = 0: nominal (no jitter). Otherwise: a smooth normal offset
  * of up to jitter_m, speed ±3 %, a start shift of a few mm and θ noise of theta_noise_rad
  * (white), all from rep_seed. length_scale multiplies the outline's size (1 = paper). */
-ilc_path_t ilc_path_make(ilc_shape_t s, uint32_t rep_seed, double jitter_m,
-                         double theta_noise_rad, double length_scale);
+ilc_path_t ilc_path_make(ilc_shape_t s, uint32_t rep_seed, double jitter_m, double theta_noise_rad,
+                         double length_scale);
 void ilc_path_free(ilc_path_t *p);
 
 /* a deterministic N(0,1) generator (xorshift + Box–Muller), state ≠ 0 */

@@ -205,8 +205,8 @@ static void test_q2_clamped_at_bounds(void **unused)
     ilc_state_t *st = new_state(&c);
     q16_t dfn;
     for (int n2 = 0; n2 < 360; ++n2) {
-        ilc_step(&c, st, (bang_t)(c.q2_max + 5000), tr_at(&c, n2 + 0.5), 15 * FIX_Q16_ONE,
-                 true, &dfn);
+        ilc_step(&c, st, (bang_t)(c.q2_max + 5000), tr_at(&c, n2 + 0.5), 15 * FIX_Q16_ONE, true,
+                 &dfn);
     }
     for (uint32_t j = 0; j < 360; ++j) {
         assert_int_equal(ilc_find(st, ilc_key(&c, 701, j)), -1);
@@ -224,8 +224,8 @@ static void test_empty_cells_read_zero(void **unused)
     ilc_state_t *st = new_state(&c);
     q16_t dfn = 123;
     for (int n = 0; n < 1000; ++n) { /* empty tables: no correction anywhere */
-        ilc_step(&c, st, (bang_t)(rnd32() % (uint32_t)c.q2_max), rnd32(), 10 * FIX_Q16_ONE,
-                 false, &dfn);
+        ilc_step(&c, st, (bang_t)(rnd32() % (uint32_t)c.q2_max), rnd32(), 10 * FIX_Q16_ONE, false,
+                 &dfn);
         assert_int_equal(dfn, 0);
     }
     /* learn at one cell centre; a point whose 2×2 holds it with weight w reads w·value, a
@@ -323,7 +323,7 @@ static void test_learning_gates_and_faulted_repetition(void **unused)
     ilc_step(&c, st, q2, tr, 16 * FIX_Q16_ONE, true, &dfn); /* in contact: learned */
     assert_true(st->last_learned);
     assert_int_equal(st->last_err, 4 * FIX_Q16_ONE); /* vs the NOMINAL 20 N */
-    assert_int_equal(st->cells_used, 3); /* (401, 200) is at distance 1.06: weight 0 */
+    assert_int_equal(st->cells_used, 3);             /* (401, 200) is at distance 1.06: weight 0 */
     ilc_end_repetition(&c, st, false);
     ilc_state_t *snap = malloc(sizeof *snap);
     memcpy(snap, st, sizeof *st);
@@ -521,9 +521,9 @@ static void test_commit_spread_over_ticks_is_identical(void **unused)
             assert_true(ilc_committing(st));
             dfn = 123;
             /* meanwhile: no correction, nothing learned, no save */
-            assert_int_equal(ilc_step(&c, st, q2_at(&c, 110), tr_at(&c, 5), 10 * FIX_Q16_ONE,
-                                      true, &dfn),
-                             ILC_ERR_BUSY);
+            assert_int_equal(
+                ilc_step(&c, st, q2_at(&c, 110), tr_at(&c, 5), 10 * FIX_Q16_ONE, true, &dfn),
+                ILC_ERR_BUSY);
             assert_int_equal(dfn, 0);
             assert_true(ticks <= 2 * ILC_SLOTS + 2);
         }
@@ -548,9 +548,9 @@ static void test_config_check_names_the_field(void **unused)
     ilc_cfg_error_t err;
     assert_int_equal(ilc_config_check(&good, &err), ILC_OK);
     assert_null(err.field);
-    static const char *const fields[] = {"gain", "gain", "lambda", "lambda", "n1", "n1", "n2",
-                                         "q2_max", "fn_nominal", "fn_contact_min",
-                                         "corr_limit", "link1_m", "link2_m"};
+    static const char *const fields[] = {
+        "gain",   "gain",       "lambda",         "lambda",     "n1",      "n1",     "n2",
+        "q2_max", "fn_nominal", "fn_contact_min", "corr_limit", "link1_m", "link2_m"};
     for (size_t k = 0; k < sizeof fields / sizeof fields[0]; ++k) {
         ilc_config_t bad = good;
         switch (k) {

@@ -54,17 +54,17 @@ static double disturbance(dist_t k, double q2, double tr)
 }
 
 typedef struct {
-    ilc_state_t *st;   /* firmware */
-    ilc_dense_t *dn;   /* dense fixed point (may be NULL) */
-    ilc_sums_t *sm;    /* double sums (may be NULL) */
+    ilc_state_t *st; /* firmware */
+    ilc_dense_t *dn; /* dense fixed point (may be NULL) */
+    ilc_sums_t *sm;  /* double sums (may be NULL) */
     const ilc_config_t *cfg;
     dist_t dist;
-    double noise_n;    /* σ of the force noise [N] */
+    double noise_n; /* σ of the force noise [N] */
     uint64_t rng;
     /* results of the last repetition */
-    double rms;            /* RMS of e = f̄n − fn (firmware) [N] */
-    size_t mismatches;     /* ticks where firmware ≠ dense */
-    double max_sum_diff;   /* max |Δf firmware − Δf double sums| [N] */
+    double rms;          /* RMS of e = f̄n − fn (firmware) [N] */
+    size_t mismatches;   /* ticks where firmware ≠ dense */
+    double max_sum_diff; /* max |Δf firmware − Δf double sums| [N] */
 } run_t;
 
 static void run_rep(run_t *r, const ilc_path_t *p)
@@ -117,8 +117,7 @@ static void end_rep(run_t *r, bool faulted)
 }
 
 /* every cell of the firmware store equals the dense layout's, and both hold the same cells */
-static void assert_tables_equal(const ilc_config_t *c, const ilc_state_t *st,
-                                const ilc_dense_t *dn)
+static void assert_tables_equal(const ilc_config_t *c, const ilc_state_t *st, const ilc_dense_t *dn)
 {
     uint32_t n = 0;
     for (uint32_t s = 0; s < ILC_SLOTS; ++s) {
@@ -284,7 +283,9 @@ static void test_map_disturbance_with_noise_converges(void **unused)
             end_rep(&r, false);
             ilc_path_free(&p);
             rms[rep - 1] = r.rms;
-            if (getenv("ILC_TEST_VERBOSE")) { printf("   k=%u rms %.4f\n", rep, r.rms); }
+            if (getenv("ILC_TEST_VERBOSE")) {
+                printf("   k=%u rms %.4f\n", rep, r.rms);
+            }
         }
         printf("   lambda = %.0f: RMS/RMS_1 at k = 2, 5, 10, 20, 50: %.3f %.3f %.3f %.3f %.3f"
                " (law %.3f %.3f %.3f %.3f %.3f)\n",

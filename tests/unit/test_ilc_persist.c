@@ -181,8 +181,7 @@ static void test_every_kind_of_bad_image_is_refused(void **unused)
     for (size_t n = 0; n < len; ++n) {
         ilc_init(&c, st);
         const ilc_persist_result_t r = ilc_persist_load(&c, st, img, n);
-        assert_true(r.code == ILC_PERSIST_TRUNCATED ||
-                    (n < 8 && r.code == ILC_PERSIST_BAD_MAGIC) ||
+        assert_true(r.code == ILC_PERSIST_TRUNCATED || (n < 8 && r.code == ILC_PERSIST_BAD_MAGIC) ||
                     r.code == ILC_PERSIST_BAD_VERSION || r.code == ILC_PERSIST_BAD_HEADER);
         if (n >= 52) {
             assert_int_equal(r.code, ILC_PERSIST_TRUNCATED);
@@ -375,8 +374,7 @@ static void test_save_interrupted_at_every_byte_leaves_old_table(void **unused)
     printf("   old %zu bytes, new %zu bytes: crash at each of %zu offsets\n", lo, ln, ln + 1);
     ilc_state_t *st = malloc(sizeof *st);
     for (size_t n = 0; n <= ln; ++n) {
-        assert_int_equal(ilc_file_save_crash(path, &c, neu, n, msg, sizeof msg),
-                         ILC_FILE_IO_ERROR);
+        assert_int_equal(ilc_file_save_crash(path, &c, neu, n, msg, sizeof msg), ILC_FILE_IO_ERROR);
         assert_int_equal(ilc_file_load(path, &c, st, msg, sizeof msg), ILC_FILE_OK);
         size_t l;
         uint8_t *img = image_of(&c, st, &l);

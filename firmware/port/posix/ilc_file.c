@@ -52,8 +52,8 @@ static void describe(const ilc_persist_result_t *r, char *out, size_t len)
         break;
     case ILC_PERSIST_GRID_MISMATCH:
         if (r->field != NULL && strncmp(r->field, "q2_", 3) == 0) {
-            snprintf(out, len, "%s: %s = %.6f deg in the file, %.6f deg configured", what,
-                     r->field, (double)r->got * 180.0 / 2147483648.0,
+            snprintf(out, len, "%s: %s = %.6f deg in the file, %.6f deg configured", what, r->field,
+                     (double)r->got * 180.0 / 2147483648.0,
                      (double)r->expected * 180.0 / 2147483648.0);
         } else {
             snprintf(out, len, "%s: %s = %" PRId64 " in the file, %" PRId64 " configured", what,
@@ -63,8 +63,7 @@ static void describe(const ilc_persist_result_t *r, char *out, size_t len)
     case ILC_PERSIST_BAD_CELL:
     case ILC_PERSIST_DUPLICATE_CELL:
     case ILC_PERSIST_DOES_NOT_FIT:
-        snprintf(out, len, "%s: cell %" PRIu32 ", %s = %" PRId64, what, r->index, r->field,
-                 r->got);
+        snprintf(out, len, "%s: cell %" PRIu32 ", %s = %" PRId64, what, r->index, r->field, r->got);
         break;
     default:
         if (r->field != NULL) {
@@ -180,8 +179,7 @@ ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_s
 }
 
 /* An existing file at path that is not a valid table for cfg must not be replaced. */
-static int existing_is_foreign(const char *path, const ilc_config_t *cfg, char *why,
-                               size_t whylen)
+static int existing_is_foreign(const char *path, const ilc_config_t *cfg, char *why, size_t whylen)
 {
     uint8_t *buf = malloc(ILC_PERSIST_MAX + 1u);
     if (buf == NULL) {
@@ -221,8 +219,10 @@ static ilc_file_status_t save(const char *path, const ilc_config_t *cfg, const i
 {
     char why[200];
     if (existing_is_foreign(path, cfg, why, sizeof why)) {
-        say(msg, msglen, "ILC table %s: not saved, the file there is not a table for this "
-            "configuration (%s) and is kept for inspection", path, why);
+        say(msg, msglen,
+            "ILC table %s: not saved, the file there is not a table for this "
+            "configuration (%s) and is kept for inspection",
+            path, why);
         return ILC_FILE_REFUSED;
     }
     uint8_t *buf = malloc(ILC_PERSIST_MAX);
@@ -300,8 +300,8 @@ static ilc_file_status_t save(const char *path, const ilc_config_t *cfg, const i
     return ILC_FILE_OK;
 }
 
-ilc_file_status_t ilc_file_save(const char *path, const ilc_config_t *cfg,
-                                const ilc_state_t *st, char *msg, size_t msglen)
+ilc_file_status_t ilc_file_save(const char *path, const ilc_config_t *cfg, const ilc_state_t *st,
+                                char *msg, size_t msglen)
 {
     return save(path, cfg, st, SIZE_MAX, msg, msglen);
 }

@@ -33,8 +33,8 @@ typedef enum {
  *  0x9e2f0011; kept as t.ilc.rejected.1; learning starts from zero" */
 ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_state_t *st,
                                 char *msg, size_t msglen);
-ilc_file_status_t ilc_file_save(const char *path, const ilc_config_t *cfg,
-                                const ilc_state_t *st, char *msg, size_t msglen);
+ilc_file_status_t ilc_file_save(const char *path, const ilc_config_t *cfg, const ilc_state_t *st,
+                                char *msg, size_t msglen);
 
 /* Test hook: a save that "crashes" after writing crash_after bytes of the temporary file
  * (no fsync, no rename), as a power cut would. Returns ILC_FILE_IO_ERROR. */

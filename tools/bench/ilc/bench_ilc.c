@@ -51,8 +51,8 @@ static double dist(int phase, double q2, double tr)
 
 /* one repetition; returns the RMS of the measured error e = f̄n − fn, and in *resid the RMS of
  * its learnable part d − Δf̄n (e without the noise) */
-static double rep3(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32_t seed,
-                   int phase, double noise, uint64_t *rng, double *resid, int end)
+static double rep3(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32_t seed, int phase,
+                   double noise, uint64_t *rng, double *resid, int end)
 {
     ilc_path_t p = ilc_path_make(s, seed, 0.0003, 0.005, 1.0);
     double se = 0, sr = 0;
@@ -79,8 +79,8 @@ static double rep3(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32
     return rms;
 }
 
-static double rep2(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32_t seed,
-                   int phase, double noise, uint64_t *rng, double *resid)
+static double rep2(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32_t seed, int phase,
+                   double noise, uint64_t *rng, double *resid)
 {
     return rep3(c, st, s, seed, phase, noise, rng, resid, 1);
 }
@@ -96,8 +96,8 @@ __attribute__((noinline)) void bench_end(const ilc_config_t *c, ilc_state_t *st)
     ilc_end_repetition(c, st, false);
 }
 
-static double rep(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32_t seed,
-                  int phase, double noise, uint64_t *rng)
+static double rep(const ilc_config_t *c, ilc_state_t *st, ilc_shape_t s, uint32_t seed, int phase,
+                  double noise, uint64_t *rng)
 {
     return rep2(c, st, s, seed, phase, noise, rng, NULL);
 }
@@ -150,8 +150,7 @@ static int bench_lambda(void)
 static int bench_capacity(void)
 {
     printf("ILC store: %u slots of %zu bytes, at most %u cells; state %zu bytes\n",
-           (unsigned)ILC_SLOTS, sizeof(ilc_slot_t), (unsigned)ILC_CELLS_MAX,
-           sizeof(ilc_state_t));
+           (unsigned)ILC_SLOTS, sizeof(ilc_slot_t), (unsigned)ILC_CELLS_MAX, sizeof(ilc_state_t));
     printf("cells in the store after k repetitions (paper speeds, jitter 0.3 mm + 0.3 deg)\n");
     printf("piece           length | l=1: k=1   k=10  k=30 | l=0.5: k=10 k=30 | cells/mm "
            "(l=1,k=30) | contour that fits\n");
@@ -169,8 +168,7 @@ static int bench_capacity(void)
             }
             if (st->dropped_total != 0) {
                 printf("  (%s, lambda %s: store full, %u samples dropped)\n",
-                       ilc_shape_name((ilc_shape_t)s), L == 0 ? "1" : "0.5",
-                       st->dropped_total);
+                       ilc_shape_name((ilc_shape_t)s), L == 0 ? "1" : "0.5", st->dropped_total);
             }
             free(st);
         }
@@ -212,8 +210,7 @@ static int bench_capacity(void)
             best = sc;
             best_len = l;
         }
-        printf("  %-14s scale %.2f: %4.0f mm\n", ilc_shape_name(closed[ci]), best,
-               best_len * 1000);
+        printf("  %-14s scale %.2f: %4.0f mm\n", ilc_shape_name(closed[ci]), best, best_len * 1000);
     }
     return 0;
 }
