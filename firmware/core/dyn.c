@@ -25,14 +25,17 @@ static int32_t dot2(int32_t a0, int32_t b0, int32_t a1, int32_t b1, unsigned shi
     return fix_sat32(fix_rshift_round64(dot2_64(a0, b0, a1, b1), shift));
 }
 
-/* num / den rounded to nearest (ties away from zero), saturated to int32; den ≠ 0. Works on
- * magnitudes so that no negative value is divided (C99 truncation is well defined, but the
- * rounding is clearer this way). */
+/* num / den rounded to nearest (ties away from zero), saturated to int32; den = 0 gives
+ * ±INT32_MAX by the sign of num (callers never pass 0). Works on magnitudes so that the rounding
+ * is symmetric. */
 static int32_t div64_round_sat(int64_t num, int64_t den)
 {
     const int neg = (num < 0) != (den < 0);
     const uint64_t un = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
     const uint64_t ud = (den < 0) ? (uint64_t)0 - (uint64_t)den : (uint64_t)den;
+    if (ud == 0U) {
+        return (num < 0) ? -INT32_MAX : INT32_MAX;
+    }
     uint64_t q = un / ud;
     const uint64_t r = un - q * ud;
     if (r >= ud - r) { /* r ≥ ud/2 without overflow */
