@@ -165,8 +165,8 @@ uint32_t ilc_home(uint32_t key)
 
 /* Robin Hood linear probing: an insertion takes the slot of any cell that is closer to its own
  * home than the new cell is (that cell moves on), so a lookup can stop as soon as it meets a
- * cell closer to its home than the probe distance. This keeps every displacement < ILC_PROBE_MAX up to ~95 % load, where plain linear
- * probing fails at ~60 % (docs/ilc.md). */
+ * cell closer to its home than the probe distance. This keeps every displacement below
+ * ILC_PROBE_MAX up to ~95 % load, where plain linear probing fails at ~60 % (docs/ilc.md). */
 static uint32_t disp(uint32_t slot, uint32_t key)
 {
     return slot - ilc_home(key);

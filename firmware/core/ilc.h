@@ -24,10 +24,11 @@
  * Storage: only visited cells are stored, in an open-addressing hash table of ILC_SLOTS slots
  * (Robin Hood linear probing, at most ILC_PROBE_MAX probes, no wrap-around). Each slot holds
  * the cell's tables of repetition k−1 (read by repetition k) and of repetition k (being
- * written): the paper's double buffering. When the store holds ILC_CELLS_MAX cells, or a new cell finds no
- * free slot within ILC_PROBE_MAX probes, `full` latches for the rest of the repetition: no new
- * cell is added (samples for cells not in the store are dropped and counted in
- * `samples_dropped`), the cells already learned keep learning and are never overwritten.
+ * written): the paper's double buffering. When the store holds ILC_CELLS_MAX cells, or a new
+ * cell finds no free slot within ILC_PROBE_MAX probes, `full` latches for the rest of the
+ * repetition: no new cell is added (samples for cells not in the store are dropped and
+ * counted in `samples_dropped`), the cells already learned keep learning and are never
+ * overwritten.
  * The corrections are bit-identical to the dense 702 × 360 layout (tests/ref/ilc_dense.cc) as
  * long as nothing was dropped.
  *
