@@ -164,7 +164,7 @@ def build(targets: list[str], build_dir: str, log: str, quiet: bool) -> None:
         return
     cmd = ["make", "-C", ROOT, "--no-print-directory", "-j2", f"BUILD={build_dir}"] + targets
     if not quiet:
-        print(f"build: {' '.join(cmd[3:])}", flush=True)
+        print(f"build: make {' '.join(cmd[3:])}", flush=True)
     with open(log, "wb") as fh:
         r = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT)
     if r.returncode != 0:

@@ -97,3 +97,19 @@ def test_lockstep_is_bit_reproducible(tmp_path):
     r3, d3 = session(tmp_path / "c", "repro", "--seed", "12")
     assert r3.returncode == 0 and d3["seed"] == 12
     assert d3["telemetry"]["content_hash"] != d1["telemetry"]["content_hash"]
+
+
+def test_realtime_session_runs_at_wall_clock_rate(tmp_path):
+    r, doc = session(tmp_path, "realtime", roles=("sil",))
+    assert doc is not None, r.stderr[-2000:]
+    assert doc["timing"] == "realtime"
+    # 1 kHz against the wall clock: never faster than real time (wall time includes start-up)
+    assert doc["speed"] <= 1.02, doc["speed"]
+    assert doc["sim_time_s"] > 0.3
+    # on a loaded machine ticks miss their deadline and the firmware may latch a stale-sample
+    # fault: whatever happened is counted and decides the verdict, never hidden
+    tel = doc["telemetry"]
+    faults = sorted({f for rep in doc["repetitions"] for f in rep["faults"]})
+    assert doc["passed"] == (not faults and doc["failure"] is None and tel["gaps"] == 0
+                             and all(x["complete"] for x in doc["repetitions"]))
+    assert (r.returncode == 0) == doc["passed"]
