@@ -129,8 +129,9 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         const kin_status_t ks = kin_ik(&cfg->kin, p->start_x, p->start_y, p->elbow, &qs[0], &qs[1]);
         if (ks != KIN_OK) {
             return cfg_fail(err, PARAM_START_X, PARAM_START_Y, p->start_x,
-                            (ks == KIN_UNREACHABLE) ? "start pose out of reach of l1, l2"
-                                                    : "start pose is near-singular (|sin q2| < kin_sing_s2)");
+                            (ks == KIN_UNREACHABLE)
+                                ? "start pose out of reach of l1, l2"
+                                : "start pose is near-singular (|sin q2| < kin_sing_s2)");
         }
         const int32_t q1s = fix_bang_diff(qs[0], 0U);
         const int32_t q2s = fix_bang_diff(qs[1], 0U);
@@ -170,10 +171,10 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         const int64_t a = (int64_t)p->tf_rate_max * p->tick_us;
         const int64_t qa = a / 1000000;
         const int64_t ra = a % 1000000;
-        const int64_t b = fix_rshift_round64(qa * FIX_BANG_PER_RAD +
-                                                 div_round_s64(ra * FIX_BANG_PER_RAD, 1000000),
-                                             16U);
-        cfg->tf.rate_max_bang = (b >= INT32_MAX || b <= 0) ? ((b <= 0) ? 1 : INT32_MAX) : (int32_t)b;
+        const int64_t b = fix_rshift_round64(
+            qa * FIX_BANG_PER_RAD + div_round_s64(ra * FIX_BANG_PER_RAD, 1000000), 16U);
+        cfg->tf.rate_max_bang =
+            (b >= INT32_MAX || b <= 0) ? ((b <= 0) ? 1 : INT32_MAX) : (int32_t)b;
     }
     /* PID configurations */
     cfg->dt_q32 = (uint32_t)div_round_s64((int64_t)p->tick_us << 32, 1000000);
@@ -591,14 +592,14 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     q16_t vfb = 0;
     q16_t un_app = 0;
     bool torque_on = false;
-    const bool move_phase = (st->phase == CTL_PHASE_APPROACH && st->sub == 1U) ||
-                            st->phase == CTL_PHASE_RETRACT;
+    const bool move_phase =
+        (st->phase == CTL_PHASE_APPROACH && st->sub == 1U) || st->phase == CTL_PHASE_RETRACT;
     if (st->sup.fault == SUP_FAULT_NONE && move_phase) {
         /* velocity control on both task axes (guarded move / retract) */
         vn_ref = (st->phase == CTL_PHASE_APPROACH) ? cfg->app_speed : -cfg->ret_speed;
         st->vt_ref = ramp_to(st->vt_ref, 0, cfg->vt_step);
-        const q16_t ut = pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t,
-                                  fix_sub_sat(st->vt_ref, vt), vt);
+        const q16_t ut =
+            pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t, fix_sub_sat(st->vt_ref, vt), vt);
         const int32_t kp_n = gain_scale(cfg->kp_v, m_n);
         const int32_t ki_n = gain_scale(cfg->ki_v, m_n);
         const int32_t kd_n = gain_scale(cfg->kd_v, m_n);
@@ -622,11 +623,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         } else {
             st->fn_ramp = ramp_to(st->fn_ramp, cfg->fn_set, cfg->fn_step);
         }
-        fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn,
-                                    st->tf.contact && st->vt_ref != 0);
+        fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact && st->vt_ref != 0);
         fn_ref = fix_add_sat(st->fn_ramp, fn_ilc);
-        const q16_t ut = pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t,
-                                  fix_sub_sat(st->vt_ref, vt), vt);
+        const q16_t ut =
+            pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t, fix_sub_sat(st->vt_ref, vt), vt);
         const int32_t kvfb = gain_scale(cfg->kvfb, s_n);
         vfb = fix_mul(kvfb, fix_neg_sat(vn), 24U); /* k_v,fb (v̄n − vn), v̄n = 0 */
         ff_t = fix_mul(cfg->kvff, st->vt_ref, 24U);
@@ -644,8 +644,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         u_t = fix_add_sat(ut, ff_t);
         u_n = fix_add_sat(fix_add_sat(uf, vfb), ff_n);
         /* tangential distance tracked: Σ |vt| dt */
-        st->path = fix_add_sat(st->path,
-                               (q24_t)fix_rshift_round64((int64_t)fix_abs_sat(vt) * cfg->dt_q32, 32U));
+        st->path = fix_add_sat(
+            st->path, (q24_t)fix_rshift_round64((int64_t)fix_abs_sat(vt) * cfg->dt_q32, 32U));
         torque_on = true;
     }
     q16_t fc[2] = {0, 0};

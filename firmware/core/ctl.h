@@ -86,13 +86,13 @@ typedef enum {
 } ctl_mode_t;
 
 typedef struct {
-    uint32_t tick;         /* tick counter of this step; must advance by 1 (wraps) */
-    uint32_t enc_raw[2];   /* raw motor encoder counters (low enc_counter_bits bits used) */
-    int16_t force_raw[2];  /* raw Fx, Fy counts of the F/T sensor (base frame, belt-held) */
-    uint8_t fresh;         /* CTL_FRESH_* bits */
-    uint8_t drive_ready;   /* CTL_DRIVE* bits */
-    uint8_t cmd;           /* ctl_cmd_t, acted on in this tick (edge, not level) */
-    uint8_t mode;          /* ctl_mode_t requested with CTL_CMD_START */
+    uint32_t tick;        /* tick counter of this step; must advance by 1 (wraps) */
+    uint32_t enc_raw[2];  /* raw motor encoder counters (low enc_counter_bits bits used) */
+    int16_t force_raw[2]; /* raw Fx, Fy counts of the F/T sensor (base frame, belt-held) */
+    uint8_t fresh;        /* CTL_FRESH_* bits */
+    uint8_t drive_ready;  /* CTL_DRIVE* bits */
+    uint8_t cmd;          /* ctl_cmd_t, acted on in this tick (edge, not level) */
+    uint8_t mode;         /* ctl_mode_t requested with CTL_CMD_START */
 } ctl_inputs_t;
 
 /* ---- outputs --------------------------------------------------------------------------------- */
@@ -122,35 +122,35 @@ typedef enum {
 
 /* Every intermediate term worth plotting. */
 typedef struct {
-    bang_t q[2];        /* joint angles */
-    int32_t qd[2];      /* filtered joint velocities [rad/s] Q7.24 */
-    int32_t qd_raw[2];  /* differentiated (unfiltered) joint velocities [rad/s] Q7.24 */
-    q24_t x, y;         /* tip position [m] */
-    q24_t vx, vy;       /* tip velocity [m/s] */
-    q16_t fx, fy;       /* force of the probe on the workpiece, tared [N] */
-    q16_t fmag;         /* |F| [N] */
-    bang_t theta;       /* task-frame angle (normal n = (cos θ, sin θ)) */
-    bang_t theta_r;     /* θ − q1 (gain schedule and ILC index) */
-    q16_t ft, fn;       /* force in the task frame [N] */
-    q24_t vt, vn;       /* velocity in the task frame [m/s] */
-    q24_t vt_ref;       /* tangential set-point after the ramp [m/s] */
-    q24_t vn_ref;       /* normal velocity set-point (approach/retract; 0 in track) [m/s] */
-    q16_t fn_ref;       /* normal-force set-point after ramp + ILC [N] */
-    q16_t fn_ilc;       /* ILC correction Δf̄n [N] (0 outside tracking or without ILC) */
+    bang_t q[2];                /* joint angles */
+    int32_t qd[2];              /* filtered joint velocities [rad/s] Q7.24 */
+    int32_t qd_raw[2];          /* differentiated (unfiltered) joint velocities [rad/s] Q7.24 */
+    q24_t x, y;                 /* tip position [m] */
+    q24_t vx, vy;               /* tip velocity [m/s] */
+    q16_t fx, fy;               /* force of the probe on the workpiece, tared [N] */
+    q16_t fmag;                 /* |F| [N] */
+    bang_t theta;               /* task-frame angle (normal n = (cos θ, sin θ)) */
+    bang_t theta_r;             /* θ − q1 (gain schedule and ILC index) */
+    q16_t ft, fn;               /* force in the task frame [N] */
+    q24_t vt, vn;               /* velocity in the task frame [m/s] */
+    q24_t vt_ref;               /* tangential set-point after the ramp [m/s] */
+    q24_t vn_ref;               /* normal velocity set-point (approach/retract; 0 in track) [m/s] */
+    q16_t fn_ref;               /* normal-force set-point after ramp + ILC [N] */
+    q16_t fn_ilc;               /* ILC correction Δf̄n [N] (0 outside tracking or without ILC) */
     q16_t uv_p, uv_i, uv_d, uv; /* tangential velocity PID terms and output [N] */
     q16_t uf_p, uf_i, uf;       /* normal force PI terms and output [N] */
-    q16_t un_vfb;       /* k_v,fb·(0 − vn) [N] */
-    q16_t un_app;       /* normal velocity loop output in approach/retract [N] */
-    q16_t ff_t, ff_n;   /* K_R R: k_v,ff·v̄t and k_f,ff·f̄n [N] */
-    q16_t u_t, u_n;     /* total task-frame command U + K_R R [N] */
-    q16_t f_cmd[2];     /* Cartesian force command M0T(θ)(U + K_R R) [N] */
-    q16_t tau_task[2];  /* Jᵀ f_cmd [N·m] */
-    q16_t tau_fric[2];  /* f̂(q̇) [N·m] */
-    q16_t tau[2];       /* total joint torque command (before the duty clip) [N·m] */
-    q16_t gs_t, gs_n;   /* gain-schedule factors: tangential gains, k_v,fb */
-    q24_t path;         /* tangential distance tracked in this run [m] */
-    uint8_t reapproaches; /* re-approaches in this run */
-    uint8_t sub;        /* approach sub-phase: 0 tare, 1 guarded move */
+    q16_t un_vfb;               /* k_v,fb·(0 − vn) [N] */
+    q16_t un_app;               /* normal velocity loop output in approach/retract [N] */
+    q16_t ff_t, ff_n;           /* K_R R: k_v,ff·v̄t and k_f,ff·f̄n [N] */
+    q16_t u_t, u_n;             /* total task-frame command U + K_R R [N] */
+    q16_t f_cmd[2];             /* Cartesian force command M0T(θ)(U + K_R R) [N] */
+    q16_t tau_task[2];          /* Jᵀ f_cmd [N·m] */
+    q16_t tau_fric[2];          /* f̂(q̇) [N·m] */
+    q16_t tau[2];               /* total joint torque command (before the duty clip) [N·m] */
+    q16_t gs_t, gs_n;           /* gain-schedule factors: tangential gains, k_v,fb */
+    q24_t path;                 /* tangential distance tracked in this run [m] */
+    uint8_t reapproaches;       /* re-approaches in this run */
+    uint8_t sub;                /* approach sub-phase: 0 tare, 1 guarded move */
     uint8_t fault_joint;
     int32_t fault_value; /* value that tripped the fault (format: sup.h) */
     uint32_t fault_tick;
@@ -175,17 +175,17 @@ typedef struct {
     q16_t tare_max;
     kin_config_t kin;
     tframe_config_t tf;
-    pid_config_t pid_v;   /* tangential velocity PID (also the approach/retract velocity loops) */
-    pid_config_t pid_f;   /* normal force PI */
+    pid_config_t pid_v; /* tangential velocity PID (also the approach/retract velocity loops) */
+    pid_config_t pid_f; /* normal force PI */
     int32_t kp_v, ki_v, kd_v, kp_f, ki_f, kvfb, kvff, kfff; /* Q15.16, see params.csv */
     bool gs_enable;
     fric_config_t fric[2];
     sup_config_t sup;
-    q24_t vt_set;         /* [m/s] */
-    q24_t vt_step;        /* vt ramp per tick [m/s] */
-    q16_t fn_set;         /* [N] */
-    q16_t fn_step;        /* fn ramp per tick [N] */
-    uint32_t dt_q32;      /* tick period [s] Q0.32 */
+    q24_t vt_set;    /* [m/s] */
+    q24_t vt_step;   /* vt ramp per tick [m/s] */
+    q16_t fn_set;    /* [N] */
+    q16_t fn_step;   /* fn ramp per tick [N] */
+    uint32_t dt_q32; /* tick period [s] Q0.32 */
     bang_t app_dir;
     q24_t app_speed, app_max_dist;
     q16_t app_f_contact;
@@ -194,19 +194,19 @@ typedef struct {
     uint32_t trk_lost_ticks, trk_reapproach_max;
     q24_t ret_speed, ret_dist;
     uint32_t ret_timeout_ticks;
-    int32_t dir[2];       /* joint directions ±1 */
+    int32_t dir[2];             /* joint directions ±1 */
     int32_t duty_per_nm_q30[2]; /* duty (Q0.15 full scale = 1) per N·m of joint torque, Q30 */
     bool ilc_enable;
-    ilc_config_t ilc;           /* ILC of the normal-force set-point (firmware/core/ilc.h) */
-    uint32_t ilc_commit_slots;  /* end of repetition: slots merged per tick */
+    ilc_config_t ilc;          /* ILC of the normal-force set-point (firmware/core/ilc.h) */
+    uint32_t ilc_commit_slots; /* end of repetition: slots merged per tick */
 } ctl_config_t;
 
 /* What ctl_config_from_params refused. */
 typedef struct {
-    int param;           /* param_id_t of the (first) offending parameter, −1 if none */
-    int param2;          /* second parameter of a cross-check, −1 if none */
-    int32_t value;       /* stored value of `param` */
-    const char *reason;  /* static text: what was expected */
+    int param;          /* param_id_t of the (first) offending parameter, −1 if none */
+    int param2;         /* second parameter of a cross-check, −1 if none */
+    int32_t value;      /* stored value of `param` */
+    const char *reason; /* static text: what was expected */
 } ctl_cfg_error_t;
 
 /*
@@ -228,21 +228,21 @@ typedef struct {
     fsens_state_t fs;
     int16_t force_raw_last[2];
     tframe_state_t tf;
-    pid_state_t pid_t;     /* tangential velocity PID */
-    pid_state_t pid_f;     /* normal force PI */
-    pid_state_t pid_n;     /* normal velocity loop in approach/retract */
+    pid_state_t pid_t; /* tangential velocity PID */
+    pid_state_t pid_f; /* normal force PI */
+    pid_state_t pid_n; /* normal velocity loop in approach/retract */
     sup_state_t sup;
-    q24_t vt_ref;          /* ramped tangential set-point */
-    q16_t fn_ramp;         /* ramped force set-point (without ILC) */
-    q16_t u_n_last;        /* last normal command U_n + ff (bumpless transfer) */
-    q24_t p0[2];           /* start position of the current approach/retract [m] */
-    q24_t path;            /* tangential distance tracked [m] */
-    uint32_t contact_count;/* approach: consecutive ticks above app_f_contact */
-    uint32_t lost_count;   /* track: consecutive ticks out of contact */
-    uint32_t phase_ticks;  /* ticks in the current phase */
+    q24_t vt_ref;           /* ramped tangential set-point */
+    q16_t fn_ramp;          /* ramped force set-point (without ILC) */
+    q16_t u_n_last;         /* last normal command U_n + ff (bumpless transfer) */
+    q24_t p0[2];            /* start position of the current approach/retract [m] */
+    q24_t path;             /* tangential distance tracked [m] */
+    uint32_t contact_count; /* approach: consecutive ticks above app_f_contact */
+    uint32_t lost_count;    /* track: consecutive ticks out of contact */
+    uint32_t phase_ticks;   /* ticks in the current phase */
     uint8_t reapproaches;
-    bool ilc_run_open;     /* a tracking run (an ILC repetition) is in progress */
-    ilc_state_t ilc;       /* the learned tables (58 KB): the port may persist them
+    bool ilc_run_open; /* a tracking run (an ILC repetition) is in progress */
+    ilc_state_t ilc;   /* the learned tables (58 KB): the port may persist them
                               (ilc_persist.h) between runs, never while ilc_committing() */
 } ctl_state_t;
 
@@ -257,8 +257,7 @@ void ctl_init(const ctl_config_t *cfg, ctl_state_t *st);
  * Scaling and overflow: every term is in the format its telemetry field states; each stage
  * saturates (see the module headers); the duty is clipped to [−1, 1 − 2^-15].
  */
-void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in,
-              ctl_outputs_t *out);
+void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, ctl_outputs_t *out);
 
 /*
  * ctl_ilc_correction: the ILC hook. The normal-force set-point correction Δf̄n for this tick

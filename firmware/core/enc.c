@@ -51,8 +51,8 @@ int32_t enc_step(const enc_config_t *cfg, enc_state_t *st, uint32_t raw, bang_t 
     } else {
         const uint32_t d = (raw - st->raw_prev) & cfg->counter_mask;
         /* sign-extend from `bits` without converting an out-of-range value to int32 */
-        const int64_t sd = (d >= cfg->counter_half) ? (int64_t)d - (int64_t)cfg->counter_mask - 1
-                                                    : (int64_t)d;
+        const int64_t sd =
+            (d >= cfg->counter_half) ? (int64_t)d - (int64_t)cfg->counter_mask - 1 : (int64_t)d;
         const int64_t dd = (cfg->dir > 0) ? sd : -sd;
         st->pos = wrap_add(st->pos, dd, cfg->counts_per_rev);
         /* |dd| ≤ 2^31; +2^31 only for dir −1 and sd = −2^31: saturate */

@@ -15,12 +15,12 @@
 #include "fix.h"
 
 typedef struct {
-    uint32_t counts_per_rev;    /* counts per joint turn (ppr · quad · gear), 1 .. 2^29 */
+    uint32_t counts_per_rev;     /* counts per joint turn (ppr · quad · gear), 1 .. 2^29 */
     uint64_t bang_per_count_q16; /* 2^48 / counts_per_rev, rounded: bang per count in Q16 */
-    uint32_t counter_mask;      /* 2^bits − 1 */
-    uint32_t counter_half;      /* 2^(bits−1): deltas ≥ this are negative */
-    int32_t dir;                /* +1 or −1 */
-    bang_t zero;                /* joint angle at raw counter 0 */
+    uint32_t counter_mask;       /* 2^bits − 1 */
+    uint32_t counter_half;       /* 2^(bits−1): deltas ≥ this are negative */
+    int32_t dir;                 /* +1 or −1 */
+    bang_t zero;                 /* joint angle at raw counter 0 */
 } enc_config_t;
 
 typedef struct {

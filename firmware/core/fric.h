@@ -14,9 +14,9 @@
 #include "fix.h"
 
 typedef struct {
-    q16_t fc;       /* Coulomb [N·m] Q15.16, ≥ 0 */
-    q16_t fv;       /* viscous [N·m·s/rad] Q15.16, ≥ 0 */
-    int32_t inv_eps;/* 1/eps [s/rad] Q15.16, > 0 */
+    q16_t fc;        /* Coulomb [N·m] Q15.16, ≥ 0 */
+    q16_t fv;        /* viscous [N·m·s/rad] Q15.16, ≥ 0 */
+    int32_t inv_eps; /* 1/eps [s/rad] Q15.16, > 0 */
 } fric_config_t;
 
 /* fric_config_init: inv_eps = 1/eps (eps [rad/s] Q15.16 > 0). */

@@ -22,10 +22,10 @@ typedef struct {
 } fsens_config_t;
 
 typedef struct {
-    q16_t bias[2];     /* [N] Q15.16, subtracted from the scaled force */
-    int32_t sum[2];    /* tare: sum of raw counts (≤ 4096 · 32768 = 2^27) */
-    uint32_t count;    /* tare: samples summed so far */
-    bool taring;       /* a tare is in progress */
+    q16_t bias[2];  /* [N] Q15.16, subtracted from the scaled force */
+    int32_t sum[2]; /* tare: sum of raw counts (≤ 4096 · 32768 = 2^27) */
+    uint32_t count; /* tare: samples summed so far */
+    bool taring;    /* a tare is in progress */
 } fsens_state_t;
 
 /* fsens_config_init: returns false unless full_scale > 0, sign ±1, tare_samples in 1..4096. */

@@ -30,9 +30,10 @@ gsched_val_t gsched_lookup(bang_t q2, bang_t phi)
         a = 65535U;
     }
     const uint32_t j = phi >> GS_PHI_SHIFT;
-    const uint32_t b = (uint32_t)(((uint64_t)(phi & ((1U << GS_PHI_SHIFT) - 1U)) << 16) >> GS_PHI_SHIFT);
+    const uint32_t b =
+        (uint32_t)(((uint64_t)(phi & ((1U << GS_PHI_SHIFT) - 1U)) << 16) >> GS_PHI_SHIFT);
     const uint32_t j1 = (j + 1U) % (uint32_t)GS_N_PHI;
-    gsched_val_t out;
+    gsched_val_t out = {0, 0};
     for (unsigned k = 0; k < 2U; k++) {
         const int32_t v[4] = {gs_table[i][j][k], gs_table[i + 1U][j][k], gs_table[i][j1][k],
                               gs_table[i + 1U][j1][k]};

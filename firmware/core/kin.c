@@ -21,15 +21,19 @@ void kin_fk(const kin_config_t *cfg, bang_t q1, bang_t q2, kin_pose_t *out)
 
 void kin_jt(const kin_pose_t *k, const q16_t f[2], q16_t tau[2])
 {
-    tau[0] = fix_sat32(fix_rshift_round64((int64_t)k->j[0][0] * f[0] + (int64_t)k->j[1][0] * f[1], 24U));
-    tau[1] = fix_sat32(fix_rshift_round64((int64_t)k->j[0][1] * f[0] + (int64_t)k->j[1][1] * f[1], 24U));
+    tau[0] =
+        fix_sat32(fix_rshift_round64((int64_t)k->j[0][0] * f[0] + (int64_t)k->j[1][0] * f[1], 24U));
+    tau[1] =
+        fix_sat32(fix_rshift_round64((int64_t)k->j[0][1] * f[0] + (int64_t)k->j[1][1] * f[1], 24U));
 }
 
 void kin_jv(const kin_pose_t *k, const int32_t qd_q24[2], q24_t v[2])
 {
     const int32_t *qd = qd_q24;
-    v[0] = fix_sat32(fix_rshift_round64((int64_t)k->j[0][0] * qd[0] + (int64_t)k->j[0][1] * qd[1], 24U));
-    v[1] = fix_sat32(fix_rshift_round64((int64_t)k->j[1][0] * qd[0] + (int64_t)k->j[1][1] * qd[1], 24U));
+    v[0] = fix_sat32(
+        fix_rshift_round64((int64_t)k->j[0][0] * qd[0] + (int64_t)k->j[0][1] * qd[1], 24U));
+    v[1] = fix_sat32(
+        fix_rshift_round64((int64_t)k->j[1][0] * qd[0] + (int64_t)k->j[1][1] * qd[1], 24U));
 }
 
 kin_status_t kin_ik(const kin_config_t *cfg, q24_t x, q24_t y, int32_t elbow, bang_t *q1,
@@ -70,7 +74,7 @@ kin_status_t kin_ik(const kin_config_t *cfg, q24_t x, q24_t y, int32_t elbow, ba
     *q2 = fix_atan2(s2, c2);
     const int32_t k1 = fix_add_sat(cfg->l1, fix_mul(cfg->l2, c2, 30U)); /* Q24 */
     const int32_t k2 = fix_mul(cfg->l2, s2, 30U);                       /* Q24 */
-    *q1 = fix_atan2(y, x) - fix_atan2(k2, k1); /* wraps */
+    *q1 = fix_atan2(y, x) - fix_atan2(k2, k1);                          /* wraps */
     if (st == KIN_OK && fix_abs_sat(s2) < cfg->sing_s2) {
         st = KIN_NEAR_SINGULAR;
     }

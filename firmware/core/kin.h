@@ -17,8 +17,8 @@
 #include "fix.h"
 
 typedef struct {
-    q24_t l1, l2;   /* [m] Q7.24, 0 < l ≤ 2 */
-    q30_t sing_s2;  /* |sin q2| below which KIN_NEAR_SINGULAR is set, Q1.30 */
+    q24_t l1, l2;  /* [m] Q7.24, 0 < l ≤ 2 */
+    q30_t sing_s2; /* |sin q2| below which KIN_NEAR_SINGULAR is set, Q1.30 */
 } kin_config_t;
 
 typedef enum {

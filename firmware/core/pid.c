@@ -22,8 +22,8 @@ int64_t pid_mul_q32(int64_t a, uint32_t b, unsigned s)
     const uint64_t lo = (m & 0xFFFFFFFFU) * b;
     const uint64_t hi = (m >> 32) * b + (lo >> 32);
     const uint64_t lo32 = lo & 0xFFFFFFFFU;
-    /* (hi · 2^32 + lo32 + 2^(s−1)) >> s, with s ≥ 32 */
-    const unsigned s2 = s - 32U;
+    /* (hi · 2^32 + lo32 + 2^(s−1)) >> s, with 32 ≤ s ≤ 95 (clamped) */
+    const unsigned s2 = (s < 32U) ? 0U : ((s > 95U) ? 63U : s - 32U);
     uint64_t r;
     if (s2 == 0U) {
         r = hi + (lo32 >> 31);

@@ -24,21 +24,21 @@
 #include "fix.h"
 
 typedef struct {
-    uint32_t dt_q32;  /* period [s] in Q0.32 (1 ms = 4294967) */
-    uint32_t fs_hz;   /* sample rate [Hz] (1e6 / tick_us, rounded) for the derivative */
-    unsigned e_frac;  /* fractional bits of error and measurement (16 or 24) */
-    q16_t u_max;      /* output limit [N] Q15.16, ≥ 0 */
-    int32_t e_max;    /* |error| is clamped to this (Q(e_frac)), keeps the products in range */
+    uint32_t dt_q32; /* period [s] in Q0.32 (1 ms = 4294967) */
+    uint32_t fs_hz;  /* sample rate [Hz] (1e6 / tick_us, rounded) for the derivative */
+    unsigned e_frac; /* fractional bits of error and measurement (16 or 24) */
+    q16_t u_max;     /* output limit [N] Q15.16, ≥ 0 */
+    int32_t e_max;   /* |error| is clamped to this (Q(e_frac)), keeps the products in range */
 } pid_config_t;
 
 typedef struct {
-    int64_t i_q32;    /* integrator, output unit in Q32 */
-    int32_t meas_prev;/* previous measurement, Q(e_frac) */
-    bool init;        /* meas_prev valid */
+    int64_t i_q32;     /* integrator, output unit in Q32 */
+    int32_t meas_prev; /* previous measurement, Q(e_frac) */
+    bool init;         /* meas_prev valid */
     /* the terms of the last step, for telemetry, output unit Q15.16 */
     q16_t p, i, d, u;
-    bool sat;         /* the output is at (or was clamped to) ±u_max */
-    bool frozen;      /* integration was suspended (anti-windup) */
+    bool sat;    /* the output is at (or was clamped to) ±u_max */
+    bool frozen; /* integration was suspended (anti-windup) */
 } pid_state_t;
 
 void pid_reset(pid_state_t *st);
@@ -59,7 +59,8 @@ q16_t pid_step(const pid_config_t *cfg, pid_state_t *st, int32_t kp, int32_t ki,
 void pid_preset(const pid_config_t *cfg, pid_state_t *st, q16_t u_target, q16_t p, q16_t d);
 
 /* pid_mul_q32: a · b / 2^s with a 96-bit intermediate, rounded, for the integrator increment.
- * Scaling and overflow: exact for |a| < 2^63, b < 2^32; s ≥ 32; result saturated to int64. */
+ * Scaling and overflow: exact for |a| < 2^63, b < 2^32, 32 ≤ s ≤ 95 (s outside is clamped);
+ * rounding ignores the product's low 32 bits (exact ties only); result saturated to int64. */
 int64_t pid_mul_q32(int64_t a, uint32_t b, unsigned s);
 
 #endif /* SCARA_PID_H */

@@ -42,7 +42,8 @@ void sup_check_inputs(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, u
         const uint32_t inc = tick - st->last_tick; /* modulo 2^32 */
         if (inc == 0U || inc > cfg->wd_ticks) {
             /* report a backwards step as its signed value */
-            const int32_t v = (inc > (uint32_t)INT32_MAX) ? -sat_u32(st->last_tick - tick) : (int32_t)inc;
+            const int32_t v =
+                (inc > (uint32_t)INT32_MAX) ? -sat_u32(st->last_tick - tick) : (int32_t)inc;
             (void)sup_trip(st, SUP_FAULT_WATCHDOG, 0U, v, tick);
         }
     }

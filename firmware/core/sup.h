@@ -14,11 +14,11 @@
 /* Fault codes (the bus carries them as one byte). Keep the values stable. */
 typedef enum {
     SUP_FAULT_NONE = 0,
-    SUP_FAULT_FORCE = 1,       /* |F| > f_max; value = |F| [N] Q15.16 */
-    SUP_FAULT_TORQUE = 2,      /* |τ_j| > tau_max_j; joint j; value = τ_j [N·m] Q15.16 */
-    SUP_FAULT_VELOCITY = 3,    /* |q̇_j| > qd_max; joint j; value = q̇_j [rad/s] Q7.24 */
-    SUP_FAULT_WORKSPACE = 4,   /* q_j outside [min, max]; joint j; value = q_j (2^31 = π) */
-    SUP_FAULT_STALE_ENC = 5,   /* no fresh encoder sample for > stale ticks; joint j; value = ticks */
+    SUP_FAULT_FORCE = 1,     /* |F| > f_max; value = |F| [N] Q15.16 */
+    SUP_FAULT_TORQUE = 2,    /* |τ_j| > tau_max_j; joint j; value = τ_j [N·m] Q15.16 */
+    SUP_FAULT_VELOCITY = 3,  /* |q̇_j| > qd_max; joint j; value = q̇_j [rad/s] Q7.24 */
+    SUP_FAULT_WORKSPACE = 4, /* q_j outside [min, max]; joint j; value = q_j (2^31 = π) */
+    SUP_FAULT_STALE_ENC = 5, /* no fresh encoder sample for > stale ticks; joint j; value = ticks */
     SUP_FAULT_STALE_FORCE = 6, /* no fresh force sample for > stale ticks; value = ticks */
     SUP_FAULT_WATCHDOG = 7,    /* tick did not advance by 1..wd_ticks; value = increment */
     SUP_FAULT_DRIVE = 8,       /* a drive reported not-ready while enabled; joint j */
@@ -26,27 +26,27 @@ typedef enum {
 } sup_fault_t;
 
 typedef struct {
-    q16_t f_max;           /* [N] */
-    q16_t tau_max[2];      /* [N·m] */
-    int32_t qd_max;        /* [rad/s] Q7.24 */
-    int32_t q_min[2];      /* signed binary angles (2^31 = π) */
+    q16_t f_max;      /* [N] */
+    q16_t tau_max[2]; /* [N·m] */
+    int32_t qd_max;   /* [rad/s] Q7.24 */
+    int32_t q_min[2]; /* signed binary angles (2^31 = π) */
     int32_t q_max[2];
-    uint32_t stale_ticks;  /* ≥ 1 */
-    uint32_t wd_ticks;     /* ≥ 1 */
+    uint32_t stale_ticks; /* ≥ 1 */
+    uint32_t wd_ticks;    /* ≥ 1 */
 } sup_config_t;
 
 typedef struct {
-    sup_fault_t fault;     /* latched code */
-    uint8_t joint;         /* joint of the fault (0, 1), 0 when not joint-specific */
-    int32_t value;         /* the value that tripped (format per code above) */
-    uint32_t tick_fault;   /* tick of the trip */
+    sup_fault_t fault;   /* latched code */
+    uint8_t joint;       /* joint of the fault (0, 1), 0 when not joint-specific */
+    int32_t value;       /* the value that tripped (format per code above) */
+    uint32_t tick_fault; /* tick of the trip */
     uint32_t last_tick;
     bool have_tick;
-    uint32_t stale[3];     /* consecutive ticks without a fresh sample: enc1, enc2, force */
+    uint32_t stale[3]; /* consecutive ticks without a fresh sample: enc1, enc2, force */
 } sup_state_t;
 
-void sup_reset(sup_state_t *st);          /* clears the latch and the counters */
-void sup_clear_fault(sup_state_t *st);    /* clears only the latch (fault reset command) */
+void sup_reset(sup_state_t *st);       /* clears the latch and the counters */
+void sup_clear_fault(sup_state_t *st); /* clears only the latch (fault reset command) */
 
 /* sup_trip: latch `code` (only if no fault is latched yet). Returns true if latched now. */
 bool sup_trip(sup_state_t *st, sup_fault_t code, unsigned joint, int32_t value, uint32_t tick);

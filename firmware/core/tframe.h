@@ -16,17 +16,17 @@
 #include "fix.h"
 
 typedef struct {
-    q16_t f_on;             /* [N] Q15.16 */
-    q16_t f_off;            /* [N] Q15.16, < f_on */
-    int32_t rate_max_bang;  /* largest |Δθ| per tick, signed binary angle (2^31 = π), > 0 */
+    q16_t f_on;            /* [N] Q15.16 */
+    q16_t f_off;           /* [N] Q15.16, < f_on */
+    int32_t rate_max_bang; /* largest |Δθ| per tick, signed binary angle (2^31 = π), > 0 */
 } tframe_config_t;
 
 typedef struct {
-    bang_t theta;       /* current estimate */
-    bang_t theta_meas;  /* last atan2(fy, fx) (valid in contact) */
-    q16_t fmag;         /* |F| of the last step [N] */
-    bool contact;       /* gate state */
-    bool rate_limited;  /* the last update was clipped by rate_max */
+    bang_t theta;      /* current estimate */
+    bang_t theta_meas; /* last atan2(fy, fx) (valid in contact) */
+    q16_t fmag;        /* |F| of the last step [N] */
+    bool contact;      /* gate state */
+    bool rate_limited; /* the last update was clipped by rate_max */
 } tframe_state_t;
 
 /* tframe_reset: θ = theta0 (e.g. the approach direction), out of contact. */

@@ -166,8 +166,8 @@ int params_text_load(const char *text, const char *name, params_t *p, char *err,
         const char *why = convert(m, val, &stored);
         if (why != NULL) {
             if (m->kind == PARAM_KIND_BOOL) {
-                set_err(err, errlen, "%s:%u: parameter '%s': value '%s' %s", name, lineno, key,
-                        val, why);
+                set_err(err, errlen, "%s:%u: parameter '%s': value '%s' %s", name, lineno, key, val,
+                        why);
             } else {
                 set_err(err, errlen, "%s:%u: parameter '%s': value '%s' %s; allowed: %s%s .. %s %s",
                         name, lineno, key, val, why, (m->kind == PARAM_KIND_INT) ? "integer " : "",
@@ -181,8 +181,8 @@ int params_text_load(const char *text, const char *name, params_t *p, char *err,
     ctl_cfg_error_t ce;
     if (ctl_config_from_params(&copy, &cfg, &ce) != 0) {
         char v1[48];
-        (void)format_value((unsigned)ce.param, params_get(&copy, (unsigned)ce.param), v1,
-                           sizeof v1, 7);
+        (void)format_value((unsigned)ce.param, params_get(&copy, (unsigned)ce.param), v1, sizeof v1,
+                           7);
         const param_meta_t *m1 = params_meta((unsigned)ce.param);
         const unsigned l1 = (ce.param >= 0) ? line_of[ce.param] : 0U;
         char where1[32] = "default";
