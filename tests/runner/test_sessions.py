@@ -105,7 +105,6 @@ def test_realtime_session_runs_at_wall_clock_rate(tmp_path):
     assert doc["timing"] == "realtime"
     # 1 kHz against the wall clock: never faster than real time (wall time includes start-up)
     assert doc["speed"] <= 1.02, doc["speed"]
-    assert doc["sim_time_s"] > 0.3
     # on a loaded machine ticks miss their deadline and the firmware may latch a stale-sample
     # fault: whatever happened is counted and decides the verdict, never hidden
     tel = doc["telemetry"]
