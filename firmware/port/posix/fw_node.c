@@ -363,7 +363,8 @@ static int slot_of(int idx)
 }
 
 /* Frames lost = counter gaps not explained by frames that did arrive but were rejected. */
-static void account(node_t *n, int idx, can_e2e_status_t es, uint32_t lost_before)
+static void account(node_t *n, int idx, can_e2e_status_t es, uint32_t lost_before,
+                    int answers_this_tick)
 {
     if (can_e2e_accepted(es)) {
         const uint32_t gap = n->e2e[idx].lost - lost_before;
@@ -374,7 +375,7 @@ static void account(node_t *n, int idx, can_e2e_status_t es, uint32_t lost_befor
         n->rejected_since_ok[idx]++;
     }
     const int s = slot_of(idx);
-    if (s >= 0) {
+    if (s >= 0 && answers_this_tick) {
         n->answered |= (uint8_t)(1u << s);
     }
 }
@@ -402,13 +403,14 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
                                            m2.encoder_count, m2.current};
         }
         if (cs != CANMSG_OK) {
-            account(n, idx, es, lost_before);
+            account(n, idx, es, lost_before, 1);
             count_e2e(n, es, cs);
             report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
             return;
         }
         const int j = idx == CANMSG_IDX_DRIVE1_FEEDBACK ? 0 : 1;
-        account(n, idx, es, lost_before);
+        /* a good frame of another tick (late) does not answer this tick's SYNC */
+        account(n, idx, es, lost_before, m.alive == want);
         if (m.alive != want) {
             n->alive_errors++;
             report_bad_frame(n, f, "sample of another tick");
@@ -423,12 +425,13 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
         canmsg_ft_data_t m;
         cs = canmsg_ft_data_decode(&m, f->data, f->len, e2e, &es);
         if (cs != CANMSG_OK) {
-            account(n, idx, es, lost_before);
+            account(n, idx, es, lost_before, 1);
             count_e2e(n, es, cs);
             report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
             return;
         }
-        account(n, idx, es, lost_before);
+        /* a good frame of another tick (late) does not answer this tick's SYNC */
+        account(n, idx, es, lost_before, m.alive == want);
         if (m.alive != want) {
             n->alive_errors++;
             report_bad_frame(n, f, "sample of another tick");
