@@ -8,6 +8,8 @@
  *                        contour length
  *   bench_ilc ticks N    N learning ticks on a learned table (for callgrind: cost per tick)
  *   bench_ilc endrep N   N repetition ends on a full-size table (for callgrind)
+ *   bench_ilc save F [P] learn 3 repetitions of piece P (A–F, default C) and write the table
+ *                        image to F (input for tools/bench/ilc/ilc_table.py)
  *
  * The plant is the ideal one of the paper's argument (tests/unit/test_ilc_paths.c):
  * fn = f̄n + Δf̄n − d(q2, θr) + noise.
@@ -21,6 +23,7 @@
 #include "fixconv.h"
 #include "ilc.h"
 #include "ilc_dense.h"
+#include "ilc_persist.h"
 
 static ilc_config_t cfg_for(double lambda)
 {
@@ -256,8 +259,44 @@ static int bench_endrep(long n)
     return 0;
 }
 
+/* learn 3 repetitions of a piece and write the table image (for tools/bench/ilc/ilc_table.py) */
+static int bench_save(const char *path, const char *piece)
+{
+    ilc_shape_t shape = ILC_SHAPE_C_DISK90;
+    for (int s = 0; s < ILC_SHAPE_COUNT; ++s) {
+        if (piece != NULL && piece[0] == "ABCDEF"[s]) {
+            shape = (ilc_shape_t)s;
+        }
+    }
+    const ilc_config_t c = cfg_for(0.25);
+    ilc_state_t *st = malloc(sizeof *st);
+    ilc_init(&c, st);
+    uint64_t rng = 3;
+    for (int k = 1; k <= 3; ++k) {
+        rep(&c, st, shape, (uint32_t)k, 0, 0.2, &rng);
+    }
+    static uint8_t buf[ILC_PERSIST_MAX];
+    size_t len = 0;
+    const ilc_persist_result_t r = ilc_persist_save(&c, st, buf, sizeof buf, &len);
+    free(st);
+    if (r.code != ILC_PERSIST_OK) {
+        fprintf(stderr, "bench_ilc: %s\n", ilc_persist_code_str(r.code));
+        return 1;
+    }
+    FILE *f = fopen(path, "wb");
+    if (f == NULL || fwrite(buf, 1, len, f) != len || fclose(f) != 0) {
+        perror(path);
+        return 1;
+    }
+    printf("%s: %s, 3 repetitions, %zu bytes\n", path, ilc_shape_name(shape), len);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc >= 3 && strcmp(argv[1], "save") == 0) {
+        return bench_save(argv[2], argc >= 4 ? argv[3] : NULL);
+    }
     if (argc >= 2 && strcmp(argv[1], "lambda") == 0) {
         return bench_lambda();
     }
@@ -271,9 +310,9 @@ int main(int argc, char **argv)
         return bench_endrep(atol(argv[2]));
     }
     if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
-        printf("usage: bench_ilc lambda | capacity | ticks N | endrep N\n");
+        printf("usage: bench_ilc lambda | capacity | ticks N | endrep N | save FILE [A-F]\n");
         return 0;
     }
-    fprintf(stderr, "usage: bench_ilc lambda | capacity | ticks N | endrep N\n");
+    fprintf(stderr, "usage: bench_ilc lambda | capacity | ticks N | endrep N | save FILE [A-F]\n");
     return 2;
 }
