@@ -269,6 +269,9 @@ class Node {
           if (send_heartbeats(5) != 0) return 1;
           std::printf("scara-plant: operational on %s\n", hil_transport_name(bus_));
           std::fflush(stdout);
+        } else if (m.command == CANMSG_NMT_COMMAND_START) {
+          // already operational (e.g. a restarted controller): say so again
+          if (send_heartbeats(5) != 0) return 1;
         } else if (m.command == CANMSG_NMT_COMMAND_STOP) {
           std::printf("scara-plant: NMT stop after %" PRIu64 " SYNCs (%.3f s simulated); "
                       "frames rejected %" PRIu64 ", commands missing %" PRIu64 "\n",
