@@ -6,6 +6,8 @@
 #   exit-status    a failing command's exit status (7) comes back, with its stdout and stderr
 #   dbc-decode     DBC-encoded frames of every message of hil/scara.dbc, sent with cansend during the
 #                  exchange run, are read from the candump -L log by python-can and decoded by cantools
+#   native-path    (vm path) run-on-vcan inside the guest takes the native path: adds vcan1, sets
+#                  vcan0's MTU, brings both up, RUN_ON_VCAN=native
 #   bad-options    a bad --mtu, a missing --rw folder and a bad VCAN_MODE are refused with a
 #                  message naming the value, before anything boots (exit status 125)
 #   timeout        (vm path only) a guest that does not finish in time is killed: exit status 124
@@ -81,7 +83,12 @@ record dbc-decode $st "$(elapsed "$t0")" "$LOG"
 
 # ---- exit-status: the failing command's status, stdout and stderr come back
 LOG=$OUT/exit-status.log st=PASS t0=$(now)
-"$RUN" "${RWARGS[@]}" bash -c 'echo to-stdout; echo to-stderr >&2; exit 7' > "$LOG.out" 2> "$LOG.err"
+# (vm path: the same boot also runs run-on-vcan inside the guest, whose kernel has CAN: the
+# native path, for real: it must add vcan1, change vcan0's MTU from 72 to 16 and run there)
+rm -f "$OUT/native.txt" "$OUT/native.err"
+nested=:
+[ "$expect" = vm ] && nested='"$1" --iface vcan0 --iface vcan1 --mtu 16 bash -c "echo RUN_ON_VCAN=\$RUN_ON_VCAN; ip link show vcan0; ip link show vcan1" > "$2/native.txt" 2> "$2/native.err"'
+"$RUN" "${RWARGS[@]}" bash -c "$nested; "'echo to-stdout; echo to-stderr >&2; exit 7' nested "$RUN" "$OUT" > "$LOG.out" 2> "$LOG.err"
 rc=$?
 cat "$LOG.out" "$LOG.err" > "$LOG"
 [ $rc = 7 ] || fail_in "exit status $rc, expected 7"
@@ -89,6 +96,20 @@ grep -qx to-stdout "$LOG.out" || fail_in "the command's stdout did not come thro
 grep -qx to-stderr "$LOG.err" || fail_in "the command's stderr did not come through"
 grep -q "^run-on-vcan: SocketCAN path: $expect " "$LOG.err" || fail_in "no 'SocketCAN path: $expect' line on stderr"
 record exit-status $st "$(elapsed "$t0")" "$LOG"
+
+# ---- native-path (vm path only): run-on-vcan's native path inside the guest, from the run above
+if [ "$expect" = vm ]; then
+	LOG=$OUT/native-path.log st=PASS t0=$(now)
+	cat "$OUT/native.txt" "$OUT/native.err" > "$LOG" 2>&1
+	grep -q '^run-on-vcan: SocketCAN path: native (kernel .* has CAN); interfaces vcan0 vcan1 (mtu 16)' "$OUT/native.err" ||
+		fail_in "no 'SocketCAN path: native' line for vcan0 vcan1 (mtu 16)"
+	grep -q '^run-on-vcan: vcan0 has mtu 72; setting 16' "$OUT/native.err" || fail_in "vcan0's MTU was not changed"
+	grep -qx 'RUN_ON_VCAN=native' "$OUT/native.txt" || fail_in "RUN_ON_VCAN is not native"
+	for i in vcan0 vcan1; do
+		grep -E "^[0-9]+: $i: <[^>]*\bUP\b[^>]*> mtu 16 " "$OUT/native.txt" > /dev/null || fail_in "$i is not up with mtu 16"
+	done
+	record native-path $st "$(elapsed "$t0")" "$LOG"
+fi
 
 # ---- bad-options: refused before anything runs, the message names the value
 LOG=$OUT/bad-options.log st=PASS t0=$(now)
