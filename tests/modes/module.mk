@@ -24,3 +24,21 @@ test-gen-model: | deps
 
 TEST_TARGETS += test-modes
 ALL_TARGETS += $(MODES_LOOP_BINS)
+
+# Instructions per mode step (valgrind callgrind, --toggle-collect on the step function): one
+# closed-loop run per scheme, Ir of the step function and everything it calls / steps.
+BENCH_MODES := $(BUILD)/host/tests/modes/bench_modes
+$(BENCH_MODES): $(BUILD)/host/tests/modes/bench_modes.o $(MODES_LOOP_COMMON) $(BUILD)/host/libcore.a
+	$(CXX) -o $@ $^ -lm
+.PHONY: bench-modes
+bench-modes: $(BENCH_MODES)
+	@echo "instructions per mode step (callgrind, host -O2 build, 4000 closed-loop ticks)"; \
+	for m in S8:compliance S1:impedance S10:impedance S11:impedance S14:forcereg S15:forcereg \
+	         S16:parallel S17:parallel S18:parallel S20:stiffadapt; do \
+	  s=$${m%%:*}; f=mode_$${m#*:}_step; \
+	  ir=$$(valgrind --tool=callgrind --toggle-collect=$$f --callgrind-out-file=/dev/null \
+	        $(BENCH_MODES) $$s 4000 2>&1 | sed -n 's/.*Collected : \([0-9]*\).*/\1/p'); \
+	  if [ -z "$$ir" ]; then echo "bench-modes: $$s: no callgrind figure"; exit 1; fi; \
+	  echo "  $$s ($$f): $$((ir / 4000)) instructions/step"; done
+BENCH_TARGETS += bench-modes
+ALL_TARGETS += $(BENCH_MODES)

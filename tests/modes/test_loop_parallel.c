@@ -32,6 +32,8 @@ typedef struct {
     double slide;    /* tangential slide of p_d [m] (from t = 2 s, 2 s long) */
     double kpp, kdp; /* inner-loop gains (0: defaults) */
     double secs;
+    double mu;    /* wall friction coefficient */
+    bool along_n; /* force action only along n */
 } scen_t;
 
 typedef struct {
@@ -47,6 +49,7 @@ static void run(const scen_t *sc, trace_t *tr)
         c.kpp[0] = c.kpp[1] = sc->kpp;
         c.kdp[0] = c.kdp[1] = sc->kdp;
     }
+    c.along_n = sc->along_n;
     mode_parallel_config_t cfg;
     mrc_parallel(&c, &cfg);
     assert_int_equal(mode_parallel_config_check(&cfg), 0);
@@ -58,7 +61,7 @@ static void run(const scen_t *sc, trace_t *tr)
     for (int i = 0; i < 2; ++i) {
         g.po[i] = g.p0[i] + sc->gap * g.n[i];
     }
-    armsim_set_wall(&sim, g.n, g.po, sc->k, 0.0);
+    armsim_set_wall(&sim, g.n, g.po, sc->k, sc->mu);
     const double a = sc->fd_deg * 3.14159265358979323846 / 180.0;
     const double fdir[2] = {cos(a) * g.n[0] + sin(a) * g.t[0], cos(a) * g.n[1] + sin(a) * g.t[1]};
     mode_in_t in = {0};
@@ -112,7 +115,7 @@ static void test_s16_regulation(void **state)
     (void)state;
     const double ks[] = {5000, 1e4, 15000};
     for (int a = 0; a < 3; ++a) {
-        const scen_t sc = {16, ks[a], 0.005, 0, 0.5, 0, 0.02, 0, 0, 0, 5.0};
+        const scen_t sc = {16, ks[a], 0.005, 0, 0.5, 0, 0.02, 0, 0, 0, 5.0, 0, false};
         run(&sc, &tr_a);
         const int n = tr_a.n;
         const double fdev = max_abs_range(tr_a.fn, n - 500, n, 20.0);
@@ -128,7 +131,7 @@ static void test_s16_regulation(void **state)
 static void test_s16_drift(void **state)
 {
     (void)state;
-    const scen_t sc = {16, 1e4, 0.005, 10.0, 0.5, 0, 0, 0, 0, 0, 6.0};
+    const scen_t sc = {16, 1e4, 0.005, 10.0, 0.5, 0, 0, 0, 0, 0, 6.0, 0, false};
     run(&sc, &tr_a);
     const double rate = (tr_a.pt[5999] - tr_a.pt[3999]) / 2.0;
     const double expect = 30.0 * 20.0 * sin(10.0 * 3.14159265358979323846 / 180.0) / 20000.0;
@@ -141,7 +144,7 @@ static void check_slide(int scheme)
 {
     const double ks[] = {5000, 1e4, 15000};
     for (int a = 0; a < 3; ++a) {
-        const scen_t sc = {scheme, ks[a], 0.005, 0, 0.5, 0, 0, 0.05, 0, 0, 6.0};
+        const scen_t sc = {scheme, ks[a], 0.005, 0, 0.5, 0, 0, 0.05, 0, 0, 6.0, 0, false};
         run(&sc, &tr_a);
         const double et_slide = max_abs_range(tr_a.et, 2000, 4000, 0.0);
         const double et_after = max_abs_range(tr_a.et, 5000, 6000, 0.0);
@@ -173,8 +176,8 @@ static void test_s18_force_dynamics(void **state)
     (void)state;
     const double k = 1e4, kap = 8.0, kvp = 480.0;
     /* in contact at zero force (wall at the start pose), f_d ramps 0 → 20 N in 0.1 s at 0.1 s */
-    const scen_t a = {18, k, 0.0, 0, 0.1, 0.1, 0, 0, 2500, 90, 1.5};
-    const scen_t b = {18, k, 0.0, 0, 0.1, 0.1, 0, 0, 6400, 160, 1.5};
+    const scen_t a = {18, k, 0.0, 0, 0.1, 0.1, 0, 0, 2500, 90, 1.5, 0, false};
+    const scen_t b = {18, k, 0.0, 0, 0.1, 0.1, 0, 0, 6400, 160, 1.5, 0, false};
     run(&a, &tr_a);
     run(&b, &tr_b);
     /* (4.38) integrated finely with the same f_d(t) */
@@ -200,12 +203,36 @@ static void test_s18_force_dynamics(void **state)
     assert_true(fabs(tr_a.fn[tr_a.n - 1] - 20) < 0.2);
 }
 
+/* Friction (μ = 0.3) while sliding, S18: with the book's law the force loop acts on every
+ * component, so the tangential friction force is "regulated" by moving p_c along the wall at
+ * ṗ_c,t = −f_t/k_Vp: a tangential error of centimetres (the book's Y_b error, §2.4/§3.2). With
+ * along_n the force action is normal only; the measured friction is cancelled by the Jᵀ f term
+ * of the inverse dynamics and the tangential error stays at the frictionless level. */
+static void test_s18_friction_along_n(void **state)
+{
+    (void)state;
+    const scen_t book = {18, 1e4, 0.005, 0, 0.5, 0, 0, 0.05, 0, 0, 6.0, 0.3, false};
+    const scen_t alongn = {18, 1e4, 0.005, 0, 0.5, 0, 0, 0.05, 0, 0, 6.0, 0.3, true};
+    run(&book, &tr_a);
+    run(&alongn, &tr_b);
+    const double ea = max_abs_range(tr_a.et, 2000, 4000, 0.0);
+    const double eb = max_abs_range(tr_b.et, 2000, 4000, 0.0);
+    const double fa = max_abs_range(tr_a.fn, 5500, 6000, 20.0);
+    const double fb = max_abs_range(tr_b.fn, 5500, 6000, 20.0);
+    printf("  S18 μ = 0.3, 5 cm slide: max |e_t| book law %.2f mm, along_n %.3f mm; end "
+           "|n·f − f_d| %.4f / %.4f N\n",
+           1e3 * ea, 1e3 * eb, fa, fb);
+    assert_true(ea > 5e-3);
+    assert_true(eb < 5e-4);
+    assert_true(fb <= 0.2);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_s16_regulation),     cmocka_unit_test(test_s16_drift),
         cmocka_unit_test(test_s17_slide),          cmocka_unit_test(test_s18_slide),
-        cmocka_unit_test(test_s18_force_dynamics),
+        cmocka_unit_test(test_s18_force_dynamics), cmocka_unit_test(test_s18_friction_along_n),
     };
     return cmocka_run_group_tests_name("loop_parallel", tests, NULL, NULL);
 }
