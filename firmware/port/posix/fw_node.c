@@ -37,6 +37,7 @@
 #define HEARTBEAT_TICKS 100u
 #define STARTUP_TIMEOUT_MS 10000
 #define NMT_RETRY_MS 100
+#define REJECT_GRACE_US 20000 /* lockstep: wait after a rejected sample for a good one */
 
 static volatile sig_atomic_t g_stop = 0;
 void fw_node_request_stop(void) { g_stop = 1; }
@@ -74,7 +75,7 @@ typedef struct {
     int16_t force[2];
     uint8_t drive_fault[2];
     uint8_t got;      /* S_* bits fresh in this tick */
-    uint8_t answered; /* S_* bits answered in this tick, good or rejected (no point waiting) */
+    uint8_t answered; /* S_* bits answered in this tick by a rejected frame */
     uint32_t rejected_since_ok[CANMSG_COUNT]; /* rejected frames since the last accepted one */
     uint64_t tick;
     uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
@@ -745,9 +746,17 @@ static int run(node_t *n, const ctl_config_t *cfg)
         /* 2. the sensor frames of this tick */
         n->got = 0;
         n->answered = 0;
-        const int64_t deadline =
+        int64_t deadline =
             t_sync + (n->o.lockstep ? (int64_t)n->o.wait_ms * 1000 : n->o.rt_deadline_us);
-        while ((n->got | n->answered) != 7u && !g_stop) {
+        int graced = 0;
+        while (n->got != 7u && !g_stop) {
+            /* every missing sample was answered by a rejected frame: the good one may still
+             * come (the rejected one may be an intruder), but it is not waited for long */
+            if (!graced && (n->got | n->answered) == 7u) {
+                const int64_t g = now_mono_us() + REJECT_GRACE_US;
+                deadline = g < deadline ? g : deadline;
+                graced = 1;
+            }
             const int64_t left = deadline - now_mono_us();
             if (left <= 0) {
                 break;
