@@ -12,8 +12,21 @@ $(BUILD)/host/tests/modes/test_loop_%: $(BUILD)/host/tests/modes/test_loop_%.o \
 .SECONDARY: $(patsubst %,%.o,$(MODES_LOOP_BINS)) $(MODES_LOOP_COMMON)
 -include $(patsubst %,%.d,$(MODES_LOOP_BINS)) $(BUILD)/host/tests/modes/armsim.d
 
-.PHONY: test-modes test-gen-model
-test-modes: $(MODES_LOOP_BINS) test-gen-model
+# the generated model against MuJoCo's own inertia of the plant model (links libplant)
+MODEL_VS_PLANT := $(BUILD)/sim/tests/test_model_vs_plant
+$(BUILD)/sim/obj/tests/modes/test_model_vs_plant.o: tests/modes/test_model_vs_plant.cc $(CORE_GEN_HDRS)
+	@mkdir -p $(@D)
+	$(CXX) $(CXX_STD) $(WARN) -O2 -g -MMD -MP -Isim -Ifirmware/core -I$(BUILD)/gen -c $< -o $@
+$(MODEL_VS_PLANT): $(BUILD)/sim/obj/tests/modes/test_model_vs_plant.o $(BUILD)/sim/libplant.a \
+                   $(BUILD)/host/libcore.a
+	@mkdir -p $(@D)
+	$(CXX) -o $@ $^ -lmujoco -lm
+-include $(BUILD)/sim/obj/tests/modes/test_model_vs_plant.d
+
+.PHONY: test-modes test-gen-model test-model-vs-plant
+test-model-vs-plant: $(MODEL_VS_PLANT)
+	$(MODEL_VS_PLANT)
+test-modes: $(MODES_LOOP_BINS) test-gen-model test-model-vs-plant
 	@mkdir -p $(BUILD)/junit; fail=0; for t in $(MODES_LOOP_BINS); do n=$$(basename $$t); \
 	  echo "== $$n"; $$t || fail=1; rm -f $(BUILD)/junit/modes-$$n*.xml; \
 	  CMOCKA_MESSAGE_OUTPUT=xml CMOCKA_XML_FILE=$(BUILD)/junit/modes-$$n-%g.xml $$t >/dev/null 2>&1; \
@@ -23,7 +36,7 @@ test-gen-model: | deps
 	$(PY) tests/modes/test_gen_model.py
 
 TEST_TARGETS += test-modes
-ALL_TARGETS += $(MODES_LOOP_BINS)
+ALL_TARGETS += $(MODES_LOOP_BINS) $(MODEL_VS_PLANT)
 
 # Instructions per mode step (valgrind callgrind, --toggle-collect on the step function): one
 # closed-loop run per scheme, Ir of the step function and everything it calls / steps.
