@@ -2,6 +2,7 @@
 process contract: a good session, a crashed / killed / hung process, a bad scenario file."""
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -57,7 +58,9 @@ def test_good_session_writes_the_folder(tmp_path, env):
     doc = json.loads((out / "report.json").read_text())
     assert report.validate(doc) == []
     assert doc["passed"] and len(doc["repetitions"]) == 3 and doc["telemetry"]["gaps"] == 0
-    assert doc["transport"] == "lcm:udpm://239.255.76.67:7667?ttl=0"
+    # `lcm` = the default group on a port of this session's own (not the shared 7667)
+    assert re.fullmatch(r"lcm:udpm://239\.255\.76\.67:(\d+)\?ttl=0", doc["transport"])
+    assert not doc["transport"].endswith(":7667?ttl=0")
     # the processes got the contract's command line (the fakes refuse anything else)
     fw = doc["processes"]["firmware"]["argv"]
     assert fw[fw.index("--repetitions") + 1] == "3" and fw[fw.index("--transport") + 1] == doc["transport"]

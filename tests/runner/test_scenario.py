@@ -276,3 +276,13 @@ def test_docs_key_tables_are_generated_from_the_schema():
     with open(docgen.DOC, encoding="utf-8") as fh:
         text = fh.read()
     assert docgen.render(text) == text, "docs/scenarios.md is stale: python -m hil.runner.docgen"
+
+
+def test_the_examples_in_the_docs_are_valid():
+    import re
+    with open(os.path.join(ROOT, "docs", "scenarios.md"), encoding="utf-8") as fh:
+        blocks = re.findall(r"```toml\n(.*?)```", fh.read(), flags=re.S)
+    assert len(blocks) >= 2
+    frames = scenario.dbc_frame_names(os.path.join(ROOT, "hil", "scara.dbc"))
+    for b in blocks:
+        parse(b, "docs-example.toml", frames=frames)
