@@ -179,9 +179,11 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     truth = os.path.join(out, procs.F_TRUTH)
     logs = [p for p in (tel, truth) if os.path.isfile(p)]
     tr = None
+    truncated: list[str] = []
     try:
         if os.path.isfile(tel):
-            tr = telemetry.read_trace(logs)
+            # a process killed mid-write leaves its last event cut short: drop it, say so
+            tr = telemetry.read_trace(logs, truncated=truncated)
     except lcmlog.LogError as e:
         if failure is None:
             failure = {"process": "runner", "reason": f"cannot read the telemetry: {e}"}
@@ -197,6 +199,7 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
         tot["content_hash"] = telemetry.content_hash(logs)
     except (lcmlog.LogError, lcmtype.LcmTypeError):
         tot["content_hash"] = None
+    tot["truncated_logs"] = truncated
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
     for k, f in (("truth_log", procs.F_TRUTH), ("candump", procs.F_CANDUMP), ("params", procs.F_PARAMS),

@@ -51,12 +51,15 @@ def parse(buf: bytes, path: str = "<log>", offset: int = 0) -> tuple[list[Event]
     return out, offset
 
 
-def read(path: str) -> list[Event]:
+def read(path: str, truncated_ok: bool = False) -> list[Event]:
+    """Every event of a log.  A last event cut short (a writer killed mid-write) is an error,
+    or with truncated_ok dropped (read_truncated tells how many bytes were left over)."""
     with open(path, "rb") as fh:
         buf = fh.read()
     evs, off = parse(buf, path)
-    if off != len(buf):
+    if off != len(buf) and not truncated_ok:
         raise LogError(f"{path}: truncated last event at byte {off} of {len(buf)}")
+    read.leftover = len(buf) - off  # type: ignore[attr-defined]
     return evs
 
 

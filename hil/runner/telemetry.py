@@ -117,10 +117,14 @@ def trace_from_events(events: list[lcmlog.Event], tick_hz: float = 1000.0) -> Tr
     return Trace(cols, tick_hz)
 
 
-def read_trace(paths: list[str], tick_hz: float = 1000.0) -> Trace:
+def read_trace(paths: list[str], tick_hz: float = 1000.0, truncated: list | None = None) -> Trace:
+    """The trace of a session's logs.  With a list for truncated, a last event cut short (a
+    process killed mid-write) is dropped and the log's name appended to the list."""
     events: list[lcmlog.Event] = []
     for p in paths:
-        events += lcmlog.read(p)
+        events += lcmlog.read(p, truncated_ok=truncated is not None)
+        if truncated is not None and lcmlog.read.leftover:
+            truncated.append(os.path.basename(p))
     return trace_from_events(events, tick_hz)
 
 
@@ -138,7 +142,7 @@ def content_hash(paths: list[str]) -> str | None:
     events: list[lcmlog.Event] = []
     for p in paths:
         if os.path.isfile(p):
-            events += lcmlog.read(p)
+            events += lcmlog.read(p, truncated_ok=True)
     for ch, typ in ((TELEMETRY_CHANNEL, "telemetry_t"), (TRUTH_CHANNEL, "plant_truth_t")):
         data = [e.data for e in events if e.channel == ch]
         if not data:

@@ -121,3 +121,16 @@ def test_log_tail_follows_a_growing_file(tmp_path):
         fh.write(raw[50:])
     got += tail.poll()
     assert got == evs
+
+
+def test_log_cut_short_by_a_killed_writer(tmp_path, gen):
+    p = tmp_path / "t.lcmlog"
+    write_log(str(p), gen, n=50)
+    p.write_bytes(p.read_bytes()[:-5])  # the writer died inside its last event
+    with pytest.raises(lcmlog.LogError, match="truncated last event"):
+        telemetry.read_trace([str(p)])
+    cut = []
+    tr = telemetry.read_trace([str(p)], truncated=cut)
+    # the last event was tick 49's truth: the telemetry keeps all 50 ticks, the truth 49
+    assert cut == ["t.lcmlog"] and len(tr) == 50
+    assert np.isnan(tr["fn_true"][-1]) and np.all(np.isfinite(tr["fn_true"][:-1]))
