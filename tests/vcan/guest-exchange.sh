@@ -3,6 +3,7 @@
 #   guest-exchange.sh OUTDIR TOOL N NC [FRAMES]
 # Checks, each printed as "check NAME: ok|FAILED ...", writing OUTDIR/exchange.txt (read by the host):
 #   env/cwd:   RUN_ON_VCAN is native|vm, VCAN_TEST_TOKEN came through, the cwd is the caller's
+#   overlay:   (vm path) a file can be written outside the read-write shares (discarded at the end)
 #   raw:       N classic frames from the host-built CAN_RAW TOOL are received, in order, by TOOL
 #   candump:   NC frames sent with cansend are recorded by candump -L on vcan0 (OUTDIR/candump.log)
 #   dbc:       (with FRAMES) every line of FRAMES is sent with cansend (recorded, decoded by the host)
@@ -31,6 +32,12 @@ native | vm) check env ok "RUN_ON_VCAN=$RUN_ON_VCAN" ;;
 esac
 [ "${VCAN_TEST_TOKEN:-}" = "$VCAN_TEST_EXPECT" ] && check token ok || check token FAILED "VCAN_TEST_TOKEN='${VCAN_TEST_TOKEN:-}'"
 [ "$(pwd -P)" = "$VCAN_TEST_CWD" ] && check cwd ok "$(pwd -P)" || check cwd FAILED "cwd $(pwd -P), expected $VCAN_TEST_CWD"
+if [ "${RUN_ON_VCAN:-}" = vm ]; then
+	# the host root is under a tmpfs overlay: a write outside the rw shares works here and is
+	# discarded (the host checks that the file never appears)
+	f=/var/tmp/vcan-overlay-${VCAN_TEST_TOKEN:-x}
+	echo x > "$f" && [ -f "$f" ] && check overlay ok "$f written in the guest" || check overlay FAILED "cannot write $f"
+fi
 ip -d link show vcan0 | grep -q 'mtu 72' && check mtu ok || check mtu FAILED "$(ip -d link show vcan0 | head -n1)"
 
 # host-built CAN_RAW sender -> host-built CAN_RAW receiver

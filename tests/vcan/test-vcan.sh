@@ -2,7 +2,8 @@
 # tests/vcan/test-vcan.sh BUILD TOOL: the vcan infrastructure tests (make test-vcan).
 # Each case prints "== vcan/<case>: PASS|FAIL" and goes into BUILD/junit/vcan.xml.
 #   exchange       frames flow on vcan0 (host-built CAN_RAW program and can-utils, classic + FD),
-#                  environment, cwd and the read-write project share work; the path is printed
+#                  environment, cwd and the read-write project share work; the path is printed;
+#                  (vm) writes outside the shares work in the guest and never reach the host
 #   exit-status    a failing command's exit status (7) comes back, with its stdout and stderr
 #   dbc-decode     DBC-encoded frames of every message of hil/scara.dbc, sent with cansend during the
 #                  exchange run, are read from the candump -L log by python-can and decoded by cantools
@@ -69,6 +70,10 @@ grep -q "^run-on-vcan: SocketCAN path: $expect " "$LOG" || fail_in "no 'run-on-v
 for c in env token cwd mtu raw candump dbc fd; do
 	grep -q "^check $c: ok" "$OUT/exchange.txt" 2> /dev/null || fail_in "check '$c' did not pass"
 done
+if [ "$expect" = vm ]; then
+	grep -q "^check overlay: ok" "$OUT/exchange.txt" 2> /dev/null || fail_in "check 'overlay' did not pass"
+	[ ! -e "/var/tmp/vcan-overlay-$token" ] || fail_in "a write outside the rw shares reached the host (/var/tmp/vcan-overlay-$token)"
+fi
 grep -q "^check env: ok (RUN_ON_VCAN=$expect)" "$OUT/exchange.txt" 2> /dev/null || fail_in "RUN_ON_VCAN is not $expect"
 [ "$(wc -l < "$OUT/candump.log" 2> /dev/null)" = 50 ] || fail_in "the host sees no 50-frame candump log"
 record exchange $st "$(elapsed "$t0")" "$LOG"

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Build the vcan guest's initramfs: busybox-static, the kernel modules the guest needs
-(virtio PCI, 9p over virtio, CAN, CAN_RAW, vcan) with their dependencies, and /init.
+(virtio PCI/MMIO, 9p over virtio, overlayfs, CAN, CAN_RAW, vcan) with their dependencies, and /init.
 
 usage: mkinitramfs.py --busybox /bin/busybox --moddir /lib/modules/VER --init tools/vm/init
                       --out initramfs.cpio.gz [--module NAME]...
@@ -20,7 +20,7 @@ import struct
 import sys
 
 # What the guest needs; everything these depend on is added automatically.
-DEFAULT_MODULES = ["virtio_pci", "virtio_mmio", "9pnet_virtio", "9p", "can_raw", "vcan"]
+DEFAULT_MODULES = ["virtio_pci", "virtio_mmio", "9pnet_virtio", "9p", "overlay", "can_raw", "vcan"]
 
 
 def norm(name):
