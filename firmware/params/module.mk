@@ -60,4 +60,5 @@ $(BENCH_CTL): $(BUILD)/host/tests/bench/bench_ctl.o $(BUILD)/host/libcore.a
 .PHONY: bench-ctl
 bench-ctl: $(BENCH_CTL)
 	@$(GEN_PY) tools/bench_ctl.py --bin $(BENCH_CTL) --out-dir $(BUILD)/bench-ctl
+	@$(GEN_PY) tools/bench_ctl.py --bin $(BENCH_CTL) --out-dir $(BUILD)/bench-ctl --no-ilc
 BENCH_TARGETS += bench-ctl

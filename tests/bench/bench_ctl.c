@@ -39,11 +39,14 @@ int main(int argc, char **argv)
 {
     const long n = (argc > 1) ? strtol(argv[1], NULL, 10) : 12000;
     if (n <= 0) {
-        fprintf(stderr, "usage: bench_ctl [steps > 0]\n");
+        fprintf(stderr, "usage: bench_ctl [steps > 0] [noilc]\n");
         return 2;
     }
     params_t p;
     params_defaults(&p);
+    if (argc > 2 && strcmp(argv[2], "noilc") == 0) {
+        p.ilc_enable = 0; /* the cost without the ILC */
+    }
     static ctl_config_t cfg;
     ctl_cfg_error_t e;
     if (ctl_config_from_params(&p, &cfg, &e) != 0) {
