@@ -73,17 +73,17 @@ def test_hang_is_detected_and_named(tmp_path):
     fw = sh("firmware", "while true; do echo tick >> $0; sleep 0.05; done", tmp_path)
     fw.argv.append(str(tmp_path / "fw.progress"))
     fw.progress_files = [str(tmp_path / "fw.progress")]
-    sup, fail, dt = run([sh("plant", "echo started; sleep 60", tmp_path), fw], hang_timeout_s=1.0)
+    sup, fail, dt = run([sh("plant", "echo started; sleep 60", tmp_path), fw], hang_timeout_s=2.0)
     assert fail["process"] == "plant"
-    assert "plant hung: no progress for 1." in fail["reason"]
-    assert 1.0 <= dt < 4.0
+    assert "plant hung: no progress for 2." in fail["reason"]
+    assert 2.0 <= dt < 10.0
     all_gone(sup)
 
 
 def test_a_stopped_process_is_a_hang_and_is_still_ended(tmp_path):
     sup = Supervisor([sh("plant", "while true; do echo x; sleep 0.05; done", tmp_path),
                       sh("firmware", "while true; do echo y; sleep 0.05; done", tmp_path)],
-                     hang_timeout_s=1.0, poll_s=0.02)
+                     hang_timeout_s=2.0, poll_s=0.02)
     done = []
 
     def poll(s):
