@@ -323,7 +323,17 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         if a.analyze:
-            sc = load_scenario(os.path.join(a.analyze, procs.F_SCENARIO))
+            # the original file if it is still there (relative paths in it resolve from its
+            # folder), else the session's copy
+            src = os.path.join(a.analyze, procs.F_SCENARIO)
+            try:
+                with open(os.path.join(a.analyze, "scenario.json"), encoding="utf-8") as fh:
+                    orig = json.load(fh).get("path")
+                if orig and os.path.isfile(orig):
+                    src = orig
+            except (OSError, ValueError):
+                pass
+            sc = load_scenario(src)
             old = {}
             try:
                 with open(os.path.join(a.analyze, "report.json"), encoding="utf-8") as fh:
