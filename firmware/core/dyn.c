@@ -155,6 +155,11 @@ uint32_t dyn_jsolve(const q24_t j[2][2], q24_t det_min, const int32_t b[2], int3
     const int64_t n1 = dot2_64(fix_neg_sat(j[1][0]), b[0], j[0][0], b[1]);
     x[0] = div64_round_sat(n0, det);
     x[1] = div64_round_sat(n1, det);
+    for (unsigned i = 0; i < 2U; ++i) {
+        if (x[i] == INT32_MAX || x[i] == INT32_MIN) {
+            st |= DYN_SATURATED;
+        }
+    }
     return st;
 }
 

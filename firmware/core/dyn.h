@@ -55,6 +55,7 @@ typedef struct {
 /* Status bits returned by the functions that invert J. */
 #define DYN_OK 0x0U
 #define DYN_NEAR_SINGULAR 0x1U /* |det J| < det_min: det J was clamped to ±det_min */
+#define DYN_SATURATED 0x2U     /* a component of J⁻¹b (e.g. α) hit the int32 limit */
 
 /*
  * dyn_config_check: 0 if cfg is usable (every inertia ≥ 0, πA + πB > 0, πB + πE > 0,
@@ -109,7 +110,8 @@ void dyn_jdot_mul(const q24_t j[2][2], const q16_t v[2], const q16_t w[2], q16_t
  * [b]/[m]·[rad], e.g. b [m/s²] → x [rad/s²], b [m/s] → x [rad/s]).
  * det J = J00 J11 − J01 J10 is formed exactly in Q48 and rounded to Q24; if |det J| < det_min it
  * is replaced by ±det_min (sign of det J, + at 0) and DYN_NEAR_SINGULAR is returned — a damped
- * inverse, as the book allows near singularities (Ch.2 §2.1).
+ * inverse, as the book allows near singularities (Ch.2 §2.1). DYN_SATURATED is returned (or'ed)
+ * when a component of x saturated.
  * Scaling and overflow: adj(J)·b exact in int64 (|J| < 2^30 LSB, i.e. < 64 m), one rounded
  * 64-bit division by det (Q24), saturation to int32. Error ≤ 0.5 LSB + |x|·0.5 LSB(det)/|det|,
  * i.e. relative < 2e-6 for |det| ≥ 0.02 m² (|sin q2| ≥ 0.2 with 0.33 m links); with the FK

@@ -120,5 +120,6 @@ uint32_t mode_idyn(const mode_arm_t *arm, const mode_sense_t *s, const mode_in_t
                                    with_f ? in->f : (const q16_t *)0, &tm->id, tau);
     tm->tau[0] = tau[0];
     tm->tau[1] = tau[1];
-    return (st & DYN_NEAR_SINGULAR) ? MODE_ST_SINGULAR : MODE_ST_OK;
+    return ((st & DYN_NEAR_SINGULAR) ? MODE_ST_SINGULAR : MODE_ST_OK) |
+           ((st & DYN_SATURATED) ? MODE_ST_ACC_SAT : MODE_ST_OK);
 }

@@ -81,6 +81,7 @@ typedef struct {
 #define MODE_ST_SINGULAR 0x1U  /* |det J| clamped (dyn_jsolve) or |sin q2| < kin sing_s2 */
 #define MODE_ST_INT_SAT 0x2U   /* an integrator hit its limit */
 #define MODE_ST_EPS_CLAMP 0x4U /* S20: ε̂ held at eps_min/eps_max */
+#define MODE_ST_ACC_SAT 0x8U /* α = J⁻¹(a_p − J̇q̇) saturated (Q15.16 range): τ is not the law's */
 
 /* mode_dt_q32_from_us: period [µs] → [s] Q0.32, rounded; 1000 µs → 4294967 (error 2.3e-10 s).
  * Scaling and overflow: 64-bit product, exact for period_us < 10^6 (result < 2^32). */
@@ -138,7 +139,8 @@ void mode_inner_accel(const q16_t kpp[2], const q16_t kdp[2], const q24_t pr[2],
                       const q16_t prdd[2], const mode_sense_t *s, q24_t dp[2], q16_t ap[2]);
 
 /* mode_idyn: τ = B J⁻¹(a − J̇q̇) + C q̇ + F q̇ + Jᵀ f (f = in->f, or none if with_f is false),
- * terms into tm->id, τ into tm->tau and tau. Returns MODE_ST_SINGULAR if J⁻¹ was damped.
+ * terms into tm->id, τ into tm->tau and tau. Returns MODE_ST_SINGULAR if J⁻¹ was damped,
+ * MODE_ST_ACC_SAT if α saturated.
  * Scaling and overflow: dyn_invdyn. */
 uint32_t mode_idyn(const mode_arm_t *arm, const mode_sense_t *s, const mode_in_t *in,
                    const q16_t a[2], bool with_f, mode_tm_t *tm, q16_t tau[2]);

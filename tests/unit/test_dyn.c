@@ -315,7 +315,8 @@ static void test_singular_damped(void **state)
         q16_t bp[2][2];
         q24_t bm[2][2];
         dyn_mass(&m.f, pose.s2, pose.c2, bm);
-        assert_int_equal(dyn_bp(cp->j, (const q24_t(*)[2])bm, m.f.det_min, bp), DYN_NEAR_SINGULAR);
+        /* B_p itself is unbounded there: J⁻¹ in Q24 saturates too (flagged) */
+        assert_true(dyn_bp(cp->j, (const q24_t(*)[2])bm, m.f.det_min, bp) & DYN_NEAR_SINGULAR);
     }
     /* just outside the floor: not flagged */
     kin_pose_t pose;
@@ -349,8 +350,12 @@ static void test_saturation(void **state)
     dyn_invdyn(&m.f, pose.s2, pose.c2, cp->j, big, nbig, big, &t, tau);
     int32_t x[2];
     const int32_t bb[2] = {INT32_MAX, INT32_MIN};
-    dyn_jsolve(cp->j, m.f.det_min, bb, x);
-    assert_true(x[0] == INT32_MAX || x[0] == INT32_MIN || x[0] != 0);
+    assert_true(dyn_jsolve(cp->j, m.f.det_min, bb, x) & DYN_SATURATED);
+    assert_true(x[0] == INT32_MAX || x[0] == INT32_MIN || x[1] == INT32_MAX || x[1] == INT32_MIN);
+    assert_true(
+        (dyn_invdyn(&m.f, pose.s2, pose.c2, cp->j, big, nbig, big, &t, tau) & DYN_SATURATED) != 0);
+    const int32_t small[2] = {fixconv_q16(1.0), fixconv_q16(-2.0)};
+    assert_int_equal(dyn_jsolve(cp->j, m.f.det_min, small, x), DYN_OK);
 }
 
 static void test_config_check(void **state)
