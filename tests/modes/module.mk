@@ -55,3 +55,12 @@ bench-modes: $(BENCH_MODES)
 	  echo "  $$s ($$f): $$((ir / 4000)) instructions/step"; done
 BENCH_TARGETS += bench-modes
 ALL_TARGETS += $(BENCH_MODES)
+
+# Model-level comparison of the modes on one task (docs/modes.md §9): `make report-modes`
+COMPARE_MODES := $(BUILD)/host/tests/modes/compare_modes
+$(COMPARE_MODES): $(BUILD)/host/tests/modes/compare_modes.o $(MODES_LOOP_COMMON) $(BUILD)/host/libcore.a
+	$(CXX) -o $@ $^ -lm
+.PHONY: report-modes
+report-modes: $(COMPARE_MODES)
+	@$(COMPARE_MODES) 0 && echo && $(COMPARE_MODES) 0.1
+ALL_TARGETS += $(COMPARE_MODES)
