@@ -41,12 +41,18 @@ LINT_SRCS += firmware/port/posix/params_file.c
 # randomized sequence; the host (-O2), o0 (-O0) and asan (-O1, sanitizers) builds must agree.
 .PHONY: test-ctl-determinism
 test-ctl-determinism: $(BUILD)/host/tests/test_ctl_equiv $(BUILD)/o0/tests/test_ctl_equiv $(BUILD)/asan/tests/test_ctl_equiv
-	@set -e; for c in host o0 asan; do \
-	  CTL_HASH_FILE=$(BUILD)/$$c/ctl_equiv.hash $(BUILD)/$$c/tests/test_ctl_equiv >/dev/null 2>&1 || \
-	    { echo "test-ctl-determinism: $$c run failed"; exit 1; }; \
-	  echo "$$c: $$(cat $(BUILD)/$$c/ctl_equiv.hash)"; done; \
-	  if [ "$$(sort -u $(BUILD)/{host,o0,asan}/ctl_equiv.hash | wc -l)" != 1 ]; then \
-	    echo "test-ctl-determinism: FAILED: the outputs differ between builds"; exit 1; fi; \
+	@mkdir -p $(BUILD)/junit; j=$(BUILD)/junit/ctl-determinism.xml; rc=0; msg=""; \
+	  for c in host o0 asan; do rm -f $(BUILD)/$$c/ctl_equiv.hash; \
+	    CTL_HASH_FILE=$(BUILD)/$$c/ctl_equiv.hash $(BUILD)/$$c/tests/test_ctl_equiv >/dev/null 2>&1 || \
+	      { msg="$$c run failed"; rc=1; }; \
+	    echo "$$c: $$(cat $(BUILD)/$$c/ctl_equiv.hash 2>/dev/null)"; done; \
+	  if [ $$rc = 0 ] && [ "$$(sort -u $(BUILD)/host/ctl_equiv.hash $(BUILD)/o0/ctl_equiv.hash $(BUILD)/asan/ctl_equiv.hash | wc -l)" != 1 ]; then \
+	    msg="the outputs differ between builds"; rc=1; fi; \
+	  { echo '<?xml version="1.0" encoding="UTF-8"?>'; echo '<testsuites><testsuite name="ctl-determinism">'; \
+	    if [ $$rc = 0 ]; then echo '<testcase name="bit-identical outputs host/o0/asan"/>'; \
+	    else echo "<testcase name=\"bit-identical outputs host/o0/asan\"><failure message=\"$$msg\"/></testcase>"; fi; \
+	    echo '</testsuite></testsuites>'; } > $$j; \
+	  if [ $$rc != 0 ]; then echo "test-ctl-determinism: FAILED: $$msg"; exit 1; fi; \
 	  echo "test-ctl-determinism: bit-identical outputs in host, o0 and asan builds"
 TEST_TARGETS += test-ctl-determinism
 
