@@ -25,3 +25,21 @@ bench-vcan: $(VCAN_TOOL)
 ALL_TARGETS += $(VCAN_TOOL)
 TEST_TARGETS += test-vcan
 BENCH_TARGETS += bench-vcan
+
+# make hil-vcan: a HIL session (HIL_SCENARIO, default hil/scenarios/default.toml; HIL_OUT) with
+# both processes on SocketCAN vcan0, natively or in the guest (run-on-vcan prints which).  The
+# binaries are built here on the host first; the runner in the guest does not build.  The guest
+# is slow (TCG): the default session takes minutes, hence a one-hour default timeout
+# (VM_TIMEOUT overrides it).
+.PHONY: hil-vcan
+hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
+	@HIL_PYTHON=$(CURDIR)/$(PY) VM_TIMEOUT=$${VM_TIMEOUT:-3600} tools/vcan/run-on-vcan \
+	  hil/run $(HIL_SCENARIO) --transport socketcan:vcan0 --build $(BUILD) --no-build \
+	  $(if $(HIL_OUT),--out $(HIL_OUT) --force)
+
+# issue 7's session test on vcan0 (tests/vcan/test-hil-vcan.sh): a short lockstep session on
+# socketcan:vcan0 and the same over the LCM tunnel in one guest run, compared bit for bit; both
+# directions seen by a parallel candump; every logged frame decoded by cantools; canplayer replay.
+.PHONY: test-hil-vcan
+test-hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
+	PY=$(PY) tests/vcan/test-hil-vcan.sh $(BUILD)
