@@ -63,9 +63,16 @@ $(BUILD)/host/hil/canpeer: $(BUILD)/host/tests/hil/canpeer.o $(BUILD)/host/libhi
 	$(CC) -o $@ $< $(HIL_LIBS)
 $(BUILD)/host/hil/codec_helper: $(BUILD)/host/tests/hil/codec_helper.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
 	$(CC) -o $@ $< $(HIL_LIBS)
--include $(HIL_OBJS:.o=.d) $(BUILD)/host/tests/hil/canpeer.d $(BUILD)/host/tests/hil/codec_helper.d
+# the ILC correction a table file gives (tests/hil/test_ilc_session.py)
+$(BUILD)/host/tests/hil/ilc_probe.o: tests/hil/ilc_probe.c $(CORE_GEN_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(HIL_CFLAGS) -Ifirmware/port/posix -c $< -o $@
+$(BUILD)/host/hil/ilc_probe: $(BUILD)/host/tests/hil/ilc_probe.o $(BUILD)/host/posix/firmware/port/posix/params_file.o $(BUILD)/host/libcore.a
+	$(CC) -o $@ $^ -lm
+-include $(HIL_OBJS:.o=.d) $(BUILD)/host/tests/hil/canpeer.d $(BUILD)/host/tests/hil/codec_helper.d \
+         $(BUILD)/host/tests/hil/ilc_probe.d
 
-HIL_TOOLS := $(BUILD)/host/hil/canpeer $(BUILD)/host/hil/codec_helper
+HIL_TOOLS := $(BUILD)/host/hil/canpeer $(BUILD)/host/hil/codec_helper $(BUILD)/host/hil/ilc_probe
 ALL_TARGETS += $(BUILD)/host/libhil.a $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
 
 # Python bus tests (tests/hil/test_*.py), run by a small stdlib harness that writes JUnit XML

@@ -28,6 +28,7 @@
 #include "ctl.h"
 #include "fault_inject.h"
 #include "fw_node.h"
+#include "ilc_file.h"
 #include "params_file.h"
 #include "params_gen.h"
 #include "scara_telemetry_t.h"
@@ -46,8 +47,17 @@ static void on_signal(int sig)
     g_stop = sig;
 }
 
+/* Controller modes by name, index = the firmware parameter `mode` (ctl_inputs_t.mode); the same
+ * list as the scenario key controller.mode (hil/runner/scenario.py CONTROLLER_MODES).  Which
+ * of them the control core implements is the core's business: it refuses the others at START. */
+static const char *const k_mode_names[] = {"hybrid",         "compliance",    "impedance",
+                                           "force_regulation", "parallel",    "force_tracking",
+                                           "passivity",      "adaptive",      "output_feedback"};
+#define N_MODES ((int)(sizeof k_mode_names / sizeof k_mode_names[0]))
+
 typedef struct {
     const char *transport, *timing, *params, *ilc_table, *telemetry_log, *candump, *publish;
+    int mode; /* --mode: index into k_mode_names, or -1 (parameter file / default) */
     uint64_t seed;
     uint32_t reps;
     long wait_ms, rt_deadline_us, rt_priority;
@@ -80,6 +90,10 @@ typedef struct {
     uint64_t tick;
     uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
     uint8_t nmt_alive, hb_alive;
+    uint8_t mode;          /* ctl_mode_t passed with every START */
+    int ilc_io;            /* the ILC table file is loaded and saved */
+    int ilc_save_pending;  /* a repetition ended: save once its merge is done */
+    int64_t ilc_save_errors;
     /* counters */
     int64_t transport_dropped;
     int64_t rx, tx, crc_errors, alive_errors, stale, lost, malformed, deadline_misses;
@@ -99,7 +113,14 @@ static void usage(FILE *f, const char *prog)
             "                        realtime (1 kHz wall clock, deadline misses counted)\n"
             "  --params FILE         parameter file (name = value; docs/parameters.md)\n"
             "  --repetitions N       tracking runs (approach, track, retract) before the end (1)\n"
-            "  --ilc-table FILE      ILC table file (loaded at start, saved after each run)\n"
+            "  --ilc-table FILE      ILC table file: loaded at start if it exists (a refused file\n"
+            "                        is moved aside, learning starts from zero), saved after\n"
+            "                        each repetition (atomic)\n"
+            "  --mode NAME           controller mode (overrides the parameter 'mode'), one of:\n"
+            "                        hybrid (default), compliance, impedance, force_regulation,\n"
+            "                        parallel, force_tracking, passivity, adaptive,\n"
+            "                        output_feedback, or its index 0..8; latched at each start\n"
+            "                        (idle), refused by the controller if it lacks the mode\n"
             "  --telemetry-log FILE  LCM log of the per-tick telemetry (channel " CH_TELEMETRY ")\n"
             "  --publish URL         also publish the telemetry live on this LCM URL\n"
             "  --candump FILE        candump -L log of every frame sent and received\n"
@@ -152,6 +173,7 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
     o->wait_ms = 2000;
     o->rt_deadline_us = 600;
     o->rep_timeout_s = 600.0;
+    o->mode = -1;
     const char *prog = "scara-fc";
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -181,6 +203,22 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
             o->params = v;
         } else if (strcmp(a, "--ilc-table") == 0) {
             o->ilc_table = v;
+        } else if (strcmp(a, "--mode") == 0) {
+            o->mode = -1;
+            for (int m = 0; m < N_MODES; m++) {
+                if (strcmp(v, k_mode_names[m]) == 0) {
+                    o->mode = m;
+                }
+            }
+            if (o->mode < 0 && parse_u64(v, (uint64_t)N_MODES - 1u, &u) == 0) {
+                o->mode = (int)u;
+            }
+            if (o->mode < 0) {
+                fprintf(stderr, "%s: --mode '%s': expected one of hybrid, compliance, impedance, "
+                                "force_regulation, parallel, force_tracking, passivity, adaptive, "
+                                "output_feedback (or 0..%d)\n", prog, v, N_MODES - 1);
+                return 2;
+            }
         } else if (strcmp(a, "--telemetry-log") == 0) {
             o->telemetry_log = v;
         } else if (strcmp(a, "--publish") == 0) {
@@ -682,6 +720,46 @@ static int bring_up(node_t *n)
     }
 }
 
+/* ---- the ILC table file ------------------------------------------------------------------------ */
+
+/* At start, after ctl_init: an absent file → learning starts from zero; a refused one is moved
+ * aside by ilc_file_load (state left empty, learning starts from zero) and the reason printed. */
+static void ilc_table_load(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
+{
+    if (n->o.ilc_table == NULL) {
+        return;
+    }
+    if (!cfg->ilc_enable) {
+        printf("scara-fc: ILC off (parameter ilc_enable = 0): ILC table %s neither loaded nor "
+               "saved\n", n->o.ilc_table);
+        return;
+    }
+    char msg[1024];
+    const ilc_file_status_t s = ilc_file_load(n->o.ilc_table, &cfg->ilc, &st->ilc, msg, sizeof msg);
+    if (s == ILC_FILE_OK || s == ILC_FILE_ABSENT) {
+        printf("scara-fc: %s\n", msg);
+    } else {
+        fprintf(stderr, "scara-fc: %s\n", msg);
+    }
+    fflush(stdout);
+    n->ilc_io = 1;
+}
+
+/* After a repetition, once its end is merged (never while ilc_committing). */
+static void ilc_table_save(node_t *n, const ctl_config_t *cfg, const ctl_state_t *st, uint32_t rep)
+{
+    char msg[1024];
+    n->ilc_save_pending = 0;
+    if (ilc_file_save(n->o.ilc_table, &cfg->ilc, &st->ilc, msg, sizeof msg) == ILC_FILE_OK) {
+        printf("scara-fc: repetition %u: %s, %" PRIu32 " repetitions learned, %" PRIu32
+               " faulted\n", rep, msg, st->ilc.reps_learned, st->ilc.reps_faulted);
+        fflush(stdout);
+    } else {
+        fprintf(stderr, "scara-fc: repetition %u: %s\n", rep, msg);
+        n->ilc_save_errors++;
+    }
+}
+
 static void timespec_add_us(struct timespec *t, long us)
 {
     t->tv_nsec += us * 1000;
@@ -696,12 +774,11 @@ static int64_t ts_us(const struct timespec *t)
     return (int64_t)t->tv_sec * 1000000 + t->tv_nsec / 1000;
 }
 
-static int run(node_t *n, const ctl_config_t *cfg)
+/* st: initialised (ctl_init) and the ILC table loaded by the caller */
+static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
 {
-    static ctl_state_t st;
-    ctl_init(cfg, &st);
     uint32_t rep = 0;
-    int running = 0, seen_active = 0, reported_fault = 0, pending_reset = 0;
+    int running = 0, seen_active = 0, reported_fault = 0, pending_reset = 0, finishing = 0;
     uint64_t rep_start = 0, idle_after_start = 0;
     uint8_t last_phase = CTL_PHASE_IDLE;
     /* the frames of the bring-up depend on wall-clock timing: count from tick 0 on, so that
@@ -802,7 +879,7 @@ static int run(node_t *n, const ctl_config_t *cfg)
                            .drive_ready = (uint8_t)((n->drive_fault[0] ? 0u : CTL_DRIVE1) |
                                                     (n->drive_fault[1] ? 0u : CTL_DRIVE2)),
                            .cmd = CTL_CMD_NONE,
-                           .mode = CTL_MODE_HYBRID};
+                           .mode = n->mode};
         if (pending_reset) {
             in.cmd = CTL_CMD_RESET;
             pending_reset = 0;
@@ -819,7 +896,7 @@ static int run(node_t *n, const ctl_config_t *cfg)
             fflush(stdout);
         }
         ctl_outputs_t out;
-        ctl_step(cfg, &st, &in, &out);
+        ctl_step(cfg, st, &in, &out);
         n->exec_us = (double)(now_mono_us() - t_step);
         n->exec_sum_us += n->exec_us;
         if (n->exec_us > n->exec_max_us) {
@@ -872,6 +949,14 @@ static int run(node_t *n, const ctl_config_t *cfg)
         if (running) {
             if (out.phase != CTL_PHASE_IDLE) {
                 seen_active = 1;
+            } else if (in.cmd == CTL_CMD_START && (out.status & CTL_ST_REFUSED) &&
+                       n->mode != (uint8_t)CTL_MODE_HYBRID) {
+                fprintf(stderr, "scara-fc: repetition %u: the controller refused mode '%s' "
+                                "(parameter mode = %u) at the start command: this control core "
+                                "does not implement it (ctl.h ctl_mode_t)\n",
+                        rep, k_mode_names[n->mode], (unsigned)n->mode);
+                rc = 2;
+                break;
             } else if (!seen_active && ++idle_after_start > 10) {
                 fprintf(stderr, "scara-fc: repetition %u: the controller refused the start "
                                 "command (status 0x%04X)\n", rep, (unsigned)out.status);
@@ -887,13 +972,11 @@ static int run(node_t *n, const ctl_config_t *cfg)
                        out.phase == CTL_PHASE_FAULT ? ": fault " : "",
                        out.phase == CTL_PHASE_FAULT ? fault_name(out.fault) : "");
                 fflush(stdout);
-                if (out.phase == CTL_PHASE_FAULT) {
+                if (out.phase == CTL_PHASE_FAULT && rep < n->o.reps) {
                     pending_reset = 1;
                 }
-                if (rep >= n->o.reps) {
-                    n->tick++;
-                    break;
-                }
+                n->ilc_save_pending = n->ilc_io;
+                finishing = rep >= n->o.reps;
             } else if ((double)(n->tick - rep_start) / 1000.0 > n->o.rep_timeout_s) {
                 fprintf(stderr, "scara-fc: repetition %u did not end within %.0f s (phase %s)\n",
                         rep, n->o.rep_timeout_s, phase_name(out.phase));
@@ -902,6 +985,25 @@ static int run(node_t *n, const ctl_config_t *cfg)
             }
         }
         last_phase = out.phase;
+        /* the ILC table after each repetition, once its end is merged into the tables */
+        if (n->ilc_save_pending && !ilc_committing(&st->ilc)) {
+            ilc_table_save(n, cfg, st, rep);
+        }
+        /* after the last repetition: as soon as its table is saved (the merge of its end takes
+         * a few idle ticks when it ended in a fault) */
+        if (finishing && !n->ilc_save_pending) {
+            n->tick++;
+            break;
+        }
+    }
+    if (n->ilc_save_pending) {
+        if (!ilc_committing(&st->ilc)) {
+            ilc_table_save(n, cfg, st, rep);
+        } else {
+            fprintf(stderr, "scara-fc: ILC table %s not saved: the end of repetition %u was still "
+                            "being merged when the session stopped (the file keeps the tables "
+                            "of the repetitions before)\n", n->o.ilc_table, rep);
+        }
     }
     /* the end: drives off, nodes stopped */
     canmsg_drive_command_t off = {.alive = (uint8_t)(n->tick & 15u)};
@@ -966,19 +1068,37 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
             return 2;
         }
     }
-    if (n->o.ilc_table != NULL) {
-        /* ctl.h does not expose ILC state yet (ctl_ilc_correction returns 0): say so */
-        fprintf(stderr, "scara-fc: note: --ilc-table %s: the controller core has no ILC state "
-                        "wired in yet; the table is neither loaded nor saved\n", n->o.ilc_table);
+    /* the mode: --mode, else the parameter 'mode' when the table has one, else hybrid */
+    int mode = CTL_MODE_HYBRID;
+    const char *mode_from = "default";
+    const int pm = params_find("mode");
+    if (pm >= 0) {
+        mode = (int)params_get(&p, (unsigned)pm);
+        mode_from = n->o.params != NULL ? n->o.params : "default parameters";
     }
+    if (n->o.mode >= 0) {
+        mode = n->o.mode;
+        mode_from = "--mode";
+    }
+    if (mode < 0 || mode >= N_MODES) {
+        fprintf(stderr, "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (hybrid, compliance, "
+                        "impedance, force_regulation, parallel, force_tracking, passivity, "
+                        "adaptive, output_feedback)\n", mode_from, mode, N_MODES - 1);
+        return 2;
+    }
+    n->mode = (uint8_t)mode;
+    /* the controller, and the ILC tables it learned before */
+    static ctl_state_t st; /* large (the ILC tables) */
+    ctl_init(&cfg, &st);
+    ilc_table_load(n, &cfg, &st);
     /* bus */
     n->bus = hil_transport_open(n->o.transport, err, sizeof err);
     if (n->bus == NULL) {
         fprintf(stderr, "scara-fc: %s\n", err);
         return strncmp(err, "transport '", 11) == 0 ? 2 : 1;
     }
-    printf("scara-fc: transport %s, timing %s, %u repetition(s)\n", hil_transport_name(n->bus),
-           n->o.timing, n->o.reps);
+    printf("scara-fc: transport %s, timing %s, mode %s (%s), %u repetition(s)\n",
+           hil_transport_name(n->bus), n->o.timing, k_mode_names[n->mode], mode_from, n->o.reps);
     fflush(stdout);
     int rc = 0;
     if (n->o.candump != NULL &&
@@ -1000,7 +1120,12 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
         can_e2e_init(&n->e2e[i]);
     }
     if (rc == 0) {
-        rc = bring_up(n) == 0 ? run(n, &cfg) : 1;
+        rc = bring_up(n) == 0 ? run(n, &cfg, &st) : 1;
+    }
+    if (n->ilc_save_errors > 0) {
+        fprintf(stderr, "scara-fc: the ILC table %s could not be saved %" PRId64 " time(s) (see "
+                        "above): learning is not persisted\n", n->o.ilc_table, n->ilc_save_errors);
+        rc = rc == 0 ? 1 : rc;
     }
     const hil_transport_stats_t ts = hil_transport_stats(n->bus);
     printf("scara-fc: %" PRIu64 " ticks; frames rx %" PRId64 " tx %" PRId64 "; crc errors %" PRId64
