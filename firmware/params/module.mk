@@ -68,3 +68,10 @@ bench-ctl: $(BENCH_CTL)
 	@$(GEN_PY) tools/bench_ctl.py --bin $(BENCH_CTL) --out-dir $(BUILD)/bench-ctl
 	@$(GEN_PY) tools/bench_ctl.py --bin $(BENCH_CTL) --out-dir $(BUILD)/bench-ctl --no-ilc
 BENCH_TARGETS += bench-ctl
+
+# The generators refuse bad tables and models with a clear message (tests/tools/test_ctl_generators.py).
+.PHONY: test-ctl-generators
+test-ctl-generators:
+	@mkdir -p $(BUILD)/junit
+	$(GEN_PY) tests/tools/test_ctl_generators.py --junit $(BUILD)/junit/ctl-generators.xml
+TEST_TARGETS += test-ctl-generators
