@@ -160,10 +160,10 @@ def main(argv):
         print(__doc__.strip().splitlines()[-1], file=sys.stderr)
         return 2
     suite = unittest.defaultTestLoader.loadTestsFromModule(sys.modules[__name__])
+    cases = [t.id() for s in suite for t in s]  # before the run (a suite drops its tests)
     res = unittest.TextTestRunner(verbosity=2).run(suite)
     if junit:
         failed = {t.id(): m for t, m in res.failures + res.errors}
-        cases = [t.id() for s in suite for t in s]
         with open(junit, "w") as f:
             f.write('<?xml version="1.0" encoding="UTF-8"?>\n<testsuites><testsuite name="ctl-generators">\n')
             for c in cases:
