@@ -32,8 +32,8 @@ static inline void m5c_default_cfg(modes5ref_cfg_t *c, int scheme)
     } else if (scheme == 25) {
         c->kpp = 20000.0;
         c->kdp = 1200.0;
-        c->kfp = 4.0;
-        c->kip = 1.9;
+        c->kfp = 19.0;
+        c->kip = 7.5;
         c->alpha1 = 300.0;
         c->alpha2 = 300.0;
     } else {
@@ -46,7 +46,7 @@ static inline void m5c_default_cfg(modes5ref_cfg_t *c, int scheme)
             c->gamma[j] = 0.0;
         }
         if (scheme == 24) {
-            c->gamma[0] = c->gamma[1] = c->gamma[2] = c->gamma[3] = c->gamma[4] = 2.0;
+            c->gamma[0] = c->gamma[1] = c->gamma[2] = c->gamma[3] = c->gamma[4] = 10.0;
             c->gamma[5] = c->gamma[6] = 20.0;
         }
     }

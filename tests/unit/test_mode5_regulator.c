@@ -158,7 +158,7 @@ static void test_s25_initial_conditions(void **state)
     assert_true(fabs(fixconv_from_q16(st.t5.chi[0]) - 1.5 * 15.0) < 1e-4);
     assert_true(fabs(fixconv_from_q16(st.t5.chi[1]) - 1.5 * (-4.0)) < 1e-4);
     /* k_χ = k_Dp k_Ip / k_Pp (5.99) */
-    assert_true(fabs(fixconv_from_q16(st.t5.kchi) - 1200.0 * 1.9 / 20000.0) < 1e-4);
+    assert_true(fabs(fixconv_from_q16(st.t5.kchi) - 1200.0 * 7.5 / 20000.0) < 1e-4);
 }
 
 static void test_config_refusals(void **state)
