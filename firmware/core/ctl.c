@@ -455,6 +455,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         break;
     case CTL_PHASE_APPROACH:
         if (in->cmd == CTL_CMD_STOP) {
+            if (st->sub == 0U) {
+                enter_idle(st); /* during the tare nothing has moved: nothing to retract */
+                break;
+            }
             ctl_ilc_end_run(cfg, st, false); /* a stop during a re-approach ends the run */
             enter_retract(st, kp.x, kp.y);
             break;

@@ -456,7 +456,11 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         break;
     case CTL_PHASE_APPROACH:
         if (in->cmd == CTL_CMD_STOP) {
-            r->enter_retract(x, y);
+            if (r->sub == 0) {
+                r->enter_idle();
+            } else {
+                r->enter_retract(x, y);
+            }
             break;
         }
         if (r->sub == 0) {

@@ -225,11 +225,17 @@ static void approach_without_contact(void **state)
     assert_true(R.out.status & CTL_ST_RET_TIMEOUT);
 }
 
-/* STOP during the approach → retract; trk_len reached → retract with TRACK_DONE. */
+/* STOP during the tare → idle (nothing moved); STOP during the guarded move → retract;
+ * trk_len reached → retract with TRACK_DONE. */
 static void stop_and_track_length(void **state)
 {
     (void)state;
     rig_defaults();
+    step(CTL_CMD_START);
+    steps(10);
+    step(CTL_CMD_STOP);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_int_equal(R.out.drive_enable, 0);
     step(CTL_CMD_START);
     steps(300);
     step(CTL_CMD_STOP);

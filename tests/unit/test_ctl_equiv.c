@@ -112,6 +112,9 @@ static void equivalence(void **state)
             if (contact_at >= 0 && t >= contact_at) {
                 fmag = fmin(fmag + 0.4, 21.0); /* the force builds up at contact */
             }
+            if (urand() < 0.0003) {
+                cmd = CTL_CMD_STOP; /* now and then a stop during the tare or the guarded move */
+            }
         } else if (ph == CTL_PHASE_TRACK) {
             if (stop_at < 0) {
                 stop_at = (int)t + 500 + (int)(urand() * 6000);
