@@ -73,21 +73,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--doc", default=os.path.join(ROOT, "docs", "hil-results.md"))
     ap.add_argument("--transport", default=None, help="run the suites on this transport (default: their own)")
     ap.add_argument("--suites", default="paper-noilc,paper,paper-default")
-    ap.add_argument("--speed-scenario", default=os.path.join(ROOT, "hil", "scenarios", "test", "repro.toml"))
+    ap.add_argument("--speed-scenario", default=os.path.join(ROOT, "hil", "scenarios", "test", "short-lcm.toml"))
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     t0 = datetime.datetime.now(datetime.timezone.utc)
     load0 = os.getloadavg()
     results = {}
     built = False
-    for name in a.suites.split(","):
+    for name in [s for s in a.suites.split(",") if s]:
         print(f"bench-hil: suite {name}", flush=True)
         results[name] = run_suite(name, a.out, a.build, a.transport, built)
         built = True
     print("bench-hil: speed", flush=True)
     sp = speed(a.speed_scenario, a.out, a.build)
     load1 = os.getloadavg()
-    lines = [f"# HIL benchmark: the paper's suite and the session speed", "",
+    lines = ["# HIL benchmark: the paper's suite and the session speed", "",
              f"Measured {t0:%Y-%m-%d %H:%M} UTC, commit `{cli.git_commit()}`, by `make bench-hil` "
              f"(`python -m hil.runner.bench`); sessions in `{os.path.relpath(a.out, ROOT)}`. "
              f"Machine: {os.cpu_count()} cores, load average {load0[0]:.1f} at the start and {load1[0]:.1f} at "
@@ -116,7 +116,16 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| `{s['transport']}` | {s['sim_s'] if s['sim_s'] is None else round(s['sim_s'], 2)} | "
                      f"{s['wall_s'] if s['wall_s'] is None else round(s['wall_s'], 2)} | "
                      f"{'—' if v is None else f'{v:.1f}'} | ≥ {tgt:g}× | {'yes' if v and v >= tgt else '**no**'} |")
-    lines.append("")
+    lines += ["", "Wall time counts the whole session (process start, MuJoCo model load, the end) as the "
+              "runner sees it; the firmware's own step time is in its log.", ""]
+    # a hand-written "## Findings" section of the previous doc is kept (the tables are regenerated)
+    try:
+        with open(a.doc, encoding="utf-8") as fh:
+            old = fh.read()
+        if "\n## Findings" in old:
+            lines += [old[old.index("\n## Findings") + 1:].rstrip("\n"), ""]
+    except OSError:
+        pass
     with open(a.doc, "w", encoding="utf-8") as fh:
         fh.write("\n".join(lines))
     print(f"bench-hil: {a.doc}")
