@@ -51,41 +51,41 @@ typedef enum { MODE5_S23 = 23, MODE5_S24 = 24, MODE5_S26 = 26 } mode5_pb_variant
 #define MODE5_NPI 7
 
 typedef struct {
-    mode_arm_t arm;    /* the model: π (S23, S26) or π̂(0) (S24) come from arm.dyn */
-    int32_t variant;   /* mode5_pb_variant_t */
-    bool along_n;      /* force action only along in->n (default false: the book's law) */
-    q16_t kpp;         /* k_Pp [1/s] Q15.16, > 0 */
-    q24_t kip;         /* k_Ip [m/(N·s²)] Q7.24, ≥ 0 */
-    q16_t lambda1;     /* λ1 [N·s/m] Q15.16, > 0 */
-    q16_t lambda2;     /* λ2 [N/m] Q15.16, ≥ 0 */
-    q16_t ko;          /* S26: k_O [1/s] Q15.16, > 0, (k_Pp + k_O)·T < 1 */
-    q16_t int_max;     /* |∫Δf| limit per axis [N·s] Q15.16, > 0 */
-    q30_t inv_kr2;     /* 1/k_r2 (rotor-2 coupling πEk = πE/k_r2), Q1.30, in [0, 1] */
+    mode_arm_t arm;         /* the model: π (S23, S26) or π̂(0) (S24) come from arm.dyn */
+    int32_t variant;        /* mode5_pb_variant_t */
+    bool along_n;           /* force action only along in->n (default false: the book's law) */
+    q16_t kpp;              /* k_Pp [1/s] Q15.16, > 0 */
+    q24_t kip;              /* k_Ip [m/(N·s²)] Q7.24, ≥ 0 */
+    q16_t lambda1;          /* λ1 [N·s/m] Q15.16, > 0 */
+    q16_t lambda2;          /* λ2 [N/m] Q15.16, ≥ 0 */
+    q16_t ko;               /* S26: k_O [1/s] Q15.16, > 0, (k_Pp + k_O)·T < 1 */
+    q16_t int_max;          /* |∫Δf| limit per axis [N·s] Q15.16, > 0 */
+    q30_t inv_kr2;          /* 1/k_r2 (rotor-2 coupling πEk = πE/k_r2), Q1.30, in [0, 1] */
     q16_t gamma[MODE5_NPI]; /* S24: Γ = Υ⁻¹ (diagonal) Q15.16, ≥ 0 */
 } mode5_pb_config_t;
 
 typedef struct {
-    q24_t rho[2];      /* ρ [m] Q7.24 */
-    q24_t r[2];        /* r (S23/S24) or r_ν (S26) [m/s] Q7.24 */
-    q16_t rd[2];       /* ṙ or ṙ_ν [m/s²] Q15.16 */
-    q24_t sigma[2];    /* σ = r − ṗ_e (S23/S24) or r_ν − ν (S26) [m/s] Q7.24 */
-    q24_t nu[2];       /* S26: ν, the velocity estimate [m/s] Q7.24 */
-    q24_t ptil[2];     /* S26: p̃ = p̂ − p_e [m] Q7.24 */
-    q24_t phat_d[2];   /* S26: dp̂/dt [m/s] Q7.24 */
-    q16_t kappa_d[2];  /* S26: κ̇ [m/s²] Q15.16 */
-    q16_t vrho[2];     /* ϱ [rad/s] Q15.16 */
-    q16_t vrho_d[2];   /* ϱ̇ (or ϱ_ν) [rad/s²] Q15.16 */
-    q16_t qnu[2];      /* S26: q_ν = J⁻¹ ν [rad/s] Q15.16 */
-    q16_t t_model[2];  /* Y π [N·m] Q15.16 */
+    q24_t rho[2];        /* ρ [m] Q7.24 */
+    q24_t r[2];          /* r (S23/S24) or r_ν (S26) [m/s] Q7.24 */
+    q16_t rd[2];         /* ṙ or ṙ_ν [m/s²] Q15.16 */
+    q24_t sigma[2];      /* σ = r − ṗ_e (S23/S24) or r_ν − ν (S26) [m/s] Q7.24 */
+    q24_t nu[2];         /* S26: ν, the velocity estimate [m/s] Q7.24 */
+    q24_t ptil[2];       /* S26: p̃ = p̂ − p_e [m] Q7.24 */
+    q24_t phat_d[2];     /* S26: dp̂/dt [m/s] Q7.24 */
+    q16_t kappa_d[2];    /* S26: κ̇ [m/s²] Q15.16 */
+    q16_t vrho[2];       /* ϱ [rad/s] Q15.16 */
+    q16_t vrho_d[2];     /* ϱ̇ (or ϱ_ν) [rad/s²] Q15.16 */
+    q16_t qnu[2];        /* S26: q_ν = J⁻¹ ν [rad/s] Q15.16 */
+    q16_t t_model[2];    /* Y π [N·m] Q15.16 */
     q24_t pi[MODE5_NPI]; /* π used this tick (π̂ for S24) Q7.24 */
 } mode5_pb_tm_t;
 
 typedef struct {
-    int64_t fint[2];           /* ∫Δf [N·s] Q16.48 */
-    int64_t pihat[MODE5_NPI];  /* S24: π̂ Q16.48 */
-    int64_t phat[2];           /* S26: p̂ [m] Q16.48 */
-    int64_t kappa[2];          /* S26: κ [m/s] Q16.48 */
-    mode_tm_t tm;              /* shared telemetry (pe, ve (not S26), dp, df, ucmd, tau) */
+    int64_t fint[2];          /* ∫Δf [N·s] Q16.48 */
+    int64_t pihat[MODE5_NPI]; /* S24: π̂ Q16.48 */
+    int64_t phat[2];          /* S26: p̂ [m] Q16.48 */
+    int64_t kappa[2];         /* S26: κ [m/s] Q16.48 */
+    mode_tm_t tm;             /* shared telemetry (pe, ve (not S26), dp, df, ucmd, tau) */
     mode5_pb_tm_t t5;
 } mode5_pb_state_t;
 

@@ -20,7 +20,8 @@ int mode5_reg_config_check(const mode5_reg_config_t *cfg)
     }
     if (cfg->variant == MODE5_S25) {
         /* α1·T < 1: α1 [Q16] · dt [Q32] < 2^48 */
-        const uint64_t a1t = (uint64_t)(uint32_t)(cfg->alpha1 > 0 ? cfg->alpha1 : 0) * cfg->arm.dt_q32;
+        const uint64_t a1t =
+            (uint64_t)(uint32_t)(cfg->alpha1 > 0 ? cfg->alpha1 : 0) * cfg->arm.dt_q32;
         if (cfg->alpha1 <= 0 || cfg->alpha2 <= 0 || a1t >= ((uint64_t)1 << 48)) {
             return -23;
         }

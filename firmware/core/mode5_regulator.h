@@ -57,10 +57,10 @@ typedef struct {
 } mode5_reg_tm_t;
 
 typedef struct {
-    int64_t fint[2];  /* ∫Δf [N·s] Q16.48 */
-    int64_t wth[2];   /* S25: w_θ = θ − α2 p_e [m/s] Q16.48 */
-    int64_t chi[2];   /* S25: χ [N] Q16.48 */
-    mode_tm_t tm;     /* shared telemetry (pe, ve (S21 only), dp, df, fi, ucmd, tau, status) */
+    int64_t fint[2]; /* ∫Δf [N·s] Q16.48 */
+    int64_t wth[2];  /* S25: w_θ = θ − α2 p_e [m/s] Q16.48 */
+    int64_t chi[2];  /* S25: χ [N] Q16.48 */
+    mode_tm_t tm;    /* shared telemetry (pe, ve (S21 only), dp, df, fi, ucmd, tau, status) */
     mode5_reg_tm_t t5;
 } mode5_reg_state_t;
 
