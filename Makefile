@@ -17,8 +17,9 @@ include $(MODULE_MKS)
 # after the fragments, so that generated headers they declare (CORE_GEN_HDRS) are known
 include mk/core.mk
 include mk/unit.mk
-include mk/lint.mk
 include mk/cross.mk
+# last: it lints every file the fragments and mk/*.mk added to LINT_SRCS
+include mk/lint.mk
 
 .PHONY: all build-all test bench clean
 # `make` first makes sure the dependencies are there (`make deps`, fast when they are), then
@@ -30,15 +31,15 @@ build-all: $(ALL_TARGETS)
 
 # `make test` builds what it can (-k) and runs every test target even if an earlier one failed
 # (-k); JUnit XML of this run only (the folder is emptied first); the summary says what failed
-# and the exit status is non-zero if anything did (a build failure counts as a failure).
+# and the exit status is non-zero if anything did (a build failure counts as a failure); its
+# last line is `summary: N passed, M failed`.
 # With `make all test` on one command line, `all` finishes first (order-only prerequisite).
 test: deps | $(filter all,$(MAKECMDGOALS))
 	@rm -rf $(BUILD)/junit; mkdir -p $(BUILD)/junit; \
 	  $(MAKE) --no-print-directory -k build-all; rc0=$$?; \
 	  $(MAKE) --no-print-directory -k $(TEST_TARGETS) ; rc=$$?; \
-	  $(PY) tools/test_summary.py $(BUILD)/junit ; rc2=$$?; \
-	  if [ $$rc0 -ne 0 ]; then echo "make test: the build failed (see the errors above)"; fi; \
-	  if [ $$rc0 -ne 0 ] || [ $$rc -ne 0 ] || [ $$rc2 -ne 0 ]; then echo "make test: FAILED"; exit 1; fi
+	  $(PY) tools/test_summary.py $(BUILD)/junit $$([ $$rc0 -ne 0 ] && echo --build-failed) \
+	    $$([ $$rc -ne 0 ] && echo --targets-failed)
 
 # Benchmarks print figures; they are never part of `make test`.
 bench: all

@@ -96,6 +96,6 @@ cross-image: $(CROSS_IMAGE)
 # the port is linted with the core's rules too, parsed for the target (inline asm, registers)
 PORT_LINT_SRCS := $(addprefix $(PORT_DIR)/,$(PORT_SRCS) semihost.c)
 LINT_SRCS += $(PORT_LINT_SRCS)
-$(patsubst %,$(LINT_DIR)/%.tidy,$(PORT_LINT_SRCS)): LINT_CPPFLAGS += -I$(PORT_DIR) \
+$(patsubst %,$(BUILD)/lint/%.tidy,$(PORT_LINT_SRCS)): LINT_CPPFLAGS += -I$(PORT_DIR) \
   --target=arm-none-eabi -mcpu=cortex-m4 -mthumb -DPORT_QEMU_TICKS=10
-$(patsubst %,$(LINT_DIR)/%.cppcheck,$(PORT_LINT_SRCS)): CPPCHECK_FLAGS += -I$(PORT_DIR)
+$(patsubst %,$(BUILD)/lint/%.cppcheck,$(PORT_LINT_SRCS)): CPPCHECK_FLAGS += -I$(PORT_DIR)
