@@ -8,6 +8,7 @@
  *   fix_sin/fix_cos: ≤ SINCOS_MAX_LSB LSB of Q30 (and the contract 1e-6);
  *   fix_atan2: ≤ ATAN2_MAX_RAD for every input (and the contract 1e-5 rad for |v| ≥ 16 LSB).
  */
+#include <float.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -55,7 +56,10 @@ static int32_t clamp64(int64_t v)
     return v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : (int32_t)v);
 }
 
-/* long double holds any int64 product of two int32 exactly (64-bit significand on x86-64) */
+/* long double holds any int64 product of two int32 exactly (64-bit significand on x86-64,
+ * 113 on aarch64); the oracles below rely on it */
+_Static_assert(LDBL_MANT_DIG >= 64,
+               "the oracles of test_fix.c need a 64-bit long double significand");
 static int32_t clamp_ld(long double v)
 {
     if (v >= 2147483647.0L) {
