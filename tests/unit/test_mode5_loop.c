@@ -107,6 +107,7 @@ typedef struct {
     double kip;       /* 0: default */
     double secs;
     double fd_ramp;   /* f_d ramp time [s] (0: 0.5 s) */
+    double enc;       /* joint encoder counts per turn (0: exact q); the paper's 2000 × 4 × 100 */
 } scen_t;
 
 typedef struct {
@@ -187,7 +188,9 @@ static void run(const scen_t *sc, trace_t *tr)
         }
         sim_force(&s, s.q, f);
         for (int j = 0; j < 2; ++j) {
-            in.q[j] = fixconv_bang(s.q[j]);
+            const double qm =
+                sc->enc > 0 ? round(s.q[j] * sc->enc / (2 * PI_D)) * (2 * PI_D) / sc->enc : s.q[j];
+            in.q[j] = fixconv_bang(qm);
             in.f[j] = fixconv_q16(f[j]);
             /* output-feedback modes get no velocity: garbage, which they must never read */
             in.qd[j] = no_qd ? (q16_t)(0x55555555 ^ (i * 7919)) : fixconv_q16(s.qd[j]);
@@ -255,7 +258,7 @@ static void test_s21_regulation(void **state)
     (void)state;
     const double ks[] = {5000, 1e4, 15000};
     for (int a = 0; a < 3; ++a) {
-        const scen_t sc = {21, ks[a], 0.005, 0, 0, 0, 0, 0, 4.0, 0};
+        const scen_t sc = {21, ks[a], 0.005, 0, 0, 0, 0, 0, 4.0, 0, 0};
         run(&sc, &tr_a);
         const int n = tr_a.n;
         const double fdev = max_dev(tr_a.fn, n - 500, n, 20.0);
@@ -275,7 +278,7 @@ static void test_s23_force_and_tracking(void **state)
     for (int a = 0; a < 3; ++a) {
         const double k = ks[a], kpp = 40.0, kip = 0.06;
         assert_true(kpp * kpp > 4.0 / 3.0 * kip * k); /* (5.70) holds for this run */
-        const scen_t sc = {23, k, 0.005, 0.05, 0, 0, 0, 0, 6.0, 0};
+        const scen_t sc = {23, k, 0.005, 0.05, 0, 0, 0, 0, 6.0, 0, 0};
         run(&sc, &tr_a);
         const int n = tr_a.n;
         const double et_slide = max_dev(tr_a.et, 2000, 4000, 0.0);
@@ -297,8 +300,8 @@ static void test_s23_force_and_tracking(void **state)
 static void test_s23_beyond_condition(void **state)
 {
     (void)state;
-    const scen_t in_c = {23, 1e4, 0.0, 0, 0, 0, 0, 0.06, 3.0, 0.01};
-    const scen_t out_c = {23, 1e4, 0.0, 0, 0, 0, 0, 0.5, 3.0, 0.01};
+    const scen_t in_c = {23, 1e4, 0.0, 0, 0, 0, 0, 0.06, 3.0, 0.01, 0};
+    const scen_t out_c = {23, 1e4, 0.0, 0, 0, 0, 0, 0.5, 3.0, 0.01, 0};
     run(&in_c, &tr_a);
     run(&out_c, &tr_b);
     const double ov_a = max_dev(tr_a.fn, 0, tr_a.n, 0.0) - 20.0;
@@ -315,9 +318,9 @@ static void test_s24_adapts_wrong_payload(void **state)
     (void)state;
     /* plant probe 0.45 kg + 50 % = +0.225 kg; the controllers' model is the nominal arm */
     const double me = 0.225, amp = 0.02, hz = 1.0;
-    const scen_t exact = {23, 1e4, 0.0, 0, amp, hz, 0.0, 0, 11.0, 0};
-    const scen_t wrong23 = {23, 1e4, 0.0, 0, amp, hz, me, 0, 11.0, 0};
-    const scen_t wrong24 = {24, 1e4, 0.0, 0, amp, hz, me, 0, 11.0, 0};
+    const scen_t exact = {23, 1e4, 0.0, 0, amp, hz, 0.0, 0, 11.0, 0, 0};
+    const scen_t wrong23 = {23, 1e4, 0.0, 0, amp, hz, me, 0, 11.0, 0, 0};
+    const scen_t wrong24 = {24, 1e4, 0.0, 0, amp, hz, me, 0, 11.0, 0, 0};
     run(&exact, &tr_a);
     run(&wrong23, &tr_b);
     run(&wrong24, &tr_c);
@@ -349,7 +352,7 @@ static void check_observer(int scheme)
     /* S25 needs 16 s (slow integral action, docs/modes5.md §4): two stiffnesses only */
     const double ks[] = {5000, 15000, 1e4};
     for (int a = 0; a < (scheme == 25 ? 2 : 3); ++a) {
-        const scen_t sc = {scheme, ks[a], 0.005, 0.05, 0, 0, 0, 0, scheme == 25 ? 16.0 : 6.0, 0};
+        const scen_t sc = {scheme, ks[a], 0.005, 0.05, 0, 0, 0, 0, scheme == 25 ? 16.0 : 6.0, 0, 0};
         run(&sc, &tr_a);
         const int n = tr_a.n;
         /* velocity estimate during the slide, relative to the true speed, and at rest */
@@ -364,7 +367,40 @@ static void check_observer(int scheme)
         assert_true(ev_end <= 1e-4);
         assert_true(fdev <= 0.2);
         assert_true(et <= 1e-4);
+        if (scheme == 26) {
+            /* the observer does not compromise S23's tracking (book Ch.5 §3.3): same task, S23
+             * with the exact q̇ */
+            const scen_t s23 = {23, ks[a], 0.005, 0.05, 0, 0, 0, 0, 6.0, 0, 0};
+            run(&s23, &tr_b);
+            const double r26 = rms(tr_a.et, 2000, 4000), r23 = rms(tr_b.et, 2000, 4000);
+            printf("    slide RMS e_t: S26 %.4f µm, S23 (exact q̇) %.4f µm\n", 1e6 * r26, 1e6 * r23);
+            /* the observer transient costs ≈ 1 µm RMS on a 5 cm slide: allowed 2 µm over 1.5× S23 */
+            assert_true(r26 <= 1.5 * r23 + 2e-6);
+        }
     }
+}
+
+/* with the paper's encoders (2000 ppr × 4 × 100 = 800000 counts/turn at the joint) the
+ * observers see quantized positions: the force must still be regulated (1 %), the estimate noise
+ * is reported and bounded */
+static void check_quantized(int scheme)
+{
+    const scen_t sc = {scheme, 1e4, 0.005, 0.05, 0, 0, 0, 0, scheme == 25 ? 16.0 : 6.0, 0, 800000};
+    run(&sc, &tr_a);
+    const int n = tr_a.n;
+    const double ev_slide = rms(tr_a.vest_err, 2000, 4000) / rms(tr_a.vabs, 2000, 4000);
+    const double ev_end = rms(tr_a.vest_err, n - 500, n);
+    const double fdev = max_dev(tr_a.fn, n - 500, n, 20.0);
+    for (int i = n - 500; i < n; ++i) {
+        tr_b.fn[i] = tr_a.fn[i] - 20.0;
+    }
+    const double frms = rms(tr_b.fn, n - 500, n);
+    printf("  S%d k = 10⁴, encoder-quantized q (800000 counts/turn), no q̇: RMS |v̂ − ṗ_e| / RMS "
+           "|ṗ_e| during the slide %.3f, RMS |v̂ − ṗ_e| at rest %.2e m/s; max |n·f − f_d| last 0.5 s "
+           "%.3f N (RMS %.3f N)\n",
+           scheme, ev_slide, ev_end, fdev, frms);
+    assert_true(fdev <= 0.2);
+    assert_true(ev_slide <= 0.05);
 }
 
 static void test_s25_observer(void **state)
@@ -379,6 +415,18 @@ static void test_s26_observer(void **state)
     check_observer(26);
 }
 
+static void test_s25_quantized(void **state)
+{
+    (void)state;
+    check_quantized(25);
+}
+
+static void test_s26_quantized(void **state)
+{
+    (void)state;
+    check_quantized(26);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -388,6 +436,8 @@ int main(void)
         cmocka_unit_test(test_s24_adapts_wrong_payload),
         cmocka_unit_test(test_s25_observer),
         cmocka_unit_test(test_s26_observer),
+        cmocka_unit_test(test_s25_quantized),
+        cmocka_unit_test(test_s26_quantized),
     };
     return cmocka_run_group_tests_name("mode5_loop", tests, NULL, NULL);
 }
