@@ -63,6 +63,8 @@ $(BUILD)/host/hil/canpeer: $(BUILD)/host/tests/hil/canpeer.o $(BUILD)/host/libhi
 	$(CC) -o $@ $< $(HIL_LIBS)
 $(BUILD)/host/hil/codec_helper: $(BUILD)/host/tests/hil/codec_helper.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
 	$(CC) -o $@ $< $(HIL_LIBS)
+$(BUILD)/host/hil/candump_format_check: $(BUILD)/host/tests/hil/candump_format_check.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+	$(CC) -o $@ $< $(HIL_LIBS)
 # the ILC correction a table file gives (tests/hil/test_ilc_session.py)
 $(BUILD)/host/tests/hil/ilc_probe.o: tests/hil/ilc_probe.c $(CORE_GEN_HDRS)
 	@mkdir -p $(@D)
@@ -70,9 +72,10 @@ $(BUILD)/host/tests/hil/ilc_probe.o: tests/hil/ilc_probe.c $(CORE_GEN_HDRS)
 $(BUILD)/host/hil/ilc_probe: $(BUILD)/host/tests/hil/ilc_probe.o $(BUILD)/host/posix/firmware/port/posix/params_file.o $(BUILD)/host/libcore.a
 	$(CC) -o $@ $^ -lm
 -include $(HIL_OBJS:.o=.d) $(BUILD)/host/tests/hil/canpeer.d $(BUILD)/host/tests/hil/codec_helper.d \
-         $(BUILD)/host/tests/hil/ilc_probe.d
+         $(BUILD)/host/tests/hil/ilc_probe.d $(BUILD)/host/tests/hil/candump_format_check.d
 
-HIL_TOOLS := $(BUILD)/host/hil/canpeer $(BUILD)/host/hil/codec_helper $(BUILD)/host/hil/ilc_probe
+HIL_TOOLS := $(BUILD)/host/hil/canpeer $(BUILD)/host/hil/codec_helper $(BUILD)/host/hil/ilc_probe \
+             $(BUILD)/host/hil/candump_format_check
 ALL_TARGETS += $(BUILD)/host/libhil.a $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
 
 # Python bus tests (tests/hil/test_*.py), run by a small stdlib harness that writes JUnit XML
@@ -124,3 +127,11 @@ bench-bus: $(BUILD)/host/hil/canpeer
 	  echo "load average: $$(cut -d' ' -f1-3 /proc/loadavg)"; exit $$rc
 	@$(PY) tools/busload.py $(HIL_DBC) | tail -1
 BENCH_TARGETS += bench-bus
+
+# Lockstep speed (figures, not a test): simulated time / wall time in process (scara-sil on
+# loopback) and over the LCM tunnel (two processes), with frames and wake-ups per tick and the
+# machine's load (docs/bus.md). BENCH_HIL_ARGS e.g. "--runs 5 --bin before=DIR --bin after=DIR".
+.PHONY: bench-hil-speed
+bench-hil-speed: $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-sil
+	BUILD=$(BUILD) $(PY) tests/hil/bench_hil_speed.py $(BENCH_HIL_ARGS)
+BENCH_TARGETS += bench-hil-speed

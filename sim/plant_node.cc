@@ -298,6 +298,14 @@ class Node {
         }
         cmd_ = m;
         have_cmd_ = true;
+        // the command for the interval up to the next SYNC: advance now (the controller sends
+        // the next SYNC right after it in lockstep, and the physics overlaps its logging)
+        if (syncs_ > 0 && !advanced_ && m.alive == (uint8_t)(tick_ & 15u) &&
+            missing_run_ < kMissingCmdLimit) {
+          missing_before_ = missing_run_;
+          advance(true);
+          advanced_ = true;
+        }
       }
       // heartbeats of the controller: nothing to do
     }
@@ -337,23 +345,35 @@ class Node {
     return 0;
   }
 
-  int on_sync(uint32_t tick) {
-    if (syncs_ > 0) {
-      // advance from SYNC k-1 to SYNC k with the command computed in tick k-1
-      const uint8_t want = (uint8_t)((tick - 1u) & 15u);
-      if (have_cmd_ && cmd_.alive == want) {
-        missing_run_ = 0;
-      } else {
-        cmd_missing_++;
-        if (++missing_run_ > kMissingCmdLimit) {
-          cmd_.enable1 = cmd_.enable2 = 0;  // drive watchdog: no command, no torque
-        }
+  // Advance from SYNC k-1 to SYNC k with the command computed in tick k-1 (matched: its alive
+  // counter is k-1's; else the last command is held and counted missing).
+  void advance(bool matched) {
+    if (matched) {
+      missing_run_ = 0;
+    } else {
+      cmd_missing_++;
+      if (++missing_run_ > kMissingCmdLimit) {
+        cmd_.enable1 = cmd_.enable2 = 0;  // drive watchdog: no command, no torque
       }
-      scara::DriveCommand dc[2] = {{cmd_.duty1, cmd_.enable1 != 0}, {cmd_.duty2, cmd_.enable2 != 0}};
-      plant_.step_1ms(dc);
-      applied_[0] = dc[0];
-      applied_[1] = dc[1];
     }
+    scara::DriveCommand dc[2] = {{cmd_.duty1, cmd_.enable1 != 0}, {cmd_.duty2, cmd_.enable2 != 0}};
+    plant_.step_1ms(dc);
+    applied_[0] = dc[0];
+    applied_[1] = dc[1];
+  }
+
+  int on_sync(uint32_t tick) {
+    const uint8_t want = (uint8_t)((tick - 1u) & 15u);
+    if (syncs_ > 0 && !advanced_) {
+      advance(have_cmd_ && cmd_.alive == want);
+    } else if (syncs_ > 0 && cmd_.alive != want) {
+      // advanced on the command of tick k-1, but this SYNC is not k (a SYNC was lost): the
+      // command does not belong to this interval after all; same physics (missing_run_ stayed
+      // below the watchdog limit), same counting as without the early step
+      cmd_missing_++;
+      missing_run_ = missing_before_ + 1;
+    }
+    advanced_ = false;
     tick_ = tick;
     syncs_++;
     const scara::SensorSample& s = plant_.sample();
@@ -448,7 +468,8 @@ class Node {
   bool operational_ = false;
   canmsg_drive_command_t cmd_{};
   bool have_cmd_ = false;
-  int missing_run_ = 0;
+  int missing_run_ = 0, missing_before_ = 0;
+  bool advanced_ = false;  // physics already advanced to the coming SYNC (on the command)
   scara::DriveCommand applied_[2] = {{0, false}, {0, false}};
   uint64_t tick_ = 0, syncs_ = 0, bad_ = 0, cmd_missing_ = 0;
   uint8_t hb_alive_ = 0;

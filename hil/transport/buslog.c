@@ -9,6 +9,11 @@
 
 #include "buslog.h"
 
+/* Logs are written per frame / per tick and flushed by the caller every few hundred ticks
+ * (docs/scenarios.md): a large stdio buffer makes that one write(2) per flush instead of one
+ * per 4 KiB. */
+#define LOG_BUF_SIZE (1u << 20)
+
 struct hil_candump {
     FILE *f;
     char iface[32];
@@ -32,6 +37,7 @@ hil_candump_t *hil_candump_open(const char *path, const char *iface, char *err, 
         free(c);
         return NULL;
     }
+    (void)setvbuf(c->f, NULL, _IOFBF, LOG_BUF_SIZE);
     snprintf(c->iface, sizeof c->iface, "%s", iface);
     return c;
 }
@@ -41,8 +47,10 @@ int hil_candump_write(hil_candump_t *c, const hil_can_frame_t *f, int64_t t_us)
     hil_can_frame_t g = *f;
     g.t_us = t_us;
     char line[256];
-    hil_candump_format(line, sizeof line, c->iface, &g);
-    return fprintf(c->f, "%s\n", line) < 0 ? -1 : 0;
+    hil_candump_format(line, sizeof line - 1, c->iface, &g);
+    size_t n = strlen(line);
+    line[n++] = '\n';
+    return fwrite(line, 1, n, c->f) == n ? 0 : -1;
 }
 
 void hil_candump_flush(hil_candump_t *c)
@@ -75,6 +83,7 @@ hil_lcmlog_t *hil_lcmlog_open(const char *path, char *err, size_t errlen)
         free(l);
         return NULL;
     }
+    (void)setvbuf(l->log->f, NULL, _IOFBF, LOG_BUF_SIZE); /* nothing written yet */
     return l;
 }
 

@@ -119,23 +119,68 @@ int64_t hil_now_monotonic_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
+/* Formatted by hand: snprintf made this a fifth of a lockstep tick's instructions (callgrind,
+ * docs/bus.md).  Same text as "(%lld.%06lld) %s %03X#" [#%X] %02X... */
 void hil_candump_format(char *out, size_t outlen, const char *iface, const hil_can_frame_t *f)
 {
-    const int64_t s = f->t_us / 1000000, us = f->t_us % 1000000;
-    int n = snprintf(out, outlen, "(%lld.%06lld) %s %03X#", (long long)s, (long long)us, iface,
-                     (unsigned)f->id);
-    if (n < 0) {
+    static const char hex[] = "0123456789ABCDEF";
+    char buf[64 + 2 * HIL_CAN_MAX_LEN + 32];
+    size_t pos = 0;
+    if (outlen == 0) {
         return;
     }
-    size_t pos = (size_t)n;
+    int64_t s = f->t_us / 1000000, us = f->t_us % 1000000;
+    if (us < 0) {
+        /* keep "%lld.%06lld" semantics for negative times (not used by the nodes) */
+        (void)snprintf(out, outlen, "(%lld.%06lld) %s %03X#", (long long)s, (long long)us, iface,
+                       (unsigned)f->id);
+        return;
+    }
+    buf[pos++] = '(';
+    char dig[24];
+    int nd = 0;
+    do {
+        dig[nd++] = (char)('0' + s % 10);
+        s /= 10;
+    } while (s > 0 && nd < 20);
+    while (nd > 0) {
+        buf[pos++] = dig[--nd];
+    }
+    buf[pos++] = '.';
+    for (int k = 5; k >= 0; k--) {
+        buf[pos + (size_t)k] = (char)('0' + us % 10);
+        us /= 10;
+    }
+    pos += 6;
+    buf[pos++] = ')';
+    buf[pos++] = ' ';
+    for (size_t k = 0; iface[k] != '\0' && k < 31; k++) {
+        buf[pos++] = iface[k];
+    }
+    buf[pos++] = ' ';
+    const uint32_t id = f->id;
+    if (id > 0xFFFu) {
+        for (int sh = 28; sh >= 0; sh -= 4) {
+            if ((id >> sh) != 0u || sh < 12) {
+                buf[pos++] = hex[(id >> sh) & 15u];
+            }
+        }
+    } else {
+        buf[pos++] = hex[(id >> 8) & 15u];
+        buf[pos++] = hex[(id >> 4) & 15u];
+        buf[pos++] = hex[id & 15u];
+    }
+    buf[pos++] = '#';
     if (f->flags & HIL_CAN_FD) {
         /* candump: '#' then the FD flags nibble (bit 0 = BRS, bit 1 = ESI) */
-        n = snprintf(out + pos, pos < outlen ? outlen - pos : 0, "#%X",
-                     (unsigned)((f->flags & HIL_CAN_BRS) ? 1u : 0u));
-        pos += (size_t)(n > 0 ? n : 0);
+        buf[pos++] = '#';
+        buf[pos++] = (f->flags & HIL_CAN_BRS) ? '1' : '0';
     }
-    for (unsigned i = 0; i < f->len && pos + 3 < outlen; i++) {
-        snprintf(out + pos, outlen - pos, "%02X", (unsigned)f->data[i]);
-        pos += 2;
+    for (unsigned k = 0; k < f->len && k < HIL_CAN_MAX_LEN; k++) {
+        buf[pos++] = hex[f->data[k] >> 4];
+        buf[pos++] = hex[f->data[k] & 15u];
     }
+    const size_t n = pos < outlen - 1 ? pos : outlen - 1;
+    memcpy(out, buf, n);
+    out[n] = '\0';
 }

@@ -112,3 +112,11 @@ def test_bad_transport_names_refused():
     assert r.returncode == 1 and 'bad interface name' in r.stderr, r.stderr
     r = run('frobnicate', 'loopback')
     assert r.returncode == 2
+
+
+def test_candump_format_equals_printf_definition():
+    """the hand-written candump formatter (no snprintf per frame) gives the printf text"""
+    r = subprocess.run([os.path.join(busenv.BUILD, 'host', 'hil', 'candump_format_check')],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert '200000 random frames' in r.stdout

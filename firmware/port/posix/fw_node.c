@@ -774,11 +774,23 @@ static int64_t ts_us(const struct timespec *t)
     return (int64_t)t->tv_sec * 1000000 + t->tv_nsec / 1000;
 }
 
+static int send_sync(node_t *n)
+{
+    canmsg_sync_t sync = {.alive = (uint8_t)(n->tick & 15u), .tick = (uint32_t)n->tick};
+    uint8_t b[CANMSG_MAX_LEN];
+    if (canmsg_sync_encode(b, sizeof b, &sync) != CANMSG_OK) {
+        return -1;
+    }
+    return send_frame(n, CANMSG_SYNC_ID, b, CANMSG_SYNC_LEN);
+}
+
 /* st: initialised (ctl_init) and the ILC table loaded by the caller */
 static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
 {
     uint32_t rep = 0;
     int running = 0, seen_active = 0, reported_fault = 0, pending_reset = 0, finishing = 0;
+    int quit = 0, sync_sent = 0;
+    uint32_t sync_fit = 0; /* log order within the tick after an early SYNC */
     uint64_t rep_start = 0, idle_after_start = 0;
     uint8_t last_phase = CTL_PHASE_IDLE;
     /* the frames of the bring-up depend on wall-clock timing: count from tick 0 on, so that
@@ -812,11 +824,12 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         } else {
             t_sync = now_mono_us();
         }
-        /* 1. SYNC */
-        canmsg_sync_t sync = {.alive = (uint8_t)(n->tick & 15u), .tick = (uint32_t)n->tick};
+        /* 1. SYNC (lockstep: already sent at the end of the tick before) */
         uint8_t b[CANMSG_MAX_LEN];
-        if (canmsg_sync_encode(b, sizeof b, &sync) != CANMSG_OK ||
-            send_frame(n, CANMSG_SYNC_ID, b, CANMSG_SYNC_LEN) != 0) {
+        if (sync_sent) {
+            n->frame_in_tick = sync_fit;
+            sync_sent = 0;
+        } else if (send_sync(n) != 0) {
             rc = 1;
             break;
         }
@@ -918,26 +931,9 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             rc = 1;
             break;
         }
-        /* 5. telemetry */
+        /* 5. telemetry of this tick (filled now: its frame counters are this tick's) */
         scara_telemetry_t tm;
         fill_telemetry(n, rep, &in, &out, &tm);
-        if (write_telemetry(n, &tm) != 0) {
-            rc = 1;
-            break;
-        }
-        if (!n->o.lockstep) {
-            struct timespec end_ts;
-            clock_gettime(CLOCK_MONOTONIC, &end_ts);
-            struct timespec next_start = next;
-            timespec_add_us(&next_start, period_us);
-            if (ts_us(&end_ts) > ts_us(&next_start)) {
-                n->deadline_misses++;
-            }
-        }
-        if (n->tick % 200 == 0) {
-            hil_candump_flush(n->candump);
-            hil_lcmlog_flush(n->tlog);
-        }
         /* 6. the session: repetitions */
         if (out.phase == CTL_PHASE_FAULT && !reported_fault) {
             fprintf(stderr, "scara-fc: repetition %u: FAULT %s (joint %u, value %" PRId32
@@ -956,12 +952,12 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
                                 "does not implement it (ctl.h ctl_mode_t)\n",
                         rep, k_mode_names[n->mode], (unsigned)n->mode);
                 rc = 2;
-                break;
+                quit = 1;
             } else if (!seen_active && ++idle_after_start > 10) {
                 fprintf(stderr, "scara-fc: repetition %u: the controller refused the start "
                                 "command (status 0x%04X)\n", rep, (unsigned)out.status);
                 rc = 1;
-                break;
+                quit = 1;
             }
             const int ended = (seen_active && out.phase == CTL_PHASE_IDLE) ||
                               out.phase == CTL_PHASE_FAULT;
@@ -981,16 +977,54 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
                 fprintf(stderr, "scara-fc: repetition %u did not end within %.0f s (phase %s)\n",
                         rep, n->o.rep_timeout_s, phase_name(out.phase));
                 rc = 1;
-                break;
+                quit = 1;
             }
         }
         last_phase = out.phase;
         /* the ILC table after each repetition, once its end is merged into the tables */
-        if (n->ilc_save_pending && !ilc_committing(&st->ilc)) {
-            ilc_table_save(n, cfg, st, rep);
-        }
+        const int save_now = n->ilc_save_pending && !ilc_committing(&st->ilc);
         /* after the last repetition: as soon as its table is saved (the merge of its end takes
          * a few idle ticks when it ended in a fault) */
+        const int last = quit || (finishing && (!n->ilc_save_pending || save_now)) ||
+                         (n->o.max_ticks && n->tick + 1 >= n->o.max_ticks);
+        /* lockstep: SYNC k+1 right after the command of tick k (the plant advances on the
+         * command and answers the SYNC at once, one wake-up for both), and this tick's logs
+         * are written while the plant computes */
+        if (n->o.lockstep && !last && !g_stop) {
+            n->tick++;
+            n->frame_in_tick = 0;
+            const int sr = send_sync(n);
+            sync_fit = n->frame_in_tick; /* 0 if the SYNC was dropped by a --fault */
+            n->tick--;
+            if (sr != 0) {
+                rc = 1;
+                break;
+            }
+            sync_sent = 1;
+        }
+        if (write_telemetry(n, &tm) != 0) {
+            rc = 1;
+            break;
+        }
+        if (!n->o.lockstep) {
+            struct timespec end_ts;
+            clock_gettime(CLOCK_MONOTONIC, &end_ts);
+            struct timespec next_start = next;
+            timespec_add_us(&next_start, period_us);
+            if (ts_us(&end_ts) > ts_us(&next_start)) {
+                n->deadline_misses++;
+            }
+        }
+        if (n->tick % 200 == 0) {
+            hil_candump_flush(n->candump);
+            hil_lcmlog_flush(n->tlog);
+        }
+        if (save_now) {
+            ilc_table_save(n, cfg, st, rep);
+        }
+        if (quit) {
+            break;
+        }
         if (finishing && !n->ilc_save_pending) {
             n->tick++;
             break;
