@@ -7,6 +7,6 @@ gaincheck: | deps
 	@for f in $(sort $(wildcard tools/gaincheck/s*.gains)); do $(PY) tools/gaincheck.py $$f || exit 1; done
 test-gaincheck: | deps
 	@mkdir -p $(BUILD)/junit
-	$(PY) -m pytest -q tests/tools/test_gaincheck.py --junitxml=$(BUILD)/junit/gaincheck.xml \
+	$(PY) -m pytest -q -p no:cacheprovider tests/tools/test_gaincheck.py --junitxml=$(BUILD)/junit/gaincheck.xml \
 	  -o junit_suite_name=gaincheck
 TEST_TARGETS += test-gaincheck
