@@ -8,7 +8,8 @@ The conditions need bounds of the task-space dynamics over the workspace the run
 computed here over the region |q2| ∈ [q2_min, q2_max] (B_p's eigenvalues and ‖C_p‖ do not depend
 on q1: a rotation of the whole arm), from the plant's own arm model: the masses, inertias and
 drive parameters are read from sim/models/scara.xml and sim/params.cc exactly as
-tools/gen_model.py does (it is imported). V_M is the scenario's largest desired speed ‖ṗ_d‖.
+tools/gen_model.py does (it is imported). V_M is the scenario's largest desired speed ‖ṗ_d‖ (v_max, or --scenario: its
+[task] velocity_mm_s).
 
 Conditions (book-spec §6):
   S21  (5.30) k_Pp > μ² B_M²/B_m − μ k_Dp,  (5.31) k_Ip < μ k'_Fp,
@@ -23,8 +24,8 @@ k'_Fp = 1 + k_Fp. The conditions are sufficient only; a set that violates one is
 with the condition named, because the book's guarantee no longer holds for it.
 
 Usage:
-  gaincheck.py SET_FILE [--set key=value ...] [--mjcf F] [--plant-source F] [--plant-params F]
-               [--json]
+  gaincheck.py SET_FILE [--set key=value ...] [--scenario SCENARIO.toml] [--mjcf F]
+               [--plant-source F] [--plant-params F] [--json]
 SET_FILE lines are `key = value` (# comments). Keys: scheme (21 23 24 25 26), kpp, kdp, kfp, kip,
 alpha1, alpha2, lambda1, lambda2, ko, k_max [N/m], v_max [m/s], q2_min, q2_max [rad], dt [s]
 (default 0.001), grid (q2 samples, default 241). Units per scheme as docs/modes5.md §4.
@@ -76,7 +77,23 @@ def parse_value(key, text, where):
     return v
 
 
-def load_set(path, overrides):
+def scenario_speed(path):
+    """V_M from a HIL scenario (hil/scenarios/*.toml): task.velocity_mm_s [mm/s] → [m/s]."""
+    import tomllib
+    try:
+        with open(path, "rb") as f:
+            sc = tomllib.load(f)
+    except OSError as e:
+        raise SetError(f"{path}: cannot read: {e.strerror}")
+    except tomllib.TOMLDecodeError as e:
+        raise SetError(f"{path}: not valid TOML: {e}")
+    v = sc.get("task", {}).get("velocity_mm_s") if isinstance(sc.get("task"), dict) else None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        raise SetError(f"{path}: [task] velocity_mm_s = {v!r}: expected a number > 0 (V_M)")
+    return v / 1000.0
+
+
+def load_set(path, overrides, scenario=None):
     vals = {}
     given = set()
     try:
@@ -92,6 +109,8 @@ def load_set(path, overrides):
             raise SetError(f"{path}:{n}: '{s}': expected 'key = value'")
         k, v = (t.strip() for t in s.split("=", 1))
         items.append((k, v, f"{path}:{n}"))
+    if scenario is not None:
+        items.append(("v_max", repr(scenario_speed(scenario)), f"{scenario}: [task] velocity_mm_s"))
     for o in overrides:
         if "=" not in o:
             raise SetError(f"--set '{o}': expected key=value")
@@ -273,13 +292,15 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("set_file")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--scenario", help="HIL scenario (TOML): V_M = its [task] velocity_mm_s "
+                    "(overrides the set file's v_max; --set still overrides it)")
     ap.add_argument("--mjcf", default=os.path.join(root, "sim", "models", "scara.xml"))
     ap.add_argument("--plant-source", default=os.path.join(root, "sim", "params.cc"))
     ap.add_argument("--plant-params")
     ap.add_argument("--json", action="store_true", help="machine-readable result on stdout")
     a = ap.parse_args(argv)
     try:
-        vals = load_set(a.set_file, a.set)
+        vals = load_set(a.set_file, a.set, a.scenario)
         drive = gen_model.read_plant_source(a.plant_source)
         if a.plant_params:
             gen_model.apply_plant_params(a.plant_params, drive)

@@ -149,3 +149,24 @@ def test_bad_model_and_missing_file(tmp_path):
     m.write_text("<mujoco><worldbody></worldbody></mujoco>")
     rc, _, err = run(os.path.join(SETS, "s23.gains"), "--mjcf", str(m))
     assert rc == 2 and "no joint named 'j1'" in err
+
+
+def test_scenario_speed(tmp_path):
+    """V_M from a HIL scenario: C_M V_M scales with its speed; a fast one breaks (5.129)."""
+    sc = tmp_path / "s.toml"
+    sc.write_text('name = "x"\n[task]\nforce_n = 20.0\nvelocity_mm_s = 10.0\n')
+    rc, out, err = run(os.path.join(SETS, "s26.gains"), "--scenario", str(sc))
+    assert rc == 0, err
+    assert "C_M V_M = 0.854" in out
+    sc.write_text('[task]\nvelocity_mm_s = 6000.0\n')
+    rc, out, err = run(os.path.join(SETS, "s26.gains"), "--scenario", str(sc))
+    assert rc == 1 and "violates (5.129)" in err
+    sc.write_text('[task]\nforce_n = 20.0\n')
+    rc, out, err = run(os.path.join(SETS, "s26.gains"), "--scenario", str(sc))
+    assert rc == 2 and "velocity_mm_s = None" in err and str(sc) in err
+    sc.write_text('[task\n')
+    rc, out, err = run(os.path.join(SETS, "s26.gains"), "--scenario", str(sc))
+    assert rc == 2 and "not valid TOML" in err
+    rc, out, err = run(os.path.join(SETS, "s26.gains"), "--scenario",
+                       os.path.join(ROOT, "hil", "scenarios", "default.toml"))
+    assert rc == 0, err
