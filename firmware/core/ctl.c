@@ -77,6 +77,11 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         return cfg_fail(err, (int)bad, -1, params_get(p, bad), "outside the range of the table");
     }
     memset(cfg, 0, sizeof *cfg);
+    if (p->mode != (int32_t)CTL_MODE_HYBRID) {
+        return cfg_fail(err, PARAM_MODE, -1, p->mode,
+                        "only mode 0 (hybrid) is wired into ctl_step; the book's modes are not yet "
+                        "(docs/modes.md section 7)");
+    }
     if (p->j1_dir == 0) {
         return cfg_fail(err, PARAM_J1_DIR, -1, 0, "must be +1 or -1");
     }

@@ -494,6 +494,10 @@ static void config_checks(void **state)
     assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
     assert_int_equal(e.param, PARAM_Q2_MIN);
     params_defaults(&p);
+    p.mode = 2; /* a book mode: not wired yet, refused with the reason */
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_MODE);
+    params_defaults(&p);
     p.j2_dir = 0;
     assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
     assert_int_equal(e.param, PARAM_J2_DIR);
