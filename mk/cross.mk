@@ -38,7 +38,7 @@ $(CROSS)/libcore.a: $(CROSS_CORE_OBJS)
 # the port: product objects and emulator objects (25 MHz clock, a fixed number of ticks)
 PORT_SRCS := startup.c main.c tick.c
 PORT_OBJS := $(patsubst %.c,$(CROSS)/port/%.o,$(PORT_SRCS))
-QEMU_TICKS ?= 10
+QEMU_TICKS ?= 100
 QEMU_DEFS := -DPORT_CPU_HZ=25000000U -DPORT_QEMU_TICKS=$(QEMU_TICKS)
 QEMU_OBJS := $(patsubst %.c,$(CROSS)/port-qemu/%.o,$(PORT_SRCS) semihost.c) \
              $(CROSS)/port-qemu/tests/qemu_report.o $(CROSS)/port-qemu/tests/fix_digest.o

@@ -1,14 +1,17 @@
 /*
- * fix_digest_host.c — prints the host's fixed-point digest and the placeholder tick's outputs
- * after N ticks (same code as the emulator image), in the emulator report's format.
+ * fix_digest_host.c — the host side of the emulator comparison: runs the port's step
+ * (firmware/port/cortex-m/tick.c, the same file the target runs) for TICKS ticks and prints the
+ * same report as the emulator image (tests/cross/qemu_report.c), then the fixed-point digest.
  * Usage: fix_digest_host TICKS
  */
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "fix.h"
 #include "fix_digest.h"
 #include "port.h"
+
+static port_state_t st;
+static ctl_state_t ctl;
 
 int main(int argc, char **argv)
 {
@@ -17,14 +20,16 @@ int main(int argc, char **argv)
         return 2;
     }
     const unsigned long ticks = strtoul(argv[1], NULL, 10);
-    port_state_t st = {0};
-    for (unsigned long i = 0; i < ticks; ++i) {
-        st.tick++;
-        port_tick(&st); /* firmware/port/cortex-m/tick.c, as SysTick_Handler does */
+    const int rc = port_init(&st, &ctl);
+    for (unsigned long i = 0; rc == 0 && i < ticks; ++i) {
+        st.tick++; /* as SysTick_Handler does */
+        port_tick(&st, &ctl);
     }
-    printf("ticks 0x%08lx\nangle 0x%08x\nsin 0x%08x\ncos 0x%08x\nheading 0x%08x\nradius 0x%08x\n",
-           (unsigned long)st.tick, (unsigned)st.angle, (unsigned)st.sin_q30, (unsigned)st.cos_q30,
-           (unsigned)st.heading, (unsigned)st.radius_q24);
+    printf("ticks 0x%08lx\nready 0x%08x\nsteps 0x%08x\nphase 0x%08x\nfault 0x%08x\n",
+           rc == 0 ? ticks : 0UL, (unsigned)st.ready, (unsigned)st.max_steps,
+           (unsigned)st.out.phase, (unsigned)st.out.fault);
+    printf("status 0x%08x\ndrives 0x%08x\nouthash 0x%08x\n", (unsigned)st.out.status,
+           (unsigned)st.out.drive_enable, (unsigned)st.out_hash);
     printf("digest 0x%08x\ndone\n", (unsigned)fix_digest(FIX_DIGEST_ROUNDS));
-    return 0;
+    return rc == 0 ? 0 : 1;
 }

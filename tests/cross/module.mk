@@ -4,10 +4,11 @@
 CROSS_HOST_DIGEST := $(BUILD)/host/tests/cross/fix_digest_host
 CROSS_HOST_OBJS := $(BUILD)/host/tests/cross/fix_digest_host.o $(BUILD)/host/tests/cross/fix_digest.o \
                    $(BUILD)/host/port-cortex-m/tick.o
-$(BUILD)/host/tests/cross/%.o: tests/cross/%.c
+# order-only on the host core library: the generated core headers exist before these compile
+$(BUILD)/host/tests/cross/%.o: tests/cross/%.c | $(BUILD)/host/libcore.a
 	@mkdir -p $(@D)
 	$(CC) $(CORE_STD) $(WARN) $(CFG_host_CFLAGS) $(CPPFLAGS_COMMON) -Ifirmware/port/cortex-m -Itests/cross -c $< -o $@
-$(BUILD)/host/port-cortex-m/tick.o: firmware/port/cortex-m/tick.c
+$(BUILD)/host/port-cortex-m/tick.o: firmware/port/cortex-m/tick.c | $(BUILD)/host/libcore.a
 	@mkdir -p $(@D)
 	$(CC) $(CORE_STD) $(WARN) $(CFG_host_CFLAGS) $(CPPFLAGS_COMMON) -Ifirmware/port/cortex-m -c $< -o $@
 $(CROSS_HOST_DIGEST): $(CROSS_HOST_OBJS) $(BUILD)/host/libcore.a

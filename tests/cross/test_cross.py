@@ -8,8 +8,10 @@
      double → soft-float helper '__aeabi_d...'; VLA → dynamic stack frame of 'scratch_vla';
      a 9 KiB frame → worst-case stack exceeds the reserve; recursion → named cycle.
 3. The emulator image runs under qemu-system-arm -M mps2-an386 (Cortex-M4F): SysTick fires the
-   1 kHz tick the expected number of times, and the tick's outputs and the digest of every
-   fixed-point function (tests/cross/fix_digest.c) are bit-identical to the host's.
+   1 kHz tick the expected number of times, each tick runs the control core's ctl_step, the
+   drives stay disabled (the board has no sensors), and a hash of every step's outputs and the
+   digest of every fixed-point function (tests/cross/fix_digest.c) are bit-identical to the
+   host's.
 
 Usage: test_cross.py --build BUILD --junit FILE --host-digest PROGRAM --qemu-ticks N
 (the make command is taken from $MAKE, default "make").
@@ -126,13 +128,16 @@ def test_global_rule(build):
     return c
 
 
+REPORT_KEYS = ("ticks", "ready", "steps", "phase", "fault", "status", "drives", "outhash",
+               "digest")
+
+
 def parse_report(text):
-    return dict(re.findall(r"^(ticks|angle|sin|cos|heading|radius|digest) (0x[0-9a-f]{8})$",
-                           text, re.M))
+    return dict(re.findall(r"^(%s) (0x[0-9a-f]{8})$" % "|".join(REPORT_KEYS), text, re.M))
 
 
 def test_qemu(build, host_digest, ticks):
-    c = Case("qemu mps2-an386: ticks run, results bit-identical to the host")
+    c = Case("qemu mps2-an386: SysTick runs ctl_step, results bit-identical to the host")
     rc, out = make(build, f"{build}/cortex-m/scara-fc-qemu.elf", f"QEMU_TICKS={ticks}")
     if rc != 0:
         c.failure = f"building the emulator image failed:\n{out[-3000:]}"
@@ -159,9 +164,13 @@ def test_qemu(build, host_digest, ticks):
         problems.append("the emulator report is incomplete (no 'done')")
     if int(target.get("ticks", "0x0"), 16) != ticks:
         problems.append(f"ticks {target.get('ticks')} on the target, expected {ticks}")
-    if h.returncode != 0 or len(host) != 7:
+    if int(target.get("steps", "0x0"), 16) != ticks:
+        problems.append(f"ctl_step ran {target.get('steps')} times on the target, expected {ticks}")
+    if target.get("drives") != "0x00000000":
+        problems.append(f"drives enabled ({target.get('drives')}) on a board without sensors")
+    if h.returncode != 0 or len(host) != len(REPORT_KEYS):
         problems.append(f"host program {host_digest} failed: {h.stderr.strip()}")
-    for k in ("angle", "sin", "cos", "heading", "radius", "digest"):
+    for k in REPORT_KEYS:
         if target.get(k) != host.get(k):
             problems.append(f"{k}: target {target.get(k)} != host {host.get(k)}")
     if problems:

@@ -10,13 +10,14 @@ $(BUILD)/host/tools/bench/fixbench.o: tools/bench/fixbench.c
 	$(CC) $(CORE_STD) $(WARN) $(CFG_host_CFLAGS) $(CPPFLAGS_COMMON) -c $< -o $@
 $(FIXBENCH): $(BUILD)/host/tools/bench/fixbench.o $(BUILD)/host/libcore.a
 	$(CC) -o $@ $^
-$(BUILD)/cortex-m/tools/bench/fixbench.o: tools/bench/fixbench.c | deps
+$(BUILD)/cortex-m/tools/bench/fixbench.o: tools/bench/fixbench.c | deps $(BUILD)/cortex-m/libcore.a
 	@mkdir -p $(@D)
 	$(ARM_CC) $(CROSS_CFLAGS) $(CROSS_INC) -DFIXBENCH_TARGET -c $< -o $@
 FIXBENCH_M4_OBJS := $(BUILD)/cortex-m/tools/bench/fixbench.o $(BUILD)/cortex-m/port-qemu/startup.o \
                     $(BUILD)/cortex-m/port-qemu/semihost.o
 $(FIXBENCH_M4): $(FIXBENCH_M4_OBJS) $(BUILD)/cortex-m/libcore.a
-	$(ARM_CC) $(CROSS_LDFLAGS) -T mps2-an386.ld -o $@ $(FIXBENCH_M4_OBJS) $(BUILD)/cortex-m/libcore.a
+	$(ARM_CC) $(CROSS_LDFLAGS) -T mps2-an386.ld -Wl,-Map=$@.map -o $@ $(FIXBENCH_M4_OBJS) \
+	  $(BUILD)/cortex-m/libcore.a
 -include $(BUILD)/host/tools/bench/fixbench.d $(BUILD)/cortex-m/tools/bench/fixbench.d
 
 .PHONY: bench-fix

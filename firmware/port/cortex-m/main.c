@@ -1,6 +1,6 @@
 /*
- * main.c — the Cortex-M4F firmware: SysTick at 1 kHz calls port_tick (the core's step).
- * Built twice: the product image for an STM32F4-class part (stm32f4.ld) and, with
+ * main.c — the Cortex-M4F firmware: SysTick at 1 kHz calls port_tick (the control core's
+ * ctl_step). Built twice: the product image for an STM32F4-class part (stm32f4.ld) and, with
  * PORT_QEMU_TICKS defined, an emulator image for qemu-system-arm -M mps2-an386 that runs that
  * many ticks, reports over semihosting and exits (tests/cross).
  */
@@ -14,6 +14,8 @@
 #endif
 
 port_state_t port_state;
+/* the controller's state: CPU-only, so in the core-coupled RAM (cleared by Reset_Handler) */
+static ctl_state_t ctl_state __attribute__((section(".ccmram")));
 
 void port_systick_start(void)
 {
@@ -27,11 +29,21 @@ void port_systick_start(void)
 void SysTick_Handler(void)
 {
     port_state.tick++;
-    port_tick(&port_state);
+    port_tick(&port_state, &ctl_state);
 }
 
 int main(void)
 {
+    if (port_init(&port_state, &ctl_state) != 0) {
+        /* refused parameters: never run the controller, never enable a drive */
+#ifdef PORT_QEMU_TICKS
+        semihost_exit((uint32_t)semihost_report(&port_state));
+#else
+        for (;;) {
+            cm4_wfi();
+        }
+#endif
+    }
     port_systick_start();
 #ifdef PORT_QEMU_TICKS
     while (port_state.tick < (uint32_t)PORT_QEMU_TICKS) {

@@ -9,4 +9,16 @@ MEMORY
     RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4096K
 }
 STACK_SIZE = 8K;
+
+/* no CCM on this board: the port's .ccmram data goes to the ordinary RAM */
+SECTIONS
+{
+    .ccmram (NOLOAD) : ALIGN(8)
+    {
+        _sccmram = .;
+        *(.ccmram .ccmram.*)
+        . = ALIGN(4);
+        _eccmram = .;
+    } > RAM
+}
 INCLUDE sections.ld

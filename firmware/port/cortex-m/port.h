@@ -1,12 +1,13 @@
 /*
- * port.h — the Cortex-M4F port: the 1 kHz SysTick, the tick function it calls, and the board
- * parameters.
+ * port.h — the Cortex-M4F port: the 1 kHz SysTick, the step it calls (the control core's
+ * ctl_step), and the board parameters.
  */
 #ifndef SCARA_PORT_CM4_H
 #define SCARA_PORT_CM4_H
 
 #include <stdint.h>
 
+#include "ctl.h"
 #include "fix.h"
 
 /* Processor clock that drives SysTick [Hz]. STM32F4 after reset runs from the 16 MHz HSI
@@ -16,23 +17,36 @@
 #endif
 #define PORT_TICK_HZ 1000U /* control rate */
 
-/* State of the port (the port may keep globals; the core never does). */
+/* State of the port (the port may keep globals; the core never does). The controller's own
+ * state (ctl_state_t, 58 KB with the ILC tables) is kept apart: main.c puts it in CCM RAM. */
 typedef struct {
     volatile uint32_t tick; /* SysTick interrupts since start */
-    bang_t angle;           /* placeholder tick: a test angle advancing 1/1000 turn per tick */
-    q30_t sin_q30;          /* [1] Q1.30 */
-    q30_t cos_q30;          /* [1] Q1.30 */
-    bang_t heading;         /* atan2 of (sin, cos): equals angle within the atan2 bound */
-    q24_t radius_q24;       /* [m] Q7.24 hypot of a 0.33 m vector: checks the integer path */
+    int ready;              /* 1 once port_init accepted the parameters */
+    params_t params;        /* the parameter set in use (defaults of the parameter table) */
+    ctl_cfg_error_t err;    /* why port_init refused them, if it did */
+    ctl_config_t cfg;
+    ctl_outputs_t out;  /* outputs of the last step */
+    uint32_t out_hash;  /* FNV-1a over the outputs of every step (host = target check) */
+    uint32_t max_steps; /* steps run */
 } port_state_t;
 
 extern port_state_t port_state;
 
+/* Load the parameter table's defaults, validate them into a controller configuration and
+ * initialise the controller. Returns 0, or -1 with st->err telling which parameter was refused
+ * (then the drives are never enabled). */
+int port_init(port_state_t *st, ctl_state_t *ctl);
+
 /* Start SysTick at PORT_TICK_HZ from a PORT_CPU_HZ processor clock. */
 void port_systick_start(void);
 
-/* The 1 kHz step, called from SysTick_Handler. A placeholder until the control core exists:
- * the control core's `ctl_step` will be called here. */
-void port_tick(port_state_t *st);
+/*
+ * The 1 kHz step, called from SysTick_Handler: gather the inputs of this tick, ctl_step, write
+ * the outputs. This board has no CAN, encoder or PWM drivers yet, so no sample is ever fresh:
+ * the controller's supervisor sees stale inputs and latches a fault with zero duty and the
+ * drives disabled, which is exactly what it must do without sensors. The drivers fill
+ * ctl_inputs_t here and send ctl_outputs_t.duty / drive_enable when they exist.
+ */
+void port_tick(port_state_t *st, ctl_state_t *ctl);
 
 #endif /* SCARA_PORT_CM4_H */

@@ -1,6 +1,6 @@
 /*
  * startup.c — vector table and reset handler of the Cortex-M4F port (no vendor code).
- * Reset_Handler copies .data from flash, clears .bss, enables the FPU (the image is built for
+ * Reset_Handler copies .data from flash, clears .bss and .ccmram, enables the FPU (the image is built for
  * the hard-float ABI; the core itself uses no floating point, which check_image.py verifies)
  * and calls main.
  */
@@ -14,6 +14,8 @@ extern uint32_t _sdata[];
 extern uint32_t _edata[];
 extern uint32_t _sbss[];
 extern uint32_t _ebss[];
+extern uint32_t _sccmram[];
+extern uint32_t _eccmram[];
 extern uint32_t _estack[];
 
 int main(void);
@@ -59,11 +61,15 @@ void Reset_Handler(void)
     /* word counts from the addresses, so that no pointers to different objects are compared */
     const uintptr_t data_words = ((uintptr_t)_edata - (uintptr_t)_sdata) / sizeof(uint32_t);
     const uintptr_t bss_words = ((uintptr_t)_ebss - (uintptr_t)_sbss) / sizeof(uint32_t);
+    const uintptr_t ccm_words = ((uintptr_t)_eccmram - (uintptr_t)_sccmram) / sizeof(uint32_t);
     for (uintptr_t i = 0; i < data_words; ++i) {
         _sdata[i] = _sidata[i];
     }
     for (uintptr_t i = 0; i < bss_words; ++i) {
         _sbss[i] = 0U;
+    }
+    for (uintptr_t i = 0; i < ccm_words; ++i) { /* .ccmram is NOLOAD: cleared like .bss */
+        _sccmram[i] = 0U;
     }
     SCB_CPACR |= (0xFU << 20); /* CP10, CP11: full access */
     cm4_dsb();

@@ -1,16 +1,60 @@
 /*
- * tick.c — the 1 kHz step of the Cortex-M4F port. Plain C11 on top of firmware/core, so the
- * host builds the same file to compare results bit for bit (tests/cross/fix_digest_host.c).
+ * tick.c — the 1 kHz step of the Cortex-M4F port around the control core. Plain C11 on top of
+ * firmware/core, so the host builds the same file and compares the results bit for bit
+ * (tests/cross/fix_digest_host.c, tests/cross/test_cross.py).
  */
 #include "port.h"
 
-void port_tick(port_state_t *st)
+int port_init(port_state_t *st, ctl_state_t *ctl)
 {
-    /* Placeholder step until the control core exists (ctl_step goes here): exercises the
-     * fixed-point library on a test angle advancing by 1/1000 turn per tick. */
-    st->angle += FIX_BANG_RATIO(1, 1000);
-    fix_sincos(st->angle, &st->sin_q30, &st->cos_q30);
-    st->heading = fix_atan2(st->sin_q30, st->cos_q30);
-    st->radius_q24 = fix_hypot(fix_mul(FIX_Q24_RATIO(33, 100), st->cos_q30, 30),
-                               fix_mul(FIX_Q24_RATIO(33, 100), st->sin_q30, 30));
+    st->ready = 0;
+    st->out_hash = 2166136261U;
+    st->max_steps = 0U;
+    params_defaults(&st->params);
+    if (ctl_config_from_params(&st->params, &st->cfg, &st->err) != 0) {
+        return -1;
+    }
+    ctl_init(&st->cfg, ctl);
+    st->ready = 1;
+    return 0;
+}
+
+static uint32_t fnv32(uint32_t h, uint32_t v)
+{
+    for (unsigned i = 0; i < 4U; ++i) {
+        h ^= (v >> (8U * i)) & 0xFFU;
+        h *= 16777619U;
+    }
+    return h;
+}
+
+void port_tick(port_state_t *st, ctl_state_t *ctl)
+{
+    if (!st->ready) {
+        return;
+    }
+    /* no I/O drivers yet: nothing fresh, drives not ready, no command (see port.h) */
+    ctl_inputs_t in = {0};
+    in.tick = st->tick;
+    ctl_step(&st->cfg, ctl, &in, &st->out);
+    st->max_steps++;
+
+    const ctl_outputs_t *o = &st->out;
+    uint32_t h = st->out_hash;
+    h = fnv32(h, (uint32_t)(uint16_t)o->duty[0] | ((uint32_t)(uint16_t)o->duty[1] << 16));
+    h = fnv32(h,
+              (uint32_t)o->drive_enable | ((uint32_t)o->phase << 8) | ((uint32_t)o->fault << 16));
+    h = fnv32(h, o->status);
+    h = fnv32(h, o->tm.q[0]);
+    h = fnv32(h, o->tm.q[1]);
+    h = fnv32(h, (uint32_t)o->tm.x);
+    h = fnv32(h, (uint32_t)o->tm.y);
+    h = fnv32(h, (uint32_t)o->tm.fx);
+    h = fnv32(h, (uint32_t)o->tm.fy);
+    h = fnv32(h, o->tm.theta);
+    h = fnv32(h, (uint32_t)o->tm.tau[0]);
+    h = fnv32(h, (uint32_t)o->tm.tau[1]);
+    h = fnv32(h, (uint32_t)o->tm.fault_value);
+    h = fnv32(h, o->tm.fault_tick);
+    st->out_hash = h;
 }
