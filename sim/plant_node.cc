@@ -320,7 +320,23 @@ class Node {
     f.flags = HIL_CAN_FD | HIL_CAN_BRS;
     std::memcpy(f.data, data, len);
     if (!hil_fault_apply(faults_, o_.n_faults, &f, tick_)) return 0;
+    if (batching_ && n_batch_ < kBatchMax) {
+      batch_[n_batch_++] = f;
+      return 0;
+    }
     if (hil_transport_send(bus_, &f) != 0) {
+      std::fprintf(stderr, "scara-plant: %s\n", hil_transport_error(bus_));
+      return -1;
+    }
+    return 0;
+  }
+
+  // The answers to a SYNC go out together (one wake-up of the controller on loopback).
+  int flush_batch() {
+    batching_ = false;
+    const int n = n_batch_;
+    n_batch_ = 0;
+    if (n > 0 && hil_transport_send_many(bus_, batch_, n) != 0) {
       std::fprintf(stderr, "scara-plant: %s\n", hil_transport_error(bus_));
       return -1;
     }
@@ -381,6 +397,7 @@ class Node {
     const scara::PlantConfig& c = plant_.config();
     const uint8_t alive = (uint8_t)(tick & 15u);
     uint8_t b[8];
+    batching_ = true;
     for (int j = 0; j < 2; j++) {
       double ma = g.current[j] * 1000.0;
       ma = ma > 32767 ? 32767 : ma < -32768 ? -32768 : ma;
@@ -405,6 +422,7 @@ class Node {
         send(CANMSG_FT_DATA_ID, b, CANMSG_FT_DATA_LEN) != 0)
       return -1;
     if (tick % 100u == 0 && send_heartbeats(5) != 0) return -1;
+    if (flush_batch() != 0) return -1;
     if (truth_ && write_truth(tick, g) != 0) return -1;
     return 0;
   }
@@ -469,7 +487,11 @@ class Node {
   canmsg_drive_command_t cmd_{};
   bool have_cmd_ = false;
   int missing_run_ = 0, missing_before_ = 0;
-  bool advanced_ = false;  // physics already advanced to the coming SYNC (on the command)
+  bool advanced_ = false;
+  static constexpr int kBatchMax = 8;
+  hil_can_frame_t batch_[kBatchMax];
+  int n_batch_ = 0;
+  bool batching_ = false;  // physics already advanced to the coming SYNC (on the command)
   scara::DriveCommand applied_[2] = {{0, false}, {0, false}};
   uint64_t tick_ = 0, syncs_ = 0, bad_ = 0, cmd_missing_ = 0;
   uint8_t hb_alive_ = 0;

@@ -79,6 +79,28 @@ int hil_transport_send(hil_transport_t *t, const hil_can_frame_t *f)
     return rc;
 }
 
+int hil_transport_send_many(hil_transport_t *t, const hil_can_frame_t *f, int n)
+{
+    for (int k = 0; k < n; k++) {
+        if (f[k].id > 0x7FFu || !hil_can_valid_len(f[k].len, f[k].flags)) {
+            return hil_transport_send(t, &f[k]); /* the same refusal and message */
+        }
+    }
+    if (t->ops->send_many == NULL) {
+        for (int k = 0; k < n; k++) {
+            if (hil_transport_send(t, &f[k]) != 0) {
+                return -1;
+            }
+        }
+        return 0;
+    }
+    const int rc = t->ops->send_many(t, f, n);
+    if (rc == 0) {
+        t->stats.tx += (uint64_t)n;
+    }
+    return rc;
+}
+
 int hil_transport_recv(hil_transport_t *t, hil_can_frame_t *f, int64_t timeout_us)
 {
     const int rc = t->ops->recv(t, f, timeout_us < 0 ? 0 : timeout_us);

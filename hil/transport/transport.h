@@ -60,6 +60,11 @@ const char *hil_transport_iface(const hil_transport_t *t);
 /* hil_transport_send: sends one frame; 0 on success, -1 on error (see hil_transport_error). */
 int hil_transport_send(hil_transport_t *t, const hil_can_frame_t *f);
 
+/* hil_transport_send_many: n frames in this order, as n sends, but the receivers may be woken
+ * once for all of them (loopback); each frame is still its own frame (an LCM message each on the
+ * tunnel). 0 on success, -1 on error (frames before the failing one may have been sent). */
+int hil_transport_send_many(hil_transport_t *t, const hil_can_frame_t *f, int n);
+
 /* hil_transport_recv: waits at most timeout_us [us] (0: poll) for one frame.
  * Returns 1 with *f filled, 0 on timeout, -1 on error (see hil_transport_error). */
 int hil_transport_recv(hil_transport_t *t, hil_can_frame_t *f, int64_t timeout_us);

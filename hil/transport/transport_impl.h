@@ -10,6 +10,8 @@ typedef struct {
     int (*send)(hil_transport_t *t, const hil_can_frame_t *f);
     int (*recv)(hil_transport_t *t, hil_can_frame_t *f, int64_t timeout_us);
     void (*close)(hil_transport_t *t);
+    /* optional (NULL: send one by one): n frames at once, e.g. one wake-up of the receiver */
+    int (*send_many)(hil_transport_t *t, const hil_can_frame_t *f, int n);
 } hil_transport_ops_t;
 
 struct hil_transport {

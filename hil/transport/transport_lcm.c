@@ -159,7 +159,7 @@ static void tl_close(hil_transport_t *t)
     }
 }
 
-static const hil_transport_ops_t tl_ops = {tl_send, tl_recv, tl_close};
+static const hil_transport_ops_t tl_ops = {tl_send, tl_recv, tl_close, NULL};
 
 int hil_lcm_open(hil_transport_t *t, const char *url, char *err, size_t errlen)
 {

@@ -37,27 +37,36 @@ static void lb_init(void)
     pthread_condattr_destroy(&a);
 }
 
-static int lb_send(hil_transport_t *t, const hil_can_frame_t *f)
+/* n frames under one lock and one wake-up of the receivers */
+static int lb_send_many(hil_transport_t *t, const hil_can_frame_t *f, int n)
 {
     lb_ep_t *self = t->impl;
-    hil_can_frame_t g = *f;
-    g.t_us = hil_now_realtime_us();
+    const int64_t now = hil_now_realtime_us();
     pthread_mutex_lock(&lb_mutex);
-    for (int i = 0; i < LB_MAX_ENDPOINTS; i++) {
-        lb_ep_t *e = lb_eps[i];
-        if (e == NULL || e == self) {
-            continue;
+    for (int k = 0; k < n; k++) {
+        hil_can_frame_t g = f[k];
+        g.t_us = now;
+        for (int i = 0; i < LB_MAX_ENDPOINTS; i++) {
+            lb_ep_t *e = lb_eps[i];
+            if (e == NULL || e == self) {
+                continue;
+            }
+            if (e->count == LB_RING) {
+                e->t->stats.rx_dropped++;
+                continue;
+            }
+            e->ring[(e->head + e->count) % LB_RING] = g;
+            e->count++;
         }
-        if (e->count == LB_RING) {
-            e->t->stats.rx_dropped++;
-            continue;
-        }
-        e->ring[(e->head + e->count) % LB_RING] = g;
-        e->count++;
     }
     pthread_cond_broadcast(&lb_cond);
     pthread_mutex_unlock(&lb_mutex);
     return 0;
+}
+
+static int lb_send(hil_transport_t *t, const hil_can_frame_t *f)
+{
+    return lb_send_many(t, f, 1);
 }
 
 static int lb_recv(hil_transport_t *t, hil_can_frame_t *f, int64_t timeout_us)
@@ -100,7 +109,7 @@ static void lb_close(hil_transport_t *t)
     free(self);
 }
 
-static const hil_transport_ops_t lb_ops = {lb_send, lb_recv, lb_close};
+static const hil_transport_ops_t lb_ops = {lb_send, lb_recv, lb_close, lb_send_many};
 
 int hil_loopback_open(hil_transport_t *t, char *err, size_t errlen)
 {

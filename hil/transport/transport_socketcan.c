@@ -135,7 +135,7 @@ static void sc_close(hil_transport_t *t)
     }
 }
 
-static const hil_transport_ops_t sc_ops = {sc_send, sc_recv, sc_close};
+static const hil_transport_ops_t sc_ops = {sc_send, sc_recv, sc_close, NULL};
 
 int hil_socketcan_open(hil_transport_t *t, const char *ifname, char *err, size_t errlen)
 {

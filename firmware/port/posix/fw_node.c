@@ -39,6 +39,7 @@
 #define STARTUP_TIMEOUT_MS 10000
 #define NMT_RETRY_MS 100
 #define REJECT_GRACE_US 20000 /* lockstep: wait after a rejected sample for a good one */
+#define FW_BATCH_MAX 8
 
 static volatile sig_atomic_t g_stop = 0;
 void fw_node_request_stop(void) { g_stop = 1; }
@@ -91,6 +92,8 @@ typedef struct {
     uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
     uint8_t nmt_alive, hb_alive;
     uint8_t mode;          /* ctl_mode_t passed with every START */
+    int batching, n_batch; /* frames held for flush_frames */
+    hil_can_frame_t batch[FW_BATCH_MAX];
     int ilc_io;            /* the ILC table file is loaded and saved */
     int ilc_save_pending;  /* a repetition ended: save once its merge is done */
     int64_t ilc_save_errors;
@@ -336,13 +339,29 @@ static int send_frame(node_t *n, uint32_t id, const uint8_t *data, uint8_t len)
     if (!hil_fault_apply(n->o.faults, n->o.n_faults, &f, n->tick)) {
         return 0;
     }
-    if (hil_transport_send(n->bus, &f) != 0) {
+    if (n->batching && n->n_batch < FW_BATCH_MAX) {
+        n->batch[n->n_batch++] = f; /* sent by flush_frames */
+    } else if (hil_transport_send(n->bus, &f) != 0) {
         fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
         return -1;
     }
     n->tx++;
     if (n->candump != NULL) {
         hil_candump_write(n->candump, &f, log_time_us(n));
+    }
+    return 0;
+}
+
+/* The frames of the end of a tick (command, heartbeat, next SYNC) go out together: on loopback
+ * the plant is woken once for all of them. */
+static int flush_frames(node_t *n)
+{
+    const int k = n->n_batch;
+    n->batching = 0;
+    n->n_batch = 0;
+    if (k > 0 && hil_transport_send_many(n->bus, n->batch, k) != 0) {
+        fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
+        return -1;
     }
     return 0;
 }
@@ -916,6 +935,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             n->exec_max_us = n->exec_us;
         }
         /* 4. actuation for the next tick */
+        n->batching = 1;
         canmsg_drive_command_t cmd = {.alive = (uint8_t)(n->tick & 15u),
                                       .enable1 = (uint8_t)((out.drive_enable & CTL_DRIVE1) ? 1 : 0),
                                       .enable2 = (uint8_t)((out.drive_enable & CTL_DRIVE2) ? 1 : 0),
@@ -1002,6 +1022,10 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             }
             sync_sent = 1;
         }
+        if (flush_frames(n) != 0) {
+            rc = 1;
+            break;
+        }
         if (write_telemetry(n, &tm) != 0) {
             rc = 1;
             break;
@@ -1039,6 +1063,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
                             "of the repetitions before)\n", n->o.ilc_table, rep);
         }
     }
+    (void)flush_frames(n); /* what a tick that broke off still held */
     /* the end: drives off, nodes stopped */
     canmsg_drive_command_t off = {.alive = (uint8_t)(n->tick & 15u)};
     uint8_t b[CANMSG_MAX_LEN];
