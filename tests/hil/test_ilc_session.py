@@ -150,9 +150,26 @@ def test_mode_option():
         r = subprocess.run([SIL, '--transport', 'loopback', '--workpiece', 'C', '--mode', '0',
                             '--max-ticks', '50'], capture_output=True, text=True, timeout=60)
         assert r.returncode == 0 and 'mode hybrid (--mode)' in r.stdout, r.stdout + r.stderr
+        pf = os.path.join(tmp, 'h.params')
+        with open(pf, 'w') as f:
+            f.write('mode = 0\n')
+        r = subprocess.run([SIL, '--transport', 'loopback', '--workpiece', 'C', '--params', pf,
+                            '--max-ticks', '50'], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0 and f'mode hybrid ({pf})' in r.stdout, r.stdout + r.stderr
         if 'OUTPUT_FEEDBACK' not in _core_modes() and len(_core_modes()) == 1:
             r = subprocess.run([SIL, '--transport', 'loopback', '--workpiece', 'C', '--mode',
                                 'output_feedback', '--max-ticks', '200'],
                                capture_output=True, text=True, timeout=60)
             assert r.returncode == 2, r.stdout + r.stderr
-            assert "the controller refused mode 'output_feedback' (parameter mode = 8)" in r.stderr
+            # refused by the controller's configuration check (or, failing that, at START)
+            assert ("--mode: parameter 'mode' (stored value 8 = output_feedback)" in r.stderr or
+                    "the controller refused mode 'output_feedback' (parameter mode = 8)"
+                    in r.stderr), r.stderr
+            # the same through the parameter file
+            pf = os.path.join(tmp, 'm.params')
+            with open(pf, 'w') as f:
+                f.write('mode = 2\n')
+            r = subprocess.run([SIL, '--transport', 'loopback', '--workpiece', 'C', '--params',
+                                pf, '--max-ticks', '200'], capture_output=True, text=True,
+                               timeout=60)
+            assert r.returncode == 2 and "parameter 'mode'" in r.stderr, r.stdout + r.stderr

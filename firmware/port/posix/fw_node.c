@@ -1101,13 +1101,37 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
         fprintf(stderr, "scara-fc: %s\n", err);
         return 2;
     }
+    /* the mode: --mode (it sets the parameter 'mode', so the controller's own checks apply),
+     * else the parameter file's 'mode', else hybrid */
+    int mode = CTL_MODE_HYBRID;
+    const char *mode_from = "default";
+    const int pm = params_find("mode");
+    if (n->o.mode >= 0) {
+        mode = n->o.mode;
+        mode_from = "--mode";
+        if (pm >= 0) {
+            params_set(&p, (unsigned)pm, (int32_t)mode);
+        }
+    } else if (pm >= 0) {
+        mode = (int)params_get(&p, (unsigned)pm);
+        mode_from = n->o.params != NULL ? n->o.params : "default parameters";
+    }
+    if (mode < 0 || mode >= N_MODES) {
+        fprintf(stderr, "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (hybrid, compliance, "
+                        "impedance, force_regulation, parallel, force_tracking, passivity, "
+                        "adaptive, output_feedback)\n", mode_from, mode, N_MODES - 1);
+        return 2;
+    }
+    n->mode = (uint8_t)mode;
     static ctl_config_t cfg;
     ctl_cfg_error_t ce;
     if (ctl_config_from_params(&p, &cfg, &ce) != 0) {
         const param_meta_t *m = ce.param >= 0 ? params_meta((unsigned)ce.param) : NULL;
-        fprintf(stderr, "scara-fc: %s: parameter '%s' (stored value %" PRId32 "): %s\n",
-                n->o.params ? n->o.params : "default parameters", m ? m->name : "?", ce.value,
-                ce.reason ? ce.reason : "refused");
+        const int by_option = pm >= 0 && ce.param == pm && n->o.mode >= 0;
+        fprintf(stderr, "scara-fc: %s: parameter '%s' (stored value %" PRId32 "%s%s): %s\n",
+                by_option ? "--mode" : n->o.params ? n->o.params : "default parameters",
+                m ? m->name : "?", ce.value, by_option ? " = " : "",
+                by_option ? k_mode_names[n->mode] : "", ce.reason ? ce.reason : "refused");
         return 2;
     }
     if (n->o.lockstep && cfg.tick_us != 1000u) {
@@ -1127,25 +1151,6 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
             return 2;
         }
     }
-    /* the mode: --mode, else the parameter 'mode' when the table has one, else hybrid */
-    int mode = CTL_MODE_HYBRID;
-    const char *mode_from = "default";
-    const int pm = params_find("mode");
-    if (pm >= 0) {
-        mode = (int)params_get(&p, (unsigned)pm);
-        mode_from = n->o.params != NULL ? n->o.params : "default parameters";
-    }
-    if (n->o.mode >= 0) {
-        mode = n->o.mode;
-        mode_from = "--mode";
-    }
-    if (mode < 0 || mode >= N_MODES) {
-        fprintf(stderr, "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (hybrid, compliance, "
-                        "impedance, force_regulation, parallel, force_tracking, passivity, "
-                        "adaptive, output_feedback)\n", mode_from, mode, N_MODES - 1);
-        return 2;
-    }
-    n->mode = (uint8_t)mode;
     /* the controller, and the ILC tables it learned before */
     static ctl_state_t st; /* large (the ILC tables) */
     ctl_init(&cfg, &st);
