@@ -6,7 +6,6 @@
 # environment), so it also works outside make.
 VCAN_TOOL := $(BUILD)/tests/vcan/can_raw_tool
 VCAN_RUN := tools/vcan/run-on-vcan
-export BUILD
 
 .PHONY: vm test-vcan bench-vcan
 vm:
@@ -17,10 +16,10 @@ $(VCAN_TOOL): tests/vcan/can_raw_tool.c
 	$(CC) -std=c11 $(WARN) -O2 -o $@ $<
 
 test-vcan: $(VCAN_TOOL)
-	PY=$(PY) tests/vcan/test-vcan.sh $(BUILD) $(VCAN_TOOL)
+	BUILD=$(BUILD) PY=$(PY) tests/vcan/test-vcan.sh $(BUILD) $(VCAN_TOOL)
 
 bench-vcan: $(VCAN_TOOL)
-	tools/vm/bench-vcan.sh $(BUILD) $(VCAN_TOOL)
+	BUILD=$(BUILD) tools/vm/bench-vcan.sh $(BUILD) $(VCAN_TOOL)
 
 ALL_TARGETS += $(VCAN_TOOL)
 TEST_TARGETS += test-vcan
@@ -33,7 +32,7 @@ BENCH_TARGETS += bench-vcan
 # (VM_TIMEOUT overrides it).
 .PHONY: hil-vcan
 hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
-	@HIL_PYTHON=$(CURDIR)/$(PY) VM_TIMEOUT=$${VM_TIMEOUT:-3600} tools/vcan/run-on-vcan \
+	@BUILD=$(BUILD) HIL_PYTHON=$(CURDIR)/$(PY) VM_TIMEOUT=$${VM_TIMEOUT:-3600} tools/vcan/run-on-vcan \
 	  hil/run $(HIL_SCENARIO) --transport socketcan:vcan0 --build $(BUILD) --no-build \
 	  $(if $(HIL_OUT),--out $(HIL_OUT) --force)
 
@@ -42,4 +41,4 @@ hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 # directions seen by a parallel candump; every logged frame decoded by cantools; canplayer replay.
 .PHONY: test-hil-vcan
 test-hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
-	PY=$(PY) tests/vcan/test-hil-vcan.sh $(BUILD)
+	BUILD=$(BUILD) PY=$(PY) tests/vcan/test-hil-vcan.sh $(BUILD)
