@@ -132,6 +132,8 @@ def firmware_args(sc, session: str) -> list[str]:
 
 def plant_args(sc, session: str) -> list[str]:
     a = workpiece_args(sc, session) + ["--truth-log", os.path.join(session, F_TRUTH)]
+    if sc.plant.get("config"):
+        a += ["--plant-config", sc.plant["config"]]  # in place: its relative paths are its own
     st = sc.start
     if st["x_mm"] is not None:
         a += ["--start", f"{st['x_mm'] / 1000.0:g},{st['y_mm'] / 1000.0:g}"]

@@ -135,6 +135,11 @@ SCHEMA: dict[str, dict[str, Field]] = {
                        doc="ILC table file to start from (copied into the session folder); "
                            "default: start from zero"),
     },
+    "plant": {
+        "config": Field("str", FIRMWARE_DEFAULT,
+                        doc="plant parameter file (key = value, as sim/models/plant.cfg; path relative to the "
+                            "scenario file), passed to the plant as --plant-config; default: the plant's defaults"),
+    },
     "timing": {
         "mode": Field("choice", "lockstep", choices=TIMING_MODES,
                       doc="lockstep (1 ms of plant per tick, as fast as possible) or realtime (1 kHz wall clock)"),
@@ -210,6 +215,7 @@ class Scenario:
     limits: dict
     raw: dict  # the file as parsed (for the report)
     firmware_params: dict = dataclasses.field(default_factory=dict)  # the session's parameter file
+    plant: dict = dataclasses.field(default_factory=lambda: {"config": None})
 
     @property
     def transport_kind(self) -> str:
@@ -218,7 +224,7 @@ class Scenario:
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("name", "description", "seed", "transport", "workpiece",
                                              "start", "controller", "task", "ilc", "timing",
-                                             "faults", "limits", "firmware_params")} | {"path": self.path}
+                                             "faults", "limits", "plant", "firmware_params")} | {"path": self.path}
 
 
 def _fmt(v: Any) -> str:
@@ -524,9 +530,16 @@ def parse(text: str, path: str = "<scenario>", frames: set[str] | None = None,
         kinds = {f["kind"] for f in faults}
         if not kinds & set(PROCESS_FAULTS):
             chk.fail("limits.expect_failure", "needs a process fault (kill_*/hang_*) in [[faults]]")
+    pl = sec["plant"]
+    if pl["config"] is not None:
+        p = pl["config"] if os.path.isabs(pl["config"]) else os.path.join(base_dir, pl["config"])
+        if not os.path.isfile(p):
+            chk.fail("plant.config", f"value {_fmt(pl['config'])}: no such file ({p})")
+        pl["config"] = os.path.abspath(p)
     sc = Scenario(path=path, name=name, description=top["description"], seed=top["seed"],
                   transport=transport, workpiece=wp, start=st, controller=sec["controller"],
-                  task=task, ilc=ilc, timing=sec["timing"], faults=faults, limits=lim, raw=raw)
+                  task=task, ilc=ilc, timing=sec["timing"], faults=faults, limits=lim, raw=raw,
+                  plant=pl)
     if resolve_geometry:
         _resolve_geometry(chk, sc)
     sc.firmware_params = _firmware_params(chk, sc, param_table)

@@ -50,6 +50,7 @@ def main():
         ap.add_argument("--workpiece", required=True)
         ap.add_argument("--workpiece-pose")
         ap.add_argument("--truth-log", required=True)
+        ap.add_argument("--plant-config")
         ap.add_argument("--start")
         ap.add_argument("--elbow")
     a = ap.parse_args(sys.argv[2:])

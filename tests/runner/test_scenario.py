@@ -40,6 +40,7 @@ def test_minimal_file_gets_documented_defaults():
     assert sc.task["length_mm"] == pytest.approx(2 * math.pi * 49.0, abs=1e-3)
     assert sc.ilc["enabled"] is True and sc.ilc["gain"] == 0.5 and sc.ilc["memory"] is None
     assert sc.faults == [] and sc.controller == {"mode": "hybrid", "params": {}}
+    assert sc.plant == {"config": None}
 
 
 def test_full_file_is_read():
@@ -213,6 +214,19 @@ def test_start_pose_and_length_derived_from_the_workpiece():
 def test_ilc_only_with_hybrid_mode():
     bad(MIN + '[controller]\nmode = "impedance"\n[ilc]\nenabled = true\n', "`ilc.enabled`", "'hybrid'")
     assert parse(MIN + '[controller]\nmode = "impedance"\n', "x").ilc["enabled"] is False
+
+
+def test_plant_config_file(tmp_path):
+    cfg = tmp_path / "my.cfg"
+    cfg.write_text("j1.coulomb = 2\n")
+    (tmp_path / "s.toml").write_text(MIN + '[plant]\nconfig = "my.cfg"\n')
+    sc = scenario.load(str(tmp_path / "s.toml"))
+    assert sc.plant["config"] == str(cfg)
+    from hil.runner import procs
+    a = procs.plant_args(sc, str(tmp_path))
+    assert a[a.index("--plant-config") + 1] == str(cfg)
+    bad(MIN + '[plant]\nconfig = "nope.cfg"\n', "`plant.config`", "no such file")
+    bad(MIN + '[plant]\nfriction = 3\n', "`plant.friction`", "unknown key")
 
 
 def test_missing_and_binary_files(tmp_path):
