@@ -2,8 +2,9 @@
  * transport.h — one CAN (FD) frame interface, three implementations chosen at run time by name:
  *
  *   socketcan:<ifname>   Linux SocketCAN, CAN_RAW (CAN FD frames enabled), e.g. socketcan:vcan0
- *   lcm:<url>            LCM tunnel: each frame one scara_can_frame_t message on channel
- *                        SCARA_CAN, e.g. lcm:udpm://239.255.76.67:7667?ttl=0
+ *   lcm:<url>            LCM tunnel: each frame one scara_can_frame_t message on the sending
+ *                        endpoint's channel SCARA_CAN_<8 hex digits> (lcm-spy: SCARA_CAN_.*),
+ *                        e.g. lcm:udpm://239.255.76.67:7667?ttl=0
  *   loopback             in-process bus: every endpoint opened in the same process sees the
  *                        frames of the others (plant and firmware linked together)
  *

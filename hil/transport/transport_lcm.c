@@ -1,4 +1,5 @@
-/* transport_lcm.c — the LCM tunnel: each CAN frame one scara_can_frame_t on channel SCARA_CAN.
+/* transport_lcm.c — the LCM tunnel: each CAN frame one scara_can_frame_t on the sender's channel
+ * SCARA_CAN_<sender id, 8 hex digits>; every endpoint subscribes to all such channels but its own.
  *
  * For kernels without SocketCAN.  LCM's defaults lose messages silently under load, so:
  *  - the subscription queue is raised from 30 to HIL_LCM_QUEUE messages;
@@ -33,6 +34,7 @@ typedef struct {
 
 typedef struct {
     lcm_t *lcm;
+    char channel[32]; /* SCARA_CAN_<self as 8 hex digits>: what this endpoint publishes on */
     scara_can_frame_t_subscription_t *sub;
     int32_t self;
     int32_t seq;
@@ -107,7 +109,7 @@ static int tl_send(hil_transport_t *t, const hil_can_frame_t *f)
         .len = (int8_t)f->len,
         .data = data,
     };
-    if (scara_can_frame_t_publish(s->lcm, HIL_LCM_CHANNEL, &m) != 0) {
+    if (scara_can_frame_t_publish(s->lcm, s->channel, &m) != 0) {
         hil_set_error(t, "%s: lcm publish failed", t->name);
         return -1;
     }
@@ -197,7 +199,18 @@ int hil_lcm_open(hil_transport_t *t, const char *url, char *err, size_t errlen)
     clock_gettime(CLOCK_MONOTONIC, &ts);
     s->self = (int32_t)(((uint32_t)getpid() << 16) ^ (uint32_t)ts.tv_nsec ^
                         (uint32_t)(uintptr_t)s);
-    s->sub = scara_can_frame_t_subscribe(s->lcm, HIL_LCM_CHANNEL, on_frame, s);
+    /* every channel SCARA_CAN_<8 hex digits> but our own: liblcm then drops our own frames
+     * (multicast loopback) in its receive thread instead of waking us for each */
+    snprintf(s->channel, sizeof s->channel, HIL_LCM_CHANNEL "_%08x", (unsigned)s->self);
+    char re[512];
+    size_t pos = (size_t)snprintf(re, sizeof re, HIL_LCM_CHANNEL "_(");
+    const char *hex = s->channel + strlen(HIL_LCM_CHANNEL) + 1;
+    for (int i = 0; i < 8; i++) {
+        pos += (size_t)snprintf(re + pos, sizeof re - pos, "%s%.*s[^%c][0-9a-f]{%d}", i ? "|" : "",
+                                i, hex, hex[i], 7 - i);
+    }
+    snprintf(re + pos, sizeof re - pos, ")");
+    s->sub = scara_can_frame_t_subscribe(s->lcm, re, on_frame, s);
     if (s->sub == NULL ||
         scara_can_frame_t_subscription_set_queue_capacity(s->sub, HIL_LCM_QUEUE) != 0) {
         snprintf(err, errlen, "transport lcm:%s: subscribing to %s failed", url, HIL_LCM_CHANNEL);

@@ -2,7 +2,8 @@
 loopback bus) and over the LCM tunnel (scara-fc + scara-plant, two processes), with every log a
 session writes (telemetry, truth, candump).  `make bench-hil-speed`; figures in docs/bus.md.
 
-Per run it prints the ratio, the frames per tick (each one LCM message on the tunnel), and the
+Per run it prints the ratio, the CPU time (user + system, all processes and threads: the
+figure least disturbed by other jobs on a shared machine), the frames per tick (each one LCM message on the tunnel), and the
 voluntary context switches per tick of each process (the wake-ups: a process blocked waiting
 for a frame and woken by it), from the kernel's rusage.  The runs alternate SIL / LCM so that
 both see the same machine load; the load average is printed before and after.
@@ -155,8 +156,10 @@ def main():
         for kind, label in (('sil', 'in process (scara-sil, loopback)'),
                             ('lcm', 'two processes over the LCM tunnel')):
             rs = sorted(x['ticks'] / 1000.0 / x['wall'] for x in res[(lab, kind)])
+            cpu = sorted(x['cpu'] / x['ticks'] * 1e6 for x in res[(lab, kind)])
             print(f'{lab + ": " if lab else ""}{label}: {rs[0]:.1f}x .. {rs[-1]:.1f}x real time '
-                  f'(median {rs[len(rs) // 2]:.1f}x)')
+                  f'(median {rs[len(rs) // 2]:.1f}x); CPU per tick (all processes) '
+                  f'{cpu[0]:.0f} .. {cpu[-1]:.0f} us (median {cpu[len(cpu) // 2]:.0f} us)')
     print(f'load average after: {loadavg()}')
 
 
