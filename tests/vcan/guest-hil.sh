@@ -3,7 +3,8 @@
 #   guest-hil.sh OUT BUILD SCENARIO
 # 1. candump -L on vcan0 in parallel (OUT/vcan0.candump) with the session on socketcan:vcan0 (OUT/can)
 # 2. the same scenario over the LCM tunnel on the same (guest) machine (OUT/lcm)
-# 3. canplayer replays the session's candump log onto vcan0 while candump records it (OUT/replay.candump)
+# 3. (below, after 4) canplayer replays the session's candump log onto vcan0 while candump records it
+#    (OUT/replay.candump)
 set -u
 OUT=$1 B=$2 SC=$3
 settle() { # wait (at most 30 s) until FILE has not grown for a second: candump has drained its socket
@@ -27,6 +28,17 @@ hil/run "$SC" --transport lcm --build "$B" --no-build --out "$OUT/lcm" --force >
 echo "lcm $?" >> "$OUT/status"
 # canplayer sends the log's 20 000 frames about as fast as it can (its timestamps are µs apart):
 # a 64 MiB receive buffer keeps candump from overflowing while it waits for the one vCPU
+# 4. the same session again, with two malformed frames injected with cansend once the bus runs:
+#    an FT_Data (184) frame whose CRC is wrong and a frame with an id the DBC does not define (555)
+hil/run "$SC" --build "$B" --no-build --out "$OUT/inject" --force > "$OUT/inject.out" 2>&1 &
+rpid=$!
+if candump -n 1 -T 180000 vcan0,080:7FF > "$OUT/inject.first-sync" 2>&1; then
+	sleep 1
+	cansend vcan0 184##10011223344556677 && echo "injected bad-crc" >> "$OUT/inject.sent"
+	cansend vcan0 555##10011223344556677 && echo "injected unknown-id" >> "$OUT/inject.sent"
+fi
+wait $rpid
+echo "inject $?" >> "$OUT/status"
 # candump ends by itself after as many frames as the log has (or 20 s without a frame)
 n=$(grep -c . "$OUT/can/bus.candump")
 candump -L -r 67108864 -n "$n" -T 20000 vcan0 > "$OUT/replay.candump" 2> /dev/null &

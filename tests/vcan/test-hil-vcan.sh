@@ -12,6 +12,9 @@
 #                without wall-clock fields and log timestamps)
 #   decode       `cantools decode` with hil/scara.dbc decodes every frame of the session's
 #                candump log and of the parallel capture
+#   malformed    the session again with a bad-CRC FT_Data frame and an unknown-id frame injected with
+#                cansend once SYNCs flow: both are counted (CRC error, malformed), no fault latches,
+#                the repetition completes
 #   replay       canplayer replays the session's candump log onto vcan0: a capture of the replay
 #                has the same frames, in order
 set -u
@@ -119,6 +122,20 @@ norm "$OUT/replay.candump" > "$OUT/replay.got" 2> /dev/null
 echo "frames: session log $(wc -l < "$OUT/replay.want"), replay capture $(wc -l < "$OUT/replay.got")" >> "$LOG"
 [ -s "$OUT/replay.want" ] && cmp -s "$OUT/replay.want" "$OUT/replay.got" || fail_in "the replayed frames differ from the log ($(diff "$OUT/replay.want" "$OUT/replay.got" | head -3 | tr '\n' ' '))"
 record replay "$LOG"
+
+# ---- malformed: frames injected with cansend during a session are rejected and counted
+LOG=$OUT/malformed.log st=PASS
+cat "$OUT/inject.out" "$OUT/inject.sent" "$OUT/inject/firmware.log" > "$LOG" 2> /dev/null
+[ "$(grep -c injected "$OUT/inject.sent" 2> /dev/null)" = 2 ] || fail_in "the two frames were not injected (no SYNC seen on vcan0?)"
+fl=$(grep -E 'crc errors [0-9]+' "$OUT/inject/firmware.log" 2> /dev/null | tail -n 1)
+echo "firmware: $fl" >> "$LOG"
+[[ $fl =~ crc\ errors\ ([0-9]+) ]] && [ "${BASH_REMATCH[1]}" -ge 1 ] || fail_in "the bad-CRC frame was not counted as a CRC error"
+[[ $fl =~ malformed\ ([0-9]+) ]] && [ "${BASH_REMATCH[1]}" -ge 1 ] || fail_in "the unknown-id frame was not counted as malformed"
+[ "$(field "$OUT/inject/report.json" "r['telemetry']['crc_errors']")" -ge 1 ] 2> /dev/null || fail_in "report telemetry crc_errors < 1"
+# the design: a corrupt frame is dropped and counted; one is not a fault, the session goes on
+[ "$(field "$OUT/inject/report.json" "r['summary']['repetitions_complete']")" = 1 ] || fail_in "the session did not complete its repetition"
+[ "$(field "$OUT/inject/report.json" "r['repetitions'][0]['faults']")" = "[]" ] || fail_in "a fault latched: $(field "$OUT/inject/report.json" "r['repetitions'][0]['faults']")"
+record malformed "$LOG"
 
 {
 	echo '<?xml version="1.0" encoding="UTF-8"?>'

@@ -51,7 +51,7 @@ record() { # name status(PASS|FAIL) seconds message-file
 	fi
 }
 now() { date +%s.%N; }
-elapsed() { printf '%.2f' "$(echo "$(now) - $1" | bc)"; }
+elapsed() { awk -v a="$(now)" -v b="$1" 'BEGIN { printf "%.2f", a - b }'; }
 fail_in() { echo "FAILED: $*" >> "$LOG"; st=FAIL; }
 
 # ---- exchange
@@ -146,7 +146,7 @@ if [ "$expect" = vm ]; then
 	grep -q "did not finish within 1 s and was killed" "$LOG" || fail_in "no timeout message"
 	grep -q "guest console" "$LOG" || fail_in "the guest's console log was not shown"
 	e=$(elapsed "$t0")
-	[ "$(echo "$e < 15" | bc)" = 1 ] || fail_in "took $e s to kill a guest with a 1 s timeout"
+	awk -v e="$e" 'BEGIN { exit !(e < 15) }' || fail_in "took $e s to kill a guest with a 1 s timeout"
 	record timeout $st "$e" "$LOG"
 fi
 

@@ -43,4 +43,4 @@ PY
 fi
 t0=$(date +%s.%N)
 "$RUN" "$TOOL" pingpong vcan0 "$ROUNDS" 2>&1 | grep -v '^run-on-vcan: SocketCAN path'
-echo "bench-vcan: ping-pong run wall $(printf '%.1f' "$(echo "$(date +%s.%N) - $t0" | bc)") s ($path)"
+echo "bench-vcan: ping-pong run wall $(awk -v a="$(date +%s.%N)" -v b="$t0" 'BEGIN { printf "%.1f", a - b }') s ($path)"
