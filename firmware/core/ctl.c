@@ -77,10 +77,11 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         return cfg_fail(err, (int)bad, -1, params_get(p, bad), "outside the range of the table");
     }
     memset(cfg, 0, sizeof *cfg);
-    if (p->mode != (int32_t)CTL_MODE_HYBRID) {
+    if (p->mode < 0 || p->mode > (int32_t)CTL_MODES_LAST_WIRED) {
         return cfg_fail(err, PARAM_MODE, -1, p->mode,
-                        "only mode 0 (hybrid) is wired into ctl_step; the book's modes are not yet "
-                        "(docs/modes.md section 7)");
+                        "modes 0..5 are wired into ctl_step (hybrid, compliance, impedance, "
+                        "force_regulation, parallel, force_tracking); the Chapter 5 modes 6..8 "
+                        "are not yet (docs/modes.md section 10)");
     }
     if (p->j1_dir == 0) {
         return cfg_fail(err, PARAM_J1_DIR, -1, 0, "must be +1 or -1");
@@ -285,6 +286,12 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         return cfg_fail(err, PARAM_ILC_GAIN, -1, p->ilc_gain,
                         "the ILC configuration is refused by ilc_config_check");
     }
+    /* the book's modes: every wired one is configured and checked (any may be started) */
+    cfg->mode = (uint8_t)p->mode;
+    ctl_modes_err_t me;
+    if (ctl_modes_config(p, &cfg->kin, cfg->tick_us, &cfg->modes, &me) != 0) {
+        return cfg_fail(err, me.param, -1, me.value, me.reason);
+    }
     if (err != NULL) {
         err->param = -1;
         err->param2 = -1;
@@ -428,6 +435,9 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     const q16_t fmag = st->tf.fmag;
 
     /* 4. commands and phase machine */
+    if (st->phase != CTL_PHASE_IDLE && in->mode != st->mode) {
+        status |= CTL_ST_MODE_REFUSED; /* a mode is changed only by START while idle */
+    }
     if (st->sup.fault != SUP_FAULT_NONE && st->phase != CTL_PHASE_FAULT) {
         ctl_ilc_end_run(cfg, st, true);
         set_phase(st, CTL_PHASE_FAULT);
@@ -435,8 +445,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     switch ((ctl_phase_t)st->phase) {
     case CTL_PHASE_IDLE:
         if (in->cmd == CTL_CMD_START) {
-            if (in->mode != (uint8_t)CTL_MODE_HYBRID) {
-                status |= CTL_ST_REFUSED;
+            if (in->mode > (uint8_t)CTL_MODES_LAST_WIRED) {
+                status |= CTL_ST_REFUSED; /* a mode this core does not implement */
                 break;
             }
             sup_check_limits(&cfg->sup, &st->sup, in->tick, fmag, q, qd);
@@ -444,6 +454,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
                 set_phase(st, CTL_PHASE_FAULT);
                 break;
             }
+            st->mode = in->mode; /* latched until the next START (only while idle) */
+            st->mode_done = false;
             st->status_latch = 0U;
             st->reapproaches = 0U;
             st->path = 0;
@@ -513,7 +525,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         if (in->cmd != CTL_CMD_NONE) {
             status |= CTL_ST_REFUSED;
         }
-        if (cfg->trk_len > 0 && st->path >= cfg->trk_len) {
+        if ((cfg->trk_len > 0 && st->path >= cfg->trk_len) || st->mode_done) {
             st->status_latch |= CTL_ST_TRACK_DONE;
             ctl_ilc_end_run(cfg, st, false);
             enter_retract(st, kp.x, kp.y);
@@ -601,6 +613,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     q16_t vfb = 0;
     q16_t un_app = 0;
     bool torque_on = false;
+    bool mode_law = false;
+    q16_t tau_mode[2] = {0, 0};
     const bool move_phase =
         (st->phase == CTL_PHASE_APPROACH && st->sub == 1U) || st->phase == CTL_PHASE_RETRACT;
     if (st->sup.fault == SUP_FAULT_NONE && move_phase) {
@@ -622,6 +636,45 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         un_app = pid_step(&cfg->pid_v, &st->pid_n, kp_n, ki_n, kd_n, fix_sub_sat(vn_ref, vn), vn);
         u_t = fix_add_sat(ut, ff_t);
         u_n = fix_add_sat(un_app, ff_n);
+        torque_on = true;
+    } else if (st->sup.fault == SUP_FAULT_NONE && st->phase == CTL_PHASE_TRACK &&
+               st->mode != (uint8_t)CTL_MODE_HYBRID) {
+        /* one of the book's laws (ctl_modes.h): p_d(t), f_d(t) and τ of the law */
+        if (st->phase_ticks == 0U) {
+            ctl_modes_start(&cfg->modes, &st->ms, st->mode, (const q24_t[2]){kp.x, kp.y}, cn, sn);
+            st->fn_ramp = clamp_s32(fn, 0, cfg->fn_set);
+            st->fn_ramp_d = 0;
+        } else {
+            const q16_t prev = st->fn_ramp;
+            st->fn_ramp = ramp_to(st->fn_ramp, cfg->fn_set, cfg->fn_step);
+            st->fn_ramp_d = fix_sat32((int64_t)(st->fn_ramp - prev) * cfg->pid_v.fs_hz);
+        }
+        fn_ref = st->fn_ramp;
+        const ctl_modes_in_t mi = {.q = {q[0], q[1]},
+                                   .qd = {qd[0], qd[1]},
+                                   .f = {f[0], f[1]},
+                                   .cn = cn,
+                                   .sn = sn,
+                                   .fbar = st->fn_ramp,
+                                   .fbar_d = st->fn_ramp_d,
+                                   .vt_set = cfg->vt_set,
+                                   .vt_step = cfg->vt_step,
+                                   .dt_q32 = cfg->dt_q32,
+                                   .ticks = st->phase_ticks,
+                                   .trk_len = cfg->trk_len};
+        bool done = false;
+        const uint32_t mst = ctl_modes_step(&cfg->modes, &st->ms, &mi, tau_mode, &tm->md, &done);
+        if ((mst & MODE_ST_SINGULAR) != 0U) {
+            (void)sup_trip(&st->sup, SUP_FAULT_MODE_SINGULAR, 0U, (int32_t)mst, in->tick);
+        }
+        if ((mst & MODE_ST_ACC_SAT) != 0U) {
+            (void)sup_trip(&st->sup, SUP_FAULT_MODE_SAT, 0U, (int32_t)mst, in->tick);
+        }
+        st->mode_done = done;
+        st->vt_ref = st->ms.sd;
+        st->path = tm->md.s;
+        st->u_n_last = fn; /* a retract continues from the contact force (bumpless) */
+        mode_law = true;
         torque_on = true;
     } else if (st->sup.fault == SUP_FAULT_NONE && st->phase == CTL_PHASE_TRACK) {
         /* the hybrid law, paper eq. 2 */
@@ -661,7 +714,20 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     q16_t tau_task[2] = {0, 0};
     q16_t tau_fric[2] = {0, 0};
     q16_t tau[2] = {0, 0};
-    if (torque_on) {
+    if (torque_on && mode_law) {
+        /* a book law: its τ plus ctl's Coulomb compensation only (the laws' gains were designed
+         * with the plant's viscous friction, and the inverse-dynamics laws model it as F q̇:
+         * ctl's viscous term would count it twice, docs/modes.md §2) */
+        for (unsigned j = 0; j < 2U; j++) {
+            fric_config_t coulomb = cfg->fric[j];
+            coulomb.fv = 0;
+            tau_task[j] = tau_mode[j];
+            tau_fric[j] = fric_torque(&coulomb, qd[j]);
+            tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);
+        }
+        /* 7. supervisor: torque limits */
+        sup_check_torque(&cfg->sup, &st->sup, in->tick, tau);
+    } else if (torque_on) {
         /* F(0) = M0T(θ) (U + K_R R) = u_t t + u_n n */
         fc[0] = dot30(u_t, sn, u_n, cn);
         fc[1] = dot30(u_t, -cn, u_n, sn);
@@ -771,4 +837,5 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     tm->fault_joint = st->sup.joint;
     tm->fault_value = st->sup.value;
     tm->fault_tick = st->sup.tick_fault;
+    tm->mode = st->mode;
 }

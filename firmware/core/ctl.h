@@ -46,6 +46,7 @@
 extern "C" {
 #endif
 
+#include "ctl_modes.h"
 #include "enc.h"
 #include "fix.h"
 #include "fric.h"
@@ -80,9 +81,21 @@ typedef enum {
     CTL_CMD_RESET = 3, /* fault → idle (clears the latched fault) */
 } ctl_cmd_t;
 
-/* Controller modes (the book's controllers will be added as modes; chosen only while idle). */
+/* Controller modes (= firmware parameter `mode`; hil/runner/scenario.py CONTROLLER_MODES).
+ * The mode is latched by CTL_CMD_START, i.e. only while idle; in any other phase a different
+ * ctl_inputs_t.mode is ignored and flagged (CTL_ST_MODE_REFUSED). 1..5 are the book's Ch.3–4
+ * controllers (ctl_modes.h: approach and retract as the hybrid mode, the law in TRACK);
+ * 6..8 (Ch.5) are not wired into ctl_step: START with them is refused (CTL_ST_REFUSED). */
 typedef enum {
-    CTL_MODE_HYBRID = 0, /* the seed paper's explicit hybrid force/velocity control */
+    CTL_MODE_HYBRID = 0,     /* the seed paper's explicit hybrid force/velocity control */
+    CTL_MODE_COMPLIANCE = 1, /* S8 active compliance */
+    CTL_MODE_IMPEDANCE = 2,  /* S1 / S10 / S11 (imp_variant) */
+    CTL_MODE_FORCEREG = 3,   /* S14 / S15 (freg_variant) */
+    CTL_MODE_PARALLEL = 4,   /* S16 / S17 / S18 (par_variant) */
+    CTL_MODE_TRACKING = 5,   /* S20 force tracking with stiffness adaptation (s20_adapt) */
+    CTL_MODE_PASSIVITY = 6,  /* Ch.5 S21/S23 — not wired */
+    CTL_MODE_ADAPTIVE = 7,   /* Ch.5 S24 — not wired */
+    CTL_MODE_OUTPUT_FB = 8,  /* Ch.5 S25/S26 — not wired */
 } ctl_mode_t;
 
 typedef struct {
@@ -119,6 +132,9 @@ typedef enum {
 #define CTL_ST_REAPPROACH 0x0400U    /* the current approach is a re-approach after contact loss */
 #define CTL_ST_GIVEN_UP 0x0800U      /* re-approaches exhausted: tracking given up */
 #define CTL_ST_RET_TIMEOUT 0x1000U   /* the last retract ended by its timeout, not its distance */
+#define CTL_ST_MODE_REFUSED                                                                        \
+    0x2000U /* ctl_inputs_t.mode differs from the running mode: ignored
+                                        (a mode is changed only by START while idle) */
 
 /* Every intermediate term worth plotting. */
 typedef struct {
@@ -154,6 +170,8 @@ typedef struct {
     uint8_t fault_joint;
     int32_t fault_value; /* value that tripped the fault (format: sup.h) */
     uint32_t fault_tick;
+    uint8_t mode;      /* running (latched) ctl_mode_t */
+    ctl_modes_tm_t md; /* book modes in TRACK: p_d, ṗ_d, f_d, s and the law's terms (else 0) */
 } ctl_telemetry_t;
 
 typedef struct {
@@ -199,6 +217,9 @@ typedef struct {
     bool ilc_enable;
     ilc_config_t ilc;          /* ILC of the normal-force set-point (firmware/core/ilc.h) */
     uint32_t ilc_commit_slots; /* end of repetition: slots merged per tick */
+    uint8_t mode;              /* parameter `mode`: the mode START selects by default (the port
+                                  passes it as ctl_inputs_t.mode) */
+    ctl_modes_config_t modes;  /* every wired book mode (ctl_modes.h), all checked */
 } ctl_config_t;
 
 /* What ctl_config_from_params refused. */
@@ -241,8 +262,12 @@ typedef struct {
     uint32_t lost_count;    /* track: consecutive ticks out of contact */
     uint32_t phase_ticks;   /* ticks in the current phase */
     uint8_t reapproaches;
-    bool ilc_run_open; /* a tracking run (an ILC repetition) is in progress */
-    ilc_state_t ilc;   /* the learned tables (58 KB): the port may persist them
+    bool ilc_run_open;    /* a tracking run (an ILC repetition) is in progress */
+    uint8_t mode;         /* mode latched at the last START (ctl_mode_t) */
+    q16_t fn_ramp_d;      /* book modes: rate of fn_ramp this tick [N/s] */
+    bool mode_done;       /* book modes: the tracking phase reached its end (hold or slide) */
+    ctl_modes_state_t ms; /* book modes: trajectory and law state */
+    ilc_state_t ilc;      /* the learned tables (58 KB): the port may persist them
                               (ilc_persist.h) between runs, never while ilc_committing() */
 } ctl_state_t;
 

@@ -23,6 +23,11 @@ typedef enum {
     SUP_FAULT_WATCHDOG = 7,    /* tick did not advance by 1..wd_ticks; value = increment */
     SUP_FAULT_DRIVE = 8,       /* a drive reported not-ready while enabled; joint j */
     SUP_FAULT_TARE = 9,        /* |bias| > tare_max at tare; value = |bias| [N] Q15.16 */
+    SUP_FAULT_MODE_SINGULAR =
+        10, /* book mode: J⁻¹ damped / |sin q2| < kin_sing_s2 (MODE_ST_SINGULAR);
+                                     value = the law's MODE_ST_* bits */
+    SUP_FAULT_MODE_SAT = 11, /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
+                                     τ is not the law's; value = MODE_ST_* bits */
 } sup_fault_t;
 
 typedef struct {

@@ -1,0 +1,290 @@
+/* ctl_modes.c — the book's modes inside ctl_step: configuration, trajectory, law (ctl_modes.h). */
+#include "ctl_modes.h"
+
+#include <string.h>
+
+#include "dyn_model_gen.h"
+
+/* round(num / den), den > 0 (configuration time only). */
+static int64_t cm_div_round(int64_t num, int64_t den)
+{
+    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
+    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
+    return (num < 0) ? -(int64_t)q : (int64_t)q;
+}
+
+static int cm_fail(ctl_modes_err_t *err, int param, int32_t value, const char *reason)
+{
+    if (err != NULL) {
+        err->param = param;
+        err->value = value;
+        err->reason = reason;
+    }
+    return -1;
+}
+
+/* Q15.16 parameter → Q19.12 gain (N/m), rounded. */
+static int32_t q16_to_q12(int32_t x)
+{
+    return fix_shift_sat(x, -4);
+}
+
+/* 1/k [m/N] in Q40 for k [N/m] ≥ 513 (< 2^31). */
+static int32_t eps_q40(int32_t k)
+{
+    return (int32_t)cm_div_round((int64_t)1 << 40, (int64_t)k);
+}
+
+int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_us,
+                     ctl_modes_config_t *mc, ctl_modes_err_t *err)
+{
+    memset(mc, 0, sizeof *mc);
+    mode_arm_t arm;
+    memset(&arm, 0, sizeof arm);
+    arm.kin = *kin;
+    arm.dyn = dyn_model_default();
+    arm.dt_q32 = mode_dt_q32_from_us(tick_us);
+    if (arm.dyn.l1 != kin->l1) {
+        return cm_fail(err, PARAM_L1, p->l1,
+                       "must equal the plant model's l1 (the book modes' dynamics model, "
+                       "tools/gen_model.py)");
+    }
+    if (mode_arm_check(&arm) != 0) {
+        return cm_fail(err, PARAM_L1, p->l1, "the arm model is refused by mode_arm_check");
+    }
+    /* S8 */
+    mc->s8.arm = arm;
+    mc->s8.kp[0][0] = q16_to_q12(p->s8_kp);
+    mc->s8.kp[1][1] = q16_to_q12(p->s8_kp);
+    mc->s8.kd[0] = p->s8_kd1;
+    mc->s8.kd[1] = p->s8_kd2;
+    if (mode_compliance_config_check(&mc->s8) != 0) {
+        return cm_fail(err, PARAM_S8_KP, p->s8_kp, "S8 gains refused (K_P > 0, K_D >= 0)");
+    }
+    /* S1 / S10 / S11 */
+    if (p->imp_variant != 1 && p->imp_variant != 10 && p->imp_variant != 11) {
+        return cm_fail(err, PARAM_IMP_VARIANT, p->imp_variant,
+                       "must be 1 (S1), 10 (S10) or 11 (S11)");
+    }
+    mc->imp.arm = arm;
+    mc->imp.variant = p->imp_variant;
+    for (unsigned i = 0; i < 2U; i++) {
+        mc->imp.mp[i] = p->imp_mp;
+        mc->imp.dp[i][i] = q16_to_q12(p->imp_dp);
+        mc->imp.kp[i][i] = q16_to_q12(p->imp_kp);
+        mc->imp.kpp[i] = p->id_kpp;
+        mc->imp.kdp[i] = p->id_kdp;
+    }
+    if (mode_impedance_config_check(&mc->imp) != 0) {
+        return cm_fail(err, PARAM_IMP_MP, p->imp_mp,
+                       "impedance gains refused by mode_impedance_config_check (M_p > 0, "
+                       "D_p, K_p >= 0, id_kpp, id_kdp > 0)");
+    }
+    /* S16 / S17 / S18 (and S14 / S15 on top) */
+    if (p->par_variant < 16 || p->par_variant > 18) {
+        return cm_fail(err, PARAM_PAR_VARIANT, p->par_variant, "must be 16, 17 or 18");
+    }
+    if (p->freg_variant != 14 && p->freg_variant != 15) {
+        return cm_fail(err, PARAM_FREG_VARIANT, p->freg_variant, "must be 14 or 15");
+    }
+    mode_parallel_config_t par;
+    memset(&par, 0, sizeof par);
+    par.arm = arm;
+    par.along_n = p->mode_along_n != 0;
+    par.kp_nm = q16_to_q12(p->jt_kpp);
+    par.kd_j[0] = p->jt_kd1;
+    par.kd_j[1] = p->jt_kd2;
+    par.kpp[0] = p->id_kpp;
+    par.kpp[1] = p->id_kpp;
+    par.kdp[0] = p->id_kdp;
+    par.kdp[1] = p->id_kdp;
+    par.int_max = p->f_int_max;
+    par.kap = p->s18_kap;
+    par.kvp = p->s18_kvp;
+    mc->par = par;
+    mc->par.variant = p->par_variant;
+    /* the force gains are the Jᵀ set (S16) or the inverse-dynamics set (S17) */
+    mc->par.kfp = (p->par_variant == 16) ? p->jt_kfp : p->id_kfp;
+    mc->par.kip = (p->par_variant == 16) ? p->jt_kip : p->id_kip;
+    if (mode_parallel_config_check(&mc->par) != 0) {
+        return cm_fail(err, PARAM_PAR_VARIANT, p->par_variant,
+                       "parallel-mode gains refused by mode_parallel_config_check (jt_kpp, "
+                       "id_kpp, id_kdp, s18_kap > 0; the rest >= 0)");
+    }
+    mc->freg.variant = p->freg_variant;
+    mc->freg.par = par;
+    mc->freg.par.kfp = (p->freg_variant == 14) ? p->jt_kfp : p->id_kfp;
+    mc->freg.par.kip = (p->freg_variant == 14) ? p->jt_kip : p->id_kip;
+    if (mode_forcereg_config_check(&mc->freg) != 0) {
+        return cm_fail(err, PARAM_FREG_VARIANT, p->freg_variant,
+                       "force-regulation gains refused by mode_forcereg_config_check");
+    }
+    /* S20 */
+    if (p->s20_kmin > p->s20_k0 || p->s20_k0 > p->s20_kmax) {
+        return cm_fail(err, PARAM_S20_K0, p->s20_k0, "must lie in s20_kmin .. s20_kmax");
+    }
+    mc->s20.arm = arm;
+    mc->s20.adapt = p->s20_adapt != 0;
+    mc->s20.along_n = p->mode_along_n != 0;
+    for (unsigned i = 0; i < 2U; i++) {
+        mc->s20.kpp[i] = p->id_kpp;
+        mc->s20.kdp[i] = p->id_kdp;
+    }
+    mc->s20.kap = p->s20_kap;
+    mc->s20.kvp = p->s20_kvp;
+    mc->s20.lambda = p->s20_lambda;
+    mc->s20.gamma = fix_shift_sat(p->s20_gamma, 12); /* Q24 → Q36 */
+    mc->s20.eps0 = eps_q40(p->s20_k0);
+    mc->s20.eps_min = eps_q40(p->s20_kmax);
+    mc->s20.eps_max = eps_q40(p->s20_kmin);
+    if (mode_stiffadapt_config_check(&mc->s20) != 0) {
+        return cm_fail(err, PARAM_S20_KAP, p->s20_kap,
+                       "S20 gains refused by mode_stiffadapt_config_check (k_Ap > 0, k_Vp >= 0, "
+                       "lambda > 0)");
+    }
+    /* trajectory */
+    mc->press_ticks =
+        (uint32_t)cm_div_round((int64_t)p->bk_press_s * 1000000, (int64_t)tick_us << 16);
+    mc->press = p->bk_press;
+    mc->press_speed = p->app_speed;
+    mc->press_step = (q24_t)cm_div_round((int64_t)p->app_speed * tick_us, 1000000);
+    if (mc->press_step < 1) {
+        mc->press_step = 1;
+    }
+    mc->acc_t = fix_shift_sat(p->vt_acc, -8);
+    return 0;
+}
+
+void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_t mode,
+                     const q24_t pe[2], q30_t cn, q30_t sn)
+{
+    memset(ms, 0, sizeof *ms);
+    ms->mode = mode;
+    ms->p0[0] = pe[0];
+    ms->p0[1] = pe[1];
+    ms->n0[0] = cn;
+    ms->n0[1] = sn;
+    ms->t0[0] = sn;
+    ms->t0[1] = fix_neg_sat(cn);
+    const q24_t zero[2] = {0, 0};
+    switch (mode) {
+    case CTL_MODES_COMPLIANCE: mode_compliance_init(&mc->s8, &ms->law.s8); break;
+    case CTL_MODES_IMPEDANCE:
+        mode_impedance_init(&mc->imp, &ms->law.imp);
+        mode_impedance_reset(&mc->imp, &ms->law.imp, zero, zero);
+        break;
+    case CTL_MODES_FORCEREG:
+        mode_forcereg_init(&mc->freg, &ms->law.freg);
+        mode_forcereg_reset(&mc->freg, &ms->law.freg, pe);
+        break;
+    case CTL_MODES_PARALLEL: mode_parallel_init(&mc->par, &ms->law.par); break;
+    case CTL_MODES_TRACKING: mode_stiffadapt_init(&mc->s20, &ms->law.s20); break;
+    default: break;
+    }
+}
+
+/* a·u for a length/speed a (Q24) along a unit vector component u (Q30) → Q24. */
+static q24_t along(q24_t a, q30_t u)
+{
+    return fix_mul(a, u, 30U);
+}
+
+uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
+                        const ctl_modes_in_t *in, q16_t tau[2], ctl_modes_tm_t *tm, bool *done)
+{
+    const bool position_law = ms->mode == CTL_MODES_COMPLIANCE || ms->mode == CTL_MODES_IMPEDANCE;
+    const bool no_slide = ms->mode == CTL_MODES_FORCEREG;
+    /* trajectory: press along n0, then a trapezoidal slide along t0. p_d of this tick is taken
+     * from the state before it advances, so the first tracking tick has p_d = p_e (bumpless) */
+    q24_t dd = 0;  /* ḋ [m/s] */
+    q16_t sdd = 0; /* s̈ [m/s²] */
+    *done = false;
+    const q24_t d = ms->d;
+    const q24_t s = mode_acc_to(ms->s, 24U);
+    const q24_t sd = ms->sd;
+    if (in->ticks < mc->press_ticks || no_slide) {
+        if (position_law && ms->d < mc->press) {
+            const q24_t n = fix_add_sat(ms->d, mc->press_step);
+            ms->d = (n > mc->press) ? mc->press : n;
+            dd = mc->press_speed;
+        }
+        if (no_slide && in->ticks >= mc->press_ticks) {
+            *done = true;
+        }
+    } else {
+        if (position_law) {
+            ms->d = mc->press;
+        }
+        const q24_t target = in->vt_set;
+        if (ms->sd < target) {
+            const q24_t n = fix_add_sat(ms->sd, in->vt_step);
+            ms->sd = (n > target) ? target : n;
+            sdd = mc->acc_t;
+        } else if (ms->sd > target) {
+            const q24_t n = fix_sub_sat(ms->sd, in->vt_step);
+            ms->sd = (n < target) ? target : n;
+            sdd = fix_neg_sat(mc->acc_t);
+        }
+        (void)mode_integ(&ms->s, ms->sd, 24U, in->dt_q32, MODE_ACC_LIM);
+    }
+    if (in->trk_len > 0 && fix_abs_sat(s) >= in->trk_len) {
+        *done = true;
+    }
+    mode_in_t mi;
+    memset(&mi, 0, sizeof mi);
+    for (unsigned i = 0; i < 2U; i++) {
+        mi.q[i] = in->q[i];
+        mi.qd[i] = fix_shift_sat(in->qd[i], -8); /* Q24 → Q16 */
+        mi.f[i] = in->f[i];
+        mi.pd[i] = fix_add_sat(fix_add_sat(ms->p0[i], along(d, ms->n0[i])), along(s, ms->t0[i]));
+        mi.pd_d[i] = fix_add_sat(along(dd, ms->n0[i]), along(sd, ms->t0[i]));
+        mi.pd_dd[i] = fix_mul(sdd, ms->t0[i], 30U);
+    }
+    mi.n[0] = in->cn;
+    mi.n[1] = in->sn;
+    mi.fd[0] = fix_mul(in->fbar, in->cn, 30U);
+    mi.fd[1] = fix_mul(in->fbar, in->sn, 30U);
+    mi.fd_d[0] = fix_mul(in->fbar_d, in->cn, 30U);
+    mi.fd_d[1] = fix_mul(in->fbar_d, in->sn, 30U);
+    uint32_t st = MODE_ST_OK;
+    const mode_tm_t *ltm = NULL;
+    switch (ms->mode) {
+    case CTL_MODES_COMPLIANCE:
+        st = mode_compliance_step(&mc->s8, &ms->law.s8, &mi, tau);
+        ltm = &ms->law.s8.tm;
+        break;
+    case CTL_MODES_IMPEDANCE:
+        st = mode_impedance_step(&mc->imp, &ms->law.imp, &mi, tau);
+        ltm = &ms->law.imp.tm;
+        break;
+    case CTL_MODES_FORCEREG:
+        st = mode_forcereg_step(&mc->freg, &ms->law.freg, &mi, tau);
+        ltm = &ms->law.freg.par.tm;
+        break;
+    case CTL_MODES_PARALLEL:
+        st = mode_parallel_step(&mc->par, &ms->law.par, &mi, tau);
+        ltm = &ms->law.par.tm;
+        break;
+    case CTL_MODES_TRACKING:
+        st = mode_stiffadapt_step(&mc->s20, &ms->law.s20, &mi, tau);
+        ltm = &ms->law.s20.tm;
+        break;
+    default:
+        tau[0] = 0;
+        tau[1] = 0;
+        break;
+    }
+    for (unsigned i = 0; i < 2U; i++) {
+        tm->pd[i] = mi.pd[i];
+        tm->pd_d[i] = mi.pd_d[i];
+        tm->fd[i] = mi.fd[i];
+    }
+    tm->s = s;
+    tm->mstat = st;
+    if (ltm != NULL) {
+        tm->law = *ltm;
+    } else {
+        memset(&tm->law, 0, sizeof tm->law);
+    }
+    return st;
+}
