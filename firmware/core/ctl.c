@@ -525,7 +525,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         if (in->cmd != CTL_CMD_NONE) {
             status |= CTL_ST_REFUSED;
         }
-        if ((cfg->trk_len > 0 && st->path >= cfg->trk_len) || st->mode_done) {
+        /* the hybrid mode ends at trk_len; a book mode when its trajectory says so (ctl_modes.h) */
+        if ((st->mode == (uint8_t)CTL_MODE_HYBRID && cfg->trk_len > 0 &&
+             st->path >= cfg->trk_len) ||
+            st->mode_done) {
             st->status_latch |= CTL_ST_TRACK_DONE;
             ctl_ilc_end_run(cfg, st, false);
             enter_retract(st, kp.x, kp.y);
@@ -641,7 +644,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
                st->mode != (uint8_t)CTL_MODE_HYBRID) {
         /* one of the book's laws (ctl_modes.h): p_d(t), f_d(t) and τ of the law */
         if (st->phase_ticks == 0U) {
-            ctl_modes_start(&cfg->modes, &st->ms, st->mode, (const q24_t[2]){kp.x, kp.y}, cn, sn);
+            ctl_modes_start(&cfg->modes, &st->ms, st->mode, (const q24_t[2]){kp.x, kp.y}, cn, sn,
+                            fn);
             st->fn_ramp = clamp_s32(fn, 0, cfg->fn_set);
             st->fn_ramp_d = 0;
         } else {

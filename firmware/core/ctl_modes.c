@@ -156,7 +156,7 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
 }
 
 void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_t mode,
-                     const q24_t pe[2], q30_t cn, q30_t sn)
+                     const q24_t pe[2], q30_t cn, q30_t sn, q16_t fn)
 {
     memset(ms, 0, sizeof *ms);
     ms->mode = mode;
@@ -167,6 +167,19 @@ void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_
     ms->t0[0] = sn;
     ms->t0[1] = fix_neg_sat(cn);
     const q24_t zero[2] = {0, 0};
+    /* position-based laws: p_d starts fn/k ahead along n0 (k = K_P for S8, K_p for S10/S11), so
+     * that the law's force at the first tick equals the contact force (p_d = p_e would command
+     * 0 N and the wall would push the probe off); one 64-bit division per contact */
+    int32_t kstat = 0; /* [N/m] Q19.12 */
+    if (mode == CTL_MODES_COMPLIANCE) {
+        kstat = mc->s8.kp[0][0];
+    } else if (mode == CTL_MODES_IMPEDANCE && mc->imp.variant != (int32_t)MODE_IMP_S1) {
+        kstat = mc->imp.kp[0][0];
+    }
+    if (kstat > 0 && fn > 0) {
+        const int64_t d0 = (((int64_t)fn << 20) + kstat / 2) / kstat; /* Q16·2^20 / Q12 → Q24 */
+        ms->d = (d0 > (int64_t)mc->press) ? mc->press : (q24_t)d0;
+    }
     switch (mode) {
     case CTL_MODES_COMPLIANCE: mode_compliance_init(&mc->s8, &ms->law.s8); break;
     case CTL_MODES_IMPEDANCE:
@@ -215,7 +228,26 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
         if (position_law) {
             ms->d = mc->press;
         }
-        const q24_t target = in->vt_set;
+        /* trapezoidal speed: accelerate to vt_set, decelerate at vt_acc so as to stop at
+         * trk_len, then hold the end point for bk_press_s (the tracking phase ends after it) */
+        const q24_t sabs = fix_abs_sat(s);
+        const q24_t sdabs = fix_abs_sat(ms->sd);
+        q24_t target = in->vt_set;
+        if (in->trk_len > 0) {
+            const q24_t rem = fix_sub_sat(in->trk_len, sabs);
+            if (rem <= 0) {
+                target = 0;
+                ms->sd = 0;
+                if (ms->end_ticks < UINT32_MAX) {
+                    ms->end_ticks++;
+                }
+                if (ms->end_ticks >= mc->press_ticks) {
+                    *done = true;
+                }
+            } else if (((int64_t)rem * mc->acc_t * 2) * 256 <= (int64_t)sdabs * sdabs) {
+                target = 0; /* 2 a rem ≤ ṡ² (Q40·2^8 vs Q48): brake */
+            }
+        }
         if (ms->sd < target) {
             const q24_t n = fix_add_sat(ms->sd, in->vt_step);
             ms->sd = (n > target) ? target : n;
@@ -226,9 +258,6 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
             sdd = fix_neg_sat(mc->acc_t);
         }
         (void)mode_integ(&ms->s, ms->sd, 24U, in->dt_q32, MODE_ACC_LIM);
-    }
-    if (in->trk_len > 0 && fix_abs_sat(s) >= in->trk_len) {
-        *done = true;
     }
     mode_in_t mi;
     memset(&mi, 0, sizeof mi);

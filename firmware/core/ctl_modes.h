@@ -12,7 +12,9 @@
  *   press (0 ≤ t < bk_press_s):   p_d = p0 + d(t) n0,  d ramps 0 → bk_press at app_speed
  *                                  (position-based laws S8, S1/S10/S11 only; 0 for force laws)
  *   slide (t ≥ bk_press_s):        p_d = p0 + bk_press n0 + s(t) t0,  ṡ ramps 0 → vt_set at vt_acc
- *                                  (trapezoidal speed; ends when s ≥ trk_len > 0)
+ *                                  and back to 0 at vt_acc so that s stops at trk_len (> 0;
+ *                                  trapezoidal speed), then p_d is held there for bk_press_s
+ *                                  and the tracking phase ends (trk_len = 0: slide until STOP)
  *   f_d = f̄(t) n,  f̄ ramps from the contact force to fn_set at fn_ramp (n = current estimate)
  *
  * S14/S15 assign no trajectory (book Ch.4 §1): they hold p_e(contact) and end the tracking phase
@@ -72,13 +74,14 @@ typedef union {
 } ctl_modes_law_t;
 
 typedef struct {
-    uint8_t mode; /* the mode latched at START (0 = hybrid) */
-    q24_t p0[2];  /* contact point [m] */
-    q30_t n0[2];  /* normal at the contact, unit Q1.30 */
-    q30_t t0[2];  /* tangent at the contact, unit Q1.30 */
-    q24_t d;      /* press offset along n0 [m] */
-    int64_t s;    /* slide distance along t0 [m] Q16.48 */
-    q24_t sd;     /* slide speed ṡ [m/s] */
+    uint8_t mode;       /* the mode latched at START (0 = hybrid) */
+    q24_t p0[2];        /* contact point [m] */
+    q30_t n0[2];        /* normal at the contact, unit Q1.30 */
+    q30_t t0[2];        /* tangent at the contact, unit Q1.30 */
+    q24_t d;            /* press offset along n0 [m] */
+    int64_t s;          /* slide distance along t0 [m] Q16.48 */
+    q24_t sd;           /* slide speed ṡ [m/s] */
+    uint32_t end_ticks; /* ticks held at the end of the slide */
     ctl_modes_law_t law;
 } ctl_modes_state_t;
 
@@ -110,9 +113,12 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
                      ctl_modes_config_t *mc, ctl_modes_err_t *err);
 
 /* ctl_modes_start: bumpless start of `mode` at the contact: p0 = pe, n0 = (cn, sn), law state
- * reset (S8/S16/S17 with p_d = p_e; S11 Δp_dc = 0; S14/S15 p_c0 = p_e; S18/S20 p_c = 0). */
+ * reset (S16/S17 with p_d = p_e; S11 Δp_dc = 0; S14/S15 p_c0 = p_e; S18/S20 p_c = 0); S8 and
+ * S10/S11 start with p_d = p_e + (fn/k) n0 (fn: normal contact force [N], k = K_P or K_p), so
+ * their force at the first tick is the contact force, capped at bk_press.
+ * Scaling and overflow: fn ≥ 0 Q16 shifted by 20 in int64, divided by k Q12 → Q24 (≤ bk_press). */
 void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_t mode,
-                     const q24_t pe[2], q30_t cn, q30_t sn);
+                     const q24_t pe[2], q30_t cn, q30_t sn, q16_t fn);
 
 /* Inputs of one mode tick (from ctl's estimate stage). */
 typedef struct {
@@ -132,7 +138,7 @@ typedef struct {
 /*
  * ctl_modes_step: p_d(t), f_d(t), the law of ms->mode → τ [N·m] Q15.16 (without friction
  * compensation). Returns the law's MODE_ST_* bits; *done is set when the tracking phase has
- * reached its end (slide length, or the hold time for S14/S15).
+ * reached its end (the hold at the end of the slide, or the hold time for S14/S15).
  * Scaling and overflow: d, s in Q24/Q16.48 (s saturates at ±16384 m), n0·d and t0·s as
  * Q24×Q30 → Q24 rounded; p_d sums saturate (±128 m); f_d = f̄ n as Q16×Q30 → Q16; the laws as
  * their headers state.

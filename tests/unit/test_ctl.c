@@ -489,14 +489,16 @@ static void book_modes(void **state)
     R.mode = CTL_MODE_COMPLIANCE;
     to_track();
     assert_int_equal(R.out.tm.mode, CTL_MODE_COMPLIANCE);
-    /* bumpless: p_d = p_e at the first tracking tick */
-    assert_true(abs(R.out.tm.md.pd[0] - R.out.tm.x) <= 2);
-    assert_true(abs(R.out.tm.md.pd[1] - R.out.tm.y) <= 2);
+    /* bumpless: p_d = p_e + (fn/K_P) n at the first tracking tick (6 N / 2000 N/m = 3 mm along
+     * n = +x, app_dir 0): the law's force equals the contact force */
     const double x0 = fixconv_from_q24(R.out.tm.x);
+    assert_true(fabs(fixconv_from_q24(R.out.tm.md.pd[0]) - x0 - 0.003) < 1e-5);
+    assert_true(abs(R.out.tm.md.pd[1] - R.out.tm.y) <= 2);
+    assert_true(fabs(fixconv_from_q16(R.out.tm.md.law.ucmd[0]) - 6.0) < 0.01);
     steps(100);
     assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
-    /* p_d moves along n = +x (app_dir 0) at app_speed: 100 ticks × 0.01 m/s × 1 ms = 1 mm */
-    assert_true(fabs(fixconv_from_q24(R.out.tm.md.pd[0]) - x0 - 0.001) < 2e-5);
+    /* p_d moves along n at app_speed: 100 ticks × 0.01 m/s × 1 ms = 1 mm more */
+    assert_true(fabs(fixconv_from_q24(R.out.tm.md.pd[0]) - x0 - 0.004) < 2e-5);
     /* the law's τ is what is applied (plus the Coulomb compensation), S8 pushes along +x */
     for (int j = 0; j < 2; j++) {
         assert_int_equal(R.out.tm.tau_task[j], R.out.tm.md.law.tau[j]);
