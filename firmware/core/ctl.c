@@ -244,6 +244,30 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         const int64_t ticks = t_us / p->tick_us + div_round_s64(1000000, p->tick_us);
         cfg->ret_timeout_ticks = (ticks > (int64_t)UINT32_MAX) ? UINT32_MAX : (uint32_t)ticks;
     }
+    /* return to the start pose (docs/controller.md "Return"): the duration per signed binary
+     * angle is 1.875 / (qd_max · tick) = 15 · 2π[Q28] · 1e6 / (128 · qd_max[Q16] · tick_us) in
+     * Q40 (≤ 1.2e9 at the table's extremes, so |Δ| · K < 2^62) */
+    cfg->home_enable = p->home_enable != 0;
+    cfg->home_ticks_q40 = (uint64_t)div_round_s64((int64_t)15 * FIX_TWO_PI_Q28 * 1000000,
+                                                  (int64_t)128 * p->home_qd_max * p->tick_us);
+    cfg->home_kp[0] = p->home_kp1;
+    cfg->home_kp[1] = p->home_kp2;
+    cfg->home_kd[0] = p->home_kd1;
+    cfg->home_kd[1] = p->home_kd2;
+    cfg->home_ki[0] = p->home_ki1;
+    cfg->home_ki[1] = p->home_ki2;
+    cfg->home_i_max = p->home_i_max;
+    /* rad Q16 → signed binary angle: · 2^31/π = · 2^44 / 2π[Q28] */
+    cfg->home_tol = fix_sat32(div_round_s64((int64_t)p->home_tol << 44, FIX_TWO_PI_Q28));
+    cfg->home_qd_tol = fix_shift_sat(p->home_qd_tol, 8); /* Q16 → Q24 */
+    cfg->home_settle_ticks =
+        (uint32_t)div_round_s64((int64_t)p->home_settle * 1000000, (int64_t)65536 * p->tick_us);
+    cfg->home_blend_ticks =
+        (uint32_t)div_round_s64((int64_t)p->home_blend * 1000000, (int64_t)65536 * p->tick_us);
+    cfg->home_blend_inv_q32 =
+        (cfg->home_blend_ticks == 0U)
+            ? 0U
+            : (uint64_t)div_round_s64((int64_t)1 << 32, (int64_t)cfg->home_blend_ticks);
     /* actuation: duty = τ / (gear · kt · i_max), per joint */
     {
         const int32_t kt[2] = {p->mot1_kt, p->mot2_kt};
@@ -385,6 +409,76 @@ static void enter_idle(ctl_state_t *st)
     st->u_n_last = 0;
 }
 
+/*
+ * enter_return: the free move from the joint angles q to the start pose st->home_q. Plans the
+ * quintic q_d(s) = q0 + Δ (10 s³ − 15 s⁴ + 6 s⁵), s = k / T, whose peak speed 1.875 |Δ| / T is
+ * home_qd_max on the joint that moves most.
+ * Scaling and overflow: |Δ| ≤ 2^31 (signed binary angle) and home_ticks_q40 ≤ 1.2e9, so
+ * |Δ|·K < 2^62; T is clipped to [1, UINT32_MAX]; w = Δ[rad Q24] · fs / T ≤ π · 4000 rad/s in
+ * Q24 is saturated. Two 64-bit divisions, once per return (not every tick).
+ */
+static void enter_return(const ctl_config_t *cfg, ctl_state_t *st, const bang_t q[2])
+{
+    set_phase(st, CTL_PHASE_RETURN);
+    uint32_t amax = 0U;
+    for (unsigned j = 0; j < 2U; j++) {
+        const int32_t d = fix_bang_diff(st->home_q[j], q[j]);
+        const uint32_t a = (d < 0) ? (uint32_t)0 - (uint32_t)d : (uint32_t)d;
+        st->ret_q0[j] = q[j];
+        st->ret_dq[j] = d;
+        st->ret_i[j] = 0;
+        if (a > amax) {
+            amax = a;
+        }
+    }
+    const uint64_t t = ((uint64_t)amax * cfg->home_ticks_q40 + (((uint64_t)1 << 40) - 1U)) >> 40;
+    st->ret_T = (t < 1U) ? 1U : ((t > UINT32_MAX) ? UINT32_MAX : (uint32_t)t);
+    st->ret_inv_T_q32 = (uint64_t)div_round_s64((int64_t)1 << 32, (int64_t)st->ret_T);
+    for (unsigned j = 0; j < 2U; j++) {
+        st->ret_w[j] = fix_sat32(div_round_s64(
+            (int64_t)fix_s32_to_rad_q24(st->ret_dq[j]) * cfg->pid_v.fs_hz, (int64_t)st->ret_T));
+    }
+}
+
+/*
+ * return_ref: the return trajectory at tick k of the phase: q_ref (binary angles) and q̇_ref
+ * [rad/s] Q7.24; at k ≥ T the start pose at rest.
+ * Scaling and overflow: s = k / T in Q30 (k < T, k · round(2^32/T) ≤ 2^32 + k/2, clipped);
+ * s², s³, (1 − s)² in Q30 ≤ 2^30; s³ · (10 − 15 s + 6 s²) = p · 2^60 ≤ 2^60; ṗ = 30 s² (1−s)²
+ * ≤ 1.875 in Q30 < 2^31; Δ · p ≤ 2^61. All exact in 64 bits, one rounding per product.
+ */
+static void return_ref(const ctl_state_t *st, uint32_t k, bang_t q_ref[2], int32_t qd_ref[2])
+{
+    int64_t s = (int64_t)1 << 30;
+    if (k < st->ret_T) {
+        const uint64_t s32 = (uint64_t)k * st->ret_inv_T_q32;
+        s = (s32 >= ((uint64_t)1 << 32)) ? ((int64_t)1 << 30) : (int64_t)(s32 >> 2);
+    }
+    const int64_t one = (int64_t)1 << 30;
+    const int64_t s2 = fix_rshift_round64(s * s, 30U);
+    const int64_t s3 = fix_rshift_round64(s2 * s, 30U);
+    const int64_t poly = 10 * one - 15 * s + 6 * s2;
+    const int64_t pos = fix_rshift_round64(s3 * poly, 30U);
+    const int64_t om = one - s;
+    const int64_t om2 = fix_rshift_round64(om * om, 30U);
+    const int32_t vel = (int32_t)(30 * fix_rshift_round64(s2 * om2, 30U));
+    for (unsigned j = 0; j < 2U; j++) {
+        const int64_t dq = fix_rshift_round64((int64_t)st->ret_dq[j] * pos, 30U);
+        q_ref[j] = st->ret_q0[j] + (bang_t)(uint32_t)(int32_t)dq; /* |dq| ≤ |Δ|: wraps exactly */
+        qd_ref[j] = fix_mul(st->ret_w[j], vel, 30U);
+    }
+}
+
+/* The retract has ended: back to the start pose (home_enable), or idle. */
+static void end_retract(const ctl_config_t *cfg, ctl_state_t *st, const bang_t q[2])
+{
+    if (cfg->home_enable && st->home_valid) {
+        enter_return(cfg, st, q);
+    } else {
+        enter_idle(st);
+    }
+}
+
 /* ---- the step --------------------------------------------------------------------------------- */
 
 void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, ctl_outputs_t *out)
@@ -453,6 +547,19 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             if (st->sup.fault != SUP_FAULT_NONE) {
                 set_phase(st, CTL_PHASE_FAULT);
                 break;
+            }
+            /* the start pose of the return: kept if the arm is within home_tol of the last
+             * one (so a return that ends within the tolerance does not let it creep) */
+            bool keep = st->home_valid;
+            for (unsigned j = 0; j < 2U; j++) {
+                if (fix_abs_sat(fix_bang_diff(q[j], st->home_q[j])) > cfg->home_tol) {
+                    keep = false;
+                }
+            }
+            if (!keep) {
+                st->home_q[0] = q[0];
+                st->home_q[1] = q[1];
+                st->home_valid = true;
             }
             st->mode = in->mode; /* latched until the next START (only while idle) */
             st->mode_done = false;
@@ -553,13 +660,37 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         }
         const q24_t d = fix_hypot(fix_sub_sat(kp.x, st->p0[0]), fix_sub_sat(kp.y, st->p0[1]));
         if (d >= cfg->ret_dist) {
-            enter_idle(st);
+            end_retract(cfg, st, q);
         } else if (st->phase_ticks >= cfg->ret_timeout_ticks) {
             st->status_latch |= CTL_ST_RET_TIMEOUT;
-            enter_idle(st);
+            end_retract(cfg, st, q);
         }
         break;
     }
+    case CTL_PHASE_RETURN:
+        if (in->cmd == CTL_CMD_STOP) {
+            enter_idle(st); /* stop where it is */
+            break;
+        }
+        if (in->cmd != CTL_CMD_NONE) {
+            status |= CTL_ST_REFUSED;
+        }
+        if (st->phase_ticks >= st->ret_T) {
+            bool at = true;
+            for (unsigned j = 0; j < 2U; j++) {
+                if (fix_abs_sat(fix_bang_diff(st->home_q[j], q[j])) > cfg->home_tol ||
+                    fix_abs_sat(qd[j]) > cfg->home_qd_tol) {
+                    at = false;
+                }
+            }
+            if (at) {
+                enter_idle(st);
+            } else if (st->phase_ticks - st->ret_T >= cfg->home_settle_ticks) {
+                st->status_latch |= CTL_ST_RETURN_TIMEOUT;
+                enter_idle(st);
+            }
+        }
+        break;
     case CTL_PHASE_FAULT:
     default:
         if (in->cmd == CTL_CMD_RESET) {
@@ -573,7 +704,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
 
     /* 5. supervisor limits while the drives are enabled */
     const bool enabled = (st->phase == CTL_PHASE_APPROACH || st->phase == CTL_PHASE_TRACK ||
-                          st->phase == CTL_PHASE_RETRACT);
+                          st->phase == CTL_PHASE_RETRACT || st->phase == CTL_PHASE_RETURN);
     if (enabled) {
         sup_check_limits(&cfg->sup, &st->sup, in->tick, fmag, q, qd);
         for (unsigned j = 0; j < 2U; j++) {
@@ -618,6 +749,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     bool torque_on = false;
     bool mode_law = false;
     q16_t tau_mode[2] = {0, 0};
+    bool joint_law = false;
+    bang_t q_ref[2] = {0U, 0U};
     const bool move_phase =
         (st->phase == CTL_PHASE_APPROACH && st->sub == 1U) || st->phase == CTL_PHASE_RETRACT;
     if (st->sup.fault == SUP_FAULT_NONE && move_phase) {
@@ -639,6 +772,9 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         un_app = pid_step(&cfg->pid_v, &st->pid_n, kp_n, ki_n, kd_n, fix_sub_sat(vn_ref, vn), vn);
         u_t = fix_add_sat(ut, ff_t);
         u_n = fix_add_sat(un_app, ff_n);
+        torque_on = true;
+    } else if (st->sup.fault == SUP_FAULT_NONE && st->phase == CTL_PHASE_RETURN) {
+        joint_law = true; /* joint-space PID on the return trajectory: below */
         torque_on = true;
     } else if (st->sup.fault == SUP_FAULT_NONE && st->phase == CTL_PHASE_TRACK &&
                st->mode != (uint8_t)CTL_MODE_HYBRID) {
@@ -718,7 +854,43 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     q16_t tau_task[2] = {0, 0};
     q16_t tau_fric[2] = {0, 0};
     q16_t tau[2] = {0, 0};
-    if (torque_on && mode_law) {
+    if (torque_on && joint_law) {
+        /* return: τ = kp e + kd ė + ∫ki e + f̂(q̇) + the bumpless offset fading over home_blend.
+         * Scaling: e [rad] and ė [rad/s] in Q24 · gains Q16 >> 24 → N·m Q16 (saturating);
+         * the integral is clipped to ±home_i_max; the blend factor is Q31 (≤ 2^31) so
+         * τ_b0 · factor < 2^62. */
+        int32_t qd_ref[2];
+        return_ref(st, st->phase_ticks, q_ref, qd_ref);
+        const uint32_t k = st->phase_ticks;
+        int64_t blend = 0;
+        if (k < cfg->home_blend_ticks) {
+            const uint64_t used = (uint64_t)k * cfg->home_blend_inv_q32;
+            blend =
+                (used >= ((uint64_t)1 << 32)) ? 0 : (int64_t)((((uint64_t)1 << 32) - used) >> 1);
+        }
+        for (unsigned j = 0; j < 2U; j++) {
+            const q24_t e = fix_s32_to_rad_q24(fix_bang_diff(q_ref[j], q[j]));
+            const int32_t ev = fix_sub_sat(qd_ref[j], qd[j]);
+            const q16_t inc = fix_sat32(
+                fix_rshift_round64((int64_t)fix_mul(cfg->home_ki[j], e, 24U) * cfg->dt_q32, 32U));
+            if (k < st->ret_T) { /* frozen at the trajectory's end: no stick-slip windup */
+                st->ret_i[j] =
+                    clamp_s32(fix_add_sat(st->ret_i[j], inc), -cfg->home_i_max, cfg->home_i_max);
+            }
+            const q16_t pid = fix_add_sat(
+                fix_add_sat(fix_mul(cfg->home_kp[j], e, 24U), fix_mul(cfg->home_kd[j], ev, 24U)),
+                st->ret_i[j]);
+            tau_fric[j] = fric_torque(&cfg->fric[j], qd[j]);
+            if (k == 0U) {
+                st->ret_tau_b0[j] = fix_sub_sat(st->tau_last[j], fix_add_sat(pid, tau_fric[j]));
+            }
+            const q16_t tb = fix_sat32(fix_rshift_round64((int64_t)st->ret_tau_b0[j] * blend, 31U));
+            tau_task[j] = fix_add_sat(pid, tb);
+            tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);
+        }
+        /* 7. supervisor: torque limits */
+        sup_check_torque(&cfg->sup, &st->sup, in->tick, tau);
+    } else if (torque_on && mode_law) {
         /* a book law: its τ plus ctl's Coulomb compensation only (the laws' gains were designed
          * with the plant's viscous friction, and the inverse-dynamics laws model it as F q̇:
          * ctl's viscous term would count it twice, docs/modes.md §2) */
@@ -743,6 +915,11 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         st->u_n_last = u_n;
         /* 7. supervisor: torque limits */
         sup_check_torque(&cfg->sup, &st->sup, in->tick, tau);
+    }
+
+    if (torque_on) {
+        st->tau_last[0] = tau[0]; /* the next phase starts from it (bumpless return) */
+        st->tau_last[1] = tau[1];
     }
 
     /* 8. actuate */
@@ -779,7 +956,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     if (st->tf.rate_limited) {
         status |= CTL_ST_THETA_LIMITED;
     }
-    if (st->pid_t.sat && torque_on) {
+    if (st->pid_t.sat && torque_on && !joint_law) {
         status |= CTL_ST_VPID_SAT;
     }
     if (st->pid_f.sat && st->phase == CTL_PHASE_TRACK) {
@@ -842,4 +1019,6 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     tm->fault_value = st->sup.value;
     tm->fault_tick = st->sup.tick_fault;
     tm->mode = st->mode;
+    tm->q_ref[0] = q_ref[0];
+    tm->q_ref[1] = q_ref[1];
 }

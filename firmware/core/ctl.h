@@ -77,7 +77,7 @@ extern "C" {
 typedef enum {
     CTL_CMD_NONE = 0,
     CTL_CMD_START = 1, /* idle → approach (tare, guarded move) → track; ignored unless idle */
-    CTL_CMD_STOP = 2,  /* approach/track → retract → idle */
+    CTL_CMD_STOP = 2,  /* approach/track → retract (→ return) → idle; return → idle */
     CTL_CMD_RESET = 3, /* fault → idle (clears the latched fault) */
 } ctl_cmd_t;
 
@@ -116,6 +116,9 @@ typedef enum {
     CTL_PHASE_TRACK = 2,    /* hybrid force/velocity control along the contour */
     CTL_PHASE_RETRACT = 3,  /* move away from the surface along −n by ret_dist */
     CTL_PHASE_FAULT = 4,    /* latched: zero torque, drives off, until CTL_CMD_RESET */
+    CTL_PHASE_RETURN = 5,   /* after the retract (home_enable): free joint-space move back to the
+                               start pose captured at START, quintic trajectory + joint PID +
+                               friction compensation; ends in idle (at the pose, or by timeout) */
 } ctl_phase_t;
 
 /* Bits of ctl_outputs_t.status (this tick). */
@@ -135,6 +138,8 @@ typedef enum {
 #define CTL_ST_MODE_REFUSED                                                                        \
     0x2000U /* ctl_inputs_t.mode differs from the running mode: ignored
                                         (a mode is changed only by START while idle) */
+/* the last return ended by its timeout (trajectory + home_settle), not within home_tol */
+#define CTL_ST_RETURN_TIMEOUT 0x4000U
 
 /* Every intermediate term worth plotting. */
 typedef struct {
@@ -170,6 +175,7 @@ typedef struct {
     uint8_t fault_joint;
     int32_t fault_value; /* value that tripped the fault (format: sup.h) */
     uint32_t fault_tick;
+    bang_t q_ref[2];   /* return: joint reference of the trajectory (else 0) */
     uint8_t mode;      /* running (latched) ctl_mode_t */
     ctl_modes_tm_t md; /* book modes in TRACK: p_d, ṗ_d, f_d, s and the law's terms (else 0) */
 } ctl_telemetry_t;
@@ -212,8 +218,18 @@ typedef struct {
     uint32_t trk_lost_ticks, trk_reapproach_max;
     q24_t ret_speed, ret_dist;
     uint32_t ret_timeout_ticks;
-    int32_t dir[2];             /* joint directions ±1 */
-    int32_t duty_per_nm_q30[2]; /* duty (Q0.15 full scale = 1) per N·m of joint torque, Q30 */
+    bool home_enable;        /* retract → return → idle (else retract → idle) */
+    uint64_t home_ticks_q40; /* return duration [ticks] per signed binary angle, Q40:
+                                  1.875 / (home_qd_max · tick) */
+    int32_t home_kp[2], home_kd[2], home_ki[2]; /* Q15.16 [N·m/rad], [N·m·s/rad], [N·m/(rad·s)] */
+    q16_t home_i_max;                           /* [N·m] */
+    int32_t home_tol;                           /* signed binary angle (2^31 = π) */
+    int32_t home_qd_tol;                        /* [rad/s] Q7.24 */
+    uint32_t home_settle_ticks;
+    uint32_t home_blend_ticks;   /* 0: no blend */
+    uint64_t home_blend_inv_q32; /* round(2^32 / home_blend_ticks) */
+    int32_t dir[2];              /* joint directions ±1 */
+    int32_t duty_per_nm_q30[2];  /* duty (Q0.15 full scale = 1) per N·m of joint torque, Q30 */
     bool ilc_enable;
     ilc_config_t ilc;          /* ILC of the normal-force set-point (firmware/core/ilc.h) */
     uint32_t ilc_commit_slots; /* end of repetition: slots merged per tick */
@@ -262,12 +278,23 @@ typedef struct {
     uint32_t lost_count;    /* track: consecutive ticks out of contact */
     uint32_t phase_ticks;   /* ticks in the current phase */
     uint8_t reapproaches;
-    bool ilc_run_open;    /* a tracking run (an ILC repetition) is in progress */
-    uint8_t mode;         /* mode latched at the last START (ctl_mode_t) */
-    q16_t fn_ramp_d;      /* book modes: rate of fn_ramp this tick [N/s] */
-    bool mode_done;       /* book modes: the tracking phase reached its end (hold or slide) */
-    ctl_modes_state_t ms; /* book modes: trajectory and law state */
-    ilc_state_t ilc;      /* the learned tables (58 KB): the port may persist them
+    bool home_valid;        /* home_q holds a start pose (captured at a START from idle) */
+    bang_t home_q[2];       /* start pose: the joint angles at the START (kept by a START within
+                               home_tol of it, so repeated returns do not creep) */
+    bang_t ret_q0[2];       /* return: joint angles at its start */
+    int32_t ret_dq[2];      /* return: home_q − ret_q0, signed binary angle */
+    q24_t ret_w[2];         /* return: ret_dq / duration [rad/s] Q7.24 */
+    uint32_t ret_T;         /* return: trajectory duration [ticks] ≥ 1 */
+    uint64_t ret_inv_T_q32; /* round(2^32 / ret_T) */
+    q16_t ret_i[2];         /* return: integral terms [N·m] */
+    q16_t ret_tau_b0[2];    /* return: bumpless offset at its first tick [N·m] */
+    q16_t tau_last[2];      /* last torque command of a moving phase [N·m] */
+    bool ilc_run_open;      /* a tracking run (an ILC repetition) is in progress */
+    uint8_t mode;           /* mode latched at the last START (ctl_mode_t) */
+    q16_t fn_ramp_d;        /* book modes: rate of fn_ramp this tick [N/s] */
+    bool mode_done;         /* book modes: the tracking phase reached its end (hold or slide) */
+    ctl_modes_state_t ms;   /* book modes: trajectory and law state */
+    ilc_state_t ilc;        /* the learned tables (58 KB): the port may persist them
                               (ilc_persist.h) between runs, never while ilc_committing() */
 } ctl_state_t;
 

@@ -185,6 +185,11 @@ struct ctl_ref {
     unsigned app_contact_ticks, trk_lost_ticks, trk_reapproach_max;
     double trk_len, ret_speed, ret_dist;
     uint32_t ret_timeout;
+    // return to the start pose
+    bool home_enable = false;
+    double home_vmax = 1, home_kp[2] = {0, 0}, home_kd[2] = {0, 0}, home_ki[2] = {0, 0};
+    double home_imax = 0, home_tol = 0, home_qdtol = 0;
+    double home_settle = 0, home_blend = 0;  // [ticks]
     double tau_fs[2];
     // state
     int phase = CTL_PHASE_IDLE, sub = 0;
@@ -206,6 +211,9 @@ struct ctl_ref {
     unsigned contact_count = 0, lost_count = 0, reapproaches = 0;
     uint32_t phase_ticks = 0;
     double ilc_dfn = 0;
+    bool home_valid = false;
+    double home[2] = {0, 0}, rq0[2] = {0, 0}, rdq[2] = {0, 0}, rT = 1, ri[2] = {0, 0};
+    double tb0[2] = {0, 0}, tau_last[2] = {0, 0};
     // supervisor
     int fault = 0;
     bool have_tick = false;
@@ -244,6 +252,26 @@ struct ctl_ref {
             tcount = 0;
             taring = true;
         }
+    }
+    void enter_return(const double q[2])
+    {
+        set_phase(CTL_PHASE_RETURN);
+        double amax = 0;
+        for (int j = 0; j < 2; j++) {
+            rq0[j] = q[j];
+            rdq[j] = wrap_pi(home[j] - q[j]);
+            ri[j] = 0;
+            amax = std::max(amax, std::fabs(rdq[j]));
+        }
+        // quintic: peak speed 1.875 |Δ| / T = home_qd_max on the joint that moves most
+        rT = std::max(1.0, std::ceil(1.875 * amax / (home_vmax * dt)));
+    }
+    void end_retract(const double q[2])
+    {
+        if (home_enable && home_valid)
+            enter_return(q);
+        else
+            enter_idle();
     }
     void enter_retract(double x, double y)
     {
@@ -329,6 +357,19 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->ret_speed = pv(p, PARAM_RET_SPEED);
     r->ret_dist = pv(p, PARAM_RET_DIST);
     r->ret_timeout = chk.ret_timeout_ticks;  // an integer count: the same definition
+    r->home_enable = p->home_enable != 0;
+    r->home_vmax = pv(p, PARAM_HOME_QD_MAX);
+    r->home_kp[0] = pv(p, PARAM_HOME_KP1);
+    r->home_kp[1] = pv(p, PARAM_HOME_KP2);
+    r->home_kd[0] = pv(p, PARAM_HOME_KD1);
+    r->home_kd[1] = pv(p, PARAM_HOME_KD2);
+    r->home_ki[0] = pv(p, PARAM_HOME_KI1);
+    r->home_ki[1] = pv(p, PARAM_HOME_KI2);
+    r->home_imax = pv(p, PARAM_HOME_I_MAX);
+    r->home_tol = pv(p, PARAM_HOME_TOL);
+    r->home_qdtol = pv(p, PARAM_HOME_QD_TOL);
+    r->home_settle = std::round(pv(p, PARAM_HOME_SETTLE) / r->dt);
+    r->home_blend = std::round(pv(p, PARAM_HOME_BLEND) / r->dt);
     r->tau_fs[0] = p->gear_ratio * pv(p, PARAM_MOT1_KT) * pv(p, PARAM_AMP1_I_MAX);
     r->tau_fs[1] = p->gear_ratio * pv(p, PARAM_MOT2_KT) * pv(p, PARAM_AMP2_I_MAX);
     for (Pid *pid : {&r->pid_t, &r->pid_n}) {
@@ -442,6 +483,16 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
                 r->set_phase(CTL_PHASE_FAULT);
                 break;
             }
+            {
+                bool keep = r->home_valid;
+                for (int j = 0; j < 2; j++)
+                    if (std::fabs(wrap_pi(q[j] - r->home[j])) > r->home_tol) keep = false;
+                if (!keep) {
+                    r->home[0] = q[0];
+                    r->home[1] = q[1];
+                    r->home_valid = true;
+                }
+            }
             r->reapproaches = 0;
             r->path = 0;
             r->vt_ref = 0;
@@ -508,7 +559,20 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         }
         break;
     case CTL_PHASE_RETRACT:
-        if (dist(x, y) >= r->ret_dist || r->phase_ticks >= r->ret_timeout) r->enter_idle();
+        if (dist(x, y) >= r->ret_dist || r->phase_ticks >= r->ret_timeout) r->end_retract(q);
+        break;
+    case CTL_PHASE_RETURN:
+        if (in->cmd == CTL_CMD_STOP) {
+            r->enter_idle();
+            break;
+        }
+        if (double(r->phase_ticks) >= r->rT) {
+            bool at = true;
+            for (int j = 0; j < 2; j++)
+                if (std::fabs(wrap_pi(r->home[j] - q[j])) > r->home_tol || std::fabs(qd[j]) > r->home_qdtol)
+                    at = false;
+            if (at || double(r->phase_ticks) - r->rT >= r->home_settle) r->enter_idle();
+        }
         break;
     default:
         if (in->cmd == CTL_CMD_RESET) {
@@ -518,7 +582,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         break;
     }
     const bool enabled = r->phase == CTL_PHASE_APPROACH || r->phase == CTL_PHASE_TRACK ||
-                         r->phase == CTL_PHASE_RETRACT;
+                         r->phase == CTL_PHASE_RETRACT || r->phase == CTL_PHASE_RETURN;
     if (enabled) {
         r->limits(fmag, q, qd);
         for (int j = 0; j < 2; j++)
@@ -568,7 +632,28 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         torque_on = true;
     }
     Eigen::Vector2d tau(0, 0);
-    if (torque_on) {
+    if (!r->fault && r->phase == CTL_PHASE_RETURN) {
+        // joint-space PID on the quintic q_d = q0 + Δ (10 s³ − 15 s⁴ + 6 s⁵), s = k/T
+        const double k = r->phase_ticks;
+        const double s = std::min(k / r->rT, 1.0);
+        const double pos = s * s * s * (10 - 15 * s + 6 * s * s);
+        const double vel = 30 * s * s * (1 - s) * (1 - s) / (r->rT * r->dt);
+        const double blend = k < r->home_blend ? 1 - k / r->home_blend : 0.0;
+        for (int j = 0; j < 2; j++) {
+            const double e = wrap_pi(r->rq0[j] + r->rdq[j] * pos - q[j]);
+            const double ev = r->rdq[j] * vel - qd[j];
+            if (k < r->rT)  // frozen at the trajectory's end
+                r->ri[j] = std::max(-r->home_imax, std::min(r->home_imax, r->ri[j] + r->home_ki[j] * e * r->dt));
+            const double ramp = std::max(-1.0, std::min(1.0, qd[j] / r->eps));
+            const double base = r->home_kp[j] * e + r->home_kd[j] * ev + r->ri[j] + r->fc[j] * ramp + r->fv[j] * qd[j];
+            if (r->phase_ticks == 0) r->tb0[j] = r->tau_last[j] - base;
+            tau[j] = base + r->tb0[j] * blend;
+        }
+        for (int j = 0; j < 2; j++)
+            if (std::fabs(tau[j]) > r->tau_max[j]) r->trip(SUP_FAULT_TORQUE);
+        r->tau_last[0] = tau[0];
+        r->tau_last[1] = tau[1];
+    } else if (torque_on) {
         const Eigen::Vector2d fc = u_t * t + u_n * n;  // M0T(θ) (U + K_R R)
         tau = J.transpose() * fc;
         for (int j = 0; j < 2; j++) {
@@ -576,6 +661,8 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
             tau[j] += r->fc[j] * ramp + r->fv[j] * qd[j];
         }
         r->u_n_last = u_n;
+        r->tau_last[0] = tau[0];
+        r->tau_last[1] = tau[1];
         for (int j = 0; j < 2; j++)
             if (std::fabs(tau[j]) > r->tau_max[j]) r->trip(SUP_FAULT_TORQUE);
     }

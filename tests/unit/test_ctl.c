@@ -131,6 +131,19 @@ static void to_track(void)
     assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
 }
 
+/* The arm follows the return's reference (one tick behind, at most 1 rad/s) until the phase
+ * changes. */
+static void follow_return(int max_ticks)
+{
+    for (int n = 0; n < max_ticks && R.out.phase == CTL_PHASE_RETURN; n++) {
+        for (int j = 0; j < 2; j++) {
+            const double d = fixconv_rad_s32((int32_t)(R.out.tm.q_ref[j] - fixconv_bang(R.q[j])));
+            R.q[j] += fmax(-1e-3, fmin(1e-3, d));
+        }
+        step(CTL_CMD_NONE);
+    }
+}
+
 static void full_cycle(void **state)
 {
     (void)state;
@@ -160,6 +173,9 @@ static void full_cycle(void **state)
     move_tip(-0.0095, 0, 500);
     assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
     move_tip(-0.001, 0, 50);
+    /* the retract ends in the return to the start pose (home_enable = 1 by default) */
+    assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+    follow_return(100000);
     assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
     assert_int_equal(R.out.drive_enable, 0);
     assert_int_equal(R.out.duty[0], 0);
@@ -167,6 +183,161 @@ static void full_cycle(void **state)
     /* and it can start again */
     step(CTL_CMD_START);
     assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+}
+
+/* Start → track → STOP → retract (tip moved 11 mm back) → RETURN. */
+static void to_return(void)
+{
+    to_track();
+    set_force_dir(20.0, 0.0);
+    steps(50);
+    step(CTL_CMD_STOP);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
+    set_force_dir(0, 0);
+    for (int k = 0; k < 600 && R.out.phase == CTL_PHASE_RETRACT; k++) {
+        move_tip(-0.011 / 550, 0, 1);
+    }
+    assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+}
+
+/* The return from the retract's end to the start pose: bumpless first tick, a quintic whose
+ * peak joint speed is home_qd_max, idle once at the pose; the next START keeps the pose. */
+static void retract_return_idle(void **state)
+{
+    (void)state;
+    rig_defaults();
+    const double q0[2] = {R.q[0], R.q[1]}; /* the start pose (the pose at START) */
+    to_return();
+    /* bumpless: the first return tick commands the retract's last torque */
+    for (int j = 0; j < 2; j++) {
+        assert_true(fabs(fixconv_from_q16(R.out.tm.tau[j]) - fixconv_from_q16(R.prev.tm.tau[j])) <
+                    1e-3);
+    }
+    assert_int_equal(R.out.drive_enable, CTL_DRIVE1 | CTL_DRIVE2);
+    /* planned duration: 1.875 · max |Δq| / home_qd_max */
+    const double dq[2] = {q0[0] - R.q[0], q0[1] - R.q[1]};
+    const double vmax = fixconv_from_q16(R.p.home_qd_max);
+    const double t_plan = 1.875 * fmax(fabs(dq[0]), fabs(dq[1])) / vmax;
+    assert_true(fabs(dq[1]) > 0.01); /* the retract moved the arm */
+    assert_true(fabs((double)R.st.ret_T - ceil(t_plan * 1000.0)) <= 1.0);
+    /* the arm follows the reference exactly: speed bounded, ends at the pose */
+    double peak = 0;
+    int n = 0;
+    while (R.out.phase == CTL_PHASE_RETURN && n < 100000) {
+        for (int j = 0; j < 2; j++) {
+            const double qr = fixconv_rad_s32((int32_t)R.out.tm.q_ref[j]);
+            peak = fmax(peak, fabs(qr - R.q[j]) * 1000.0); /* reference speed [rad/s] */
+            R.q[j] = qr;
+        }
+        step(CTL_CMD_NONE);
+        n++;
+    }
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_false(R.out.status & CTL_ST_RETURN_TIMEOUT);
+    assert_true(peak <= vmax * 1.001 && peak > vmax * 0.95);
+    /* idle after the trajectory ended and the estimated speed fell below home_qd_tol */
+    assert_true(n >= (int)R.st.ret_T);
+    assert_true(n < (int)R.st.ret_T + 200);
+    /* at the start pose within the encoder quantisation (7.9e-6 rad per count) */
+    assert_true(fabs(R.q[0] - q0[0]) < 1e-5 && fabs(R.q[1] - q0[1]) < 1e-5);
+    /* a START within home_tol keeps the start pose; one far from it captures a new one */
+    const bang_t h0 = R.st.home_q[0];
+    R.q[0] += 0.5 * fixconv_from_q16(R.p.home_tol);
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    assert_int_equal(R.st.home_q[0], h0);
+    step(CTL_CMD_STOP); /* during the tare: straight to idle, no retract, no return */
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    for (int k = 0; k < 100; k++) {
+        R.q[0] += 0.0005; /* 0.5 rad/s for 0.1 s */
+        step(CTL_CMD_NONE);
+    }
+    steps(100);
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    assert_true(fabs(fixconv_angle_err(fixconv_rad(R.st.home_q[0]), R.q[0])) < 1e-5);
+}
+
+/* home_enable = 0: the old behaviour, retract → idle. */
+static void return_disabled(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    p.home_enable = 0;
+    rig_init(&R, &p);
+    to_track();
+    step(CTL_CMD_STOP);
+    set_force_dir(0, 0);
+    move_tip(-0.011, 0, 550);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_int_equal(R.out.drive_enable, 0);
+}
+
+/* The arm does not move: the return ends by its timeout (trajectory + home_settle) in idle
+ * with CTL_ST_RETURN_TIMEOUT latched until the next START. */
+static void return_timeout(void **state)
+{
+    (void)state;
+    rig_defaults();
+    to_return();
+    const int limit = (int)R.st.ret_T + (int)R.cfg.home_settle_ticks;
+    assert_true(R.cfg.home_settle_ticks == 2000U); /* 2 s at 1 kHz */
+    steps(limit - 1);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+    assert_true(R.out.tm.tau[1] != 0); /* pushing towards the pose */
+    assert_false(R.out.status & CTL_ST_RETURN_TIMEOUT);
+    step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_true(R.out.status & CTL_ST_RETURN_TIMEOUT);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    assert_int_equal(R.out.drive_enable, 0);
+    steps(10);
+    assert_true(R.out.status & CTL_ST_RETURN_TIMEOUT);
+    step(CTL_CMD_START);
+    assert_false(R.out.status & CTL_ST_RETURN_TIMEOUT);
+}
+
+/* STOP during the return: idle at once (drives off in that tick); other commands refused. */
+static void stop_during_return(void **state)
+{
+    (void)state;
+    rig_defaults();
+    to_return();
+    steps(5);
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+    assert_true(R.out.status & CTL_ST_REFUSED);
+    step(CTL_CMD_RESET);
+    assert_true(R.out.status & CTL_ST_REFUSED);
+    step(CTL_CMD_STOP);
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_int_equal(R.out.drive_enable, 0);
+    assert_int_equal(R.out.duty[0], 0);
+    assert_int_equal(R.out.duty[1], 0);
+}
+
+/* The supervisor acts during the return: a drive fault, a workspace limit. */
+static void fault_during_return(void **state)
+{
+    (void)state;
+    rig_defaults();
+    to_return();
+    steps(3);
+    R.drive_ready = CTL_DRIVE1;
+    step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
+    assert_int_equal(R.out.fault, SUP_FAULT_DRIVE);
+    assert_int_equal(R.out.drive_enable, 0);
+    rig_defaults();
+    to_return();
+    steps(3);
+    R.q[1] = 3.0; /* beyond q2_max = 165 deg */
+    step(CTL_CMD_NONE);
+    step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
+    assert_int_equal(R.out.drive_enable, 0);
+    assert_true(R.out.fault == SUP_FAULT_WORKSPACE || R.out.fault == SUP_FAULT_VELOCITY);
 }
 
 /* Contact loss during tracking: θ is held, after trk_lost_ticks the controller re-approaches
@@ -223,6 +394,9 @@ static void approach_without_contact(void **state)
     steps((int)R.cfg.ret_timeout_ticks - 21);
     assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
     steps(21);
+    assert_int_equal(R.out.phase, CTL_PHASE_RETURN); /* then back to the start pose */
+    assert_true(R.out.status & CTL_ST_RET_TIMEOUT);
+    follow_return(100000);
     assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
     assert_true(R.out.status & CTL_ST_RET_TIMEOUT);
 }
@@ -456,6 +630,7 @@ static double ilc_two_runs(int enable)
         step(CTL_CMD_STOP);
         set_force_dir(0, 0);
         move_tip(-0.011, 0, 600);
+        follow_return(100000);
         assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
         steps(50); /* the end of the run is merged over a few ticks */
         assert_false(ilc_committing(&R.st.ilc));
@@ -514,6 +689,7 @@ static void book_modes(void **state)
     assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
     set_force_dir(0, 0);
     move_tip(-0.012, 0, 600);
+    follow_return(100000);
     assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
     /* S14 (mode 3): no trajectory, holds p_e(contact); the tracking phase ends after bk_press_s */
     R.mode = CTL_MODE_FORCEREG;
@@ -611,6 +787,11 @@ int main(void)
         cmocka_unit_test(ilc_wiring),
         cmocka_unit_test(config_checks),
         cmocka_unit_test(book_modes),
+        cmocka_unit_test(retract_return_idle),
+        cmocka_unit_test(return_disabled),
+        cmocka_unit_test(return_timeout),
+        cmocka_unit_test(stop_during_return),
+        cmocka_unit_test(fault_during_return),
     };
     return cmocka_run_group_tests_name("ctl", tests, NULL, NULL);
 }

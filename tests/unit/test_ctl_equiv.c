@@ -86,8 +86,10 @@ static void equivalence(void **state)
     uint8_t last_phase = CTL_PHASE_IDLE;
     uint64_t hash = 0xCBF29CE484222325ULL;
     double worst[2] = {0, 0}, worst_duty = 0, worst_theta = 0, worst_fn = 0, worst_ilc = 0;
-    long mismatch_phase = 0, visits[5] = {0, 0, 0, 0, 0}, transitions = 0, faults = 0;
+    long mismatch_phase = 0, visits[6] = {0, 0, 0, 0, 0, 0}, transitions = 0, faults = 0;
     int drop_run = 0;
+    int ret_follow = 0; /* this return: the joints follow its reference (else they wander) */
+    double q_ref_last[2] = {0, 0};
     for (long t = 0; t < N_TICKS; t++) {
         ctl_outputs_t out;
         ctl_ref_out_t ro;
@@ -143,6 +145,12 @@ static void equivalence(void **state)
             }
         } else if (ph == CTL_PHASE_RETRACT) {
             fmag = fmax(fmag - 0.5, 0.0);
+            ret_follow = urand() < 0.6;
+        } else if (ph == CTL_PHASE_RETURN) {
+            fmag = 0;
+            if (urand() < 0.0002) {
+                cmd = CTL_CMD_STOP; /* now and then a stop during the return */
+            }
         } else {
             if (fault_reset_at < 0) {
                 fault_reset_at = (int)t + 100 + (int)(urand() * 200);
@@ -165,6 +173,14 @@ static void equivalence(void **state)
         }
         if (fabs(q[0]) > 0.5) {
             qv[0] = -qv[0];
+        }
+        if (ph == CTL_PHASE_RETURN && ret_follow) {
+            /* the arm follows the return's reference (ends within home_tol: idle); else it
+             * keeps wandering and the return ends by its timeout */
+            for (int j = 0; j < 2; j++) {
+                q[j] = q_ref_last[j];
+                qv[j] = 0;
+            }
         }
         in.enc_raw[0] = (uint32_t)(int64_t)llround(q[0] * CPR / (2 * FIXCONV_PI));
         in.enc_raw[1] = (uint32_t)(int64_t)llround(q[1] * CPR / (2 * FIXCONV_PI));
@@ -193,6 +209,11 @@ static void equivalence(void **state)
         }
         last_phase = out.phase;
         visits[out.phase]++;
+        if (out.phase == CTL_PHASE_RETURN) {
+            for (int j = 0; j < 2; j++) {
+                q_ref_last[j] = fixconv_rad_s32((int32_t)out.tm.q_ref[j]); /* [−π, π) */
+            }
+        }
         if (out.phase != ro.phase || out.fault != ro.fault || out.drive_enable != ro.drive_enable) {
             if (mismatch_phase < 5) {
                 print_message("tick %ld: phase %d/%d fault %d/%d (fixed/ref)\n", t, out.phase,
@@ -228,8 +249,8 @@ static void equivalence(void **state)
     }
     ctl_ref_free(ref);
     print_message("ticks %d, transitions %ld, faults %ld; ticks idle %ld approach %ld track %ld "
-                  "retract %ld fault %ld\n", N_TICKS, transitions, faults, visits[0], visits[1],
-                  visits[2], visits[3], visits[4]);
+                  "retract %ld fault %ld return %ld\n", N_TICKS, transitions, faults, visits[0],
+                  visits[1], visits[2], visits[3], visits[4], visits[5]);
     print_message("max |tau_fixed - tau_ref|: j1 %.3g N.m (bound %.3g), j2 %.3g N.m (bound %.3g); "
                   "max duty diff %.0f LSB; theta %.3g rad; fn %.3g N; phase mismatches %ld\n",
                   worst[0], bound[0], worst[1], bound[1], worst_duty, worst_theta, worst_fn,
@@ -249,7 +270,7 @@ static void equivalence(void **state)
     assert_true(worst_duty <= 1.0);
     /* the script must have exercised everything */
     assert_true(transitions > 50 && faults >= 1);
-    for (int k = 0; k < 5; k++) {
+    for (int k = 0; k < 6; k++) {
         assert_true(visits[k] > 100);
     }
     assert_true(worst_ilc > 0.1); /* the ILC was active in later runs */
