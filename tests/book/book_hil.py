@@ -100,9 +100,64 @@ def check_s8(s: Session) -> tuple[bool, str]:
                 f"({100 * e_true:+.1f} %); bound 5 %")
 
 
-def check_s8_figure(s: Session) -> tuple[bool, str]:
-    ok, msg = check_s8(s)
-    return s.fault() == 0, msg + (" [within 5 %]" if ok else " [NOT within 5 %: figure only, joint stiction]")
+def _fd(s: Session) -> float:
+    return float(s.sc["task"]["force_n"])
+
+
+def _hold_end(s: Session) -> slice:
+    """The last 0.5 s of the tracking phase (the hold at its end)."""
+    return slice(s.i1 - 500, s.i1)
+
+
+FORCE_TOL_N = 0.2  # |mean f_n - f_d| at the end of a hold, for "force error -> 0"
+
+
+def check_s14(s: Session) -> tuple[bool, str]:
+    """S14/S15 (4.7): f_inf = f_d with the integral action; no trajectory (the pose is held)."""
+    if s.i1 - s.i0 < s.press_ticks - 1:
+        raise AssertionError(f"the tracking phase lasted {s.i1 - s.i0} ticks, expected the "
+                             f"{s.press_ticks}-tick hold (contact lost?)")
+    w = _hold_end(s)
+    fd = _fd(s)
+    e_tel = float(np.mean(s.fn_tel(w))) - fd
+    e_true = float(np.mean(s.fn_true(w))) - fd
+    w1 = s.win(0, 500)
+    e_first = float(np.mean(np.abs(s.fn_tel(w1) - fd)))
+    ok = abs(e_tel) <= FORCE_TOL_N and abs(e_true) <= FORCE_TOL_N and s.fault() == 0
+    return ok, (f"k={s.k:.0f}: f_d={fd:.0f} N; mean |f_n - f_d| first 0.5 s {e_first:.2f} N; last 0.5 s "
+                f"of the {s.press_ticks / 1000:.1f} s hold: firmware {e_tel:+.3f} N, plant truth "
+                f"{e_true:+.3f} N (peak {float(np.max(s.fn_tel(s.win(0, s.i1 - s.i0)))):.1f} N); "
+                f"bound {FORCE_TOL_N} N")
+
+
+def check_parallel(s: Session, tol_t_mm: float) -> tuple[bool, str]:
+    """S16/S18 (4.18)-(4.19): n.f -> f_d and the tangential position error -> 0 at the end of
+    the slide (p_d,t = trk_len, held), while the normal force is regulated."""
+    L = float(s.sc["task"]["length_mm"]) / 1000.0
+    w = _hold_end(s)
+    fd = _fd(s)
+    e_f = float(np.mean(s.fn_tel(w))) - fd
+    e_f_true = float(np.mean(s.fn_true(w))) - fd
+    pe = np.stack([s.a["x"][w], s.a["y"][w]], axis=1)
+    e_t = float(np.mean(L - (pe - s.p0) @ s.t0))  # p_d,t - p_e,t (encoder FK)
+    tip = np.stack([s.b["tip"][w, 0], s.b["tip"][w, 1]], axis=1)
+    e_t_true = float(np.mean(L - (tip - s.p0) @ s.t0))  # from the plant's true ball centre
+    slide = s.win(s.press_ticks, s.i1 - s.i0 - s.press_ticks)
+    rms_slide = float(np.sqrt(np.mean((s.fn_tel(slide) - fd) ** 2)))
+    ok = (abs(e_f) <= FORCE_TOL_N and abs(e_f_true) <= FORCE_TOL_N and abs(e_t) * 1000 <= tol_t_mm
+          and s.fault() == 0)
+    return ok, (f"k={s.k:.0f}: after the {L * 1000:.0f} mm slide, last 0.5 s of the hold: n.f - f_d "
+                f"firmware {e_f:+.3f} N, truth {e_f_true:+.3f} N (bound {FORCE_TOL_N}); tangential error "
+                f"p_d,t - p_e,t {1000 * e_t:+.3f} mm (truth tip {1000 * e_t_true:+.3f} mm; bound "
+                f"{tol_t_mm} mm); RMS n.f - f_d while sliding {rms_slide:.2f} N")
+
+
+def check_s16(s: Session) -> tuple[bool, str]:
+    return check_parallel(s, 0.1)
+
+
+def check_s18(s: Session) -> tuple[bool, str]:
+    return check_parallel(s, 0.1)
 
 
 # asserted cases (make test-book-hil runs these)
@@ -110,10 +165,27 @@ CASES = {
     "s8-k5000": check_s8,
     "s8-k10000": check_s8,
     "s8-k15000": check_s8,
+    "s14-k5000": check_s14,
+    "s14-k10000": check_s14,
+    "s14-k15000": check_s14,
+    "s16-k10000": check_s16,
+    "s18-k10000": check_s18,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
+def figure(check):
+    """A figure-only case: the property is evaluated and printed, passing needs only a clean run."""
+    def f(s: Session) -> tuple[bool, str]:
+        ok, msg = check(s)
+        return s.fault() == 0, msg + (" [within the bound]" if ok else " [NOT within the bound: figure only]")
+    return f
+
+
 FIGURES = {
-    "s8-k10000-jf": check_s8_figure,
+    "s8-k10000-jf": figure(check_s8),
+    "s16-k10000-jf": figure(check_s16),
+    "s16-k10000-mu0.3": figure(check_s16),
+    "s16-k10000-mu0.3-jf": figure(check_s16),
+    "s18-k10000-jf": figure(check_s18),
 }
 
 
