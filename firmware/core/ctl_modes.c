@@ -167,6 +167,7 @@ void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_
     ms->t0[0] = sn;
     ms->t0[1] = fix_neg_sat(cn);
     const q24_t zero[2] = {0, 0};
+    q24_t e0[2] = {0, 0};
     /* position-based laws: p_d starts fn/k ahead along n0 (k = K_P for S8, K_p for S10/S11), so
      * that the law's force at the first tick equals the contact force (p_d = p_e would command
      * 0 N and the wall would push the probe off); one 64-bit division per contact */
@@ -184,7 +185,10 @@ void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_
     case CTL_MODES_COMPLIANCE: mode_compliance_init(&mc->s8, &ms->law.s8); break;
     case CTL_MODES_IMPEDANCE:
         mode_impedance_init(&mc->imp, &ms->law.imp);
-        mode_impedance_reset(&mc->imp, &ms->law.imp, zero, zero);
+        /* S11: Δp_dc(0) = p_d − p_c = d n0, i.e. p_c = p_e and K_p Δp_dc = the contact force */
+        e0[0] = fix_mul(ms->d, cn, 30U);
+        e0[1] = fix_mul(ms->d, sn, 30U);
+        mode_impedance_reset(&mc->imp, &ms->law.imp, e0, zero);
         break;
     case CTL_MODES_FORCEREG:
         mode_forcereg_init(&mc->freg, &ms->law.freg);

@@ -113,9 +113,10 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
                      ctl_modes_config_t *mc, ctl_modes_err_t *err);
 
 /* ctl_modes_start: bumpless start of `mode` at the contact: p0 = pe, n0 = (cn, sn), law state
- * reset (S16/S17 with p_d = p_e; S11 Δp_dc = 0; S14/S15 p_c0 = p_e; S18/S20 p_c = 0); S8 and
- * S10/S11 start with p_d = p_e + (fn/k) n0 (fn: normal contact force [N], k = K_P or K_p), so
- * their force at the first tick is the contact force, capped at bk_press.
+ * reset (S16/S17 with p_d = p_e; S14/S15 p_c0 = p_e; S18/S20 p_c = 0); S8 and S10/S11 start
+ * with p_d = p_e + (fn/k) n0 (fn: normal contact force [N], k = K_P or K_p; S11 with
+ * Δp_dc = (fn/k) n0, i.e. p_c = p_e), so their force at the first tick is the contact force
+ * (capped at bk_press).
  * Scaling and overflow: fn ≥ 0 Q16 shifted by 20 in int64, divided by k Q12 → Q24 (≤ bk_press). */
 void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_t mode,
                      const q24_t pe[2], q30_t cn, q30_t sn, q16_t fn);

@@ -80,8 +80,9 @@ class Session:
         return int(self.a["fault"].max())
 
 
-def check_s8(s: Session) -> tuple[bool, str]:
-    kp = float(s.params["s8_kp"])
+def check_s8(s: Session, gain: str = "s8_kp") -> tuple[bool, str]:
+    """S8 (3.12), and S10/S11's static relation with K_p in place of K_P."""
+    kp = float(s.params[gain])
     press = float(s.params["bk_press"])
     pd = s.p0 + press * s.n0
     expect = s.k * kp / (s.k + kp) * (pd[0] - P_O_X)
@@ -98,6 +99,19 @@ def check_s8(s: Session) -> tuple[bool, str]:
                 f"k k_P/(k+k_P) n.(p_d-p_o) = {expect:.2f} N; measured (last 0.3 s of the hold) "
                 f"firmware {f_tel:.2f} N ({100 * e_tel:+.1f} %), plant truth {f_true:.2f} N "
                 f"({100 * e_true:+.1f} %); bound 5 %")
+
+
+def check_s11(s: Session) -> tuple[bool, str]:
+    return check_s8(s, "imp_kp")
+
+
+def check_s20(s: Session) -> tuple[bool, str]:
+    """S20 with a wrong design stiffness: the force error -> 0 while the ramp tracks and at rest;
+    the RMS error during the f_d ramp is printed."""
+    ok, msg = check_parallel(s, 0.1)
+    ramp = s.win(0, 1500)
+    e = s.fn_tel(ramp) - s.a["fn_ref"][ramp]
+    return ok, msg + f"; RMS f_n - f_d(t) during the first 1.5 s (f_d ramp) {float(np.sqrt(np.mean(e ** 2))):.2f} N"
 
 
 def _fd(s: Session) -> float:
@@ -170,6 +184,11 @@ CASES = {
     "s14-k15000": check_s14,
     "s16-k10000": check_s16,
     "s18-k10000": check_s18,
+    "s11-k5000": check_s11,
+    "s11-k10000": check_s11,
+    "s11-k15000": check_s11,
+    "s20-k5000": check_s20,
+    "s20-k10000": check_s20,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
@@ -182,6 +201,9 @@ def figure(check):
 
 FIGURES = {
     "s8-k10000-jf": figure(check_s8),
+    "s14-k5000-jf": figure(check_s14),
+    "s14-k10000-jf": figure(check_s14),
+    "s14-k15000-jf": figure(check_s14),
     "s16-k10000-jf": figure(check_s16),
     "s16-k10000-mu0.3": figure(check_s16),
     "s16-k10000-mu0.3-jf": figure(check_s16),
