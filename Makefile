@@ -21,13 +21,19 @@ include mk/cross.mk
 # last: it lints every file the fragments and mk/*.mk added to LINT_SRCS
 include mk/lint.mk
 
-.PHONY: all build-all test bench clean
+.PHONY: all build-all gen test bench clean
 # `make` first makes sure the dependencies are there (`make deps`, fast when they are), then
-# builds.  The build runs in a sub-make so that `make -j2 all test` cannot build the same file
-# twice at once.
+# generates every generated header and source (`gen`), then builds.  Each step is a sub-make, so
+# that `make -j2 all test` cannot build the same file twice at once, and so that a rule whose
+# prerequisites were expanded before another fragment appended to CORE_GEN_HDRS still finds the
+# generated headers on a fresh clone.
 all: deps
-	@$(MAKE) --no-print-directory build-all
+	@$(MAKE) --no-print-directory gen && $(MAKE) --no-print-directory build-all
 build-all: $(ALL_TARGETS)
+# GEN_HDRS: generated files (headers, sources) a fragment wants made before anything compiles.
+# HIL_LCM_H / HIL_GEN_CODEC: hil/module.mk's generated LCM and codec files (included here so that
+# firmware/port/posix, included before hil/, finds them).
+gen: $(sort $(CORE_GEN_HDRS) $(CORE_GEN_SRCS) $(GEN_HDRS) $(HIL_LCM_H) $(HIL_GEN_CODEC))
 
 # `make test` builds what it can (-k) and runs every test target even if an earlier one failed
 # (-k); JUnit XML of this run only (the folder is emptied first); the summary says what failed
@@ -36,7 +42,8 @@ build-all: $(ALL_TARGETS)
 # With `make all test` on one command line, `all` finishes first (order-only prerequisite).
 test: deps | $(filter all,$(MAKECMDGOALS))
 	@rm -rf $(BUILD)/junit; mkdir -p $(BUILD)/junit; \
-	  $(MAKE) --no-print-directory -k build-all; rc0=$$?; \
+	  $(MAKE) --no-print-directory -k gen; rcg=$$?; \
+	  $(MAKE) --no-print-directory -k build-all; rc0=$$?; [ $$rcg -eq 0 ] || rc0=$$rcg; \
 	  $(MAKE) --no-print-directory -k $(TEST_TARGETS) ; rc=$$?; \
 	  $(PY) tools/test_summary.py $(BUILD)/junit $$([ $$rc0 -ne 0 ] && echo --build-failed) \
 	    $$([ $$rc -ne 0 ] && echo --targets-failed)
