@@ -15,7 +15,7 @@ import statistics
 import subprocess
 import sys
 
-PHASES = {0: "idle", 1: "approach", 2: "track", 3: "retract", 4: "fault"}
+PHASES = {0: "idle", 1: "approach", 2: "track", 3: "retract", 4: "fault", 5: "return"}
 
 
 def main(argv):

@@ -102,6 +102,9 @@ int main(int argc, char **argv)
             fmag = fmax(fmag - 0.5, 0);
             q[0] -= 3e-5;
             break;
+        case CTL_PHASE_RETURN:
+            fmag = 0; /* the arm does not follow: the return runs its law until its timeout */
+            break;
         default:
             fmag = 0;
             cmd = CTL_CMD_RESET;
