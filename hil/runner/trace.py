@@ -30,9 +30,9 @@ import dataclasses
 
 import numpy as np
 
-PHASE_IDLE, PHASE_APPROACH, PHASE_TRACK, PHASE_RETRACT, PHASE_FAULT = 0, 1, 2, 3, 4
+PHASE_IDLE, PHASE_APPROACH, PHASE_TRACK, PHASE_RETRACT, PHASE_FAULT, PHASE_RETURN = 0, 1, 2, 3, 4, 5
 PHASE_NAMES = {PHASE_IDLE: "idle", PHASE_APPROACH: "approach", PHASE_TRACK: "track",
-               PHASE_RETRACT: "retract", PHASE_FAULT: "fault"}
+               PHASE_RETRACT: "retract", PHASE_FAULT: "fault", PHASE_RETURN: "return"}
 
 COLUMNS = ("tick", "rep", "phase", "fn", "fn_ref", "fn_cmd", "vt", "vt_ref", "x", "y", "q1", "q2",
            "theta", "fault", "frames_lost", "crc_errors", "stale_frames", "alive_errors",

@@ -685,8 +685,9 @@ static int write_telemetry(node_t *n, const scara_telemetry_t *t)
 
 static const char *phase_name(uint8_t p)
 {
-    static const char *const names[] = {"idle", "approach", "track", "retract", "fault"};
-    return p < 5 ? names[p] : "?";
+    /* the values of ctl_phase_t (ctl.h) */
+    static const char *const names[] = {"idle", "approach", "track", "retract", "fault", "return"};
+    return p < sizeof names / sizeof names[0] ? names[p] : "?";
 }
 
 static const char *fault_name(uint8_t f)
@@ -694,8 +695,9 @@ static const char *fault_name(uint8_t f)
     static const char *const names[] = {"none",        "force",       "torque",
                                         "velocity",    "workspace",   "stale encoder",
                                         "stale force", "watchdog",    "drive",
-                                        "tare"};
-    return f < 10 ? names[f] : "?";
+                                        "tare",        "mode singular", "mode saturation"};
+    /* the values of sup_fault_t (sup.h) */
+    return f < sizeof names / sizeof names[0] ? names[f] : "?";
 }
 
 /* Waits for boot-up/operational heartbeats of the three nodes, sending NMT start. */
