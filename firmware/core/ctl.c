@@ -79,9 +79,9 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     memset(cfg, 0, sizeof *cfg);
     if (p->mode < 0 || p->mode > (int32_t)CTL_MODES_LAST_WIRED) {
         return cfg_fail(err, PARAM_MODE, -1, p->mode,
-                        "modes 0..5 are wired into ctl_step (hybrid, compliance, impedance, "
-                        "force_regulation, parallel, force_tracking); the Chapter 5 modes 6..8 "
-                        "are not yet (docs/modes.md section 10)");
+                        "expected 0..8 (hybrid, compliance, impedance, force_regulation, "
+                        "parallel, force_tracking, passivity S23, adaptive S24, output_feedback "
+                        "S26; docs/modes.md section 10)");
     }
     if (p->j1_dir == 0) {
         return cfg_fail(err, PARAM_J1_DIR, -1, 0, "must be +1 or -1");

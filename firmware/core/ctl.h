@@ -85,7 +85,8 @@ typedef enum {
  * The mode is latched by CTL_CMD_START, i.e. only while idle; in any other phase a different
  * ctl_inputs_t.mode is ignored and flagged (CTL_ST_MODE_REFUSED). 1..5 are the book's Ch.3–4
  * controllers (ctl_modes.h: approach and retract as the hybrid mode, the law in TRACK);
- * 6..8 (Ch.5) are not wired into ctl_step: START with them is refused (CTL_ST_REFUSED). */
+ * 6..8 are the Ch.5 passivity-based laws S23, S24, S26 (S21, S25 are not wired); START with a
+ * mode above 8 is refused (CTL_ST_REFUSED). */
 typedef enum {
     CTL_MODE_HYBRID = 0,     /* the seed paper's explicit hybrid force/velocity control */
     CTL_MODE_COMPLIANCE = 1, /* S8 active compliance */
@@ -93,9 +94,9 @@ typedef enum {
     CTL_MODE_FORCEREG = 3,   /* S14 / S15 (freg_variant) */
     CTL_MODE_PARALLEL = 4,   /* S16 / S17 / S18 (par_variant) */
     CTL_MODE_TRACKING = 5,   /* S20 force tracking with stiffness adaptation (s20_adapt) */
-    CTL_MODE_PASSIVITY = 6,  /* Ch.5 S21/S23 — not wired */
-    CTL_MODE_ADAPTIVE = 7,   /* Ch.5 S24 — not wired */
-    CTL_MODE_OUTPUT_FB = 8,  /* Ch.5 S25/S26 — not wired */
+    CTL_MODE_PASSIVITY = 6,  /* Ch.5 S23 passivity-based force/position control */
+    CTL_MODE_ADAPTIVE = 7,   /* Ch.5 S24 S23 with parameter adaptation */
+    CTL_MODE_OUTPUT_FB = 8,  /* Ch.5 S26 nonlinear observer, no velocity measurement */
 } ctl_mode_t;
 
 typedef struct {

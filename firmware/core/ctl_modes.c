@@ -142,6 +142,29 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
                        "S20 gains refused by mode_stiffadapt_config_check (k_Ap > 0, k_Vp >= 0, "
                        "lambda > 0)");
     }
+    /* Ch.5 passivity-based S23, S24, S26 (mode5_passivity.h; gains docs/modes5.md §4) */
+    static const int32_t pbv[3] = {MODE5_S23, MODE5_S24, MODE5_S26};
+    for (unsigned v = 0; v < 3U; v++) {
+        mode5_pb_config_t *pc = &mc->pb[v];
+        pc->arm = arm;
+        pc->variant = pbv[v];
+        pc->along_n = p->mode_along_n != 0;
+        pc->kpp = p->m5_kpp;
+        pc->kip = p->m5_kip;
+        pc->lambda1 = p->m5_lambda1;
+        pc->lambda2 = p->m5_lambda2;
+        pc->ko = p->m5_ko;
+        pc->int_max = p->f_int_max;
+        pc->inv_kr2 = 0; /* πEk = 0: the plant's rotors are not carried by link 1 (§2) */
+        for (unsigned j = 0; j < MODE5_NPI; j++) {
+            pc->gamma[j] = (j < 5U) ? p->m5_gamma_pi : p->m5_gamma_f;
+        }
+        if (mode5_pb_config_check(pc) != 0) {
+            return cm_fail(err, PARAM_M5_KPP, p->m5_kpp,
+                           "Ch.5 passivity gains refused by mode5_pb_config_check (m5_kpp, "
+                           "m5_lambda1, m5_ko > 0, (m5_kpp + m5_ko) T < 1, the rest >= 0)");
+        }
+    }
     /* trajectory */
     mc->press_ticks =
         (uint32_t)cm_div_round((int64_t)p->bk_press_s * 1000000, (int64_t)tick_us << 16);
@@ -196,7 +219,7 @@ void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_
         break;
     case CTL_MODES_PARALLEL: mode_parallel_init(&mc->par, &ms->law.par); break;
     case CTL_MODES_TRACKING: mode_stiffadapt_init(&mc->s20, &ms->law.s20); break;
-    default: break;
+    default: break; /* Ch.5: mode5_pb_reset needs the first tick's inputs (ctl_modes_step) */
     }
 }
 
@@ -302,6 +325,17 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
         st = mode_stiffadapt_step(&mc->s20, &ms->law.s20, &mi, tau);
         ltm = &ms->law.s20.tm;
         break;
+    case CTL_MODES_PASSIVITY:
+    case CTL_MODES_ADAPTIVE:
+    case CTL_MODES_OUTPUT_FB: {
+        const mode5_pb_config_t *pc = &mc->pb[ms->mode - CTL_MODES_PASSIVITY];
+        if (in->ticks == 0U) {
+            mode5_pb_reset(pc, &ms->law.pb, &mi); /* S26: the observer starts at p_e(0) */
+        }
+        st = mode5_pb_step(pc, &ms->law.pb, &mi, tau);
+        ltm = &ms->law.pb.tm;
+        break;
+    }
     default:
         tau[0] = 0;
         tau[1] = 0;

@@ -1,5 +1,5 @@
 /*
- * ctl_modes.h — the book's interaction controllers (Siciliano & Villani, Ch. 3–4) as modes of
+ * ctl_modes.h — the book's interaction controllers (Siciliano & Villani, Ch. 3–5) as modes of
  * ctl_step: their configuration from the parameter table, the trajectory p_d(t) and force
  * set-point f_d(t) they need in the tracking phase, and one law step per tick.
  *
@@ -17,6 +17,8 @@
  *                                  and the tracking phase ends (trk_len = 0: slide until STOP)
  *   f_d = f̄(t) n,  f̄ ramps from the contact force to fn_set at fn_ramp (n = current estimate)
  *
+ * Ch.5: S23, S24, S26 (mode5_passivity.h; S26 never reads q̇ — its observer estimates the
+ * velocity); S21, S25 (mode5_regulator.h) are not wired.
  * S14/S15 assign no trajectory (book Ch.4 §1): they hold p_e(contact) and end the tracking phase
  * after bk_press_s. Gravity: none — the SCARA's joint axes are vertical, g(q) ≡ 0 (dyn.h); no
  * gravity term is computed or faked. Friction: ctl adds only its Coulomb compensation to a
@@ -36,6 +38,7 @@
 #include "mode_forcereg.h"
 #include "mode_impedance.h"
 #include "mode_parallel.h"
+#include "mode5_passivity.h"
 #include "mode_stiffadapt.h"
 #include "params_gen.h"
 
@@ -49,7 +52,10 @@ extern "C" {
 #define CTL_MODES_FORCEREG 3U   /* S14 / S15 (freg_variant) */
 #define CTL_MODES_PARALLEL 4U   /* S16 / S17 / S18 (par_variant) */
 #define CTL_MODES_TRACKING 5U   /* S20 (s20_adapt) */
-#define CTL_MODES_LAST_WIRED 5U /* 6..8 (Ch.5: passivity, adaptive, output_feedback): not wired */
+#define CTL_MODES_PASSIVITY 6U  /* S23 (Ch.5) */
+#define CTL_MODES_ADAPTIVE 7U   /* S24 (Ch.5) */
+#define CTL_MODES_OUTPUT_FB 8U  /* S26 (Ch.5; S25 is not wired) */
+#define CTL_MODES_LAST_WIRED 8U
 
 typedef struct {
     mode_compliance_config_t s8;
@@ -57,11 +63,12 @@ typedef struct {
     mode_forcereg_config_t freg;
     mode_parallel_config_t par;
     mode_stiffadapt_config_t s20;
-    uint32_t press_ticks; /* bk_press_s in ticks */
-    q24_t press;          /* bk_press [m] */
-    q24_t press_step;     /* app_speed per tick [m] */
-    q24_t press_speed;    /* app_speed [m/s] */
-    q16_t acc_t;          /* vt_acc [m/s²] Q15.16 (p̈_d while ṡ ramps) */
+    mode5_pb_config_t pb[3]; /* S23, S24, S26 */
+    uint32_t press_ticks;    /* bk_press_s in ticks */
+    q24_t press;             /* bk_press [m] */
+    q24_t press_step;        /* app_speed per tick [m] */
+    q24_t press_speed;       /* app_speed [m/s] */
+    q16_t acc_t;             /* vt_acc [m/s²] Q15.16 (p̈_d while ṡ ramps) */
 } ctl_modes_config_t;
 
 /* The running law's state: only the member of the latched mode is live. */
@@ -71,6 +78,7 @@ typedef union {
     mode_forcereg_state_t freg;
     mode_parallel_state_t par;
     mode_stiffadapt_state_t s20;
+    mode5_pb_state_t pb; /* S23 / S24 / S26 */
 } ctl_modes_law_t;
 
 typedef struct {

@@ -189,6 +189,9 @@ CASES = {
     "s11-k15000": check_s11,
     "s20-k5000": check_s20,
     "s20-k10000": check_s20,
+    "s23-k10000": check_s18,
+    "s26-k10000": check_s18,
+    "s24-k10000": check_s18,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
