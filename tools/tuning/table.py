@@ -1,5 +1,5 @@
-import json, os
-R = '/tmp/tune/runs'
+import json, os, sys
+R = sys.argv[1] if len(sys.argv) > 1 else '/tmp/tune/runs'
 def load(s):
     p = f'{R}/{s}/summary.json'
     return {r['workpiece']: r for r in json.load(open(p))} if os.path.exists(p) else {}
