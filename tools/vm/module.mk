@@ -42,3 +42,5 @@ hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 .PHONY: test-hil-vcan
 test-hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 	BUILD=$(BUILD) PY=$(PY) tests/vcan/test-hil-vcan.sh $(BUILD)
+# in `make test` (issue 7): about 3 minutes under TCG on this machine; the slowest test target.
+TEST_TARGETS += test-hil-vcan
