@@ -410,7 +410,7 @@ static void enter_idle(ctl_state_t *st)
 }
 
 /*
- * enter_return: the free move from the joint angles q to the start pose st->home_q. Plans the
+ * enter_return: the unconstrained move from the joint angles q to the start pose st->home_q. Plans the
  * quintic q_d(s) = q0 + Δ (10 s³ − 15 s⁴ + 6 s⁵), s = k / T, whose peak speed 1.875 |Δ| / T is
  * home_qd_max on the joint that moves most.
  * Scaling and overflow: |Δ| ≤ 2^31 (signed binary angle) and home_ticks_q40 ≤ 1.2e9, so

@@ -117,9 +117,10 @@ typedef enum {
     CTL_PHASE_TRACK = 2,    /* hybrid force/velocity control along the contour */
     CTL_PHASE_RETRACT = 3,  /* move away from the surface along −n by ret_dist */
     CTL_PHASE_FAULT = 4,    /* latched: zero torque, drives off, until CTL_CMD_RESET */
-    CTL_PHASE_RETURN = 5,   /* after the retract (home_enable): free joint-space move back to the
-                               start pose captured at START, quintic trajectory + joint PID +
-                               friction compensation; ends in idle (at the pose, or by timeout) */
+    /* after the retract (home_enable): unconstrained joint-space move back to the start pose
+     * captured at START, quintic trajectory + joint PID + friction compensation; ends in idle
+     * (at the pose, or by timeout) */
+    CTL_PHASE_RETURN = 5,
 } ctl_phase_t;
 
 /* Bits of ctl_outputs_t.status (this tick). */

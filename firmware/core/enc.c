@@ -25,7 +25,7 @@ void enc_reset(enc_state_t *st)
     st->init = false;
 }
 
-/* pos + d modulo cpr, for any d (the loop-free fast path covers |d| < cpr). */
+/* pos + d modulo cpr, for any d (the fast path without a loop covers |d| < cpr). */
 static uint32_t wrap_add(uint32_t pos, int64_t d, uint32_t cpr)
 {
     int64_t p = (int64_t)pos + d;

@@ -44,7 +44,7 @@ q16_t fsens_scale(const fsens_config_t *cfg, int16_t raw);
 
 /*
  * fsens_step: one tick. If fresh, scales raw[2] and, during a tare, accumulates it. Writes the
- * bias-free force (the last fresh sample's when not fresh) to f[2]. Returns true in the tick in
+ * bias-corrected force (the last fresh sample's when not fresh) to f[2]. Returns true in the tick in
  * which a tare completes (the new bias is already applied to f).
  * Scaling and overflow: bias = round(sum · gain / count) in Q16 with a 64-bit intermediate
  * (|sum · gain| < 2^27 · 2^30 ≤ 2^57); f = scaled − bias saturating.

@@ -25,7 +25,7 @@
  * (Robin Hood linear probing, at most ILC_PROBE_MAX probes, no wrap-around). Each slot holds
  * the cell's tables of repetition k−1 (read by repetition k) and of repetition k (being
  * written): the paper's double buffering. When the store holds ILC_CELLS_MAX cells, or a new
- * cell finds no free slot within ILC_PROBE_MAX probes, `full` latches for the rest of the
+ * cell finds no empty slot within ILC_PROBE_MAX probes, `full` latches for the rest of the
  * repetition: no new cell is added (samples for cells not in the store are dropped and
  * counted in `samples_dropped`), the cells already learned keep learning and are never
  * overwritten.
@@ -68,7 +68,7 @@ extern "C" {
 /* no wrap-around: a home slot h probes h .. h + ILC_PROBE_MAX − 1 */
 #define ILC_SLOTS (ILC_HOME_SLOTS + ILC_PROBE_MAX - 1u)
 /* at most this many cells (15/16 of the home slots, 1920): beyond it, or when a new cell finds
- * no free slot within ILC_PROBE_MAX probes, the store is full and adds no cell until the end
+ * no empty slot within ILC_PROBE_MAX probes, the store is full and adds no cell until the end
  * of the repetition */
 #define ILC_CELLS_MAX ((ILC_HOME_SLOTS / 16u) * 15u)
 
@@ -116,7 +116,7 @@ typedef struct {
 } ilc_cell_t;
 
 typedef struct {
-    uint32_t key;    /* 0 = free; else 1 + i·N2 + j, i ∈ [0, N1+1], j ∈ [0, N2) */
+    uint32_t key;    /* 0 = empty; else 1 + i·N2 + j, i ∈ [0, N1+1], j ∈ [0, N2) */
     ilc_cell_t prev; /* repetition k−1: what this repetition reads */
     ilc_cell_t cur;  /* repetition k: what this repetition adds (merged at its end) */
 } ilc_slot_t;
@@ -129,7 +129,7 @@ typedef struct {
     uint32_t samples_dropped; /* (cell, sample) pairs not stored this repetition: store full */
     uint32_t dropped_total;   /* same, over every repetition */
     uint32_t w_saturations;   /* merges where W reached 2^32 − 1 (oldest data fades) */
-    bool full;                /* latched this repetition: a new cell found no free slot */
+    bool full;                /* latched this repetition: a new cell found no empty slot */
     /* repetitions */
     uint32_t reps_learned;  /* repetitions merged into the tables (k − 1 during the k-th) */
     uint32_t reps_faulted;  /* repetitions discarded because they ended in a fault */
@@ -261,7 +261,7 @@ uint32_t ilc_key(const ilc_config_t *cfg, uint32_t i, uint32_t j);
 int32_t ilc_find(const ilc_state_t *st, uint32_t key);
 
 /* Slot index holding key, inserting an empty cell when absent; -1 when the store is full
- * (latched `full`, ILC_CELLS_MAX cells, or no free slot within ILC_PROBE_MAX probes; sets
+ * (latched `full`, ILC_CELLS_MAX cells, or no empty slot within ILC_PROBE_MAX probes; sets
  * `full`). */
 int32_t ilc_find_or_insert(ilc_state_t *st, uint32_t key);
 

@@ -9,10 +9,10 @@
  * integrated from the impedance equation driven by the measured force,
  *   M_p Δp̈_dc + D_p Δṗ_dc + K_p Δp_dc = f,   Δp_dc = p_d − p_c                (3.25)
  *   p_c = p_d − Δp_dc,  ṗ_c = ṗ_d − Δṗ_dc,  p̈_c = p̈_d − Δp̈_dc
- * (the state is Δp_dc, not p_c: in free space Δp_dc stays exactly 0, so the discretization of
+ * (the state is Δp_dc, not p_c: out of contact Δp_dc stays exactly 0, so the discretization of
  * the integrator adds no tracking error; integrating p_c itself would lag p_d by ≈ T·ṗ_d/2)
  *   a_p = p̈_c + K_Dp (ṗ_c − ṗ_e) + K_Pp (p_c − p_e),  τ = B J⁻¹(a_p − J̇q̇) + C q̇ + F q̇ + Jᵀ f
- * and the stiff inner loop tracks it, so free motion is tracked accurately even with a soft
+ * and the stiff inner loop tracks it, so motion out of contact is tracked accurately even with a soft
  * impedance and a wrong model (the inner error obeys Δp̈ + K_Dp Δṗ + K_Pp Δp = d).
  * Gravity: none (g ≡ 0, vertical joint axes).
  *
