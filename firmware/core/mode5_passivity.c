@@ -141,16 +141,8 @@ uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const
     mode_tm_t *tm = &st->tm;
     mode5_pb_tm_t *t5 = &st->t5;
     const bool s26 = (cfg->variant == MODE5_S26);
-    uint32_t status;
-    if (s26) {
-        /* no velocity measurement: sense with q̇ = 0 so nothing is formed from in->qd */
-        mode_in_t pos_only = *in;
-        pos_only.qd[0] = 0;
-        pos_only.qd[1] = 0;
-        status = mode_sense(&cfg->arm, &pos_only, &s);
-    } else {
-        status = mode_sense(&cfg->arm, in, &s);
-    }
+    /* S26: no velocity measurement, so ṗ_e is never formed from in->qd */
+    uint32_t status = mode_sense(&cfg->arm, in, !s26, &s, tm);
     const kin_pose_t *pose = &s.pose;
     const q24_t(*jm)[2] = (const q24_t(*)[2])pose->j;
     const q24_t det_min = cfg->arm.dyn.det_min;
@@ -158,8 +150,6 @@ uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const
     const int64_t lim = (int64_t)cfg->int_max * ((int64_t)1 << 32); /* Q16 → Q48 */
 
     for (unsigned i = 0; i < 2U; ++i) {
-        tm->pe[i] = s.pe[i];
-        tm->ve[i] = s26 ? 0 : s.ve[i];
         if (mode_integ(&st->fint[i], tm->df[i], 16U, cfg->arm.dt_q32, lim)) {
             status |= MODE_ST_INT_SAT;
         }

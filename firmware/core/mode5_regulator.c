@@ -48,7 +48,7 @@ void mode5_reg_reset(const mode5_reg_config_t *cfg, mode5_reg_state_t *st, const
         return;
     }
     mode_sense_t s;
-    (void)mode_sense(&cfg->arm, in0, &s);
+    (void)mode_sense(&cfg->arm, in0, false, &s, NULL); /* S25: positions only */
     q16_t df[2];
     mode_force_error(in0, cfg->along_n, df);
     for (unsigned i = 0; i < 2U; ++i) {
@@ -65,16 +65,8 @@ uint32_t mode5_reg_step(const mode5_reg_config_t *cfg, mode5_reg_state_t *st, co
     mode_tm_t *tm = &st->tm;
     mode5_reg_tm_t *t5 = &st->t5;
     const bool s25 = (cfg->variant == MODE5_S25);
-    uint32_t status;
-    if (s25) {
-        /* no velocity measurement: sense with q̇ = 0 so ṗ_e is never formed from in->qd */
-        mode_in_t pos_only = *in;
-        pos_only.qd[0] = 0;
-        pos_only.qd[1] = 0;
-        status = mode_sense(&cfg->arm, &pos_only, &s);
-    } else {
-        status = mode_sense(&cfg->arm, in, &s);
-    }
+    /* S25: no velocity measurement, so ṗ_e is never formed from in->qd */
+    uint32_t status = mode_sense(&cfg->arm, in, !s25, &s, tm);
     const kin_pose_t *pose = &s.pose;
     mode_force_error(in, cfg->along_n, tm->df);
     const int64_t lim = (int64_t)cfg->int_max * ((int64_t)1 << 32); /* Q16 → Q48 */
@@ -82,8 +74,6 @@ uint32_t mode5_reg_step(const mode5_reg_config_t *cfg, mode5_reg_state_t *st, co
     t5->kchi = s25 ? fix_div(fix_mul(cfg->kdp, cfg->kip, 16U), cfg->kpp, 12U) : 0;
     int64_t u[2];
     for (unsigned i = 0; i < 2U; ++i) {
-        tm->pe[i] = s.pe[i];
-        tm->ve[i] = s25 ? 0 : s.ve[i];
         if (mode_integ(&st->fint[i], tm->df[i], 16U, cfg->arm.dt_q32, lim)) {
             status |= MODE_ST_INT_SAT;
         }

@@ -23,13 +23,25 @@ int mode_arm_check(const mode_arm_t *arm)
     return (d != 0) ? (-10 + d) : 0;
 }
 
-uint32_t mode_sense(const mode_arm_t *arm, const mode_in_t *in, mode_sense_t *s)
+uint32_t mode_sense(const mode_arm_t *arm, const mode_in_t *in, bool use_qd, mode_sense_t *s,
+                    mode_tm_t *tm)
 {
     kin_fk(&arm->kin, in->q[0], in->q[1], &s->pose);
     s->pe[0] = s->pose.x;
     s->pe[1] = s->pose.y;
-    const kin_pose_t *pose = &s->pose; /* const view: J as const q24_t[2][2] */
-    dyn_jv(pose->j, in->qd, s->ve);
+    if (use_qd) {
+        const kin_pose_t *pose = &s->pose; /* const view: J as const q24_t[2][2] */
+        dyn_jv(pose->j, in->qd, s->ve);
+    } else {
+        s->ve[0] = 0; /* the output-feedback laws: in->qd is never read */
+        s->ve[1] = 0;
+    }
+    if (tm != NULL) {
+        for (unsigned i = 0; i < 2U; ++i) {
+            tm->pe[i] = s->pe[i];
+            tm->ve[i] = s->ve[i];
+        }
+    }
     return (s->pose.status == KIN_NEAR_SINGULAR) ? MODE_ST_SINGULAR : MODE_ST_OK;
 }
 

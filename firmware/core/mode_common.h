@@ -23,6 +23,7 @@
 #ifndef SCARA_MODE_COMMON_H
 #define SCARA_MODE_COMMON_H
 
+#include <stddef.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -98,9 +99,12 @@ typedef struct {
     q24_t ve[2];
 } mode_sense_t;
 
-/* mode_sense: kin_fk at q, p_e = (x, y), ṗ_e = J q̇ (dyn_jv). Returns MODE_ST_SINGULAR when
- * |sin q2| < kin.sing_s2. Scaling and overflow: as kin_fk and dyn_jv. */
-uint32_t mode_sense(const mode_arm_t *arm, const mode_in_t *in, mode_sense_t *s);
+/* mode_sense: kin_fk at q, p_e = (x, y), ṗ_e = J q̇ (dyn_jv) when use_qd, else ṗ_e = 0 and
+ * in->qd is never read (S25, S26: no velocity measurement). When tm is not NULL, also writes
+ * p_e and ṗ_e to tm->pe, tm->ve. Returns MODE_ST_SINGULAR when |sin q2| < kin.sing_s2.
+ * Scaling and overflow: as kin_fk and dyn_jv. */
+uint32_t mode_sense(const mode_arm_t *arm, const mode_in_t *in, bool use_qd, mode_sense_t *s,
+                    mode_tm_t *tm);
 
 /* mode_force_error: Δf = f_d − f [N] Q16, saturating; with along_n, Δf ← n (nᵀ Δf) (only the
  * normal component acts; not in the book, see docs/modes.md §3).

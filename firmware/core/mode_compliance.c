@@ -31,11 +31,9 @@ uint32_t mode_compliance_step(const mode_compliance_config_t *cfg, mode_complian
 {
     mode_sense_t s;
     mode_tm_t *tm = &st->tm;
-    uint32_t status = mode_sense(&cfg->arm, in, &s);
+    uint32_t status = mode_sense(&cfg->arm, in, true, &s, tm);
     const kin_pose_t *pose = &s.pose; /* const view of J */
     for (unsigned i = 0; i < 2U; ++i) {
-        tm->pe[i] = s.pe[i];
-        tm->ve[i] = s.ve[i];
         tm->dp[i] = fix_sub_sat(in->pd[i], s.pe[i]);
     }
     mode_kx(cfg->kp, 12U, tm->dp, 24U, 16U, tm->ucmd); /* γ = K_P Δp [N] */

@@ -58,11 +58,7 @@ uint32_t mode_impedance_step(const mode_impedance_config_t *cfg, mode_impedance_
 {
     mode_sense_t s;
     mode_tm_t *tm = &st->tm;
-    uint32_t status = mode_sense(&cfg->arm, in, &s);
-    for (unsigned i = 0; i < 2U; ++i) {
-        tm->pe[i] = s.pe[i];
-        tm->ve[i] = s.ve[i];
-    }
+    uint32_t status = mode_sense(&cfg->arm, in, true, &s, tm);
     q16_t ap[2];
     bool with_f = true;
     if (cfg->variant == MODE_IMP_S1) {

@@ -40,12 +40,8 @@ uint32_t mode_parallel_step(const mode_parallel_config_t *cfg, mode_parallel_sta
 {
     mode_sense_t s;
     mode_tm_t *tm = &st->tm;
-    uint32_t status = mode_sense(&cfg->arm, in, &s);
+    uint32_t status = mode_sense(&cfg->arm, in, true, &s, tm);
     const kin_pose_t *pose = &s.pose; /* const view of J */
-    for (unsigned i = 0; i < 2U; ++i) {
-        tm->pe[i] = s.pe[i];
-        tm->ve[i] = s.ve[i];
-    }
     mode_force_error(in, cfg->along_n, tm->df);
 
     if (cfg->variant == MODE_PAR_S18) {

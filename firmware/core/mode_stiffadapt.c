@@ -35,11 +35,7 @@ uint32_t mode_stiffadapt_step(const mode_stiffadapt_config_t *cfg, mode_stiffada
 {
     mode_sense_t s;
     mode_tm_t *tm = &st->tm;
-    uint32_t status = mode_sense(&cfg->arm, in, &s);
-    for (unsigned i = 0; i < 2U; ++i) {
-        tm->pe[i] = s.pe[i];
-        tm->ve[i] = s.ve[i];
-    }
+    uint32_t status = mode_sense(&cfg->arm, in, true, &s, tm);
     mode_force_error(in, cfg->along_n, tm->df);
     int64_t sdot = 0; /* ψᵀΔf, Q32 */
     for (unsigned i = 0; i < 2U; ++i) {
