@@ -16,12 +16,33 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "ilc.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* ---- 0. the paper's configuration (§V: g = 0.5, 700 × 360 cells over q2 ∈ [0°, 170°], 20 N,
+ * links 0.33 m), with memory factor lambda [1] Q16.16, shared by the ILC tests and bench ---- */
+static inline ilc_config_t ilc_paper_config(int32_t lambda_q16)
+{
+    ilc_config_t c;
+    memset(&c, 0, sizeof c);
+    c.gain = FIX_Q16_RATIO(1, 2);
+    c.lambda = lambda_q16;
+    c.q2_min = 0;
+    c.q2_max = (int32_t)FIX_BANG_RATIO(170, 360); /* [0°, 170°] */
+    c.n1 = 700;
+    c.n2 = 360;
+    c.fn_nominal = 20 * FIX_Q16_ONE;
+    c.fn_contact_min = 2 * FIX_Q16_ONE;
+    c.corr_limit = 20 * FIX_Q16_ONE;
+    c.link1_m = FIX_Q24_RATIO(33, 100);
+    c.link2_m = FIX_Q24_RATIO(33, 100);
+    return c;
+}
 
 /* ---- 1. dense fixed-point reference ---- */
 typedef struct ilc_dense ilc_dense_t;

@@ -27,20 +27,7 @@
 
 static ilc_config_t paper_cfg(void)
 {
-    ilc_config_t c;
-    memset(&c, 0, sizeof c);
-    c.gain = FIX_Q16_RATIO(1, 2);
-    c.lambda = 65536;
-    c.q2_min = 0;
-    c.q2_max = (int32_t)FIX_BANG_RATIO(170, 360);
-    c.n1 = 700;
-    c.n2 = 360;
-    c.fn_nominal = 20 * FIX_Q16_ONE;
-    c.fn_contact_min = 2 * FIX_Q16_ONE;
-    c.corr_limit = 20 * FIX_Q16_ONE;
-    c.link1_m = FIX_Q24_RATIO(33, 100);
-    c.link2_m = FIX_Q24_RATIO(33, 100);
-    return c;
+    return ilc_paper_config(FIX_Q16_ONE);
 }
 
 /* learn `reps` repetitions of a shape (scaled) with a disturbance that depends on the path */
