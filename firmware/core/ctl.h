@@ -85,8 +85,8 @@ typedef enum {
  * The mode is latched by CTL_CMD_START, i.e. only while idle; in any other phase a different
  * ctl_inputs_t.mode is ignored and flagged (CTL_ST_MODE_REFUSED). 1..5 are the book's Ch.3–4
  * controllers (ctl_modes.h: approach and retract as the hybrid mode, the law in TRACK);
- * 6..8 are the Ch.5 passivity-based laws S23, S24, S26 (S21, S25 are not wired); START with a
- * mode above 8 is refused (CTL_ST_REFUSED). */
+ * 6..8 are the Ch.5 passivity-based laws S23, S24, S26, 9 and 10 the Ch.5 regulators S21, S25;
+ * START with a mode above 10 is refused (CTL_ST_REFUSED). */
 typedef enum {
     CTL_MODE_HYBRID = 0,     /* the seed paper's explicit hybrid force/velocity control */
     CTL_MODE_COMPLIANCE = 1, /* S8 active compliance */
@@ -97,6 +97,8 @@ typedef enum {
     CTL_MODE_PASSIVITY = 6,  /* Ch.5 S23 passivity-based force/position control */
     CTL_MODE_ADAPTIVE = 7,   /* Ch.5 S24 S23 with parameter adaptation */
     CTL_MODE_OUTPUT_FB = 8,  /* Ch.5 S26 nonlinear observer, no velocity measurement */
+    CTL_MODE_REGULATOR = 9,  /* Ch.5 S21 task-space force/position regulator */
+    CTL_MODE_OUTPUT_FB_LIN = 10, /* Ch.5 S25 linear observer, no velocity measurement */
 } ctl_mode_t;
 
 typedef struct {

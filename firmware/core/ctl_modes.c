@@ -165,6 +165,38 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
                            "m5_lambda1, m5_ko > 0, (m5_kpp + m5_ko) T < 1, the rest >= 0)");
         }
     }
+    /* Ch.5 regulators S21, S25 (mode5_regulator.h; gains docs/modes5.md §4). k_Pp is stored in
+     * the table as Q15.16 [N/m] and converted to the module's Q19.12 */
+    mode5_reg_config_t *r21 = &mc->reg[0];
+    r21->arm = arm;
+    r21->variant = MODE5_S21;
+    r21->along_n = p->mode_along_n != 0;
+    r21->kpp = q16_to_q12(p->m21_kpp);
+    r21->kdp = p->m21_kdp;
+    r21->kfp = p->m21_kfp;
+    r21->kip = p->m21_kip;
+    r21->int_max = p->f_int_max;
+    if (mode5_reg_config_check(r21) != 0) {
+        return cm_fail(err, PARAM_M21_KPP, p->m21_kpp,
+                       "S21 gains refused by mode5_reg_config_check (m21_kpp, m21_kdp > 0, "
+                       "m21_kfp, m21_kip >= 0)");
+    }
+    mode5_reg_config_t *r25 = &mc->reg[1];
+    r25->arm = arm;
+    r25->variant = MODE5_S25;
+    r25->along_n = p->mode_along_n != 0;
+    r25->kpp = q16_to_q12(p->m25_kpp);
+    r25->kdp = p->m25_kdp;
+    r25->kfp = p->m25_kfp;
+    r25->kip = p->m25_kip;
+    r25->int_max = p->f_int_max;
+    r25->alpha1 = p->m25_alpha1;
+    r25->alpha2 = p->m25_alpha2;
+    if (mode5_reg_config_check(r25) != 0) {
+        return cm_fail(err, PARAM_M25_ALPHA1, p->m25_alpha1,
+                       "S25 gains refused by mode5_reg_config_check (m25_kpp, m25_kdp, "
+                       "m25_alpha1, m25_alpha2 > 0, m25_alpha1 T < 1, m25_kfp, m25_kip >= 0)");
+    }
     /* trajectory */
     mc->press_ticks =
         (uint32_t)cm_div_round((int64_t)p->bk_press_s * 1000000, (int64_t)tick_us << 16);
@@ -304,6 +336,7 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
     mi.fd_d[1] = fix_mul(in->fbar_d, in->sn, 30U);
     uint32_t st = MODE_ST_OK;
     const mode_tm_t *ltm = NULL;
+    const q24_t *vhat = NULL; /* S25 θ, S26 ν */
     switch (ms->mode) {
     case CTL_MODES_COMPLIANCE:
         st = mode_compliance_step(&mc->s8, &ms->law.s8, &mi, tau);
@@ -334,6 +367,22 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
         }
         st = mode5_pb_step(pc, &ms->law.pb, &mi, tau);
         ltm = &ms->law.pb.tm;
+        if (ms->mode == CTL_MODES_OUTPUT_FB) {
+            vhat = ms->law.pb.t5.nu;
+        }
+        break;
+    }
+    case CTL_MODES_REGULATOR:
+    case CTL_MODES_OUTPUT_FB_LIN: {
+        const mode5_reg_config_t *rc = &mc->reg[ms->mode - CTL_MODES_REGULATOR];
+        if (in->ticks == 0U) {
+            mode5_reg_reset(rc, &ms->law.reg, &mi); /* S25: θ(0) = 0, χ(0) from Δf(0) */
+        }
+        st = mode5_reg_step(rc, &ms->law.reg, &mi, tau);
+        ltm = &ms->law.reg.tm;
+        if (ms->mode == CTL_MODES_OUTPUT_FB_LIN) {
+            vhat = ms->law.reg.t5.theta;
+        }
         break;
     }
     default:
@@ -345,6 +394,7 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
         tm->pd[i] = mi.pd[i];
         tm->pd_d[i] = mi.pd_d[i];
         tm->fd[i] = mi.fd[i];
+        tm->vhat[i] = (vhat != NULL) ? vhat[i] : 0;
     }
     tm->s = s;
     tm->mstat = st;

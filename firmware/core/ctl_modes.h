@@ -18,7 +18,10 @@
  *   f_d = f̄(t) n,  f̄ ramps from the contact force to fn_set at fn_ramp (n = current estimate)
  *
  * Ch.5: S23, S24, S26 (mode5_passivity.h; S26 never reads q̇ — its observer estimates the
- * velocity); S21, S25 (mode5_regulator.h) are not wired.
+ * velocity); S21 (mode 9) and S25 (mode 10, never reads q̇: linear observer) (mode5_regulator.h).
+ * The regulators S21/S25 assume a constant p_d (book Ch.5): they follow the same press/slide
+ * trajectory, lag behind it while p_d moves (no ṗ_d feed-forward in (5.15)/(5.81)) and regulate
+ * at the hold at its end.
  * S14/S15 assign no trajectory (book Ch.4 §1): they hold p_e(contact) and end the tracking phase
  * after bk_press_s. Gravity: none — the SCARA's joint axes are vertical, g(q) ≡ 0 (dyn.h); no
  * gravity term is computed or faked. Friction: ctl adds only its Coulomb compensation to a
@@ -39,6 +42,7 @@
 #include "mode_impedance.h"
 #include "mode_parallel.h"
 #include "mode5_passivity.h"
+#include "mode5_regulator.h"
 #include "mode_stiffadapt.h"
 #include "params_gen.h"
 
@@ -54,8 +58,10 @@ extern "C" {
 #define CTL_MODES_TRACKING 5U   /* S20 (s20_adapt) */
 #define CTL_MODES_PASSIVITY 6U  /* S23 (Ch.5) */
 #define CTL_MODES_ADAPTIVE 7U   /* S24 (Ch.5) */
-#define CTL_MODES_OUTPUT_FB 8U  /* S26 (Ch.5; S25 is not wired) */
-#define CTL_MODES_LAST_WIRED 8U
+#define CTL_MODES_OUTPUT_FB 8U  /* S26 (Ch.5, nonlinear observer) */
+#define CTL_MODES_REGULATOR 9U  /* S21 (Ch.5 task-space force/position regulator) */
+#define CTL_MODES_OUTPUT_FB_LIN 10U /* S25 (Ch.5 output-feedback regulator, linear observer) */
+#define CTL_MODES_LAST_WIRED 10U
 
 typedef struct {
     mode_compliance_config_t s8;
@@ -64,6 +70,7 @@ typedef struct {
     mode_parallel_config_t par;
     mode_stiffadapt_config_t s20;
     mode5_pb_config_t pb[3]; /* S23, S24, S26 */
+    mode5_reg_config_t reg[2]; /* S21, S25 */
     uint32_t press_ticks;    /* bk_press_s in ticks */
     q24_t press;             /* bk_press [m] */
     q24_t press_step;        /* app_speed per tick [m] */
@@ -78,7 +85,8 @@ typedef union {
     mode_forcereg_state_t freg;
     mode_parallel_state_t par;
     mode_stiffadapt_state_t s20;
-    mode5_pb_state_t pb; /* S23 / S24 / S26 */
+    mode5_pb_state_t pb;   /* S23 / S24 / S26 */
+    mode5_reg_state_t reg; /* S21 / S25 */
 } ctl_modes_law_t;
 
 typedef struct {
@@ -100,6 +108,8 @@ typedef struct {
     q16_t fd[2];    /* f_d [N] */
     q24_t s;        /* slide distance s [m] */
     uint32_t mstat; /* MODE_ST_* bits of the law */
+    q24_t vhat[2];  /* the observer's velocity estimate [m/s]: S25 θ (= the low-passed ṗ_e when
+                       m25_alpha1 = m25_alpha2), S26 ν; 0 in the other modes */
     mode_tm_t
         law; /* the law's terms (mode_common.h): p_e, errors, p_c, Δf, integral, a_p, τ, ε̂, ψ */
 } ctl_modes_tm_t;

@@ -29,6 +29,8 @@ CONTROLLER_MODES = (
     "passivity",  # book S23
     "adaptive",  # book S24/S25
     "output_feedback",  # book S26
+    "regulator",  # book S21
+    "output_feedback_linear",  # book S25
 )
 TIMING_MODES = ("lockstep", "realtime")
 FAULT_KINDS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware",

@@ -192,6 +192,8 @@ CASES = {
     "s23-k10000": check_s18,
     "s26-k10000": check_s18,
     "s24-k10000": check_s18,
+    "s21-k10000": check_s18,
+    "s25-k10000": check_s18,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):

@@ -447,7 +447,7 @@ static void commands(void **state)
     in.fresh = CTL_FRESH_ALL;
     in.drive_ready = 3;
     in.cmd = CTL_CMD_START;
-    in.mode = 9; /* modes 0..8 exist */
+    in.mode = 11; /* modes 0..10 exist */
     in.enc_raw[0] = (uint32_t)llround(R.q[0] * CPR / (2 * FIXCONV_PI));
     in.enc_raw[1] = (uint32_t)llround(R.q[1] * CPR / (2 * FIXCONV_PI));
     ctl_step(&R.cfg, &R.st, &in, &R.out);
@@ -657,7 +657,7 @@ static void book_modes(void **state)
 {
     (void)state;
     rig_defaults();
-    R.mode = 9; /* not a mode of this core */
+    R.mode = 11; /* not a mode of this core */
     step(CTL_CMD_START);
     assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
     assert_true(R.out.status & CTL_ST_REFUSED);
@@ -728,11 +728,11 @@ static void config_checks(void **state)
     assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
     assert_int_equal(e.param, PARAM_Q2_MIN);
     params_defaults(&p);
-    p.mode = 9; /* no such mode: refused with the reason */
+    p.mode = 11; /* no such mode: refused with the reason */
     assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
     assert_int_equal(e.param, PARAM_MODE);
     assert_non_null(e.reason);
-    for (int32_t m = 1; m <= 8; m++) { /* the book's modes 1..8 are wired */
+    for (int32_t m = 1; m <= 10; m++) { /* the book's modes 1..10 are wired */
         p.mode = m;
         assert_int_equal(ctl_config_from_params(&p, &c, &e), 0);
         assert_int_equal(c.mode, m);

@@ -53,7 +53,8 @@ static void on_signal(int sig)
  * of them the control core implements is the core's business: it refuses the others at START. */
 static const char *const k_mode_names[] = {"hybrid",         "compliance",    "impedance",
                                            "force_regulation", "parallel",    "force_tracking",
-                                           "passivity",      "adaptive",      "output_feedback"};
+                                           "passivity",      "adaptive",      "output_feedback",
+                                           "regulator",      "output_feedback_linear"};
 #define N_MODES ((int)(sizeof k_mode_names / sizeof k_mode_names[0]))
 
 typedef struct {
@@ -122,7 +123,8 @@ static void usage(FILE *f, const char *prog)
             "  --mode NAME           controller mode (overrides the parameter 'mode'), one of:\n"
             "                        hybrid (default), compliance, impedance, force_regulation,\n"
             "                        parallel, force_tracking, passivity, adaptive,\n"
-            "                        output_feedback, or its index 0..8; latched at each start\n"
+            "                        output_feedback, regulator, output_feedback_linear, or\n"
+            "                        its index 0..10; latched at each start\n"
             "                        (idle), refused by the controller if it lacks the mode\n"
             "  --telemetry-log FILE  LCM log of the per-tick telemetry (channel " CH_TELEMETRY ")\n"
             "  --publish URL         also publish the telemetry live on this LCM URL\n"
@@ -219,7 +221,8 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
             if (o->mode < 0) {
                 fprintf(stderr, "%s: --mode '%s': expected one of hybrid, compliance, impedance, "
                                 "force_regulation, parallel, force_tracking, passivity, adaptive, "
-                                "output_feedback (or 0..%d)\n", prog, v, N_MODES - 1);
+                                "output_feedback, regulator, output_feedback_linear "
+                                "(or 0..%d)\n", prog, v, N_MODES - 1);
                 return 2;
             }
         } else if (strcmp(a, "--telemetry-log") == 0) {
@@ -1121,7 +1124,8 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
     if (mode < 0 || mode >= N_MODES) {
         fprintf(stderr, "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (hybrid, compliance, "
                         "impedance, force_regulation, parallel, force_tracking, passivity, "
-                        "adaptive, output_feedback)\n", mode_from, mode, N_MODES - 1);
+                        "adaptive, output_feedback, regulator, output_feedback_linear)\n",
+                mode_from, mode, N_MODES - 1);
         return 2;
     }
     n->mode = (uint8_t)mode;
