@@ -64,6 +64,12 @@ ilc_status_t ilc_config_check(const ilc_config_t *cfg, ilc_cfg_error_t *err)
     if (cfg->link2_m <= 0) {
         return range_err(err, "link2_m", cfg->link2_m, 1, INT32_MAX);
     }
+    if (cfg->lead > ILC_LEAD_MAX) {
+        return range_err(err, "lead", cfg->lead, 0, ILC_LEAD_MAX);
+    }
+    if (cfg->qf_len > ILC_QF_MAX) {
+        return range_err(err, "qf_len", cfg->qf_len, 0, ILC_QF_MAX);
+    }
     return ILC_OK;
 }
 
@@ -277,6 +283,112 @@ ilc_status_t ilc_init(const ilc_config_t *cfg, ilc_state_t *st)
     return ILC_OK;
 }
 
+/* ---- the learner's front end: lead and Q-filter ------------------------------------------- */
+
+bool ilc_front_active(const ilc_config_t *cfg)
+{
+    return cfg->lead != 0u || cfg->qf_len > 1u;
+}
+
+void ilc_front_reset(ilc_state_t *st)
+{
+    if (st != NULL) {
+        memset(&st->front, 0, sizeof st->front);
+    }
+}
+
+/* the tick `age` ticks before the newest (age < ILC_RING) */
+static const ilc_tick_t *front_at(const ilc_front_t *f, uint32_t age)
+{
+    return &f->ring[(f->head + ILC_RING - age) & (ILC_RING - 1u)];
+}
+
+/* round(num/den) for den > 0, |num/den| < 2^31 */
+static int32_t div_round(int64_t num, int64_t den)
+{
+    const int64_t q = (num >= 0) ? (num + den / 2) / den : -((-num + den / 2) / den);
+    return fix_sat32(q);
+}
+
+/* ±(128 N − 1 LSB) in Q16: ×256 to Q24 cannot overflow */
+static int32_t clamp_128n(int32_t x)
+{
+    const int32_t lim = (1 << 23) - 1;
+    return (x > lim) ? lim : ((x < -lim) ? -lim : x);
+}
+
+bool ilc_front_push(const ilc_config_t *cfg, ilc_front_t *f, bang_t q2, bang_t thetar, q16_t u,
+                    q16_t e, bool valid, ilc_sample_t *out)
+{
+    const uint32_t m = (cfg->qf_len > 1u) ? cfg->qf_len : 1u;
+    const uint32_t lead = cfg->lead;
+    f->head = (f->head + 1u) & (ILC_RING - 1u);
+    ilc_tick_t *n = &f->ring[f->head];
+    n->q2 = q2;
+    n->thetar = thetar;
+    n->u = clamp_128n(u);
+    n->e = clamp_128n(e);
+    n->v = valid ? 1u : 0u;
+    if (f->count < ILC_RING) {
+        f->count++;
+    }
+    /* x(t), x(t − M), x(t − 2M) for x = v·u, v·e, v; a tick before the reset counts 0 */
+    const ilc_tick_t *tm = (m < f->count) ? front_at(f, m) : NULL;
+    const ilc_tick_t *t2m = (2u * m < f->count) ? front_at(f, 2u * m) : NULL;
+    const int64_t x0[3] = {n->v ? n->u : 0, n->v ? n->e : 0, n->v};
+    const int64_t x1[3] = {(tm != NULL && tm->v) ? tm->u : 0, (tm != NULL && tm->v) ? tm->e : 0,
+                           (tm != NULL) ? tm->v : 0u};
+    const int64_t x2[3] = {(t2m != NULL && t2m->v) ? t2m->u : 0,
+                           (t2m != NULL && t2m->v) ? t2m->e : 0, (t2m != NULL) ? t2m->v : 0u};
+    for (uint32_t k = 0u; k < 3u; ++k) {
+        f->d[k] += x0[k] - 2 * x1[k] + x2[k];
+        f->t[k] += f->d[k];
+    }
+    n->fu = (f->t[2] > 0) ? div_round(f->t[0], f->t[2]) : 0;
+    if (f->count < lead + m) {
+        return false; /* the position L + M − 1 ticks ago is not in the ring yet */
+    }
+    const ilc_tick_t *ps = front_at(f, lead + m - 1u); /* position s = t − L − (M − 1) */
+    const ilc_tick_t *pc = front_at(f, m - 1u);        /* s + L: centre of the error window */
+    if (!ps->v || !pc->v) {
+        return false;
+    }
+    out->q2 = ps->q2;
+    out->thetar = ps->thetar;
+    out->df = front_at(f, lead)->fu; /* u filtered around s (computed L ticks ago) */
+    out->e = div_round(f->t[1], f->t[2]); /* e filtered around s + L; t[2] ≥ M > 0 */
+    return true;
+}
+
+/* ---- one tick ------------------------------------------------------------------------------- */
+
+/* eq. 15 for one sample (averages df24, e24 in Q24) at the cells of wh */
+static void learn_at(const ilc_config_t *cfg, ilc_state_t *st, const ilc_where_t *wh,
+                     int32_t df24, int32_t e24)
+{
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        if (wh->w[c] != 0u) { /* p⁺ = 0: this cell is outside the 2×2 portion (eq. 6) */
+            (void)ilc_find_or_insert(st, ilc_key(cfg, wh->ci[c], wh->cj[c]));
+        }
+    }
+    /* found after every insertion: an insertion may move other cells (Robin Hood) */
+    for (uint32_t c = 0u; c < 4u; ++c) {
+        if (wh->w[c] == 0u) {
+            continue;
+        }
+        const int32_t s = ilc_find(st, ilc_key(cfg, wh->ci[c], wh->cj[c]));
+        if (s < 0) {
+            st->samples_dropped++;
+            st->dropped_total++;
+            continue;
+        }
+        if (ilc_cell_merge(&st->slot[s].cur, df24, e24, wh->w[c])) {
+            st->w_saturations++;
+        }
+    }
+    st->ticks_learned++;
+}
+
 ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_t thetar,
                       q16_t fn_meas, bool learn_enable, q16_t *delta_fn)
 {
@@ -291,30 +403,16 @@ ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_
     ilc_where_t wh;
     ilc_locate(cfg, q2, thetar, &wh);
 
-    const bool learn = learn_enable && fn_meas >= cfg->fn_contact_min;
-    int32_t slot[4];
-    for (uint32_t c = 0u; c < 4u; ++c) {
-        slot[c] = -1;
-        if (wh.w[c] == 0u) {
-            continue; /* p⁺ = 0: this cell is outside the 2×2 portion (eq. 6) */
-        }
-        if (learn) {
-            (void)ilc_find_or_insert(st, ilc_key(cfg, wh.ci[c], wh.cj[c]));
-        }
-    }
-    /* found after every insertion: an insertion may move other cells (Robin Hood) */
-    for (uint32_t c = 0u; c < 4u; ++c) {
-        if (wh.w[c] != 0u) {
-            slot[c] = ilc_find(st, ilc_key(cfg, wh.ci[c], wh.cj[c]));
-        }
-    }
-
-    /* eqs. 12–13 from the (k−1)-th tables */
+    /* eqs. 12–13 from the (k−1)-th tables (a cell not in the store reads 0) */
     int64_t acc = 0;
     uint8_t hits = 0u;
     for (uint32_t c = 0u; c < 4u; ++c) {
-        if (slot[c] >= 0 && st->slot[slot[c]].prev.w != 0u) {
-            acc += (int64_t)wh.w[c] * ilc_cell_read(cfg, &st->slot[slot[c]].prev);
+        if (wh.w[c] == 0u) {
+            continue;
+        }
+        const int32_t s = ilc_find(st, ilc_key(cfg, wh.ci[c], wh.cj[c]));
+        if (s >= 0 && st->slot[s].prev.w != 0u) {
+            acc += (int64_t)wh.w[c] * ilc_cell_read(cfg, &st->slot[s].prev);
             hits++;
         }
     }
@@ -326,25 +424,23 @@ ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_
         delta = -cfg->corr_limit;
     }
     const q16_t err = fix_sub_sat(cfg->fn_nominal, fn_meas); /* eq. 14, nominal set-point */
+    const bool learnable = learn_enable && fn_meas >= cfg->fn_contact_min;
 
-    /* eq. 15 into the k-th tables */
-    if (learn) {
-        const int32_t df24 = fix_shift_sat(delta, 8);
-        const int32_t e24 = fix_shift_sat(err, 8);
-        for (uint32_t c = 0u; c < 4u; ++c) {
-            if (wh.w[c] == 0u) {
-                continue;
-            }
-            if (slot[c] < 0) {
-                st->samples_dropped++;
-                st->dropped_total++;
-                continue;
-            }
-            if (ilc_cell_merge(&st->slot[slot[c]].cur, df24, e24, wh.w[c])) {
-                st->w_saturations++;
-            }
+    /* eq. 15 into the k-th tables: this tick's pair (paper), or the front end's sample */
+    bool learned = false;
+    if (!ilc_front_active(cfg)) {
+        if (learnable) {
+            learn_at(cfg, st, &wh, fix_shift_sat(delta, 8), fix_shift_sat(err, 8));
+            learned = true;
         }
-        st->ticks_learned++;
+    } else {
+        ilc_sample_t smp;
+        if (ilc_front_push(cfg, &st->front, q2, thetar, delta, err, learnable, &smp)) {
+            ilc_where_t ws;
+            ilc_locate(cfg, smp.q2, smp.thetar, &ws);
+            learn_at(cfg, st, &ws, fix_shift_sat(smp.df, 8), fix_shift_sat(smp.e, 8));
+            learned = true;
+        }
     }
 
     st->last_i = (uint16_t)wh.i;
@@ -353,7 +449,7 @@ ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_
         st->last_w[c] = wh.w[c];
     }
     st->last_hits = hits;
-    st->last_learned = learn;
+    st->last_learned = learned;
     st->last_delta = delta;
     st->last_err = err;
     *delta_fn = delta;
@@ -403,6 +499,7 @@ ilc_status_t ilc_end_repetition_begin(const ilc_config_t *cfg, ilc_state_t *st, 
     }
     st->commit_phase = 1u;
     st->commit_faulted = faulted;
+    ilc_front_reset(st); /* ticks not yet learned (the last L + M − 1) end with the run */
     st->commit_cursor = 0u;
     return ILC_OK;
 }

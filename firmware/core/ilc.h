@@ -72,6 +72,13 @@ extern "C" {
  * of the repetition */
 #define ILC_CELLS_MAX ((ILC_HOME_SLOTS / 16u) * 15u)
 
+/* the learner's front end: a ring of the last ILC_RING ticks (position, applied correction,
+ * error), long enough for the lead plus the filter's delay (L + M ≤ ILC_RING) and for the
+ * filter's window update (2M + 1 ≤ ILC_RING) */
+#define ILC_RING 256u
+#define ILC_LEAD_MAX 150u
+#define ILC_QF_MAX 100u
+
 #define ILC_N1_MAX 4096u /* grid limits accepted by ilc_config_check */
 #define ILC_N2_MAX 4096u
 #define ILC_N2_MIN 4u
@@ -89,6 +96,14 @@ typedef struct {
     q16_t corr_limit;     /* |Δf̄n| ≤ this [N] Q15.16, (0, 100] */
     q24_t link1_m;        /* l1 the table is learned for [m] Q7.24 (persistence check), > 0 */
     q24_t link2_m;        /* l2 [m] Q7.24, > 0 */
+    /* the learner's front end (docs/ilc.md §6); lead = 0 and qf_len = 1: the paper's law */
+    uint16_t lead;   /* phase lead L [ticks], [0, ILC_LEAD_MAX]: the error measured at tick t is
+                        learned for the position of tick t − L (the next repetition applies it L
+                        ticks before the place where it was measured); 0 = paper */
+    uint16_t qf_len; /* Q-filter M [ticks], [1, ILC_QF_MAX]: the applied correction and the
+                        error are low-passed by a linear-phase triangular FIR of 2M − 1 taps
+                        (two M-tick moving averages), its delay M − 1 removed by storing at the
+                        position of the filter's centre; 1 = no filter (paper) */
 } ilc_config_t;
 
 typedef enum {
@@ -121,8 +136,29 @@ typedef struct {
     ilc_cell_t cur;  /* repetition k: what this repetition adds (merged at its end) */
 } ilc_slot_t;
 
+/* One tick in the learner's ring (lead and Q-filter). */
+typedef struct {
+    bang_t q2;     /* position of the tick (as passed to ilc_step) */
+    bang_t thetar; /* θr of the tick */
+    int32_t u;     /* applied correction Δf̄n [N] Q15.16 */
+    int32_t e;     /* error e = f̄n − fn [N] Q15.16, clamped to ±128 N */
+    int32_t fu;    /* Q-filtered u centred at this tick − (M − 1) [N] Q15.16 */
+    uint32_t v;    /* 1: the tick was learnable (learn_enable and fn ≥ fn_contact_min) */
+} ilc_tick_t;
+
+/* The front end's state: ring and the running sums of the triangular FIR (for x = v·u, v·e, v:
+ * D = S1(t) − S1(t − M) and T = Σ h_k x(t − k), S1 the M-tick sum; exact integers). */
+typedef struct {
+    ilc_tick_t ring[ILC_RING];
+    uint32_t head;  /* index of the newest tick */
+    uint32_t count; /* ticks in the ring since the last reset, saturating at ILC_RING */
+    int64_t d[3];   /* D of v·u, v·e, v (Q16 N; count) */
+    int64_t t[3];   /* T of v·u, v·e, v */
+} ilc_front_t;
+
 typedef struct {
     ilc_slot_t slot[ILC_SLOTS];
+    ilc_front_t front; /* lead and Q-filter (unused when lead = 0 and qf_len = 1) */
     /* store */
     uint32_t cells_used;      /* occupied slots */
     uint32_t cells_peak;      /* most occupied slots ever */
@@ -151,6 +187,8 @@ typedef struct {
 
 #ifndef __cplusplus
 _Static_assert(sizeof(ilc_state_t) <= 65536u, "ILC state must fit 64 KiB");
+_Static_assert(ILC_LEAD_MAX + ILC_QF_MAX <= ILC_RING && 2u * ILC_QF_MAX + 1u <= ILC_RING,
+               "the ring must hold the lead, the filter's delay and its window");
 #endif
 
 /* ---- the pieces of the law (pure, exposed for tests and the dense reference) ---------------- */
@@ -207,6 +245,42 @@ int32_t ilc_cell_read(const ilc_config_t *cfg, const ilc_cell_t *c);
  */
 uint32_t ilc_cell_scale_w(const ilc_config_t *cfg, uint32_t w);
 
+/* ---- the learner's front end: phase lead and Q-filter (docs/ilc.md §6) ---------------------- */
+
+/* What the front end hands to eq. 15: a position and the averages to store there. */
+typedef struct {
+    bang_t q2;     /* position s = t − L − (M − 1) */
+    bang_t thetar;
+    int32_t df;    /* Q-filtered applied correction around s [N] Q15.16 */
+    int32_t e;     /* Q-filtered error around s + L [N] Q15.16 */
+} ilc_sample_t;
+
+/* true when the front end is in use (lead > 0 or qf_len > 1); otherwise ilc_step learns each
+ * tick's own pair, the paper's law, bit for bit as without the front end. */
+bool ilc_front_active(const ilc_config_t *cfg);
+
+/* Forget the ring (the tracking was interrupted, e.g. a re-approach inside one run: the ticks
+ * before and after the gap must not be paired). ilc_end_repetition_begin does it too. */
+void ilc_front_reset(ilc_state_t *st);
+
+/*
+ * ilc_front_push: tick t enters the ring: position (q2, θr), applied correction u, error e,
+ * valid = learnable (learn_enable and fn ≥ fn_contact_min). When the ring holds L + M ticks and
+ * both the tick s = t − L − (M − 1) and the tick s + L were valid, writes the sample for
+ * position s and returns true:
+ *   df = Σ h_k v u / Σ h_k v around s,  e = Σ h_k v e / Σ h_k v around s + L,
+ * h = 1, 2, …, M, …, 2, 1 (2M − 1 taps, the cascade of two M-tick moving averages: linear phase,
+ * delay M − 1, gain |sin(πfM/fs)/(M sin(πf/fs))|², first zero at fs/M); the weighted mean over
+ * the valid ticks of the window (a window cut by the start of the run or by an invalid tick
+ * is renormalised). L = 0, M = 1: df = u(t), e = e(t).
+ * Scaling and overflow: u, e clamped to ±(2^23 − 1) (128 N in Q16); running sums D, T in
+ * int64 updated exactly (T ≤ M²·2^23 ≤ 2^37, D ≤ 2M·2^23), so the result equals the direct
+ * sum bit for bit; the means are rounded to nearest (Q16) and lie within the inputs' range.
+ * Cost: O(1) per tick (3 running sums, 2 divisions).
+ */
+bool ilc_front_push(const ilc_config_t *cfg, ilc_front_t *f, bang_t q2, bang_t thetar, q16_t u,
+                    q16_t e, bool valid, ilc_sample_t *out);
+
 /* ---- the API for the control core ----------------------------------------------------------- */
 
 /* Validate every field; on error fill *err (may be NULL) and return ILC_ERR_RANGE. */
@@ -222,11 +296,14 @@ ilc_status_t ilc_init(const ilc_config_t *cfg, ilc_state_t *st);
  * repetitions; 0 in the first repetition. When learn_enable is true and fn_meas ≥ fn_contact_min,
  * the tick is learned from (eqs. 14–15) into this repetition's tables. learn_enable: the control
  * core passes true only while tracking, in contact, with a valid task frame and no fault.
+ * With the front end (lead > 0 or qf_len > 1) the tick enters the ring instead and what is
+ * learned is ilc_front_push's sample for the position L + M − 1 ticks ago.
  * Scaling and overflow: Δf̄n = round(Σ w·r / 2^16) with r Q24 and w Q16 in 64 bits (≤ 2^49),
  * then Q24 → Q16 rounded and clamped to ±corr_limit. e = fn_nominal − fn_meas saturating (Q16),
  * then ×2^8 → Q24 saturating (|e| ≤ 128 N stored; larger errors saturate at ±128 N).
  * Cost: 4 hash lookups (≤ ILC_PROBE_MAX probes each) + 4 merges (one 64/64 division each) when
- * learning. Measured figures: docs/ilc.md.
+ * learning; with the front end one more ilc_locate, 4 more lookups and 2 divisions. Measured
+ * figures: docs/ilc.md.
  */
 ilc_status_t ilc_step(const ilc_config_t *cfg, ilc_state_t *st, bang_t q2, bang_t thetar,
                       q16_t fn_meas, bool learn_enable, q16_t *delta_fn);
