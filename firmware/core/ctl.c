@@ -299,6 +299,8 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->ilc.corr_limit = p->ilc_corr_max;
     cfg->ilc.link1_m = p->l1;
     cfg->ilc.link2_m = p->l2;
+    cfg->ilc.lead = (uint16_t)p->ilc_lead;
+    cfg->ilc.qf_len = (uint16_t)p->ilc_qf_len;
     if (p->ilc_fn_min > p->fn_set) {
         return cfg_fail(err, PARAM_ILC_FN_MIN, PARAM_FN_SET, p->ilc_fn_min,
                         "must not exceed fn_set (the ILC would never learn)");
@@ -335,6 +337,9 @@ q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, ba
         return 0;
     }
     st->ilc_run_open = true;
+    if (st->phase_ticks == 0U) {
+        ilc_front_reset(&st->ilc); /* (re)entering tracking: no pairing across the gap */
+    }
     q16_t dfn = 0;
     if (ilc_step(&cfg->ilc, &st->ilc, q2, theta_r, fn_meas, learn, &dfn) != ILC_OK) {
         return 0; /* busy merging the previous run: no correction */
