@@ -1,0 +1,454 @@
+"""compare.py — every interaction controller side by side in HIL (docs/comparison.md).
+
+  python3 tools/compare/compare.py --build BUILD --out DIR [--jobs 2] [--tasks wall,C,...]
+                                   [--rows hybrid,s16,...] [--ir-tasks wall] [--doc FILE]
+
+Runs hil/scenarios/modes/<task>/<row>.toml (written by tools/compare/scenarios.py, checked to be
+up to date first) through hil/run — scara-sil in process: the real MuJoCo plant, loopback,
+lockstep — for every row on every task, then computes the same figures for every row from the
+session's firmware telemetry and the plant's ground truth (definitions: FIGURES below and
+docs/comparison.md), and counts the instructions of ctl_step per tick with valgrind callgrind by
+replaying each session's recorded inputs (tools/compare/ctl_replay.c; the replay must reproduce
+every recorded duty bit for bit, else no figure). Writes DIR/comparison.md and
+DIR/comparison.json; with --doc FILE, replaces FILE's text between the markers
+<!-- compare:begin --> and <!-- compare:end --> with the tables.
+Exit 0 = every row measured (a row whose controller faulted or lost contact is a result, not
+an error), 1 = a session or replay could not be run or analysed (named), 2 = usage.
+"""
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import datetime
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, HERE)
+from hil.runner import lcmlog, telemetry  # noqa: E402
+import scenarios as scen  # noqa: E402
+
+PHASE_APPROACH, PHASE_TRACK, PHASE_RETRACT, PHASE_FAULT = 1, 2, 3, 4
+PHASES = {0: "idle", 1: "approach", 2: "track", 3: "retract", 4: "fault", 5: "return"}
+CMD_START, CMD_RESET = 1, 3
+CONTACT_N = 1.0  # plant-truth normal force above which the probe is in contact [N]
+IMPACT_WIN = (-300, 1000)  # ticks around the first TRACK tick (= contact) for the impact peak
+STEADY_TICKS = 500  # the mean force error is taken over this many ticks
+SLIDE_SKIP = 1000  # sliding ticks closer than this to the contact are not in the sliding RMS
+
+FIGURES = """\
+Figures (firmware telemetry unless marked "truth" = the plant's ground truth; f_d = 20 N; t = 0
+at the first tracking tick, i.e. the contact detection):
+- **peak**: the largest normal force from −0.3 s to +1.0 s around the contact (impact), truth.
+- **steady Δf**: mean of f_n − f_d over the last 0.5 s of the press (book modes: the
+  `bk_press_s` hold before the slide); the hybrid controller has no press, it slides from the
+  contact on: its figure is the mean over the last 0.5 s of the slide (marked ¹).
+- **RMS Δf slide**: RMS of f_n − f_d over the ticks where the tangential set-point ṡ ≠ 0 and
+  t ≥ 1 s (the same window for every row; S14/S15 do not slide: —).
+- **RMS Δv_t**: RMS of v_t − v_t,ref over the same ticks [mm/s] (v_t from the encoders, along the
+  estimated tangent) — the tangential error of the hybrid controller, a velocity controller.
+- **e_t end**: tangential position error p_d,t − p_e,t at the end of the slide (mean over the
+  last 0.5 s of the end hold, p_d = p0 + L t0 straight from the contact point along the tangent
+  at contact): the book's position/force-position laws; — for the hybrid controller (no
+  position reference) and S14/S15 (no trajectory).
+- **contact**: path length the probe travelled in contact (truth, f_n > 1 N) during tracking
+  / the task's length, and re-approaches (contact lost during tracking).
+- **outcome**: `done` = tracking ended by reaching its length (and hold) without a fault;
+  otherwise the fault the supervisor latched (with its value and time) or why tracking ended.
+- **Ir/tick**: instructions of ctl_step and everything it calls per tick (valgrind callgrind,
+  host -O2, x86-64; replay of the session's own inputs), mean and max over the tracking ticks,
+  and max over all ticks of the session.
+"""
+
+
+def fault_names() -> dict[int, str]:
+    with open(os.path.join(ROOT, "firmware", "core", "sup.h"), encoding="utf-8") as f:
+        txt = f.read()
+    return {int(v): n.lower() for n, v in re.findall(r"SUP_FAULT_(\w+)\s*=\s*(\d+)", txt)}
+
+
+def fault_value_text(code: int, value: int) -> str:
+    # formats of sup.h's value per fault
+    if code in (1, 9):
+        return f"{value / 65536:.1f} N"
+    if code == 2:
+        return f"{value / 65536:.1f} N·m"
+    if code == 3:
+        return f"{value / 2 ** 24:.2f} rad/s"
+    if code == 4:
+        return f"{value * math.pi / 2 ** 31:.3f} rad"
+    if code in (10, 11):
+        return f"status 0x{value & 0xFFFFFFFF:X}"
+    return str(value)
+
+
+# ---- sessions --------------------------------------------------------------------------------
+
+def run_session(build: str, scenario: str, folder: str) -> dict:
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-m", "hil.runner", scenario, "--out", folder, "--force",
+                        "--build", build, "--no-build", "--quiet"], cwd=ROOT,
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return {"rc": r.returncode, "log": r.stdout.strip().splitlines()[-4:],
+            "wall_s": time.monotonic() - t0}
+
+
+class Session:
+    """A session folder's telemetry and truth, row-aligned by tick."""
+
+    def __init__(self, folder: str):
+        self.folder = folder
+        ev = lcmlog.read(os.path.join(folder, "telemetry.lcmlog"))
+        self.a = telemetry._type("telemetry_t").decode(
+            [e.data for e in ev if e.channel == telemetry.TELEMETRY_CHANNEL],
+            telemetry.TELEMETRY_CHANNEL)
+        if len(self.a) == 0:
+            raise ValueError(f"{folder}/telemetry.lcmlog: no telemetry")
+        tr = lcmlog.read(os.path.join(folder, "truth.lcmlog"))
+        b = telemetry._type("plant_truth_t").decode(
+            [e.data for e in tr if e.channel == telemetry.TRUTH_CHANNEL], telemetry.TRUTH_CHANNEL)
+        idx = np.clip(np.searchsorted(b["tick"], self.a["tick"]), 0, len(b["tick"]) - 1)
+        ok = b["tick"][idx] == self.a["tick"]
+        fn = np.sum(b["contact_force"] * b["contact_normal"], axis=1)
+        fn = np.where(b["in_contact"] != 0, fn, 0.0)
+        self.fn_true = np.where(ok, fn[idx], np.nan)
+        self.tip = np.where(ok[:, None], b["tip"][idx], np.nan)
+        with open(os.path.join(folder, "scenario.toml"), "rb") as f:
+            self.sc = tomllib.load(f)
+        self.params = self.sc.get("controller", {}).get("params", {})
+
+
+def analyse_rep(s: Session, rep: int, kind: str, length_m: float, fnames: dict[int, str]) -> dict:
+    a = s.a
+    fd = float(s.sc["task"]["force_n"])
+    idx = np.nonzero(a["rep"] == rep)[0]
+    out: dict = {"rep": rep}
+    if len(idx) == 0:
+        out["outcome"] = f"repetition {rep} never started"
+        return out
+    ph = a["phase"][idx]
+    fault_ticks = idx[a["fault"][idx] != 0]
+    fault = None
+    if len(fault_ticks):
+        j = int(fault_ticks[0])
+        code = int(a["fault"][j])
+        fault = {"code": code, "name": fnames.get(code, f"code {code}"),
+                 "value": fault_value_text(code, int(a["fault_value"][j])),
+                 "joint": int(a["fault_joint"][j]), "tick": j}
+    track = idx[ph == PHASE_TRACK]
+    if len(track) == 0:
+        out["outcome"] = ("never tracked: " + (f"fault {fault['name']} ({fault['value']}) in "
+                                              f"{PHASES.get(int(a['phase'][fault['tick'] - 1]), '?')}"
+                                              if fault else "no contact"))
+        out["fault"] = fault
+        return out
+    i0 = int(track[0])
+    gaps = np.nonzero(np.diff(track) != 1)[0]
+    i1 = int(track[gaps[0]]) + 1 if len(gaps) else int(track[-1]) + 1
+    segments = 1 + len(gaps)
+    n = i1 - i0
+    press = int(round(float(s.params.get("bk_press_s", 0)) * 1000)) if kind != "hybrid" else 0
+    # impact peak (truth and firmware)
+    w = slice(max(i0 + IMPACT_WIN[0], 0), min(i0 + IMPACT_WIN[1], len(a)))
+    out["peak_true"] = float(np.nanmax(s.fn_true[w]))
+    out["peak_fw"] = float(np.max(a["fn"][w]))
+    # steady force error
+    if kind == "hybrid":
+        if n >= 1500:
+            sw = slice(i1 - STEADY_TICKS, i1)
+            out["steady"] = float(np.mean(a["fn"][sw] - fd))
+            out["steady_true"] = float(np.nanmean(s.fn_true[sw] - fd))
+    elif n >= press:
+        sw = slice(i0 + press - STEADY_TICKS, i0 + press)
+        out["steady"] = float(np.mean(a["fn"][sw] - fd))
+        out["steady_true"] = float(np.nanmean(s.fn_true[sw] - fd))
+    # sliding
+    seg = np.arange(i0, i1)
+    if kind != "hold":
+        sl = seg[(a["vt_ref"][seg] != 0) & (seg >= i0 + SLIDE_SKIP)]
+        if len(sl) > 100:
+            out["rms_slide"] = float(np.sqrt(np.mean((a["fn"][sl] - fd) ** 2)))
+            out["rms_slide_true"] = float(np.sqrt(np.nanmean((s.fn_true[sl] - fd) ** 2)))
+            out["rms_vt_mm_s"] = 1000 * float(np.sqrt(np.mean((a["vt"][sl] - a["vt_ref"][sl]) ** 2)))
+            out["slide_ticks"] = int(len(sl))
+    # contact along the path (truth)
+    tk = np.arange(i0, int(track[-1]) + 1)
+    incontact = s.fn_true[tk] > CONTACT_N
+    d = np.linalg.norm(np.diff(s.tip[tk], axis=0), axis=1)
+    out["contact_mm"] = 1000 * float(np.nansum(d[incontact[1:] & incontact[:-1]]))
+    out["reapproaches"] = int(a["reapproaches"][idx].max())
+    out["track_segments"] = segments
+    # end of tracking
+    nxt = int(a["phase"][i1]) if i1 < len(a) else -1
+    reached = False
+    if kind in ("hybrid",):
+        reached = a["path"][i1 - 1] >= length_m - 1e-4
+    elif kind == "hold":
+        reached = n >= press - 1
+    else:
+        # book modes: p_d has reached trk_len and been held bk_press_s
+        reached = a["path"][i1 - 1] >= length_m - 1e-4 and n >= 2 * press
+    if kind in ("position", "force") and reached:
+        th0 = float(a["theta"][i0])
+        t0 = np.array([math.sin(th0), -math.cos(th0)])
+        p0 = np.array([a["x"][i0], a["y"][i0]])
+        ew = slice(i1 - STEADY_TICKS, i1)
+        pe = np.stack([a["x"][ew], a["y"][ew]], axis=1)
+        out["et_end_mm"] = 1000 * float(np.mean(length_m - (pe - p0) @ t0))
+    if fault and fault["tick"] >= i0:
+        out["outcome"] = (f"fault {fault['name']} ({fault['value']}, joint {fault['joint'] + 1}) "
+                          f"at t = {(fault['tick'] - i0) / 1000:.2f} s")
+    elif fault:
+        out["outcome"] = f"fault {fault['name']} ({fault['value']}) before tracking"
+    elif reached and segments == 1 and out["reapproaches"] == 0:
+        out["outcome"] = "done"
+    elif reached:
+        out["outcome"] = f"done after {out['reapproaches']} re-approach(es) (contact lost)"
+    else:
+        why = {PHASE_APPROACH: "contact lost (re-approach)", PHASE_RETRACT: "retracted",
+               PHASE_FAULT: "fault"}.get(nxt, PHASES.get(nxt, "log ended"))
+        out["outcome"] = (f"tracking ended at t = {n / 1000:.2f} s, path "
+                          f"{1000 * float(a['path'][i1 - 1]):.1f} of {1000 * length_m:.0f} mm: "
+                          f"{why}; {out['reapproaches']} re-approach(es)")
+    out["fault"] = fault
+    out["track_s"] = n / 1000
+    return out
+
+
+# ---- instructions per tick -------------------------------------------------------------------
+
+def replay_inputs(s: Session, path: str) -> None:
+    """The ctl_inputs_t of every tick, with scara-fc's session logic for cmd (fw_node.c): START
+    when the repetition counter advances, RESET the tick after a repetition ended in a fault."""
+    a = s.a
+    reps = int(s.sc["task"].get("repetitions", 1))
+    mode = int(round(_param(s, "mode")))
+    rep = a["rep"]
+    ph = a["phase"]
+    with open(path, "w", encoding="ascii") as f:
+        prev_rep = 0
+        reset_next = False
+        running_fault = False
+        for i in range(len(a)):
+            cmd = 0
+            if reset_next:
+                cmd, reset_next = CMD_RESET, False
+            elif rep[i] > prev_rep:
+                cmd = CMD_START
+                running_fault = False
+            if ph[i] == PHASE_FAULT and not running_fault and rep[i] >= 1:
+                running_fault = True
+                reset_next = rep[i] < reps
+            prev_rep = rep[i]
+            d = np.round(a["duty"][i] * 32768).astype(int)
+            f.write(f"{a['tick'][i]} {a['enc_raw'][i][0] & 0xFFFFFFFF} {a['enc_raw'][i][1] & 0xFFFFFFFF} "
+                    f"{a['force_raw'][i][0]} {a['force_raw'][i][1]} {a['fresh'][i]} {cmd} {mode} "
+                    f"{ph[i]} {d[0]} {d[1]}\n")
+
+
+def _param(s: Session, name: str) -> float:
+    with open(os.path.join(s.folder, "firmware.params"), encoding="utf-8") as f:
+        for line in f:
+            k, _, v = line.split("#")[0].partition("=")
+            if k.strip() == name:
+                return float(v)
+    return 0.0
+
+
+def count_instructions(replay: str, s: Session, work: str) -> dict:
+    os.makedirs(work, exist_ok=True)
+    inp = os.path.join(work, "inputs.txt")
+    replay_inputs(s, inp)
+    prof = os.path.join(work, "callgrind.out")
+    cmd = ["valgrind", "--tool=callgrind", "--toggle-collect=ctl_step", "--combine-dumps=yes",
+           "--dump-line=no", f"--callgrind-out-file={prof}", replay,
+           os.path.join(s.folder, "firmware.params"), inp]
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        err = [l for l in r.stderr.splitlines() if l.startswith("ctl_replay")] or r.stderr.splitlines()[-3:]
+        raise RuntimeError(f"replay of {s.folder}: {' '.join(err)}")
+    phases = [int(x) for x in r.stdout.split()]
+    counts = []
+    with open(prof, encoding="utf-8", errors="replace") as f:
+        for line in f:
+            if line.startswith("totals:"):
+                counts.append(int(line.split()[1]))
+    # one part per step (ZERO before, DUMP after), then the part of the exit
+    if len(counts) == len(phases) + 1:
+        counts = counts[:-1]
+    if len(counts) != len(phases):
+        raise RuntimeError(f"replay of {s.folder}: {len(counts)} profile parts for {len(phases)} steps")
+    c = np.array(counts)
+    p = np.array(phases)
+    tr = c[p == PHASE_TRACK]
+    os.remove(prof)
+    return {"track_mean": float(tr.mean()) if len(tr) else None,
+            "track_max": int(tr.max()) if len(tr) else None,
+            "all_max": int(c.max()), "all_max_phase": PHASES.get(int(p[int(np.argmax(c))]), "?"),
+            "ticks": int(len(c))}
+
+
+# ---- tables ------------------------------------------------------------------------------------
+
+def f2(v, fmt="{:.2f}"):
+    return "—" if v is None else fmt.format(v)
+
+
+def table(task: str, results: dict) -> str:
+    t = scen.TASKS[task]
+    lines = [f"### {task}: {t['title']}", "",
+             "| controller | peak [N] | steady Δf [N] | RMS Δf slide [N] | RMS Δv_t [mm/s] | "
+             "e_t end [mm] | contact [mm] | outcome | Ir/tick track mean / max | Ir/tick max (phase) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in scen.ROWS:
+        res = results.get((task, row))
+        label = scen.ROWS[row][0]
+        if res is None:
+            continue
+        if "error" in res:
+            lines.append(f"| {label} | — | — | — | — | — | — | not run: {res['error']} | — | — |")
+            continue
+        ir = res.get("ir")
+        irs = ("—", "—") if not ir else (
+            f"{f2(ir['track_mean'], '{:.0f}')} / {f2(ir['track_max'], '{:.0f}')}",
+            f"{ir['all_max']} ({ir['all_max_phase']})")
+        if isinstance(res.get("ir_error"), str):
+            irs = (f"not measured: {res['ir_error']}", "—")
+        reps = res["reps"]
+        for r in reps:
+            name = label if len(reps) == 1 else f"{label}, rep {r['rep']}"
+            steady = f2(r.get("steady"), "{:+.3f}")
+            if scen.ROWS[row][4] == "hybrid" and "steady" in r:
+                steady += "¹"
+            contact = f2(r.get("contact_mm"), "{:.0f}") + f" / {t['length_mm']:.0f}"
+            if r.get("reapproaches"):
+                contact += f", {r['reapproaches']} re-app."
+            lines.append(
+                f"| {name} | {f2(r.get('peak_true'), '{:.1f}')} | {steady} | "
+                f"{f2(r.get('rms_slide'), '{:.3f}')} | {f2(r.get('rms_vt_mm_s'), '{:.2f}')} | "
+                f"{f2(r.get('et_end_mm'), '{:+.3f}')} | {contact} | {r['outcome']} | {irs[0]} | {irs[1]} |")
+    return "\n".join(lines)
+
+
+def git_commit() -> str:
+    try:
+        c = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                           text=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                "firmware", "sim", "hil", "tools/compare"], cwd=ROOT,
+                               capture_output=True, text=True).stdout.strip()
+        return c + (" + uncommitted changes in firmware/sim/hil" if dirty else "")
+    except OSError:
+        return "?"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--jobs", type=int, default=2, help="sessions at a time (default 2)")
+    ap.add_argument("--tasks", default=",".join(scen.TASKS))
+    ap.add_argument("--rows", default=",".join(scen.ROWS))
+    ap.add_argument("--ir-tasks", default="wall",
+                    help="tasks whose sessions are replayed under callgrind (default wall; "
+                         "'' = none)")
+    ap.add_argument("--doc", help="replace the compare:begin/end section of this file")
+    o = ap.parse_args()
+    tasks = [t for t in o.tasks.split(",") if t]
+    rows = [r for r in o.rows.split(",") if r]
+    bad = [t for t in tasks if t not in scen.TASKS] + [r for r in rows if r not in scen.ROWS]
+    if bad or not 1 <= o.jobs <= 2:
+        print(f"compare.py: unknown task/row {', '.join(bad)} (tasks: {', '.join(scen.TASKS)}; rows: "
+              f"{', '.join(scen.ROWS)}) or --jobs {o.jobs} not in 1..2" if bad else
+              f"compare.py: --jobs {o.jobs}: expected 1 or 2 (this machine is shared)", file=sys.stderr)
+        return 2
+    ir_tasks = [t for t in o.ir_tasks.split(",") if t]
+    stale = scen.check()
+    if stale:
+        for b in stale:
+            print(f"compare.py: {b}: run python3 tools/compare/scenarios.py --write", file=sys.stderr)
+        return 1
+    replay = os.path.join(ROOT, o.build, "host", "tools", "compare", "ctl_replay")
+    if ir_tasks and (shutil.which("valgrind") is None or not os.path.exists(replay)):
+        print(f"compare.py: needs valgrind and {replay} (make BUILD={o.build} report-compare builds it)",
+              file=sys.stderr)
+        return 1
+    os.makedirs(o.out, exist_ok=True)
+    fnames = fault_names()
+    jobs = [(t, r) for t in tasks for r in rows]
+    t_start = time.monotonic()
+    results: dict = {}
+
+    def one(job):
+        task, row = job
+        sc_path = os.path.join(scen.OUT, task, row + ".toml")
+        folder = os.path.join(o.out, task, row)
+        run = run_session(o.build, sc_path, folder)
+        res = {"scenario": os.path.relpath(sc_path, ROOT), "rc": run["rc"], "wall_s": run["wall_s"]}
+        if run["rc"] not in (0, 1) or not os.path.exists(os.path.join(folder, "telemetry.lcmlog")):
+            res["error"] = f"hil/run exit {run['rc']}: " + " / ".join(run["log"][-2:])
+            return job, res
+        try:
+            s = Session(folder)
+            kind = scen.ROWS[row][4]
+            L = float(s.sc["task"]["length_mm"]) / 1000
+            nrep = int(s.sc["task"].get("repetitions", 1))
+            reps = [1] if nrep == 1 else [1, nrep]
+            res["reps"] = [analyse_rep(s, r, kind, L, fnames) for r in reps]
+            if task in ir_tasks:
+                try:
+                    res["ir"] = count_instructions(replay, s, os.path.join(o.out, "replay", task, row))
+                except RuntimeError as e:
+                    res["ir_error"] = str(e)
+        except (OSError, ValueError, KeyError, lcmlog.LogError) as e:
+            res["error"] = f"analysis of {folder}: {e}"
+        return job, res
+
+    with cf.ThreadPoolExecutor(max_workers=o.jobs) as ex:
+        for job, res in ex.map(one, jobs):
+            results[job] = res
+            first = res.get("reps", [{}])[0]
+            print(f"compare: {job[0]}/{job[1]}: {res.get('error') or first.get('outcome')}"
+                  f"  [{res['wall_s']:.1f} s]", flush=True)
+    wall = time.monotonic() - t_start
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    head = (f"Measured {stamp}, commit {git_commit()}, `make report-compare` "
+            f"({len(jobs)} sessions, {wall / 60:.1f} min wall with {o.jobs} at a time).")
+    md = "\n\n".join([head] + [table(t, results) for t in tasks]) + "\n"
+    with open(os.path.join(o.out, "comparison.md"), "w", encoding="utf-8") as f:
+        f.write(md)
+    with open(os.path.join(o.out, "comparison.json"), "w", encoding="utf-8") as f:
+        json.dump({"measured": stamp, "commit": git_commit(),
+                   "results": {f"{t}/{r}": v for (t, r), v in results.items()}}, f, indent=1)
+    print(md)
+    if o.doc:
+        with open(o.doc, encoding="utf-8") as f:
+            doc = f.read()
+        b, e = "<!-- compare:begin -->", "<!-- compare:end -->"
+        if b not in doc or e not in doc:
+            print(f"compare.py: {o.doc}: no {b} ... {e} section", file=sys.stderr)
+            return 1
+        doc = doc[:doc.index(b) + len(b)] + "\n" + md + doc[doc.index(e):]
+        with open(o.doc, "w", encoding="utf-8") as f:
+            f.write(doc)
+        print(f"compare.py: tables written into {o.doc}")
+    errors = [f"{t}/{r}: {v['error']}" for (t, r), v in results.items() if "error" in v]
+    errors += [f"{t}/{r}: {v['ir_error']}" for (t, r), v in results.items() if "ir_error" in v]
+    for e in errors:
+        print(f"compare.py: {e}", file=sys.stderr)
+    return 1 if errors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

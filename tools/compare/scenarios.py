@@ -1,0 +1,258 @@
+"""The comparison's scenarios: every controller row on every task (docs/comparison.md).
+
+This file is the single source of hil/scenarios/modes/<task>/<row>.toml:
+
+  python3 tools/compare/scenarios.py --write     (re)write the files
+  python3 tools/compare/scenarios.py --check     exit 1 if a file differs from what this writes
+
+tools/compare/compare.py runs the check before it runs anything, so the report always runs the
+files a user finds in hil/scenarios/modes/ (`hil/run hil/scenarios/modes/C/s16.toml --out D`).
+
+Rows: the paper's hybrid controller (mode 0) with the ILC off and on (10 repetitions), and every
+book mode with its documented gains (firmware/params/params.csv defaults = docs/modes.md section 5,
+docs/modes5.md section 4), with the only per-task settings the laws need:
+  - bk_press_s: the press (hold) time before the slide; the position laws need longer because p_d
+    is moved into the surface at the approach speed (10 mm/s);
+  - bk_press: for the position laws (S1, S8, S10, S11) the commanded depth that gives f_d at rest,
+    f_d / k_eq with k_eq = k K / (k + K) and the task's true contact stiffness k (these laws set a
+    force only through a known stiffness; K = s8_kp for S8, imp_kp for S10/S11; S1 is a motion
+    controller with no stiffness of its own: it gets the depth of an ideal position servo, f_d/k);
+  - fc1 = fc2 = 0 (no Coulomb compensation) for the book modes, as in hil/scenarios/book/.
+Tasks: the book's wall (k = 10^4 N/m, frictionless wall, joints without Coulomb/static friction:
+the book's model), the same wall with the plant's default joint friction, the paper's disk C and
+rectangle F (iron, 2.5e5 N/m) over a part of their contour that, on F, passes a corner.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+OUT = os.path.join(ROOT, "hil", "scenarios", "modes")
+PARAMS_CSV = os.path.join(ROOT, "firmware", "params", "params.csv")
+
+FORCE_N = 20.0
+SPEED_MM_S = 10.0
+ILC_REPS = 10
+
+# name, wall/piece description, [workpiece]+[start] text, plant config, true k [N/m], slide [mm]
+WALL_PIECE = """[workpiece]
+outline = { kind = "polygon", points_mm = [[450, -150], [560, -150], [560, 150], [450, 150]] }
+material = "wood"
+x_mm = 0
+y_mm = 0
+phi_deg = 0
+
+[start]
+x_mm = 436
+y_mm = 0
+elbow = "up"
+approach_deg = 0
+approach_mm_s = 10
+"""
+TASKS = {
+    "wall": dict(
+        title="book wall, k = 10^4 N/m, frictionless, joints without Coulomb/static friction",
+        piece=WALL_PIECE, plant="../../book/wall-k10000-mu0-nojf.cfg", k=1e4, length_mm=20.0),
+    "wall-jf": dict(
+        title="book wall, k = 10^4 N/m, frictionless, the plant's default joint friction",
+        piece=WALL_PIECE, plant="../../book/wall-k10000-mu0.cfg", k=1e4, length_mm=20.0),
+    "C": dict(
+        title="paper disk C (iron, 2.5e5 N/m, diameter 90 mm), 60 mm of its contour",
+        piece='[workpiece]\nname = "C"\n\n[start]\napproach_mm_s = 10\n', plant=None, k=2.5e5,
+        length_mm=60.0),
+    "F": dict(
+        title="paper rectangle F (iron, 2.5e5 N/m, sharp corners), 70 mm from the middle of a "
+              "face: past a corner",
+        piece='[workpiece]\nname = "F"\n\n[start]\napproach_mm_s = 10\n', plant=None, k=2.5e5,
+        length_mm=70.0),
+}
+
+
+def param_defaults() -> dict[str, float]:
+    with open(PARAMS_CSV, newline="", encoding="utf-8") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    head = rows[0]
+    i_name, i_def = head.index("name"), head.index("default")
+    out = {}
+    for r in rows[1:]:
+        try:
+            out[r[i_name]] = float(r[i_def])
+        except ValueError:
+            pass
+    return out
+
+
+# row id -> (label, scheme, controller.mode, variant params, kind)
+#   kind: 'hybrid', 'position' (force through a commanded depth), 'force' (explicit force law,
+#   slides), 'hold' (force regulation without a trajectory: S14/S15 hold their pose)
+ROWS = {
+    "hybrid": ("hybrid, ILC off", "paper eq. 2", "hybrid", {}, "hybrid"),
+    "hybrid-ilc": (f"hybrid + ILC (g = 0.5, {ILC_REPS} reps)", "paper eq. 2 + §IV", "hybrid", {},
+                   "hybrid"),
+    "s8": ("S8 active compliance", "S8", "compliance", {}, "position"),
+    "s1": ("S1 inverse dynamics (motion control)", "S1", "impedance", {"imp_variant": 1},
+           "position"),
+    "s10": ("S10 impedance, force measurement", "S10", "impedance", {"imp_variant": 10},
+            "position"),
+    "s11": ("S11 impedance, inner motion loop", "S11", "impedance", {"imp_variant": 11},
+            "position"),
+    "s14": ("S14 force regulation, static comp.", "S14", "force_regulation",
+            {"freg_variant": 14}, "hold"),
+    "s15": ("S15 force regulation, dynamic comp.", "S15", "force_regulation",
+            {"freg_variant": 15}, "hold"),
+    "s16": ("S16 parallel force/position regulator", "S16", "parallel", {"par_variant": 16},
+            "force"),
+    "s17": ("S17 parallel, inverse dynamics", "S17", "parallel", {"par_variant": 17}, "force"),
+    "s18": ("S18 full parallel composition", "S18", "parallel", {"par_variant": 18}, "force"),
+    "s20": ("S20 force tracking, stiffness adaptation", "S20", "force_tracking",
+            {"s20_adapt": 1}, "force"),
+    "s21": ("S21 task-space force/position regulator", "S21", "regulator", {}, "force"),
+    "s23": ("S23 passivity-based", "S23", "passivity", {}, "force"),
+    "s24": ("S24 adaptive passivity-based", "S24", "adaptive", {}, "force"),
+    "s25": ("S25 output feedback, linear observer", "S25", "output_feedback_linear", {},
+            "force"),
+    "s26": ("S26 passivity + nonlinear observer", "S26", "output_feedback", {}, "force"),
+}
+
+PRESS_S = {"force": 2.0, "hold": 3.0, "position": 2.5}
+
+
+def press(row: str, k: float, d: dict[str, float]) -> tuple[float, float | None]:
+    """(bk_press_s, bk_press [m] or None) of a book row on a surface of stiffness k."""
+    kind = ROWS[row][4]
+    if kind != "position":
+        return PRESS_S[kind], None
+    if row == "s8":
+        kk = d["s8_kp"]
+    elif row in ("s10", "s11"):
+        kk = d["imp_kp"]
+    else:  # S1: an ideal position servo
+        kk = float("inf")
+    keq = k if kk == float("inf") else k * kk / (k + kk)
+    depth = FORCE_N / keq
+    # p_d moves at app_speed from the contact point: hold 1.5 s after it is there
+    return round(depth / (SPEED_MM_S / 1000.0) + 1.5, 1), round(depth, 5)
+
+
+def fmt(v: float) -> str:
+    return repr(int(v)) if float(v).is_integer() else repr(float(v))
+
+
+def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
+    t = TASKS[task]
+    label, scheme, mode, variant, kind = ROWS[row]
+    ilc = row == "hybrid-ilc"
+    reps = ILC_REPS if ilc else 1
+    params = dict(variant)
+    what = ""
+    if kind != "hybrid":
+        ps, depth = press(row, t["k"], d)
+        params["bk_press_s"] = ps
+        if depth is not None:
+            params["bk_press"] = depth
+            what = (f" p_d pressed {depth * 1000:.2f} mm (f_d / k_eq for k = {t['k']:.0f} N/m)"
+                    f" in {ps} s,")
+        else:
+            what = f" press/hold {ps} s,"
+        params["fc1"] = 0
+        params["fc2"] = 0
+    slide = ("then holds its pose (no trajectory)" if kind == "hold" else
+             f"slide {t['length_mm']:.0f} mm at {SPEED_MM_S:.0f} mm/s" +
+             (", hold" if kind != "hybrid" else ""))
+    desc = f"Comparison {task}/{row}: {label} ({scheme}) on the {t['title']}:{what} {slide}"
+    lines = [
+        f"# {desc}",
+        "# Written by tools/compare/scenarios.py (the single source: edit it, then run it with",
+        "# --write); run by `make report-compare` (docs/comparison.md). faults_allowed: a latched",
+        "# fault is a result of the comparison, recorded in its row, not a failed run.",
+        f'name = "cmp-{task}-{row}"',
+        f'description = "{desc}"',
+        "seed = 1",
+        'transport = "loopback"',
+        "",
+        t["piece"].rstrip("\n"),
+        "",
+        "[controller]",
+        f'mode = "{mode}"',
+    ]
+    if params:
+        lines.append("params = { " + ", ".join(f"{k} = {fmt(v)}" for k, v in params.items()) + " }")
+    lines += [
+        "",
+        "[task]",
+        f"force_n = {fmt(FORCE_N)}",
+        f"velocity_mm_s = {fmt(SPEED_MM_S)}",
+        f"length_mm = {fmt(t['length_mm'])}",
+        f"repetitions = {reps}",
+        "",
+        "[ilc]",
+        f"enabled = {'true' if ilc else 'false'}",
+    ]
+    if ilc:
+        lines.append("gain = 0.5")
+    if t["plant"]:
+        lines += ["", "[plant]", f'config = "{t["plant"]}"']
+    lines += [
+        "",
+        "[timing]",
+        'mode = "lockstep"',
+        "hang_timeout_s = 30",
+        f"max_wall_s = {300 if ilc else 120}",
+        "",
+        "[limits]",
+        "faults_allowed = true",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def all_files() -> dict[str, str]:
+    d = param_defaults()
+    return {os.path.join(OUT, task, row + ".toml"): scenario_text(task, row, d)
+            for task in TASKS for row in ROWS}
+
+
+def check() -> list[str]:
+    """Files that differ from what this module writes, or are missing, or are extra."""
+    want = all_files()
+    bad = []
+    for path, text in want.items():
+        try:
+            with open(path, encoding="utf-8") as f:
+                if f.read() != text:
+                    bad.append(f"{os.path.relpath(path, ROOT)}: differs")
+        except FileNotFoundError:
+            bad.append(f"{os.path.relpath(path, ROOT)}: missing")
+    for task in TASKS:
+        folder = os.path.join(OUT, task)
+        for n in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+            p = os.path.join(folder, n)
+            if n.endswith(".toml") and p not in want:
+                bad.append(f"{os.path.relpath(p, ROOT)}: not a row of tools/compare/scenarios.py")
+    return bad
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--write", action="store_true")
+    g.add_argument("--check", action="store_true")
+    o = ap.parse_args()
+    if o.write:
+        for path, text in all_files().items():
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(text)
+        print(f"scenarios.py: wrote {len(all_files())} files under {os.path.relpath(OUT, ROOT)}/")
+        return 0
+    bad = check()
+    for b in bad:
+        print(f"scenarios.py: {b} (run: python3 tools/compare/scenarios.py --write)", file=sys.stderr)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
