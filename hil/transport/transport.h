@@ -2,9 +2,10 @@
  * transport.h — one CAN (FD) frame interface, three implementations chosen at run time by name:
  *
  *   socketcan:<ifname>   Linux SocketCAN, CAN_RAW (CAN FD frames enabled), e.g. socketcan:vcan0
- *   lcm:<url>            LCM tunnel: each frame one scara_can_frame_t message on the sending
- *                        endpoint's channel SCARA_CAN_<8 hex digits> (lcm-spy: SCARA_CAN_.*),
- *                        e.g. lcm:udpm://239.255.76.67:7667?ttl=0
+ *   lcm:<url>            LCM tunnel: the frames of one send / send_many call as one
+ *                        scara_can_burst_t message (each frame a scara_can_frame_t in it) on
+ *                        the sending endpoint's channel SCARA_CAN_<8 hex digits> (lcm-spy:
+ *                        SCARA_CAN_.*), e.g. lcm:udpm://239.255.76.67:7667?ttl=0
  *   loopback             in-process bus: every endpoint opened in the same process sees the
  *                        frames of the others (plant and firmware linked together)
  *
@@ -62,8 +63,9 @@ const char *hil_transport_iface(const hil_transport_t *t);
 int hil_transport_send(hil_transport_t *t, const hil_can_frame_t *f);
 
 /* hil_transport_send_many: n frames in this order, as n sends, but the receivers may be woken
- * once for all of them (loopback); each frame is still its own frame (an LCM message each on the
- * tunnel). 0 on success, -1 on error (frames before the failing one may have been sent). */
+ * once for all of them: one lock and wake-up on loopback, one LCM message (a burst of up to 64
+ * frames) on the tunnel, n frames on SocketCAN.  0 on success, -1 on error (frames before the
+ * failing one may have been sent). */
 int hil_transport_send_many(hil_transport_t *t, const hil_can_frame_t *f, int n);
 
 /* hil_transport_recv: waits at most timeout_us [us] (0: poll) for one frame.
