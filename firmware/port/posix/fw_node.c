@@ -39,6 +39,7 @@
 #define HEARTBEAT_TICKS 100u
 #define STARTUP_TIMEOUT_MS 10000
 #define NMT_RETRY_MS 100
+#define NMT_MIN_GAP_MS 10 /* NMT is an event frame sent at most every 10 ms (hil/scara.dbc) */
 #define REJECT_GRACE_US 20000 /* lockstep: wait after a rejected sample for a good one */
 #define FW_BATCH_MAX 8
 
@@ -100,7 +101,7 @@ typedef struct {
     int ilc_save_pending;  /* a repetition ended: save once its merge is done */
     int64_t ilc_save_errors;
     /* counters */
-    int64_t transport_dropped;
+    int64_t transport_dropped, transport_malformed;
     int64_t rx, tx, crc_errors, alive_errors, stale, lost, malformed, deadline_misses;
     double exec_us, jitter_us, exec_max_us, jitter_max_us;
     double exec_sum_us;
@@ -725,11 +726,14 @@ static const char *fault_name(uint8_t f)
     return f < sizeof names / sizeof names[0] ? names[f] : "?";
 }
 
-/* Waits for boot-up/operational heartbeats of the three nodes, sending NMT start. */
+/* Waits for boot-up/operational heartbeats of the three nodes, sending NMT start every 100 ms,
+ * and at once (at most every 10 ms) when a node reports that it is not operational yet: a node
+ * that boots after our first NMT start is started on its boot-up heartbeat, not 100 ms later. */
 static int bring_up(node_t *n)
 {
     const int64_t t0 = now_mono_us();
     int64_t last_nmt = -1000000;
+    int not_operational = 0; /* a heartbeat said so since the last NMT start */
     for (;;) {
         if (g_stop) {
             return -1;
@@ -748,20 +752,29 @@ static int bring_up(node_t *n)
                     n->have_hb[4] ? "seen" : "none");
             return -1;
         }
-        if (now - last_nmt >= NMT_RETRY_MS * 1000) {
+        if (now - last_nmt >= NMT_RETRY_MS * 1000 ||
+            (not_operational && now - last_nmt >= NMT_MIN_GAP_MS * 1000)) {
             if (send_nmt(n, CANMSG_NMT_COMMAND_START) != 0 || send_heartbeat(n, 127) != 0) {
                 return -1;
             }
             last_nmt = now;
+            not_operational = 0;
         }
         hil_can_frame_t f;
-        const int rc = hil_transport_recv(n->bus, &f, 10000);
+        const int64_t gap_left = last_nmt + NMT_MIN_GAP_MS * 1000 - now_mono_us();
+        const int rc =
+            hil_transport_recv(n->bus, &f, not_operational && gap_left > 0 ? gap_left : 10000);
         if (rc < 0) {
             fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
             return -1;
         }
         if (rc == 1) {
             handle_frame(n, &f);
+            for (unsigned node = 2; node <= 4; node++) {
+                if (n->have_hb[node] && n->node_state[node] != 5) {
+                    not_operational = 1;
+                }
+            }
         }
     }
 }
@@ -927,6 +940,9 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         const hil_transport_stats_t ts = hil_transport_stats(n->bus);
         n->lost += (int64_t)ts.rx_dropped - n->transport_dropped;
         n->transport_dropped = (int64_t)ts.rx_dropped;
+        /* and tunnel messages that did not decode as malformed */
+        n->malformed += (int64_t)ts.rx_malformed - n->transport_malformed;
+        n->transport_malformed = (int64_t)ts.rx_malformed;
         /* 3. step */
         const int64_t t_step = now_mono_us();
         ctl_inputs_t in = {.tick = (uint32_t)n->tick,
