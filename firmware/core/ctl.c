@@ -38,10 +38,15 @@ static int64_t div_round_s64(int64_t num, int64_t den)
     return (num < 0) ? -(int64_t)q : (int64_t)q;
 }
 
-/* Q16 gain · Q16 factor → Q16 gain (the gain schedule). */
+/* Gain-schedule scaling of a velocity-loop gain: Q15.16 gain · Q15.16 factor → Q17.14 gain.
+ * Scaling and overflow: the schedule's factors reach 4 (gsched_table.h clamps them to [1/4, 4])
+ * and the table's gains 30000 (ki_v), so k · s reaches 120000, beyond Q15.16's 32768: in Q17.14
+ * (±131072, resolution 6.1e-5) it fits; fix_mul rounds and saturates. The loops that use it
+ * shift by VEL_GAIN_SHIFT (error or velocity Q7.24 · gain Q17.14 → output Q15.16). */
+#define VEL_GAIN_SHIFT 22U /* 24 (Q7.24 error) + 14 (Q17.14 gain) − 16 (Q15.16 output) */
 static int32_t gain_scale(int32_t k, q16_t s)
 {
-    return fix_mul(k, s, 16U);
+    return fix_mul(k, s, 18U);
 }
 
 /* a · cos + b · sin style projections: (a·c + b·s) with Q30 unit components, result in the
@@ -188,7 +193,10 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     const uint32_t fs_hz = (uint32_t)div_round_s64(1000000, p->tick_us);
     cfg->pid_v.dt_q32 = cfg->dt_q32;
     cfg->pid_v.fs_hz = fs_hz;
-    cfg->pid_v.e_frac = 24U;
+    /* the velocity PID's gains are scheduled into Q17.14 (gain_scale): its shift is
+     * 24 (error Q7.24) + 14 − 16; the clamps in pid_step then read: |Δmeas| ≤ 0.25 m/s per
+     * tick, |kd| ≤ 4096 N·s²/m (far above the table's 100 · 4) */
+    cfg->pid_v.e_frac = VEL_GAIN_SHIFT;
     cfg->pid_v.u_max = p->u_v_max;
     cfg->pid_v.e_max = (int32_t)1 << 30;
     cfg->pid_f.dt_q32 = cfg->dt_q32;
@@ -773,7 +781,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         if (st->phase_ticks == 0U) {
             /* bumpless: the normal loop continues from the last normal command */
             pid_preset(&cfg->pid_v, &st->pid_n, fix_sub_sat(st->u_n_last, ff_n),
-                       fix_mul(kp_n, fix_sub_sat(vn_ref, vn), 24U), 0);
+                       fix_mul(kp_n, fix_sub_sat(vn_ref, vn), VEL_GAIN_SHIFT), 0);
         }
         un_app = pid_step(&cfg->pid_v, &st->pid_n, kp_n, ki_n, kd_n, fix_sub_sat(vn_ref, vn), vn);
         u_t = fix_add_sat(ut, ff_t);
@@ -836,7 +844,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         const q16_t ut =
             pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t, fix_sub_sat(st->vt_ref, vt), vt);
         const int32_t kvfb = gain_scale(cfg->kvfb, s_n);
-        vfb = fix_mul(kvfb, fix_neg_sat(vn), 24U); /* k_v,fb (v̄n − vn), v̄n = 0 */
+        vfb = fix_mul(kvfb, fix_neg_sat(vn), VEL_GAIN_SHIFT); /* k_v,fb (v̄n − vn), v̄n = 0 */
         ff_t = fix_mul(cfg->kvff, st->vt_ref, 24U);
         ff_n = fix_mul(cfg->kfff, fn_ref, 16U);
         const q16_t ef = fix_sub_sat(fn_ref, fn);

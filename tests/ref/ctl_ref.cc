@@ -343,9 +343,13 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->stale_max = unsigned(p->sup_stale_ticks);
     r->wd_max = unsigned(p->sup_wd_ticks);
     r->vt_set = pv(p, PARAM_VT_SET);
-    r->vt_step = pv(p, PARAM_VT_ACC) * r->dt;
+    // the set-point ramps advance by the configuration's per-tick steps (rounded to Q7.24 and
+    // Q15.16 once, like the integer tick counts): vt_acc · dt = 1e-4 m/s is 1677.72 LSB, stored
+    // as 1678, a ramp 1.7e-4 faster; with ki_v · gs ≈ 60000 N/m that rate difference, integrated
+    // over a 0.2 s ramp, alone moved τ by 6e-3 N·m (docs/controller.md, equivalence)
+    r->vt_step = chk.vt_step / 16777216.0;
     r->fn_set = pv(p, PARAM_FN_SET);
-    r->fn_step = pv(p, PARAM_FN_RAMP) * r->dt;
+    r->fn_step = chk.fn_step / 65536.0;
     r->app_dir = pv(p, PARAM_APP_DIR);
     r->app_speed = pv(p, PARAM_APP_SPEED);
     r->app_max_dist = pv(p, PARAM_APP_MAX_DIST);

@@ -144,6 +144,17 @@ static void follow_return(int max_ticks)
     }
 }
 
+/* The arm backs away along −x (the contact normal of these rigs) at 20 mm/s for as long as the
+ * retract runs, as the arm would follow the retract's command, and stops when the retract ends
+ * (moving on would drag the joints away from the return's reference one tick behind, an
+ * artefact of the rig that stiff return gains answer with a torque fault). */
+static void retract_until_return(void)
+{
+    for (int k = 0; k < 1000 && R.out.phase == CTL_PHASE_RETRACT; k++) {
+        move_tip(-0.00002, 0, 1);
+    }
+}
+
 static void full_cycle(void **state)
 {
     (void)state;
@@ -194,9 +205,7 @@ static void to_return(void)
     step(CTL_CMD_STOP);
     assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
     set_force_dir(0, 0);
-    for (int k = 0; k < 600 && R.out.phase == CTL_PHASE_RETRACT; k++) {
-        move_tip(-0.011 / 550, 0, 1);
-    }
+    retract_until_return();
     assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
 }
 
@@ -489,9 +498,31 @@ static void expect_trip(sup_fault_t code)
     assert_int_equal(R.out.duty[0], 0);
 }
 
+/* The supervisor tests pin the controller gains (the first sweep's: kp_v 400, ki_v 4000, kp_f
+ * 0.3, ki_f 15, kvfb 800, friction compensation on): they test the limits, not the gains. Their
+ * rig does not follow the torque, so what the law commands there depends on the gains: the
+ * torque case's 10 N.m limit is crossed on joint 1 after about 200 ticks with these gains, while
+ * with the tuned defaults the command settles at 9.0 N.m and nothing trips. */
+static void sup_params(params_t *p)
+{
+    params_defaults(p);
+    p->kp_v = fixconv_q16(400.0);
+    p->ki_v = fixconv_q16(4000.0);
+    p->kp_f = fixconv_q16(0.3);
+    p->ki_f = fixconv_q16(15.0);
+    p->kvfb = fixconv_q16(800.0);
+    p->vel_lp_fc = fixconv_q16(100.0);
+    p->fc1 = fixconv_q16(2.0);
+    p->fc2 = fixconv_q16(1.0);
+    p->fv1 = fixconv_q16(4.0);
+    p->fv2 = fixconv_q16(2.0);
+}
+
 static void tracking_rig(void)
 {
-    rig_defaults();
+    params_t p;
+    sup_params(&p);
+    rig_init(&R, &p);
     to_track();
     set_force_dir(20.0, 0.0);
     steps(100);
@@ -510,7 +541,7 @@ static void supervisor_limits(void **state)
     assert_true(fixconv_from_q16(R.out.tm.fault_value) > 60.0);
     /* velocity: the joint starts moving at 1 rad/s; trips in the first tick |q̇| > 0.5 rad/s */
     params_t pv;
-    params_defaults(&pv);
+    sup_params(&pv);
     pv.sup_qd_max = fixconv_q16(0.5);
     rig_init(&R, &pv);
     to_track();
@@ -526,7 +557,8 @@ static void supervisor_limits(void **state)
     expect_trip(SUP_FAULT_VELOCITY);
     assert_true(fixconv_from_q24(R.out.tm.qd[0]) > 0.5);
     /* workspace: q2 moves slowly (0.2 rad/s) below q2_min = 10° */
-    rig_defaults();
+    sup_params(&pv);
+    rig_init(&R, &pv);
     R.q[1] = 0.18;
     to_track();
     set_force_dir(20.0, 0.0);
@@ -569,7 +601,7 @@ static void supervisor_limits(void **state)
     assert_int_equal(R.out.tm.fault_joint, 1);
     /* torque: a limit below what the law commands */
     params_t p;
-    params_defaults(&p);
+    sup_params(&p);
     p.sup_tau1_max = fixconv_q16(10.0);
     rig_init(&R, &p);
     to_track();
@@ -586,7 +618,8 @@ static void supervisor_limits(void **state)
     assert_int_equal(R.out.tm.tau[0], 0);
     assert_int_equal(R.out.tm.fault_joint, 0);
     /* tare: a bias above fs_tare_max at the end of the tare */
-    rig_defaults();
+    sup_params(&p);
+    rig_init(&R, &p);
     R.bias[0] = 6.0;
     step(CTL_CMD_START);
     steps((int)R.p.fs_tare_ticks - 1);
@@ -629,7 +662,7 @@ static double ilc_two_runs(int enable)
         }
         step(CTL_CMD_STOP);
         set_force_dir(0, 0);
-        move_tip(-0.011, 0, 600);
+        retract_until_return();
         follow_return(100000);
         assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
         steps(50); /* the end of the run is merged over a few ticks */
@@ -688,7 +721,7 @@ static void book_modes(void **state)
     step(CTL_CMD_STOP);
     assert_int_equal(R.out.phase, CTL_PHASE_RETRACT);
     set_force_dir(0, 0);
-    move_tip(-0.012, 0, 600);
+    retract_until_return();
     follow_return(100000);
     assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
     /* S14 (mode 3): no trajectory, holds p_e(contact); the tracking phase ends after bk_press_s */

@@ -9,6 +9,11 @@
  * the fixed-point duty itself has; the phase, the fault code and every discrete decision must
  * be identical in every tick.
  *
+ * The sequence runs twice: at the parameter table's defaults (the tuned gains of docs/tuning.md:
+ * friction compensation off, ki_v · gs up to 80000 N/m) and with the friction compensation on
+ * (the first sweep's gains, pinned here: fc 2/1 N·m, fv 4/2 N·m·s/rad, kp_v 400, ki_v 4000), so
+ * the compensation's path is compared as well. The hash covers both runs.
+ *
  * The inputs react to the controller's phase (contact appears some time into the approach,
  * lasts a random time with corners, noise, dropouts and contact losses, then a stop; now and
  * then a force spike trips the supervisor and a reset follows), so every phase and transition
@@ -61,11 +66,12 @@ static int16_t fcount(double f)
     return (int16_t)(c > 32767 ? 32767 : (c < -32768 ? -32768 : c));
 }
 
-static void equivalence(void **state)
+static uint64_t hash = 0xCBF29CE484222325ULL;
+
+static void run(const params_t *pp, const char *name)
 {
-    (void)state;
-    params_t p;
-    params_defaults(&p);
+    params_t p = *pp;
+    rng_s = 0x243F6A8885A308D3ULL; /* the same script for every parameter set */
     ctl_config_t cfg;
     ctl_cfg_error_t e;
     assert_int_equal(ctl_config_from_params(&p, &cfg, &e), 0);
@@ -84,7 +90,6 @@ static void equivalence(void **state)
     const double bias[2] = {0.8, -0.5};
     int contact_at = -1, stop_at = -1, lost_until = -1, idle_wait = 50, fault_reset_at = -1;
     uint8_t last_phase = CTL_PHASE_IDLE;
-    uint64_t hash = 0xCBF29CE484222325ULL;
     double worst[2] = {0, 0}, worst_duty = 0, worst_theta = 0, worst_fn = 0, worst_ilc = 0;
     long mismatch_phase = 0, visits[6] = {0, 0, 0, 0, 0, 0}, transitions = 0, faults = 0;
     int drop_run = 0;
@@ -248,22 +253,14 @@ static void equivalence(void **state)
         }
     }
     ctl_ref_free(ref);
-    print_message("ticks %d, transitions %ld, faults %ld; ticks idle %ld approach %ld track %ld "
-                  "retract %ld fault %ld return %ld\n", N_TICKS, transitions, faults, visits[0],
+    print_message("[%s] ticks %d, transitions %ld, faults %ld; ticks idle %ld approach %ld track %ld "
+                  "retract %ld fault %ld return %ld\n", name, N_TICKS, transitions, faults, visits[0],
                   visits[1], visits[2], visits[3], visits[4], visits[5]);
     print_message("max |tau_fixed - tau_ref|: j1 %.3g N.m (bound %.3g), j2 %.3g N.m (bound %.3g); "
                   "max duty diff %.0f LSB; theta %.3g rad; fn %.3g N; phase mismatches %ld\n",
                   worst[0], bound[0], worst[1], bound[1], worst_duty, worst_theta, worst_fn,
                   mismatch_phase);
     print_message("largest ILC correction applied: %.3g N\n", worst_ilc);
-    print_message("ctl_equiv hash 0x%016llx\n", (unsigned long long)hash);
-    const char *hf = getenv("CTL_HASH_FILE");
-    if (hf != NULL) {
-        FILE *f = fopen(hf, "w");
-        assert_non_null(f);
-        fprintf(f, "0x%016llx\n", (unsigned long long)hash);
-        fclose(f);
-    }
     assert_int_equal(mismatch_phase, 0);
     assert_true(worst[0] < bound[0]);
     assert_true(worst[1] < bound[1]);
@@ -276,10 +273,53 @@ static void equivalence(void **state)
     assert_true(worst_ilc > 0.1); /* the ILC was active in later runs */
 }
 
+/* The parameter table's defaults. */
+static void equivalence_defaults(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    run(&p, "defaults");
+}
+
+/* Friction compensation on, with the first sweep's gains (pinned: the compensation is what this
+ * run compares, whatever the defaults are). */
+static void equivalence_friction(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    p.fc1 = fixconv_q16(2.0);
+    p.fc2 = fixconv_q16(1.0);
+    p.fv1 = fixconv_q16(4.0);
+    p.fv2 = fixconv_q16(2.0);
+    p.fric_eps = fixconv_q16(0.02);
+    p.kp_v = fixconv_q16(400.0);
+    p.ki_v = fixconv_q16(4000.0);
+    p.kp_f = fixconv_q16(0.3);
+    p.ki_f = fixconv_q16(15.0);
+    p.kvfb = fixconv_q16(800.0);
+    p.vel_lp_fc = fixconv_q16(100.0);
+    run(&p, "friction measured");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(equivalence),
+        cmocka_unit_test(equivalence_defaults),
+        cmocka_unit_test(equivalence_friction),
     };
-    return cmocka_run_group_tests_name("ctl_equiv", tests, NULL, NULL);
+    const int rc = cmocka_run_group_tests_name("ctl_equiv", tests, NULL, NULL);
+    print_message("ctl_equiv hash 0x%016llx\n", (unsigned long long)hash);
+    const char *hf = getenv("CTL_HASH_FILE");
+    if (hf != NULL) {
+        FILE *f = fopen(hf, "w");
+        if (f == NULL) {
+            perror(hf);
+            return 1;
+        }
+        fprintf(f, "0x%016llx\n", (unsigned long long)hash);
+        fclose(f);
+    }
+    return rc;
 }
