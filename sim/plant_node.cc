@@ -24,6 +24,7 @@
 #include "plant.h"
 
 extern "C" {
+#include "affinity.h"
 #include "buslog.h"
 #include "canmsg.h"
 #include "fault_inject.h"
@@ -53,6 +54,7 @@ struct Opts {
   int elbow = 1;
   uint64_t seed = 1;
   long wait_ms = 5000;
+  int cpu = -1;  // --cpu: the CPU to run on, or -1 (any)
   hil_fault_t faults[HIL_MAX_FAULTS];
   int n_faults = 0;
 };
@@ -74,6 +76,8 @@ void usage(FILE* f) {
       "  --seed N                  noise seed (1)\n"
       "  --fault SPEC              inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
       "  --sync-timeout-ms MS      end with an error when no SYNC arrives for MS ms (5000)\n"
+      "  --cpu N                   run on CPU N only (as taskset -c N); in lockstep the same\n"
+      "                            CPU as the firmware's --cpu (docs/bus.md)\n"
       "  --help                    this text\n"
       "Exit status: 0 after NMT stop, 1 failure, 2 bad command line or configuration.\n",
       hil_transport_usage());
@@ -170,6 +174,12 @@ int parse_args(int argc, char** argv, const char* const* foreign, Opts* o) {
         return 2;
       }
       o->wait_ms = w;
+    } else if (!std::strcmp(a, "--cpu")) {
+      char msg[128];
+      if (hil_parse_cpu(v, &o->cpu, msg, sizeof msg) != 0) {
+        std::fprintf(stderr, "scara-plant: %s\n", msg);
+        return 2;
+      }
     } else if (!std::strcmp(a, "--fault")) {
       char err[512];
       if (o->n_faults >= HIL_MAX_FAULTS) {
@@ -553,6 +563,11 @@ extern "C" int plant_node_main(int argc, char** argv, const char* const* foreign
     }
     plant.reset(o.seed, q0);
     char err[1024];
+    // before the transport: its threads (liblcm's receive thread) inherit the CPU
+    if (o.cpu >= 0 && hil_pin_cpu(o.cpu, err, sizeof err) != 0) {
+      std::fprintf(stderr, "scara-plant: %s\n", err);
+      return 2;
+    }
     hil_transport_t* bus = hil_transport_open(o.transport, err, sizeof err);
     if (!bus) {
       std::fprintf(stderr, "scara-plant: %s\n", err);

@@ -8,7 +8,12 @@ voluntary context switches per tick of each process (the wake-ups: a process blo
 for a frame and woken by it), from the kernel's rusage.  The runs alternate SIL / LCM so that
 both see the same machine load; the load average is printed before and after.
 
-    bench_hil_speed.py [--ticks N] [--runs R] [--workpiece C] [--bin LABEL=DIR ...]
+Each kind of session runs twice per run: as the scheduler likes ("sil", "lcm") and with every
+thread of both processes on one CPU ("sil@N", "lcm@N": what `--cpu N` of scara-fc and
+scara-plant does; done here with sched_setaffinity before exec, so that builds without the
+option can be compared too).
+
+    bench_hil_speed.py [--ticks N] [--runs R] [--workpiece C] [--cpu N] [--bin LABEL=DIR ...]
 
 --bin (repeatable) compares builds in the same run (e.g. before/after a change): each run
 alternates every build's SIL and LCM sessions.
@@ -44,8 +49,10 @@ def loadavg():
         return ' '.join(f.read().split()[:3])
 
 
-def spawn(argv, log):
-    return subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+def spawn(argv, log, cpu=None):
+    pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
+    return subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            preexec_fn=pin)
 
 
 def wait(p):
@@ -89,12 +96,12 @@ def fw_args(argv):
     return out
 
 
-def run_sil(BIN, tmp, ticks, workpiece):
+def run_sil(BIN, tmp, ticks, workpiece, cpu=None):
     logp = os.path.join(tmp, 'sil.log')
     with open(logp, 'w') as log:
         t0 = time.monotonic()
         p = spawn([os.path.join(BIN, 'scara-sil'), '--transport', 'loopback',
-                   *common(tmp, 'sil', ticks, workpiece)], log)
+                   *common(tmp, 'sil', ticks, workpiece)], log, cpu)
         ru = wait(p)
         wall = time.monotonic() - t0
     if p.returncode != 0:
@@ -104,15 +111,16 @@ def run_sil(BIN, tmp, ticks, workpiece):
             'cpu': ru.ru_utime + ru.ru_stime}
 
 
-def run_lcm(BIN, tmp, ticks, workpiece):
+def run_lcm(BIN, tmp, ticks, workpiece, cpu=None):
     url = f'lcm:udpm://239.255.76.67:{random.randint(20000, 60000)}?ttl=0'
     argv = common(tmp, 'lcm', ticks, workpiece)
     pl, fl = os.path.join(tmp, 'plant.log'), os.path.join(tmp, 'fw.log')
     with open(pl, 'w') as plog, open(fl, 'w') as flog:
         plant = spawn([os.path.join(BIN, 'scara-plant'), '--transport', url,
-                       *plant_args(argv)], plog)
+                       *plant_args(argv)], plog, cpu)
         t0 = time.monotonic()
-        fw = spawn([os.path.join(BIN, 'scara-fc'), '--transport', url, *fw_args(argv)], flog)
+        fw = spawn([os.path.join(BIN, 'scara-fc'), '--transport', url, *fw_args(argv)], flog,
+                   cpu)
         ru_fw = wait(fw)
         ru_pl = wait(plant)
         wall = time.monotonic() - t0
@@ -131,6 +139,8 @@ def main():
     ap.add_argument('--ticks', type=int, default=10000)
     ap.add_argument('--runs', type=int, default=3)
     ap.add_argument('--workpiece', default='C')
+    ap.add_argument('--cpu', type=int, default=min(os.sched_getaffinity(0)),
+                    help='the CPU of the pinned sessions (default: the first one allowed)')
     ap.add_argument('--bin', action='append', default=[],
                     help='LABEL=DIR of scara-sil/scara-fc/scara-plant (default: $BUILD/bin)')
     a = ap.parse_args()
@@ -138,23 +148,27 @@ def main():
     print(f'bench-hil-speed: {a.ticks} lockstep ticks ({a.ticks / 1000:g} s simulated) per run, '
           f'workpiece {a.workpiece}, all logs on; load average before: {loadavg()} '
           f'({os.cpu_count()} CPUs)')
-    res = {(lab, k): [] for lab, _ in bins for k in ('sil', 'lcm')}
+    c = a.cpu
+    kinds = (('sil', lambda *x: run_sil(*x)), (f'sil@{c}', lambda *x: run_sil(*x, cpu=c)),
+             ('lcm', lambda *x: run_lcm(*x)), (f'lcm@{c}', lambda *x: run_lcm(*x, cpu=c)))
+    res = {(lab, k): [] for lab, _ in bins for k, _ in kinds}
     with tempfile.TemporaryDirectory() as tmp:
         with open(os.path.join(tmp, 'bench.params'), 'w') as f:
             f.write(PARAMS)
         for r in range(a.runs):
-            for (lab, bdir), (kind, fn) in ((b, k) for k in (('sil', run_sil), ('lcm', run_lcm))
-                                            for b in bins):
+            for (lab, bdir), (kind, fn) in ((b, k) for k in kinds for b in bins):
                 x = fn(bdir, tmp, a.ticks, a.workpiece)
                 res[(lab, kind)].append(x)
                 sim = x['ticks'] / 1000.0
                 csw = ', '.join(f'{k} {v:.2f}' for k, v in x['csw'].items())
-                print(f'  run {r + 1} {lab + " " if lab else ""}{kind:3s}: {sim:.1f} s simulated in {x["wall"]:.2f} s wall '
+                print(f'  run {r + 1} {lab + " " if lab else ""}{kind:5s}: {sim:.1f} s simulated in {x["wall"]:.2f} s wall '
                       f'= {sim / x["wall"]:5.1f}x real time; {x["frames"]:.2f} frames/tick; '
                       f'wake-ups/tick: {csw}; CPU {x["cpu"]:.2f} s; load {loadavg()}')
     for lab, _ in bins:
         for kind, label in (('sil', 'in process (scara-sil, loopback)'),
-                            ('lcm', 'two processes over the LCM tunnel')):
+                            (f'sil@{c}', f'in process, on CPU {c}'),
+                            ('lcm', 'two processes over the LCM tunnel'),
+                            (f'lcm@{c}', f'two processes over the LCM tunnel, both on CPU {c}')):
             rs = sorted(x['ticks'] / 1000.0 / x['wall'] for x in res[(lab, kind)])
             cpu = sorted(x['cpu'] / x['ticks'] * 1e6 for x in res[(lab, kind)])
             print(f'{lab + ": " if lab else ""}{label}: {rs[0]:.1f}x .. {rs[-1]:.1f}x real time '

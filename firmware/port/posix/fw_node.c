@@ -24,6 +24,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "affinity.h"
 #include "buslog.h"
 #include "canmsg.h"
 #include "ctl.h"
@@ -65,6 +66,7 @@ typedef struct {
     uint64_t seed;
     uint32_t reps;
     long wait_ms, rt_deadline_us, rt_priority;
+    int cpu; /* --cpu: the CPU to run on, or -1 (any) */
     double rep_timeout_s;
     uint64_t max_ticks;
     int lockstep;
@@ -139,6 +141,9 @@ static void usage(FILE *f, const char *prog)
             "                        (600)\n"
             "  --rt-priority P       realtime: run under SCHED_FIFO priority P (1..99) with memory\n"
             "                        locked (needs root or CAP_SYS_NICE; refused otherwise)\n"
+            "  --cpu N               run on CPU N only (as taskset -c N); give the plant the\n"
+            "                        same one in lockstep: the hand-over of each tick is then a\n"
+            "                        context switch, not a wake-up on another CPU (docs/bus.md)\n"
             "  --rep-timeout-s S     simulated seconds one run may take before giving up (600)\n"
             "  --max-ticks N         stop after N ticks (0 = no limit)\n"
             "  --help                this text\n"
@@ -178,6 +183,7 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
     o->timing = "lockstep";
     o->reps = 1;
     o->wait_ms = 2000;
+    o->cpu = -1;
     o->rt_deadline_us = 600;
     o->rep_timeout_s = 600.0;
     o->mode = -1;
@@ -279,6 +285,12 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
                 return 2;
             }
             o->rt_priority = (long)u;
+        } else if (strcmp(a, "--cpu") == 0) {
+            char msg[128];
+            if (hil_parse_cpu(v, &o->cpu, msg, sizeof msg) != 0) {
+                fprintf(stderr, "%s: %s\n", prog, msg);
+                return 2;
+            }
         } else if (strcmp(a, "--rep-timeout-s") == 0) {
             char *end;
             errno = 0;
@@ -1194,6 +1206,11 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
                             "CAP_IPC_LOCK)\n", n->o.rt_priority, strerror(errno));
             return 2;
         }
+    }
+    /* before the transport: its threads (liblcm's receive thread) inherit the CPU */
+    if (n->o.cpu >= 0 && hil_pin_cpu(n->o.cpu, err, sizeof err) != 0) {
+        fprintf(stderr, "scara-fc: %s\n", err);
+        return 2;
     }
     /* the controller, and the ILC tables it learned before */
     static ctl_state_t st; /* large (the ILC tables) */
