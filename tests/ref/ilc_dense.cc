@@ -44,12 +44,48 @@ void merge(Cell &a, int32_t df, int32_t e, uint32_t w)
     a.w = total > UINT32_MAX ? UINT32_MAX : uint32_t(total);
 }
 
+// The learner's front end (lead L, Q-filter M), written out directly from its definition in
+// ilc.h (ilc_front_push): direct weighted sums over the window, not running sums.
+struct Tick {
+    bang_t q2, thetar;
+    int32_t u, e; // Q16, clamped to ±(2^23 − 1)
+    bool v;
+};
+
+int32_t clamp23(int32_t x)
+{
+    const int32_t lim = (1 << 23) - 1;
+    return x > lim ? lim : (x < -lim ? -lim : x);
+}
+
+int32_t div_round_ref(int64_t num, int64_t den)
+{
+    const int64_t q = num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
+    return sat32(q);
+}
+
+// Σ h v x / Σ h v over ticks [c − (M−1), c + (M−1)] ∩ [0, n), h = M − |k|; x: 0 = u, 1 = e
+int32_t window_mean(const std::vector<Tick> &h, int64_t c, int64_t m, int which)
+{
+    int64_t num = 0, den = 0;
+    for (int64_t k = -(m - 1); k <= m - 1; ++k) {
+        const int64_t i = c + k;
+        if (i < 0 || i >= int64_t(h.size()) || !h[size_t(i)].v)
+            continue;
+        const int64_t wt = m - (k < 0 ? -k : k);
+        num += wt * (which == 0 ? h[size_t(i)].u : h[size_t(i)].e);
+        den += wt;
+    }
+    return den > 0 ? div_round_ref(num, den) : 0;
+}
+
 } // namespace
 
 struct ilc_dense {
     ilc_config_t cfg;
     uint32_t rows, cols;
     std::vector<Cell> prev, cur;
+    std::vector<Tick> hist; // every tick since the last front-end reset
 };
 
 extern "C" ilc_dense_t *ilc_dense_new(const ilc_config_t *cfg)
@@ -68,7 +104,14 @@ extern "C" void ilc_dense_free(ilc_dense_t *d)
     delete d;
 }
 
-extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t fn_meas, bool learn)
+extern "C" void ilc_dense_front_reset(ilc_dense_t *d)
+{
+    d->hist.clear();
+}
+
+// eqs. 7–11: the 4 cells (dense index) and their Q16 weights
+static void dense_locate(const ilc_dense *d, bang_t q2, bang_t thetar, uint32_t idx[4],
+                         uint32_t w[4])
 {
     const ilc_config_t &c = d->cfg;
     // eq. 7 with the clamp, eqs. 8–9 (floor)
@@ -80,7 +123,7 @@ extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t 
     const uint32_t i = uint32_t(qt >> 16), fx = uint32_t(qt & 0xFFFF);
     const uint32_t j = uint32_t(tt >> 16), fy = uint32_t(tt & 0xFFFF);
     // eqs. 10–11
-    uint32_t w[4], p[4], idx[4];
+    uint32_t p[4];
     uint32_t psum = 0, best = 0;
     for (int a = 0; a < 2; ++a) {
         for (int b = 0; b < 2; ++b) {
@@ -101,6 +144,13 @@ extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t 
         wsum += w[k];
     }
     w[best] += 65536u - wsum;
+}
+
+extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t fn_meas, bool learn)
+{
+    const ilc_config_t &c = d->cfg;
+    uint32_t w[4], idx[4];
+    dense_locate(d, q2, thetar, idx, w);
     // eqs. 12–13: a zero weight adds nothing; an empty cell reads 0
     int64_t acc = 0;
     for (int k = 0; k < 4; ++k) {
@@ -118,18 +168,35 @@ extern "C" q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t 
     if (delta < -c.corr_limit)
         delta = -c.corr_limit;
     // eqs. 14–15
-    if (learn && fn_meas >= c.fn_contact_min) {
-        const int32_t err = sat32(int64_t(c.fn_nominal) - fn_meas);
-        const int32_t e24 = sat32(int64_t(err) * 256);
-        const int32_t df24 = delta * 256;
-        for (int k = 0; k < 4; ++k)
-            merge(d->cur[idx[k]], df24, e24, w[k]);
+    const bool v = learn && fn_meas >= c.fn_contact_min;
+    const int32_t err = sat32(int64_t(c.fn_nominal) - fn_meas);
+    if (c.lead == 0 && c.qf_len <= 1) {
+        if (v) {
+            const int32_t e24 = sat32(int64_t(err) * 256);
+            const int32_t df24 = delta * 256;
+            for (int k = 0; k < 4; ++k)
+                merge(d->cur[idx[k]], df24, e24, w[k]);
+        }
+        return delta;
     }
+    // the front end: tick t enters the history; the sample for s = t − L − (M − 1)
+    d->hist.push_back(Tick{q2, thetar, clamp23(delta), clamp23(err), v});
+    const int64_t m = c.qf_len > 1 ? c.qf_len : 1, lead = c.lead;
+    const int64_t t = int64_t(d->hist.size()) - 1, s = t - lead - (m - 1);
+    if (s < 0 || !d->hist[size_t(s)].v || !d->hist[size_t(s + lead)].v)
+        return delta;
+    const int32_t df = window_mean(d->hist, s, m, 0);
+    const int32_t e = window_mean(d->hist, s + lead, m, 1);
+    uint32_t ws[4], is[4];
+    dense_locate(d, d->hist[size_t(s)].q2, d->hist[size_t(s)].thetar, is, ws);
+    for (int k = 0; k < 4; ++k)
+        merge(d->cur[is[k]], sat32(int64_t(df) * 256), sat32(int64_t(e) * 256), ws[k]);
     return delta;
 }
 
 extern "C" void ilc_dense_end_repetition(ilc_dense_t *d, bool faulted)
 {
+    d->hist.clear();
     const uint32_t lam = uint32_t(d->cfg.lambda);
     for (size_t n = 0; n < d->prev.size(); ++n) {
         if (!faulted) {
@@ -168,12 +235,51 @@ struct SumCell {
     double df = 0, e = 0, w = 0;
 };
 
+struct SumTick {
+    double q2, thetar, u, e;
+    bool v;
+};
+
 struct ilc_sums {
     ilc_config_t cfg;
     double g, lambda, corr_limit;
     uint32_t rows, cols;
     std::vector<SumCell> prev, cur;
+    std::vector<SumTick> hist; // the front end's ticks since its last reset
 };
+
+// the 4 cells (dense index) of (q2, θr) in radians
+static void sums_cells(const ilc_sums *s, double q2, double thetar, size_t idx[4])
+{
+    const ilc_config_t &c = s->cfg;
+    const double q2min = double(c.q2_min) * kPi / 2147483648.0;
+    const double q2max = double(c.q2_max) * kPi / 2147483648.0;
+    double qt = (q2 - q2min) / (q2max - q2min) * c.n1;
+    qt = qt < 0 ? 0 : (qt > c.n1 ? c.n1 : qt);
+    double tr = std::fmod(thetar, 2 * kPi);
+    if (tr < 0)
+        tr += 2 * kPi;
+    const double tt = tr / (2 * kPi) * c.n2;
+    const uint32_t i = uint32_t(std::floor(qt)), j = uint32_t(std::floor(tt)) % c.n2;
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+            idx[2 * a + b] = size_t(i + a) * s->cols + (j + b) % c.n2;
+}
+
+// the Q-filter in double: Σ h v x / Σ h v, h = M − |k|, over the ticks that exist
+static double sums_window(const std::vector<SumTick> &h, long c, long m, bool err)
+{
+    double num = 0, den = 0;
+    for (long k = -(m - 1); k <= m - 1; ++k) {
+        const long i = c + k;
+        if (i < 0 || i >= long(h.size()) || !h[size_t(i)].v)
+            continue;
+        const double wt = double(m - std::labs(k));
+        num += wt * (err ? h[size_t(i)].e : h[size_t(i)].u);
+        den += wt;
+    }
+    return den > 0 ? num / den : 0.0;
+}
 
 extern "C" void ilc_sums_weights(const ilc_config_t *cfg, double q2, double thetar, double w[4])
 {
@@ -243,7 +349,29 @@ extern "C" double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double 
                 delta += w[k] * (cl.df / cl.w + s->g * cl.e / cl.w); // eqs. 12–13
         }
     delta = std::max(-s->corr_limit, std::min(s->corr_limit, delta));
-    if (learn && fn_meas >= double(c.fn_contact_min) / 65536.0) {
+    const bool v = learn && fn_meas >= double(c.fn_contact_min) / 65536.0;
+    if (c.lead != 0 || c.qf_len > 1) {
+        // the front end: learn, for the position of tick s = t − L − (M − 1), the filtered
+        // applied correction around s and the filtered error around s + L
+        s->hist.push_back(SumTick{q2, thetar, delta, fn_nominal - fn_meas, v});
+        const long m = c.qf_len > 1 ? long(c.qf_len) : 1L, lead = long(c.lead);
+        const long t = long(s->hist.size()) - 1, k0 = t - lead - (m - 1);
+        if (k0 >= 0 && s->hist[size_t(k0)].v && s->hist[size_t(k0 + lead)].v) {
+            const double df = sums_window(s->hist, k0, m, false);
+            const double e = sums_window(s->hist, k0 + lead, m, true);
+            double ws[4];
+            size_t is[4];
+            ilc_sums_weights(&c, s->hist[size_t(k0)].q2, s->hist[size_t(k0)].thetar, ws);
+            sums_cells(s, s->hist[size_t(k0)].q2, s->hist[size_t(k0)].thetar, is);
+            for (int k = 0; k < 4; ++k) {
+                s->cur[is[k]].df += ws[k] * df;
+                s->cur[is[k]].e += ws[k] * e;
+                s->cur[is[k]].w += ws[k];
+            }
+        }
+        return delta;
+    }
+    if (v) {
         const double e = fn_nominal - fn_meas; // eq. 14
         for (int k = 0; k < 4; ++k) {          // eq. 15
             s->cur[idx[k]].df += w[k] * delta;
@@ -254,8 +382,14 @@ extern "C" double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double 
     return delta;
 }
 
+extern "C" void ilc_sums_front_reset(ilc_sums_t *s)
+{
+    s->hist.clear();
+}
+
 extern "C" void ilc_sums_end_repetition(ilc_sums_t *s, bool faulted)
 {
+    s->hist.clear();
     // cur holds only this repetition's additions; the k-th sums are λ·(k−1)-th + additions
     for (size_t n = 0; n < s->prev.size(); ++n) {
         if (!faulted) {

@@ -6,7 +6,8 @@
  *    again here, straight from the equations, not calling the firmware's store). The firmware's
  *    sparse store must give bit-identical corrections.
  * 2. ilc_sums_*: the paper's literal law in double precision, with the SUMS ΔF, E, W of eq. 15
- *    (and the memory factor λ on them): the oracle for "averages with a count is the same law".
+ *    (and the memory factor λ on them): the oracle for "averages with a count is the same law";
+ *    with the phase lead and Q-filter of ilc.h (cfg->lead, cfg->qf_len) in double.
  * 3. ilc_path_*: contour paths of the paper's six workpiece shapes, sampled at 1 kHz, with
  *    (q2, θr) by inverse kinematics of a 0.33/0.33 m arm, and jitter between repetitions.
  */
@@ -50,6 +51,9 @@ ilc_dense_t *ilc_dense_new(const ilc_config_t *cfg);
 void ilc_dense_free(ilc_dense_t *d);
 q16_t ilc_dense_step(ilc_dense_t *d, bang_t q2, bang_t thetar, q16_t fn_meas, bool learn);
 void ilc_dense_end_repetition(ilc_dense_t *d, bool faulted);
+/* cfg->lead / cfg->qf_len (the front end of ilc.h) are honoured: direct window sums over every
+ * tick since the last reset (end of repetition or ilc_dense_front_reset) */
+void ilc_dense_front_reset(ilc_dense_t *d);
 /* the (k−1)-th (prev = true) or k-th tables of cell (i, j); i ∈ [0, N1+1], j ∈ [0, N2) */
 ilc_cell_t ilc_dense_cell(const ilc_dense_t *d, uint32_t i, uint32_t j, bool prev);
 /* non-empty cells of the (k−1)-th tables */
@@ -64,6 +68,8 @@ void ilc_sums_free(ilc_sums_t *s);
 double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double fn_nominal, double fn_meas,
                      bool learn);
 void ilc_sums_end_repetition(ilc_sums_t *s, bool faulted);
+/* the front end in double (cfg->lead, cfg->qf_len): forget its ticks */
+void ilc_sums_front_reset(ilc_sums_t *s);
 /* eqs. 7–11 in double: the 4 weights in the order of ilc_where_t */
 void ilc_sums_weights(const ilc_config_t *cfg, double q2, double thetar, double w[4]);
 
