@@ -316,6 +316,31 @@ double outline_length(const std::vector<Prim>& ps, double off) {
   return L;
 }
 
+// A point of an outline with its outward unit normal.
+struct OutlinePoint {
+  Vec2 p, n;
+};
+
+// The ellipse of shape s at parameter t, in the ellipse's own frame (centre ec and yaw eyaw not
+// applied).  Offset curves, lengths and samples all walk the outline through this one formula.
+OutlinePoint ellipse_at(const Workpiece::Shape& s, double t) {
+  const double c = std::cos(t), sn = std::sin(t);
+  return {{s.ea * c, s.eb * sn}, unit({s.eb * c, s.ea * sn})};
+}
+
+// Primitive q at the fraction f (0..1) of its length, in workpiece coordinates.
+OutlinePoint prim_at(const Prim& q, double f) {
+  if (q.arc) {
+    const double ang = q.a0 + f * q.sw;
+    const Vec2 radial{std::cos(ang), std::sin(ang)};
+    return {add(q.c, mul(radial, q.r)), q.sw > 0 ? radial : mul(radial, -1)};
+  }
+  return {add(q.a, mul(sub(q.b, q.a), f)), q.n};
+}
+
+// p moved by offset along its normal
+Vec2 offset_by(const OutlinePoint& o, double offset) { return add(o.p, mul(o.n, offset)); }
+
 }  // namespace
 
 Workpiece::Workpiece() = default;
@@ -594,10 +619,7 @@ double Workpiece::offset_length(double offset) const {
   double L = 0;
   Vec2 prev{};
   for (int i = 0; i <= N; ++i) {
-    double t = 2 * kPi * i / N;
-    Vec2 e{s.ea * std::cos(t), s.eb * std::sin(t)};
-    Vec2 nn = unit({s.eb * std::cos(t), s.ea * std::sin(t)});
-    Vec2 p = add(e, mul(nn, offset));
+    const Vec2 p = offset_by(ellipse_at(s, 2 * kPi * i / N), offset);
     if (i) L += norm(sub(p, prev));
     prev = p;
   }
@@ -614,17 +636,15 @@ void Workpiece::offset_point(double s_in, double offset, Vec2* p, Vec2* n) const
     double acc = 0;
     Vec2 prev{};
     for (int i = 0; i <= N; ++i) {
-      double t = 2 * kPi * i / N;
-      Vec2 e{sh.ea * std::cos(t), sh.eb * std::sin(t)};
-      Vec2 nn = unit({sh.eb * std::cos(t), sh.ea * std::sin(t)});
-      Vec2 q = add(e, mul(nn, offset));
+      const OutlinePoint e = ellipse_at(sh, 2 * kPi * i / N);
+      const Vec2 q = offset_by(e, offset);
       if (i) {
         double dl = norm(sub(q, prev));
         if (acc + dl >= s) {
           double f = dl > 0 ? (s - acc) / dl : 0;
           Vec2 loc = add(prev, mul(sub(q, prev), f));
           *p = add(sh.ec, rot(loc, sh.eyaw));
-          *n = rot(nn, sh.eyaw);
+          *n = rot(e.n, sh.eyaw);
           return;
         }
         acc += dl;
@@ -638,17 +658,9 @@ void Workpiece::offset_point(double s_in, double offset, Vec2* p, Vec2* n) const
   for (const Prim& q : sh.prims) {
     double len = q.arc ? std::fabs(q.r + (q.sw > 0 ? offset : -offset)) * std::fabs(q.sw) : q.len;
     if (s <= len || &q == &sh.prims.back()) {
-      double f = len > 0 ? std::min(1.0, s / len) : 0;
-      if (q.arc) {
-        double ang = q.a0 + f * q.sw;
-        Vec2 radial{std::cos(ang), std::sin(ang)};
-        Vec2 nn = q.sw > 0 ? radial : mul(radial, -1);
-        *p = add(add(q.c, mul(radial, q.r)), mul(nn, offset));
-        *n = nn;
-      } else {
-        *p = add(add(q.a, mul(sub(q.b, q.a), f)), mul(q.n, offset));
-        *n = q.n;
-      }
+      const OutlinePoint o = prim_at(q, len > 0 ? std::min(1.0, s / len) : 0);
+      *p = offset_by(o, offset);
+      *n = o.n;
       return;
     }
     s -= len;
@@ -661,10 +673,9 @@ void Workpiece::sample_boundary(double spacing, std::vector<Vec2>* pts, std::vec
       double per = 2 * kPi * std::max(s.ea, s.eb);
       int N = std::max(16, static_cast<int>(std::ceil(per / spacing)));
       for (int i = 0; i < N; ++i) {
-        double t = 2 * kPi * i / N;
-        Vec2 e{s.ea * std::cos(t), s.eb * std::sin(t)};
-        pts->push_back(add(s.ec, rot(e, s.eyaw)));
-        normals->push_back(rot(unit({s.eb * std::cos(t), s.ea * std::sin(t)}), s.eyaw));
+        const OutlinePoint e = ellipse_at(s, 2 * kPi * i / N);
+        pts->push_back(add(s.ec, rot(e.p, s.eyaw)));
+        normals->push_back(rot(e.n, s.eyaw));
       }
       continue;
     }
@@ -672,16 +683,9 @@ void Workpiece::sample_boundary(double spacing, std::vector<Vec2>* pts, std::vec
       if (q.arc && q.r == 0) continue;
       int N = std::max(1, static_cast<int>(std::ceil(q.len / spacing)));
       for (int i = 0; i < N; ++i) {
-        double f = static_cast<double>(i) / N;
-        if (q.arc) {
-          double ang = q.a0 + f * q.sw;
-          Vec2 radial{std::cos(ang), std::sin(ang)};
-          pts->push_back(add(q.c, mul(radial, q.r)));
-          normals->push_back(q.sw > 0 ? radial : mul(radial, -1));
-        } else {
-          pts->push_back(add(q.a, mul(sub(q.b, q.a), f)));
-          normals->push_back(q.n);
-        }
+        const OutlinePoint o = prim_at(q, static_cast<double>(i) / N);
+        pts->push_back(o.p);
+        normals->push_back(o.n);
       }
     }
   }
