@@ -44,8 +44,15 @@ const char *ilc_persist_code_str(ilc_persist_code_t code)
     case ILC_PERSIST_DUPLICATE_CELL: return "duplicate cell";
     case ILC_PERSIST_BUSY: return "end of repetition still being merged";
     case ILC_PERSIST_DOES_NOT_FIT: return "cell does not fit the store";
+    case ILC_PERSIST_LEARNER_MISMATCH: return "learned with another phase lead or Q-filter";
     default: return "unknown error";
     }
+}
+
+/* the Q-filter length as stored: 0 and 1 both mean no filter */
+static uint32_t learner_m(const ilc_config_t *cfg)
+{
+    return (cfg->qf_len > 1u) ? cfg->qf_len : 1u;
 }
 
 /* ---- little-endian helpers ---- */
@@ -125,6 +132,8 @@ ilc_persist_result_t ilc_persist_save(const ilc_config_t *cfg, const ilc_state_t
     put32(buf + 32, st->reps_learned);
     put32(buf + 36, st->reps_faulted);
     put32(buf + 40, from_s32(cfg->lambda));
+    put16(buf + 44, cfg->lead);
+    put16(buf + 46, learner_m(cfg));
     uint32_t n = 0;
     uint8_t *p = buf + ILC_PERSIST_HEADER;
     for (uint32_t s = 0; s < ILC_SLOTS && n < st->cells_used; ++s) {
@@ -198,6 +207,14 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
     if (to_s32(get32(buf + 24)) != cfg->link2_m) {
         return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link2_m", to_s32(get32(buf + 24)), cfg->link2_m,
                    0);
+    }
+    /* the cells hold what this learner stores (error L ticks later, filtered over M): a table
+     * of another learner would be read with the wrong timing */
+    if (get16(buf + 44) != cfg->lead) {
+        return res(ILC_PERSIST_LEARNER_MISMATCH, "lead", get16(buf + 44), cfg->lead, 0);
+    }
+    if (get16(buf + 46) != learner_m(cfg)) {
+        return res(ILC_PERSIST_LEARNER_MISMATCH, "qf_len", get16(buf + 46), learner_m(cfg), 0);
     }
     const uint32_t keymax = (uint32_t)(cfg->n1 + 2u) * cfg->n2; /* 1 + (N1+1)·N2 + N2 − 1 */
     for (uint32_t k = 0; k < n; ++k) {

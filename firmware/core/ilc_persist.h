@@ -2,10 +2,12 @@
  * ilc_persist.h — the ILC tables as a byte image (pure: serialize into / parse from a
  * caller-provided buffer; the file or flash I/O is the port's: firmware/port/posix/ilc_file.h).
  *
- * Image format, version 1, little-endian, no padding:
+ * Image format, version 2, little-endian, no padding (version 1, before the learner's front
+ * end, had 0 at 44..47 and is refused: its cells were learned without lead and Q-filter
+ * information):
  *   off  size  field
  *   0    4     magic "ILCT"
- *   4    2     format version (1)
+ *   4    2     format version (2)
  *   6    2     header size in bytes (48)
  *   8    2     N1                          } grid definition: must equal the config's
  *   10   2     N2                          }
@@ -17,7 +19,8 @@
  *   32   4     repetitions learned
  *   36   4     repetitions faulted
  *   40   4     λ it was learned with, Q16 (information only)
- *   44   4     reserved, 0
+ *   44   2     phase lead L [ticks]          } the learner the cells were learned with:
+ *   46   2     Q-filter M [ticks], 1 = none  } must equal the config's (cfg.lead, cfg.qf_len)
  *   48   16·n  cells in slot order: key u32 (1 + i·N2 + j), ΔF/W i32 Q7.24, E/W i32 Q7.24,
  *              W u32 Q16
  *   ..   4     CRC-32 (IEEE 802.3, reflected 0xEDB88320, init and final xor 0xFFFFFFFF) of
@@ -37,7 +40,7 @@
 extern "C" {
 #endif
 
-#define ILC_PERSIST_VERSION 1u
+#define ILC_PERSIST_VERSION 2u
 #define ILC_PERSIST_HEADER 48u
 #define ILC_PERSIST_CELL 16u
 /* the largest image: 48 + 16·1920 + 4 = 30 772 bytes */
@@ -60,6 +63,7 @@ typedef enum {
     ILC_PERSIST_DUPLICATE_CELL,    /* cell `index` repeats key `got` */
     ILC_PERSIST_DOES_NOT_FIT,      /* cell `index` finds no slot in this store */
     ILC_PERSIST_BUSY,              /* save: the end of a repetition is still being merged */
+    ILC_PERSIST_LEARNER_MISMATCH,  /* `field` (lead, qf_len) differs: table `got`, config `expected` */
 } ilc_persist_code_t;
 
 typedef struct {

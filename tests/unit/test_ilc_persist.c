@@ -192,7 +192,13 @@ static void test_every_kind_of_bad_image_is_refused(void **unused)
     bad[0] = 'X';
     expect_refused(&c, bad, len, ILC_PERSIST_BAD_MAGIC, "magic");
     memcpy(bad, img, len);
-    bad[4] = 2;
+    assert_int_equal(bad[4], 2); /* format version 2: with the learner's lead and Q-filter */
+    bad[4] = 1;                  /* a version-1 table (before the lead and Q-filter) */
+    bad[44] = bad[45] = bad[46] = bad[47] = 0;
+    reseal(bad, len);
+    expect_refused(&c, bad, len, ILC_PERSIST_BAD_VERSION, "version");
+    memcpy(bad, img, len);
+    bad[4] = 3;
     reseal(bad, len);
     expect_refused(&c, bad, len, ILC_PERSIST_BAD_VERSION, "version");
     memcpy(bad, img, len);
@@ -227,6 +233,19 @@ static void test_every_kind_of_bad_image_is_refused(void **unused)
     o = c;
     o.link2_m = FIX_Q24_RATIO(30, 100);
     expect_refused(&o, img, len, ILC_PERSIST_GEOMETRY_MISMATCH, "link2_m");
+    /* another learner: the cells hold the error L ticks later, filtered over M */
+    o = c;
+    o.lead = 20;
+    expect_refused(&o, img, len, ILC_PERSIST_LEARNER_MISMATCH, "lead");
+    o = c;
+    o.qf_len = 30;
+    expect_refused(&o, img, len, ILC_PERSIST_LEARNER_MISMATCH, "qf_len");
+    o = c;
+    o.qf_len = 1; /* 0 and 1 both mean no filter */
+    ilc_state_t *same = malloc(sizeof *same);
+    ilc_init(&o, same);
+    assert_int_equal(ilc_persist_load(&o, same, img, len).code, ILC_PERSIST_OK);
+    free(same);
     /* bad cells behind a valid CRC */
     memcpy(bad, img, len);
     put32(bad + 48 + 16 * 3, 702u * 360u + 1u);
@@ -326,6 +345,33 @@ static void test_file_round_trip_absent_and_refused(void **unused)
     assert_int_equal(ilc_file_load(path, &c, st, msg, sizeof msg), ILC_FILE_REFUSED);
     printf("   %s\n", msg);
     assert_non_null(strstr(msg, "truncated"));
+
+    /* a version-1 table (before the learner's lead and Q-filter) and a table of another
+     * learner: refused, the message names the version / field */
+    assert_int_equal(ilc_file_save(path, &c, a, msg, sizeof msg), ILC_FILE_OK);
+    {
+        uint8_t img[ILC_PERSIST_MAX];
+        f = fopen(path, "rb");
+        const size_t n = fread(img, 1, sizeof img, f);
+        fclose(f);
+        img[4] = 1;
+        img[44] = img[45] = img[46] = img[47] = 0;
+        reseal(img, n);
+        f = fopen(path, "wb");
+        assert_int_equal(fwrite(img, 1, n, f), n);
+        fclose(f);
+    }
+    assert_int_equal(ilc_file_load(path, &c, st, msg, sizeof msg), ILC_FILE_REFUSED);
+    printf("   %s\n", msg);
+    assert_non_null(strstr(msg, "version 1 in the file, 2 supported"));
+    assert_empty(st);
+    assert_int_equal(ilc_file_save(path, &c, a, msg, sizeof msg), ILC_FILE_OK);
+    o = c;
+    o.lead = 40;
+    assert_int_equal(ilc_file_load(path, &o, st, msg, sizeof msg), ILC_FILE_REFUSED);
+    printf("   %s\n", msg);
+    assert_non_null(strstr(msg, "lead = 0 in the file, 40 expected"));
+    assert_empty(st);
 
     /* a foreign file at the path is never overwritten by a save */
     f = fopen(path, "wb");

@@ -42,6 +42,13 @@ static void describe(const ilc_persist_result_t *r, char *out, size_t len)
         snprintf(out, len, "%s: %s 0x%08" PRIx64 ", expected 0x%08" PRIx64 " (\"ILCT\")", what,
                  r->field, (uint64_t)r->got, (uint64_t)r->expected);
         break;
+    case ILC_PERSIST_BAD_VERSION:
+        snprintf(out, len, "%s: version %" PRId64 " in the file, %" PRId64 " supported%s", what,
+                 r->got, r->expected,
+                 r->got == 1 ? " (version 1 tables were learned without the phase lead and "
+                               "Q-filter fields)"
+                             : "");
+        break;
     case ILC_PERSIST_BAD_CRC:
         snprintf(out, len, "%s: stored 0x%08" PRIx64 ", computed 0x%08" PRIx64, what,
                  (uint64_t)r->got, (uint64_t)r->expected);

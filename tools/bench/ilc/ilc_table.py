@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Read an ILC table file (firmware/core/ilc_persist.h, format version 1).
+"""Read an ILC table file (firmware/core/ilc_persist.h, format version 2).
 
 Checks it as the firmware does (length, magic, version, header size, cell count, CRC-32),
 prints a summary, and optionally writes the cells as CSV or the learned correction
@@ -14,9 +14,9 @@ import struct
 import sys
 import zlib
 
-HEADER = struct.Struct("<4sHHHHiiiiIIIiI")  # 48 bytes
+HEADER = struct.Struct("<4sHHHHiiiiIIIiHH")  # 48 bytes
 CELL = struct.Struct("<IiiI")  # 16 bytes
-VERSION = 1
+VERSION = 2  # 1: before the learner's lead and Q-filter (bytes 44..47 were reserved)
 CELLS_MAX = 1920
 
 
@@ -29,11 +29,12 @@ def parse(data):
     if len(data) < HEADER.size + 4:
         raise TableError(f"truncated: {len(data)} bytes, expected at least {HEADER.size + 4}")
     (magic, version, hsize, n1, n2, q2min, q2max, l1, l2, n, reps, faulted, lam,
-     _res) = HEADER.unpack_from(data, 0)
+     lead, qf_len) = HEADER.unpack_from(data, 0)
     if magic != b"ILCT":
         raise TableError(f"not an ILC table: magic {magic!r}, expected b'ILCT'")
     if version != VERSION:
-        raise TableError(f"format version {version}, expected {VERSION}")
+        hint = " (version 1: learned without the lead/Q-filter fields)" if version == 1 else ""
+        raise TableError(f"format version {version}, expected {VERSION}{hint}")
     if hsize != HEADER.size:
         raise TableError(f"header size {hsize}, expected {HEADER.size}")
     if n > CELLS_MAX:
@@ -47,7 +48,8 @@ def parse(data):
         raise TableError(f"CRC-32 mismatch: stored 0x{stored:08x}, computed 0x{computed:08x}")
     hdr = dict(n1=n1, n2=n2, q2_min_rad=q2min * math.pi / 2**31,
                q2_max_rad=q2max * math.pi / 2**31, l1_m=l1 / 2**24, l2_m=l2 / 2**24,
-               cells=n, reps_learned=reps, reps_faulted=faulted, lam=lam / 65536)
+               cells=n, reps_learned=reps, reps_faulted=faulted, lam=lam / 65536,
+               lead_ticks=lead, qf_len=qf_len)
     cells = []
     for k in range(n):
         key, df, e, w = CELL.unpack_from(data, HEADER.size + CELL.size * k)
@@ -80,7 +82,7 @@ def main(argv=None):
           f"[{math.degrees(hdr['q2_min_rad']):.2f}, {math.degrees(hdr['q2_max_rad']):.2f}] deg, "
           f"l1 = {hdr['l1_m']:.4f} m, l2 = {hdr['l2_m']:.4f} m, "
           f"{hdr['reps_learned']} repetitions learned, {hdr['reps_faulted']} faulted, "
-          f"lambda {hdr['lam']:.3f}")
+          f"lambda {hdr['lam']:.3f}, lead {hdr['lead_ticks']} ticks, Q-filter M {hdr['qf_len']}")
     span = hdr["q2_max_rad"] - hdr["q2_min_rad"]
 
     def q2_of(i):
