@@ -215,6 +215,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->gs_enable = p->gs_enable != 0;
     fric_config_init(&cfg->fric[0], p->fc1, p->fv1, p->fric_eps);
     fric_config_init(&cfg->fric[1], p->fc2, p->fv2, p->fric_eps);
+    cfg->fric_src = (uint8_t)p->fric_src; /* 0..1 by the table's range */
     /* supervisor */
     cfg->sup.f_max = p->sup_f_max;
     cfg->sup.tau_max[0] = p->sup_tau1_max;
@@ -864,6 +865,15 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             st->path, (q24_t)fix_rshift_round64((int64_t)fix_abs_sat(vt) * cfg->dt_q32, 32U));
         torque_on = true;
     }
+    /* the joint velocity f̂ is computed from (fric_src): the measured one, or J⁻¹ of the task
+     * velocity reference v̄ = v̄t t + v̄n n (approach, retract, track; the return uses its
+     * trajectory's q̇_ref below) */
+    int32_t qd_fric[2] = {qd[0], qd[1]};
+    if (cfg->fric_src == (uint8_t)FRIC_SRC_COMMANDED && torque_on && !joint_law && !mode_law) {
+        const q24_t v_ref[2] = {dot30(st->vt_ref, sn, vn_ref, cn),
+                                dot30(st->vt_ref, -cn, vn_ref, sn)};
+        fric_qd_from_task(&kp, v_ref, qd_fric);
+    }
     q16_t fc[2] = {0, 0};
     q16_t tau_task[2] = {0, 0};
     q16_t tau_fric[2] = {0, 0};
@@ -885,16 +895,20 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         for (unsigned j = 0; j < 2U; j++) {
             const q24_t e = fix_s32_to_rad_q24(fix_bang_diff(q_ref[j], q[j]));
             const int32_t ev = fix_sub_sat(qd_ref[j], qd[j]);
-            const q16_t inc = fix_sat32(
-                fix_rshift_round64((int64_t)fix_mul(cfg->home_ki[j], e, 24U) * cfg->dt_q32, 32U));
+            /* the integral is kept in Q32 (as in pid.c): in Q16 an increment ki·e·dt below half
+             * an LSB (|e| < 1.5e-5 rad at ki = 500) rounded to 0 every tick, a dead band.
+             * ki·e < 2^31 · 2^26 exactly in int64; · dt (Q32) with the 96-bit pid_mul_q32 */
+            const int64_t inc = pid_mul_q32((int64_t)cfg->home_ki[j] * e, cfg->dt_q32, 40U);
             if (k < st->ret_T) { /* frozen at the trajectory's end: no stick-slip windup */
-                st->ret_i[j] =
-                    clamp_s32(fix_add_sat(st->ret_i[j], inc), -cfg->home_i_max, cfg->home_i_max);
+                const int64_t lim = (int64_t)cfg->home_i_max * 65536;
+                const int64_t i_new = st->ret_i[j] + inc;
+                st->ret_i[j] = (i_new > lim) ? lim : ((i_new < -lim) ? -lim : i_new);
             }
             const q16_t pid = fix_add_sat(
                 fix_add_sat(fix_mul(cfg->home_kp[j], e, 24U), fix_mul(cfg->home_kd[j], ev, 24U)),
-                st->ret_i[j]);
-            tau_fric[j] = fric_torque(&cfg->fric[j], qd[j]);
+                (q16_t)fix_rshift_round64(st->ret_i[j], 16U));
+            tau_fric[j] = fric_torque(
+                &cfg->fric[j], (cfg->fric_src == (uint8_t)FRIC_SRC_COMMANDED) ? qd_ref[j] : qd[j]);
             if (k == 0U) {
                 st->ret_tau_b0[j] = fix_sub_sat(st->tau_last[j], fix_add_sat(pid, tau_fric[j]));
             }
@@ -923,7 +937,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         fc[1] = dot30(u_t, -cn, u_n, sn);
         kin_jt(&kp, fc, tau_task);
         for (unsigned j = 0; j < 2U; j++) {
-            tau_fric[j] = fric_torque(&cfg->fric[j], qd[j]);
+            tau_fric[j] = fric_torque(&cfg->fric[j], qd_fric[j]);
             tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);
         }
         st->u_n_last = u_n;

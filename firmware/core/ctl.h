@@ -208,6 +208,7 @@ typedef struct {
     int32_t kp_v, ki_v, kd_v, kp_f, ki_f, kvfb, kvff, kfff; /* Q15.16, see params.csv */
     bool gs_enable;
     fric_config_t fric[2];
+    uint8_t fric_src; /* fric_src_t: f̂ from the measured or the commanded joint velocity */
     sup_config_t sup;
     q24_t vt_set;    /* [m/s] */
     q24_t vt_step;   /* vt ramp per tick [m/s] */
@@ -290,7 +291,7 @@ typedef struct {
     q24_t ret_w[2];         /* return: ret_dq / duration [rad/s] Q7.24 */
     uint32_t ret_T;         /* return: trajectory duration [ticks] ≥ 1 */
     uint64_t ret_inv_T_q32; /* round(2^32 / ret_T) */
-    q16_t ret_i[2];         /* return: integral terms [N·m] */
+    int64_t ret_i[2];       /* return: integral terms [N·m] Q32 (±home_i_max) */
     q16_t ret_tau_b0[2];    /* return: bumpless offset at its first tick [N·m] */
     q16_t tau_last[2];      /* last torque command of a moving phase [N·m] */
     bool ilc_run_open;      /* a tracking run (an ILC repetition) is in progress */

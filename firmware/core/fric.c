@@ -18,3 +18,29 @@ q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
     }
     return fix_add_sat(fix_mul(cfg->fc, r, 24U), fix_mul(cfg->fv, qd_q24, 24U));
 }
+
+/* num / den rounded to nearest (ties away from zero), den ≠ 0, |num| < 2^62. */
+static int64_t div_round(int64_t num, int64_t den)
+{
+    const int64_t half = ((den < 0) ? -den : den) / 2;
+    return ((num < 0) == (den < 0)) ? (num + ((num < 0) ? -half : half)) / den
+                                    : (num - ((num < 0) ? -half : half)) / den;
+}
+
+void fric_qd_from_task(const kin_pose_t *kp, const q24_t v[2], int32_t qd[2])
+{
+    const int64_t j11 = kp->j[0][0];
+    const int64_t j12 = kp->j[0][1];
+    const int64_t j21 = kp->j[1][0];
+    const int64_t j22 = kp->j[1][1];
+    int64_t det = fix_rshift_round64(j11 * j22 - j12 * j21, 24U); /* Q24 [m²] */
+    if (det >= 0 && det < FRIC_DET_MIN_Q24) {
+        det = FRIC_DET_MIN_Q24;
+    } else if (det < 0 && det > -FRIC_DET_MIN_Q24) {
+        det = -FRIC_DET_MIN_Q24;
+    }
+    const int64_t n1 = j22 * v[0] - j12 * v[1]; /* Q48 [m²/s] */
+    const int64_t n2 = j11 * v[1] - j21 * v[0];
+    qd[0] = fix_sat32(div_round(n1, det));
+    qd[1] = fix_sat32(div_round(n2, det));
+}

@@ -1,10 +1,19 @@
 /*
- * fric.h — joint friction compensation f̂(q̇) of paper eq. 2: Coulomb + viscous, smooth near zero.
+ * fric.h — joint friction compensation f̂ of paper eq. 2: Coulomb + viscous, smooth near zero.
  *
  *   f̂(q̇) = fc · sat(q̇ / eps) + fv · q̇,  sat(x) = clamp(x, −1, 1)
  * The linear ramp over |q̇| < eps avoids the chatter a sign function gives at velocity reversals
  * (paper §III-C names static friction at reversals as a main error source; a smooth ramp trades a
  * little compensation near zero for no limit cycle from the quantised velocity).
+ *
+ * Which velocity f̂ is computed from (parameter fric_src, docs/controller.md §7):
+ *   FRIC_SRC_MEASURED  the measured (filtered) joint velocity q̇ — the paper's f̂(q̇). On a
+ *                      falling friction characteristic (Stribeck) its slope fc/eps adds to the
+ *                      plant's negative damping near q̇ = 0: anti-damping (docs/tuning.md §1).
+ *   FRIC_SRC_COMMANDED the joint velocity the controller is commanding, q̇_c = J⁻¹ v̄ with v̄ the
+ *                      task-space velocity reference (v̄t t + v̄n n), or the joint trajectory's
+ *                      q̇_ref in the return phase: a feedforward that does not feed the measured
+ *                      velocity back, so it adds no damping of either sign.
  */
 #ifndef SCARA_FRIC_H
 #define SCARA_FRIC_H
@@ -12,6 +21,12 @@
 #include <stdint.h>
 
 #include "fix.h"
+#include "kin.h"
+
+typedef enum {
+    FRIC_SRC_MEASURED = 0,  /* f̂(q̇), q̇ measured */
+    FRIC_SRC_COMMANDED = 1, /* f̂(q̇_c), q̇_c = J⁻¹ v̄ (or the return trajectory's q̇_ref) */
+} fric_src_t;
 
 typedef struct {
     q16_t fc;        /* Coulomb [N·m] Q15.16, ≥ 0 */
@@ -29,5 +44,23 @@ void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps);
  * sum saturating. Error ≤ 1 LSB + fc · 2^-25 (the ramp's rounding), i.e. < 3e-5 N·m.
  */
 q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24);
+
+/* |det J| below which fric_qd_from_task divides by this instead: 2^-10 m² (Q24), i.e.
+ * |sin q2| < 0.009 with 0.33 m links (the workspace limits keep q2 ≥ 10°, |det J| ≥ 0.019 m²).
+ * A compile-time constant. */
+#define FRIC_DET_MIN_Q24 ((int64_t)1 << 14)
+
+/*
+ * fric_qd_from_task: the joint velocity q̇ = J⁻¹ v that gives the tip velocity v [m/s] Q7.24
+ * at the pose kp (kin_fk's Jacobian), [rad/s] Q7.24:
+ *   q̇1 = (J22 vx − J12 vy) / det,  q̇2 = (J11 vy − J21 vx) / det,  det = J11 J22 − J12 J21.
+ * Scaling and overflow: |J| ≤ l1 + l2 ≤ 4 m (Q24) and |v| < 128 m/s, so each product is exact
+ * in int64 (< 2^59) and the numerators (Q48) < 2^60; det is rounded once to Q24 and its magnitude
+ * held at ≥ FRIC_DET_MIN_Q24 (sign kept; near the singular poses the result is large but
+ * finite); one 64-bit division per joint (Q48 / Q24 → Q24, rounded to nearest), saturated to
+ * int32 (±128 rad/s). Error: the Jacobian's and det's rounding (≈ 1e-7 m over det J, i.e.
+ * relative ≈ 1.3e-6 / |sin q2|; test_fric measures ≤ 7.5e-6 of |q̇| at q2 = 10°) plus 0.5 LSB.
+ */
+void fric_qd_from_task(const kin_pose_t *kp, const q24_t v[2], int32_t qd[2]);
 
 #endif /* SCARA_FRIC_H */

@@ -178,6 +178,7 @@ struct ctl_ref {
     double kp_v, ki_v, kd_v, kp_f, ki_f, kvfb, kvff, kfff;
     bool gs;
     double fc[2], fv[2], eps;
+    int fric_src = 0;  // 0: f̂(measured q̇); 1: f̂(J⁻¹ v̄), in the return f̂(q̇_ref)
     double f_max, tau_max[2], qd_max, qmin[2], qmax[2];
     unsigned stale_max, wd_max;
     double vt_set, vt_step, fn_set, fn_step;
@@ -332,6 +333,7 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->fv[0] = pv(p, PARAM_FV1);
     r->fv[1] = pv(p, PARAM_FV2);
     r->eps = pv(p, PARAM_FRIC_EPS);
+    r->fric_src = int(p->fric_src);
     r->f_max = pv(p, PARAM_SUP_F_MAX);
     r->tau_max[0] = pv(p, PARAM_SUP_TAU1_MAX);
     r->tau_max[1] = pv(p, PARAM_SUP_TAU2_MAX);
@@ -604,11 +606,12 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         s_t = a;
         ctl_ref_gsched(q[1], r->theta - q[0], &m_n, &s_n);
     }
-    double u_t = 0, u_n = 0;
+    double u_t = 0, u_n = 0, vn_cmd = 0;
     bool torque_on = false;
     const bool move = (r->phase == CTL_PHASE_APPROACH && r->sub == 1) || r->phase == CTL_PHASE_RETRACT;
     if (!r->fault && move) {
         const double vn_ref = r->phase == CTL_PHASE_APPROACH ? r->app_speed : -r->ret_speed;
+        vn_cmd = vn_ref;
         r->vt_ref = ramp_to(r->vt_ref, 0, r->vt_step);
         const double ut = r->pid_t.step(r->kp_v * s_t, r->ki_v * s_t, r->kd_v * s_t, r->vt_ref - vt, vt);
         const double ff_t = r->kvff * r->vt_ref, ff_n = r->kvff * vn_ref;
@@ -648,8 +651,9 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
             const double ev = r->rdq[j] * vel - qd[j];
             if (k < r->rT)  // frozen at the trajectory's end
                 r->ri[j] = std::max(-r->home_imax, std::min(r->home_imax, r->ri[j] + r->home_ki[j] * e * r->dt));
-            const double ramp = std::max(-1.0, std::min(1.0, qd[j] / r->eps));
-            const double base = r->home_kp[j] * e + r->home_kd[j] * ev + r->ri[j] + r->fc[j] * ramp + r->fv[j] * qd[j];
+            const double qf = r->fric_src == 1 ? r->rdq[j] * vel : qd[j];
+            const double ramp = std::max(-1.0, std::min(1.0, qf / r->eps));
+            const double base = r->home_kp[j] * e + r->home_kd[j] * ev + r->ri[j] + r->fc[j] * ramp + r->fv[j] * qf;
             if (r->phase_ticks == 0) r->tb0[j] = r->tau_last[j] - base;
             tau[j] = base + r->tb0[j] * blend;
         }
@@ -660,9 +664,12 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
     } else if (torque_on) {
         const Eigen::Vector2d fc = u_t * t + u_n * n;  // M0T(θ) (U + K_R R)
         tau = J.transpose() * fc;
+        // f̂ from the measured q̇, or from the commanded q̇_c = J⁻¹ (v̄t t + v̄n n)
+        Eigen::Vector2d qf(qd[0], qd[1]);
+        if (r->fric_src == 1) qf = J.partialPivLu().solve(r->vt_ref * t + vn_cmd * n);
         for (int j = 0; j < 2; j++) {
-            const double ramp = std::max(-1.0, std::min(1.0, qd[j] / r->eps));
-            tau[j] += r->fc[j] * ramp + r->fv[j] * qd[j];
+            const double ramp = std::max(-1.0, std::min(1.0, qf[j] / r->eps));
+            tau[j] += r->fc[j] * ramp + r->fv[j] * qf[j];
         }
         r->u_n_last = u_n;
         r->tau_last[0] = tau[0];

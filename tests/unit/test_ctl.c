@@ -681,6 +681,93 @@ static void ilc_wiring(void **state)
     assert_true(ilc_two_runs(0) == 0.0);
 }
 
+/* f̂ of the joint velocity the controller commands (fric_src = 1): on this rig the joints stand
+ * still (measured q̇ = 0), so the measured-velocity compensation gives 0 while the commanded one
+ * follows J⁻¹ (v̄t t) while tracking and the trajectory's q̇_ref while returning. */
+static double fric_model(double fc, double eps, double qd)
+{
+    return fc * fmax(-1.0, fmin(1.0, qd / eps));
+}
+
+static void friction_source(void **state)
+{
+    (void)state;
+    for (int src = 0; src <= 1; src++) {
+        params_t p;
+        params_defaults(&p);
+        p.fc1 = fixconv_q16(2.0);
+        p.fc2 = fixconv_q16(1.0);
+        p.fv1 = 0;
+        p.fv2 = 0;
+        p.fric_src = src;
+        rig_init(&R, &p);
+        const double eps = fixconv_from_q16(p.fric_eps);
+        to_track();
+        set_force_dir(20.0, 0.0);
+        double peak[2] = {0, 0};
+        for (int k = 0; k < 300; k++) {
+            step(CTL_CMD_NONE);
+            assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+            /* q̇_c = J⁻¹ (v̄t t), t = (sin θ, −cos θ) */
+            double x, y, j[2][2];
+            ctl_ref_fk(0.33, 0.33, R.q[0], R.q[1], &x, &y, j);
+            const double th = fixconv_rad(R.out.tm.theta), vt = fixconv_from_q24(R.out.tm.vt_ref);
+            const double v[2] = {vt * sin(th), -vt * cos(th)};
+            const double det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            const double qc[2] = {(j[1][1] * v[0] - j[0][1] * v[1]) / det,
+                                  (j[0][0] * v[1] - j[1][0] * v[0]) / det};
+            const double fc[2] = {2.0, 1.0};
+            for (int jj = 0; jj < 2; jj++) {
+                const double got = fixconv_from_q16(R.out.tm.tau_fric[jj]);
+                const double want = src ? fric_model(fc[jj], eps, qc[jj]) : 0.0;
+                assert_true(fabs(got - want) < 1e-3);
+                peak[jj] = fmax(peak[jj], fabs(got));
+            }
+        }
+        if (src) {
+            /* v̄t = 20 mm/s at this pose asks for |q̇_c| above eps on both joints: full Coulomb */
+            assert_true(fabs(peak[0] - 2.0) < 1e-3 && fabs(peak[1] - 1.0) < 1e-3);
+        } else {
+            assert_true(peak[0] == 0.0 && peak[1] == 0.0);
+        }
+        /* the return: f̂(q̇_ref); q̇_ref estimated from the reference's steps */
+        step(CTL_CMD_STOP);
+        set_force_dir(0, 0);
+        retract_until_return();
+        assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+        int checked = 0;
+        for (int n = 0; n < 100000 && R.out.phase == CTL_PHASE_RETURN; n++) {
+            const bang_t ref0[2] = {R.out.tm.q_ref[0], R.out.tm.q_ref[1]};
+            for (int jj = 0; jj < 2; jj++) {
+                R.q[jj] = fixconv_rad_s32((int32_t)ref0[jj]); /* the arm follows exactly */
+            }
+            step(CTL_CMD_NONE);
+            if (R.out.phase != CTL_PHASE_RETURN || n < 2 || R.prev.phase != CTL_PHASE_RETURN) {
+                continue;
+            }
+            for (int jj = 0; jj < 2; jj++) {
+                /* q̇_ref between the reference of the last tick and this one (±1 tick of slope) */
+                const double qdr =
+                    fixconv_rad_s32((int32_t)(R.out.tm.q_ref[jj] - ref0[jj])) * 1000.0;
+                const double got = fixconv_from_q16(R.out.tm.tau_fric[jj]);
+                const double fcj = jj ? 1.0 : 2.0;
+                if (src && fabs(qdr) > 2 * eps) {
+                    assert_true(fabs(got - fric_model(fcj, eps, qdr)) < 1e-3);
+                    checked++;
+                }
+                if (!src) {
+                    /* measured: the rig's steps seen through the velocity filter */
+                    assert_true(fabs(got) <= fcj + 1e-3);
+                }
+            }
+        }
+        assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+        if (src) {
+            assert_true(checked > 100);
+        }
+    }
+}
+
 /* The configuration: defaults are valid, every cross-check refuses with the parameter named. */
 /* The book's modes through ctl_step: selected by START while idle only, approach as the hybrid
  * mode, the law in TRACK with p_d = p_e at the contact (bumpless), p_d pressed along n, τ of the
@@ -747,6 +834,11 @@ static void config_checks(void **state)
     ctl_cfg_error_t e;
     params_defaults(&p);
     assert_int_equal(ctl_config_from_params(&p, &c, &e), 0);
+    p.fric_src = 2; /* 0 measured, 1 commanded */
+    assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
+    assert_int_equal(e.param, PARAM_FRIC_SRC);
+    assert_int_equal(e.value, 2);
+    params_defaults(&p);
     p.fn_set = fixconv_q16(61);
     assert_int_equal(ctl_config_from_params(&p, &c, &e), -1);
     assert_int_equal(e.param, PARAM_FN_SET); /* out of the table's range */
@@ -825,6 +917,7 @@ int main(void)
         cmocka_unit_test(return_timeout),
         cmocka_unit_test(stop_during_return),
         cmocka_unit_test(fault_during_return),
+        cmocka_unit_test(friction_source),
     };
     return cmocka_run_group_tests_name("ctl", tests, NULL, NULL);
 }
