@@ -18,7 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "loop_common.h"
+#include "mode_any.h"
 
 typedef struct {
     double peak, steady, rms_slide, et_slide, f_end;
@@ -31,48 +31,22 @@ static row_t run(int scheme, double mu, bool along_n)
     moderef_cfg_t c;
     mrr_default_cfg(&c, scheme);
     c.along_n = along_n;
-    static mode_compliance_config_t c8;
-    static mode_impedance_config_t ci;
-    static mode_forcereg_config_t cf;
-    static mode_parallel_config_t cp;
-    static mode_stiffadapt_config_t cs;
-    static mode_compliance_state_t s8;
-    static mode_impedance_state_t si;
-    static mode_forcereg_state_t sf;
-    static mode_parallel_state_t sp;
-    static mode_stiffadapt_state_t ss;
     armsim_t sim;
     armsim_init(&sim, &c.m, LOOP_Q0);
     const loop_geom_t g = loop_geom(&c.m);
     armsim_set_wall(&sim, g.n, g.po, k, mu);
-    const q24_t z[2] = {0, 0};
     const q24_t p0[2] = {fixconv_q24(g.p0[0]), fixconv_q24(g.p0[1])};
+    static mode_any_t m;
+    if (mode_any_init(&m, scheme, &c, p0) != 0) {
+        fprintf(stderr, "compare_modes: default config of S%d refused\n", scheme);
+        exit(1);
+    }
+    /* the position laws (S8, S10, S11) press to the depth that gives 20 N: k_eq in series */
     double keq = 0;
-    switch (scheme) {
-    case 8:
-        mrc_compliance(&c, &c8);
-        mode_compliance_init(&c8, &s8);
+    if (scheme == 8) {
         keq = k * c.kp[0][0] / (k + c.kp[0][0]);
-        break;
-    case 10:
-    case 11:
-        mrc_impedance(&c, &ci);
-        mode_impedance_reset(&ci, &si, z, z);
+    } else if (scheme == 10 || scheme == 11) {
         keq = k * c.kpi[0][0] / (k + c.kpi[0][0]);
-        break;
-    case 14:
-    case 15:
-        mrc_forcereg(&c, &cf);
-        mode_forcereg_reset(&cf, &sf, p0);
-        break;
-    case 20:
-        mrc_stiffadapt(&c, &cs);
-        mode_stiffadapt_init(&cs, &ss);
-        break;
-    default:
-        mrc_parallel(&c, &cp);
-        mode_parallel_init(&cp, &sp);
-        break;
     }
     const bool position_law = keq > 0;
     const double depth_end = position_law ? LOOP_GAP + 20.0 / keq : LOOP_GAP + 0.005;
@@ -118,19 +92,7 @@ static row_t run(int scheme, double mu, bool along_n)
         }
         armsim_set_pd(&in, pd, vd, ad);
         armsim_set_fd(&in, fv, fdv, fddv);
-        armsim_inputs(&sim, &in);
-        q16_t tau[2];
-        switch (scheme) {
-        case 8: mode_compliance_step(&c8, &s8, &in, tau); break;
-        case 10:
-        case 11: mode_impedance_step(&ci, &si, &in, tau); break;
-        case 14:
-        case 15: mode_forcereg_step(&cf, &sf, &in, tau); break;
-        case 20: mode_stiffadapt_step(&cs, &ss, &in, tau); break;
-        default: mode_parallel_step(&cp, &sp, &in, tau); break;
-        }
-        const double td[2] = {fixconv_from_q16(tau[0]), fixconv_from_q16(tau[1])};
-        armsim_tick(&sim, td);
+        mode_any_tick(&m, &sim, &in);
         double fm[2], p[2], v[2];
         armsim_force(&sim, fm);
         armsim_pe(&sim, p, v);
