@@ -207,6 +207,7 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
         mc->press_step = 1;
     }
     mc->acc_t = fix_shift_sat(p->vt_acc, -8);
+    mc->legs = (uint32_t)p->bk_legs;
     return 0;
 }
 
@@ -288,13 +289,20 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
             ms->d = mc->press;
         }
         /* trapezoidal speed: accelerate to vt_set, decelerate at vt_acc so as to stop at
-         * trk_len, then hold the end point for bk_press_s (the tracking phase ends after it) */
-        const q24_t sabs = fix_abs_sat(s);
+         * trk_len (odd legs: back at s = 0), then the next leg or, after the last one, hold
+         * the end point for bk_press_s (the tracking phase ends after it) */
+        const bool back = (ms->leg & 1U) != 0U;
+        const q24_t u = (in->vt_set < 0) ? fix_neg_sat(s) : s; /* along the slide direction */
+        const q24_t sabs = back ? fix_sub_sat(in->trk_len, u) : u;
         const q24_t sdabs = fix_abs_sat(ms->sd);
-        q24_t target = in->vt_set;
+        q24_t target = back ? fix_neg_sat(in->vt_set) : in->vt_set;
         if (in->trk_len > 0) {
             const q24_t rem = fix_sub_sat(in->trk_len, sabs);
-            if (rem <= 0) {
+            if (rem <= 0 && ms->leg + 1U < mc->legs) {
+                ms->leg++; /* at rest at this end: the next leg starts with the next tick */
+                target = 0;
+                ms->sd = 0;
+            } else if (rem <= 0) {
                 target = 0;
                 ms->sd = 0;
                 if (ms->end_ticks < UINT32_MAX) {

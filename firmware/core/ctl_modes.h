@@ -14,7 +14,10 @@
  *   slide (t ≥ bk_press_s):        p_d = p0 + bk_press n0 + s(t) t0,  ṡ ramps 0 → vt_set at vt_acc
  *                                  and back to 0 at vt_acc so that s stops at trk_len (> 0;
  *                                  trapezoidal speed), then p_d is held there for bk_press_s
- *                                  and the tracking phase ends (trk_len = 0: slide until STOP)
+ *                                  and the tracking phase ends (trk_len = 0: slide until STOP);
+ *                                  with bk_legs = L > 1 the slide runs L legs, back and forth
+ *                                  between s = 0 and trk_len (each a trapezoid at rest at its
+ *                                  ends), and the hold follows the last one
  *   f_d = f̄(t) n,  f̄ ramps from the contact force to fn_set at fn_ramp (n = current estimate)
  *
  * Ch.5: S23, S24, S26 (mode5_passivity.h; S26 never reads q̇ — its observer estimates the
@@ -76,6 +79,7 @@ typedef struct {
     q24_t press_step;        /* app_speed per tick [m] */
     q24_t press_speed;       /* app_speed [m/s] */
     q16_t acc_t;             /* vt_acc [m/s²] Q15.16 (p̈_d while ṡ ramps) */
+    uint32_t legs;           /* bk_legs: slide legs (1: one slide; odd legs come back) */
 } ctl_modes_config_t;
 
 /* The running law's state: only the member of the latched mode is live. */
@@ -98,6 +102,7 @@ typedef struct {
     int64_t s;          /* slide distance along t0 [m] Q16.48 */
     q24_t sd;           /* slide speed ṡ [m/s] */
     uint32_t end_ticks; /* ticks held at the end of the slide */
+    uint32_t leg;       /* slide legs completed (bk_legs) */
     ctl_modes_law_t law;
 } ctl_modes_state_t;
 

@@ -30,6 +30,13 @@ P_O_X = 0.446  # undeformed wall surface for the ball centre [m]
 PHASE_TRACK = 2
 
 
+def _num_or_text(v: str):
+    try:
+        return float(v)
+    except ValueError:
+        return v  # e.g. model.scara = a model file
+
+
 class Session:
     def __init__(self, folder: str, scenario: str):
         self.folder = folder
@@ -38,7 +45,7 @@ class Session:
         self.params = self.sc["controller"].get("params", {})
         with open(os.path.join(SCEN, self.sc["plant"]["config"])) as f:
             kv = dict(l.split("#")[0].split("=", 1) for l in f if "=" in l.split("#")[0])
-        self.plant = {k.strip(): float(v) for k, v in kv.items()}
+        self.plant = {k.strip(): _num_or_text(v.strip()) for k, v in kv.items()}
         ev = lcmlog.read(os.path.join(folder, "telemetry.lcmlog"))
         self.a = telemetry._type("telemetry_t").decode(
             [e.data for e in ev if e.channel == telemetry.TELEMETRY_CHANNEL], telemetry.TELEMETRY_CHANNEL)
@@ -153,9 +160,16 @@ def check_parallel(s: Session, tol_t_mm: float) -> tuple[bool, str]:
     e_f = float(np.mean(s.fn_tel(w))) - fd
     e_f_true = float(np.mean(s.fn_true(w))) - fd
     pe = np.stack([s.a["x"][w], s.a["y"][w]], axis=1)
-    e_t = float(np.mean(L - (pe - s.p0) @ s.t0))  # p_d,t - p_e,t (encoder FK)
+    pd = s.a["md_pd"][w]  # p_d as the firmware published it (telemetry md_pd)
+    e_t = float(np.mean((pd - pe) @ s.t0))  # p_d,t - p_e,t (encoder FK)
     tip = np.stack([s.b["tip"][w, 0], s.b["tip"][w, 1]], axis=1)
-    e_t_true = float(np.mean(L - (tip - s.p0) @ s.t0))  # from the plant's true ball centre
+    e_t_true = float(np.mean((pd - tip) @ s.t0))  # from the plant's true ball centre
+    # the published p_d at the end is the trajectory's end point: p0 + L t0 (odd bk_legs) or p0
+    legs = int(s.params.get("bk_legs", 1))
+    s_end = float(np.mean((pd - s.p0) @ s.t0))
+    if abs(s_end - (L if legs % 2 else 0.0)) > 1e-6:
+        raise AssertionError(f"p_d at the end of the slide is {1000 * s_end:.4f} mm along t0, expected "
+                             f"{1000 * (L if legs % 2 else 0.0):.1f} mm ({legs} legs of {1000 * L:.0f} mm)")
     slide = s.win(s.press_ticks, s.i1 - s.i0 - s.press_ticks)
     rms_slide = float(np.sqrt(np.mean((s.fn_tel(slide) - fd) ** 2)))
     ok = (abs(e_f) <= FORCE_TOL_N and abs(e_f_true) <= FORCE_TOL_N and abs(e_t) * 1000 <= tol_t_mm
@@ -172,6 +186,180 @@ def check_s16(s: Session) -> tuple[bool, str]:
 
 def check_s18(s: Session) -> tuple[bool, str]:
     return check_parallel(s, 0.1)
+
+
+# ---- helpers over the mode telemetry (telemetry_t md_*: p_d, the law's p_e, the estimates) --------
+def _track(s: Session) -> slice:
+    return slice(s.i0, s.i1)
+
+
+def _moving(s: Session) -> np.ndarray:
+    """Ticks of the tracking phase while p_d moves (press of the position laws, the slide legs)."""
+    return np.linalg.norm(s.a["md_pd_d"][_track(s)], axis=1) > 1e-9
+
+
+def _slide(s: Session, margin: int = 200) -> slice:
+    """The slide, from the first to the last moving tick after the press, minus margin ticks
+    at each end (the start-up of the estimates)."""
+    mv = np.nonzero(_moving(s))[0]
+    mv = mv[mv >= s.press_ticks]
+    if len(mv) < 2 * margin + 10:
+        raise AssertionError(f"the slide lasted {len(mv)} ticks: too short to evaluate")
+    return slice(s.i0 + int(mv[0]) + margin, s.i0 + int(mv[-1]) - margin)
+
+
+def _rms(v: np.ndarray) -> float:
+    v = np.asarray(v)
+    return float(np.sqrt(np.mean(v ** 2 if v.ndim == 1 else np.sum(v ** 2, axis=1))))
+
+
+def _arm():
+    """The firmware's arm model (the plant's model files through tools/gen_model.py, as the build
+    generates dyn_model_gen.h), with B_p(q) from tools/gaincheck.py."""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import gaincheck
+    import gen_model
+    pi = gen_model.derive(os.path.join(ROOT, "sim", "models", "scara.xml"),
+                          gen_model.read_plant_source(os.path.join(ROOT, "sim", "params.cc")))
+    return gaincheck.Arm(pi)
+
+
+def check_s1(s: Session) -> tuple[bool, str]:
+    """S1 (2.22), (2.26), (2.33): inverse dynamics + resolved acceleration, no force feedback.
+    Along the frictionless wall the tangent is free motion; the contact force is the loop's only
+    disturbance, so the error is e = p_d - p_e = B_p(q)^-1 f / K_Pp (from p_e'' = a_p - B_p^-1 f
+    at rest) — asserted at the end hold and while sliding, with the firmware's model."""
+    arm = _arm()
+    kpp = float(s.params.get("id_kpp", 2500.0))
+    a, w = s.a, _track(s)
+    e = a["md_pd"][w] - a["md_pe"][w]
+    f = np.stack([a["fx"][w], a["fy"][w]], axis=1)
+    pred = np.array([np.linalg.solve(arm.bp(q1, q2), fi) / kpp for (q1, q2), fi in zip(a["q"][w], f)])
+    end = slice(len(e) - 500, len(e))
+    e_end, p_end = e[end].mean(axis=0), pred[end].mean(axis=0)
+    d_end = float(np.linalg.norm(e_end - p_end))
+    mv = _moving(s)
+    r_slide = _rms((e - pred)[mv])
+    r_t = _rms(e[mv] @ s.t0)
+    ok = (d_end <= 0.1 * float(np.linalg.norm(p_end)) + 5e-6 and r_slide <= 2e-5 and s.fault() == 0)
+    return ok, (f"k={s.k:.0f}, K_Pp={kpp:.0f}: end hold p_d - p_e = ({1000 * e_end[0]:+.4f}, "
+                f"{1000 * e_end[1]:+.4f}) mm, B_p^-1 f/K_Pp = ({1000 * p_end[0]:+.4f}, {1000 * p_end[1]:+.4f}) mm "
+                f"(|diff| {1000 * d_end:.4f} mm, bound 10 % + 0.005 mm); while sliding RMS |e - B_p^-1 f/K_Pp| "
+                f"{1000 * r_slide:.4f} mm (bound 0.02 mm), tangential RMS e {1000 * r_t:.3f} mm")
+
+
+def check_s15_book(s: Session) -> tuple[bool, str]:
+    """S15 with the book's k_Ip = 37.5 beyond its Routh limit (book-spec [D]) — a figure: the
+    force error at the end of the hold and the peak-to-peak force in its last 0.5 s."""
+    ok, msg = check_s14(s)
+    w = _hold_end(s)
+    return ok, msg + f"; peak-to-peak f_n in the last 0.5 s {float(np.ptp(s.fn_tel(w))):.2f} N"
+
+
+def _tangential_rms_moving(s: Session) -> float:
+    w = _track(s)
+    e = (s.a["md_pd"][w] - s.a["md_pe"][w]) @ s.t0
+    mv = _moving(s)
+    mv[: s.press_ticks] = False
+    return _rms(e[mv])
+
+
+def check_s11_mismatch(s: Session) -> tuple[bool, str]:
+    """S11 (3.24)-(3.27) under a model mismatch (plant payload +2 kg, model unchanged): the
+    tangential direction of the frictionless wall is free motion; its tracking error over two
+    40 mm legs at 50 mm/s, 1 m/s^2 stays small with the inner motion loop, and is well below
+    S10's (the same impedance without the inner loop) on the same plant and task."""
+    r11 = _tangential_rms_moving(s)
+    s10 = _run_other("s10-k10000-tip2kg")
+    r10 = _tangential_rms_moving(s10)
+    ok = r11 <= 0.15e-3 and r11 <= 0.5 * r10 and s.fault() == 0 and s10.fault() == 0
+    return ok, (f"plant payload +2 kg, model unchanged: RMS tangential error p_d,t - p_e,t while "
+                f"sliding S11 {1000 * r11:.3f} mm (bound 0.15 mm) vs S10 {1000 * r10:.3f} mm "
+                f"(bound: S11 <= 0.5 x S10; ratio {r11 / r10:.2f})")
+
+
+def check_s20_est(s: Session) -> tuple[bool, str]:
+    """S20 (4.57)-(4.59): the stiffness estimate 1/eps_hat (telemetry md_k_hat) moves from the
+    design stiffness to the wall's true k during the force ramp: within 10 % of k at the end,
+    and the force error -> 0 (as check_parallel)."""
+    ok, msg = check_parallel(s, 0.1)
+    k0 = float(s.params["s20_k0"])
+    w = _track(s)
+    kh = s.a["md_k_hat"][w]
+    k_end = float(np.mean(kh[-500:]))
+    moved = (k0 - k_end) / (k0 - s.k)
+    pe = np.stack([s.a["x"][w], s.a["y"][w]], axis=1) @ s.n0
+    fn = s.fn_tel(w)
+    m = (fn > 8) & (fn < 19)
+    k_seen = float(np.polyfit(pe[m], fn[m], 1)[0]) if m.sum() > 10 else float("nan")
+    ok = ok and abs(k_end - s.k) <= 0.1 * s.k and abs(kh[0] - k0) <= 0.001 * k0
+    return ok, (msg + f"; stiffness estimate 1/eps_hat {k0:.0f} -> {k_end:.0f} N/m (wall k = {s.k:.0f}: "
+                f"{100 * (k_end - s.k) / s.k:+.1f} %, bound 10 %; {100 * moved:.0f} % of the way; the "
+                f"stiffness the controller sees, f_n vs encoder p_e in the ramp, {k_seen:.0f} N/m)")
+
+
+def check_observer(s: Session) -> tuple[bool, str]:
+    """S25 / S26: the observer's velocity estimate (md_vhat: S25 theta, S26 nu) converges to the
+    plant's true tip velocity (truth tip_vel) — while sliding within 10 % RMS of the true speed
+    and within 2x the error of the firmware's own filtered q-dot (which these laws never read) —
+    and at the end hold within 2 mm/s RMS; the force is regulated and the tangential error -> 0
+    (check_parallel)."""
+    ok, msg = check_parallel(s, 0.1)
+    sl = _slide(s)
+    vh, vt = s.a["md_vhat"][sl], s.b["tip_vel"][sl]
+    ve = np.stack([s.a["vx"][sl], s.a["vy"][sl]], axis=1)
+    r = _rms(vh - vt) / _rms(vt)
+    r_fw = _rms(ve - vt) / _rms(vt)
+    end = _hold_end(s)
+    rest = _rms(s.a["md_vhat"][end] - s.b["tip_vel"][end])
+    ok = ok and r <= 0.10 and r <= 2.0 * r_fw and rest <= 2e-3 and _rms(s.a["md_ve"][_track(s)]) == 0.0
+    return ok, (msg + f"; velocity estimate while sliding: RMS |v_hat - v_true| = {100 * r:.1f} % of RMS "
+                f"|v_true| ({1000 * _rms(vt):.1f} mm/s; bound 10 % and 2 x the filtered-q-dot figure "
+                f"{100 * r_fw:.1f} %), at the end hold {1000 * rest:.2f} mm/s RMS (bound 2); the law's "
+                f"J q-dot telemetry is 0 (no velocity measurement)")
+
+
+def check_regulator_lag(s: Session) -> tuple[bool, str]:
+    """S21/S25 are regulators (constant p_d, book Ch.5): while p_d slides at constant speed v
+    they lag by k_Dp v / k_Pp (the damping term against the spring), measured along the tangent
+    in the constant-speed part; at the hold the force and position errors -> 0 (check_parallel)."""
+    ok, msg = check_parallel(s, 0.1)
+    pre = "m21_" if s.sc["controller"]["mode"] == "regulator" else "m25_"
+    dflt = {"m21_kpp": 20000.0, "m21_kdp": 1000.0, "m25_kpp": 20000.0, "m25_kdp": 1200.0}
+    kpp = float(s.params.get(pre + "kpp", dflt[pre + "kpp"]))
+    kdp = float(s.params.get(pre + "kdp", dflt[pre + "kdp"]))
+    w = _track(s)
+    sd = s.a["md_pd_d"][w] @ s.t0
+    v = float(np.max(np.abs(sd)))
+    cv = np.abs(np.abs(sd) - v) < 1e-9
+    cv[: s.press_ticks + 200] = False
+    e = (s.a["md_pd"][w] - s.a["md_pe"][w]) @ s.t0
+    lag = float(np.mean(e[cv])) * np.sign(v if v else 1.0)
+    expect = kdp * v / kpp
+    ok = ok and abs(abs(lag) - expect) <= 0.15 * expect
+    return ok, (msg + f"; lag while sliding at {1000 * v:.0f} mm/s: {1000 * abs(lag):.3f} mm vs k_Dp v/k_Pp = "
+                f"{1000 * expect:.3f} mm (bound 15 %)")
+
+
+def check_s24_mismatch(s: Session) -> tuple[bool, str]:
+    """S24 vs S23 with a payload the model does not know (figure): RMS tangential error of the
+    first and the last slide leg for both; the claim (S24 converges where S23 keeps an error)
+    is evaluated and printed."""
+    def legs(x: Session) -> tuple[float, float]:
+        w = _track(x)
+        e = (x.a["md_pd"][w] - x.a["md_pe"][w]) @ x.t0
+        idx = np.nonzero(_moving(x))[0]
+        br = np.nonzero(np.diff(idx) > 1)[0]
+        st, en = np.r_[idx[0], idx[br + 1]], np.r_[idx[br], idx[-1]]
+        return _rms(e[st[0]:en[0] + 1]), _rms(e[st[-1]:en[-1] + 1])
+    other = s.sc["name"].replace("book-s24", "s23")
+    s23 = _run_other(other)
+    f24, l24 = legs(s)
+    f23, l23 = legs(s23)
+    claim = l24 < 0.5 * l23
+    ok, msg = check_parallel(s, 0.1)
+    return ok and claim, (msg + f"; RMS tangential error first/last leg: S24 {1000 * f24:.3f}/{1000 * l24:.3f} mm, "
+                          f"S23 {1000 * f23:.3f}/{1000 * l23:.3f} mm (claim: S24 last leg < 0.5 x S23)")
 
 
 # asserted cases (make test-book-hil runs these)
@@ -192,8 +380,17 @@ CASES = {
     "s23-k10000": check_s18,
     "s26-k10000": check_s18,
     "s24-k10000": check_s18,
-    "s21-k10000": check_s18,
-    "s25-k10000": check_s18,
+    "s21-k10000": check_regulator_lag,
+    "s25-k10000": check_observer,
+    "s25-k10000/lag": check_regulator_lag,
+    "s26-k10000/observer": check_observer,
+    "s1-k10000": check_s1,
+    "s10-k10000": check_s11,
+    "s15-k10000": check_s14,
+    "s17-k10000": check_s16,
+    "s11-k10000-tip2kg": check_s11_mismatch,
+    "s20-k5000-est": check_s20_est,
+    "s20-k10000-est": check_s20_est,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
@@ -213,20 +410,42 @@ FIGURES = {
     "s16-k10000-mu0.3": figure(check_s16),
     "s16-k10000-mu0.3-jf": figure(check_s16),
     "s18-k10000-jf": figure(check_s18),
+    "s15-k10000-book": figure(check_s15_book),
+    "s15-k10000-c0-book": figure(check_s15_book),
+    "s24-k10000-probe150": figure(check_s24_mismatch),
+    "s24-k10000-tip2kg": figure(check_s24_mismatch),
 }
 
 
-def run_case(name: str, build: str, out: str) -> tuple[bool, str, float]:
-    scen = os.path.join(SCEN, name + ".toml")
-    folder = os.path.join(out, name)
-    t0 = time.monotonic()
+OPTS = {"build": "build", "out": "."}  # set by main(): where _run_other() runs its sessions
+_DONE: dict[str, Session] = {}
+
+
+def _session(scenario: str, build: str, out: str) -> Session:
+    """Run one scenario (hil/scenarios/book/<scenario>.toml) unless this process already did."""
+    if scenario in _DONE:
+        return _DONE[scenario]
+    scen = os.path.join(SCEN, scenario + ".toml")
+    folder = os.path.join(out, scenario)
     r = subprocess.run([sys.executable, "-m", "hil.runner", scen, "--out", folder, "--force",
                         "--build", build, "--no-build", "--quiet"], cwd=ROOT,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if r.returncode != 0:
-        return False, f"hil/run exit {r.returncode}: {r.stdout.strip().splitlines()[-3:]}", time.monotonic() - t0
+        raise AssertionError(f"{scenario}: hil/run exit {r.returncode}: {r.stdout.strip().splitlines()[-3:]}")
+    _DONE[scenario] = Session(folder, scen)
+    return _DONE[scenario]
+
+
+def _run_other(scenario: str) -> Session:
+    """A second session a check compares with (same build and output folder)."""
+    return _session(scenario, OPTS["build"], OPTS["out"])
+
+
+def run_case(name: str, build: str, out: str) -> tuple[bool, str, float]:
+    """Case 'scenario' or 'scenario/aspect': the aspect names a second check of the same session."""
+    t0 = time.monotonic()
     try:
-        ok, msg = {**CASES, **FIGURES}[name](Session(folder, scen))
+        ok, msg = {**CASES, **FIGURES}[name](_session(name.split("/")[0], build, out))
     except AssertionError as e:
         ok, msg = False, str(e)
     return ok, msg, time.monotonic() - t0
@@ -239,6 +458,7 @@ def main() -> int:
     ap.add_argument("--junit")
     ap.add_argument("cases", nargs="*")
     o = ap.parse_args()
+    OPTS["build"], OPTS["out"] = o.build, o.out
     names = o.cases or list(CASES)
     bad = [n for n in names if n not in CASES and n not in FIGURES]
     if bad:
