@@ -64,6 +64,10 @@ struct Plant::Impl {
   double v_prev[2] = {0, 0};  // tip velocity at the previous substep start
   double jac[3 * 2] = {0};
   std::vector<Workpiece::Contact> contacts;
+  Workpiece::FeatureBounds wp_bounds;  // of *wp_, which never changes after the constructor
+  // per drive, from the configuration (fixed after the constructor): the duty resolution and
+  // the current loop's first-order step factor 1 - exp(-h / tau)
+  double duty_step[2] = {0, 0}, current_step[2] = {0, 0};
   ~Impl() {
     if (scratch) mj_deleteData(scratch);
     if (d) mj_deleteData(d);
@@ -97,6 +101,11 @@ Plant::Plant(const PlantConfig& cfg, const Workpiece* wp) : cfg_(cfg) {
   }
   impl_->d = mj_makeData(m);
   impl_->scratch = mj_makeData(m);
+  if (wp_) impl_->wp_bounds = wp_->feature_bounds();
+  for (int j = 0; j < 2; ++j) {
+    impl_->duty_step[j] = std::ldexp(1.0, -(cfg_.drive[j].duty_bits - 1));
+    impl_->current_step[j] = 1.0 - std::exp(-impl_->h / cfg_.drive[j].current_tau);
+  }
   impl_->dsp_period = 1.0 / cfg_.dsp_rate_hz;
   // a defined state until the caller's reset(); no workpiece check (the caller's start
   // pose decides where the probe begins)
@@ -201,7 +210,7 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
     F = {0, 0};
     pen_max = 0;
     I.contacts.clear();
-    if (wp_) wp_->contacts(tip, rb, I.contacts);
+    if (wp_) wp_->contacts(tip, rb, I.contacts, &I.wp_bounds);
     for (const Workpiece::Contact& ct : I.contacts) {
       double pen = rb - ct.distance;
       double pen_rate = -(tipv.x * ct.normal.x + tipv.y * ct.normal.y);
@@ -252,12 +261,12 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
       if (!c[j].enable) {
         s.i = 0;  // bridge off
       } else {
-        double step = std::ldexp(1.0, -(p.duty_bits - 1));
+        const double step = I.duty_step[j];
         double duty = std::nearbyint((c[j].duty / 32768.0) / step) * step;
         double iref = duty * p.i_fullscale;
         if (iref > p.i_limit) iref = p.i_limit;
         if (iref < -p.i_limit) iref = -p.i_limit;
-        s.i += (iref - s.i) * (1.0 - std::exp(-h / p.current_tau));
+        s.i += (iref - s.i) * I.current_step[j];
         // the bridge cannot drive more than the bus voltage across R and the back-EMF
         double vmax = (p.bus_voltage - p.kt * s.w) / p.resistance;
         double vmin = (-p.bus_voltage - p.kt * s.w) / p.resistance;

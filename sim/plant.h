@@ -161,9 +161,19 @@ class Workpiece {
   const std::string& source() const { return source_; }
   Vec2 centre() const;  // frame 0
 
+  // A bounding circle per outline feature (segment, arc, vertex), for contacts() to pass over
+  // the features far from the ball without computing their nearest point.  Made once from a
+  // workpiece that does not change afterwards (the plant's copy); contacts() ignores bounds
+  // made from another workpiece (a different feature count).
+  struct FeatureBounds {
+    std::vector<double> x, y, r;  // centre [m] (frame 0) and radius [m] per feature, in order
+  };
+  FeatureBounds feature_bounds() const;
   // Contacts of a ball of radius `radius` centred at p (every surface feature closer than
-  // `radius`, with signed distance > -radius).  Appends to out.
-  void contacts(Vec2 p, double radius, std::vector<Contact>& out) const;
+  // `radius`, with signed distance > -radius).  Appends to out.  With bounds: the same
+  // contacts, faster on outlines of many features.
+  void contacts(Vec2 p, double radius, std::vector<Contact>& out,
+                const FeatureBounds* bounds = nullptr) const;
   // Signed distance of p from the workpiece (+ outside) and the nearest point.
   Contact nearest(Vec2 p) const;
   // The curve at distance `offset` outside the surface (the ball-centre path for offset =

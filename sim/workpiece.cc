@@ -576,7 +576,26 @@ Workpiece Workpiece::paper(const std::string& name, Pose pose) {
 
 Vec2 Workpiece::centre() const { return {pose_.x, pose_.y}; }
 
-void Workpiece::contacts(Vec2 p, double radius, std::vector<Contact>& out) const {
+Workpiece::FeatureBounds Workpiece::feature_bounds() const {
+  FeatureBounds b;
+  for (const Shape& s : shapes_) {
+    for (const Prim& q : s.prims) {
+      // a segment inside the circle on its chord; an arc (a vertex: r = 0) inside its circle
+      const Vec2 m = q.arc ? q.c : mul(add(q.a, q.b), 0.5);
+      b.x.push_back(m.x);
+      b.y.push_back(m.y);
+      b.r.push_back(q.arc ? q.r : 0.5 * norm(sub(q.b, q.a)));
+    }
+  }
+  return b;
+}
+
+void Workpiece::contacts(Vec2 p, double radius, std::vector<Contact>& out,
+                         const FeatureBounds* bounds) const {
+  size_t n_prims = 0;
+  for (const Shape& s : shapes_) n_prims += s.prims.size();
+  const FeatureBounds* b = bounds && bounds->r.size() == n_prims ? bounds : nullptr;
+  size_t k = 0;
   for (const Shape& s : shapes_) {
     if (s.ellipse) {
       Contact c = ellipse_nearest(s, p);
@@ -584,6 +603,14 @@ void Workpiece::contacts(Vec2 p, double radius, std::vector<Contact>& out) const
       continue;
     }
     for (const Prim& q : s.prims) {
+      if (b) {
+        // |signed distance| of an interior contact is p's distance from a point of the
+        // feature, so at least |p - centre| - r: beyond radius + 1 nm it cannot be a contact
+        // (the nanometre covers rounding by many orders of magnitude: same contacts, bit for bit)
+        const double dx = p.x - b->x[k], dy = p.y - b->y[k], reach = b->r[k] + radius + 1e-9;
+        ++k;
+        if (dx * dx + dy * dy > reach * reach) continue;
+      }
       bool interior;
       Contact c = prim_nearest(q, p, &interior);
       if (interior && c.distance < radius && c.distance > -radius) out.push_back(c);
