@@ -182,47 +182,60 @@ def analyse_rep(s: Session, rep: int, kind: str, length_m: float, fnames: dict[i
             out["rms_slide_true"] = float(np.sqrt(np.nanmean((s.fn_true[sl] - fd) ** 2)))
             out["rms_vt_mm_s"] = 1000 * float(np.sqrt(np.mean((a["vt"][sl] - a["vt_ref"][sl]) ** 2)))
             out["slide_ticks"] = int(len(sl))
-    # contact along the path (truth)
-    tk = np.arange(i0, int(track[-1]) + 1)
+    # contact along the path (truth), first tracking segment
+    tk = np.arange(i0, i1)
     incontact = s.fn_true[tk] > CONTACT_N
     d = np.linalg.norm(np.diff(s.tip[tk], axis=0), axis=1)
     out["contact_mm"] = 1000 * float(np.nansum(d[incontact[1:] & incontact[:-1]]))
     out["reapproaches"] = int(a["reapproaches"][idx].max())
     out["track_segments"] = segments
+    # force error at the end of tracking (book modes: the end hold; hybrid: = steady)
+    if n >= STEADY_TICKS:
+        ew = slice(i1 - STEADY_TICKS, i1)
+        out["end"] = float(np.mean(a["fn"][ew] - fd))
     # end of tracking
     nxt = int(a["phase"][i1]) if i1 < len(a) else -1
-    reached = False
-    if kind in ("hybrid",):
-        reached = a["path"][i1 - 1] >= length_m - 1e-4
+    if kind == "hybrid":
+        reached = bool(a["path"][i1 - 1] >= length_m - 1e-4)
     elif kind == "hold":
         reached = n >= press - 1
     else:
         # book modes: p_d has reached trk_len and been held bk_press_s
-        reached = a["path"][i1 - 1] >= length_m - 1e-4 and n >= 2 * press
+        reached = bool(a["path"][i1 - 1] >= length_m - 1e-4 and n >= 2 * press)
     if kind in ("position", "force") and reached:
         th0 = float(a["theta"][i0])
         t0 = np.array([math.sin(th0), -math.cos(th0)])
-        p0 = np.array([a["x"][i0], a["y"][i0]])
         ew = slice(i1 - STEADY_TICKS, i1)
         pe = np.stack([a["x"][ew], a["y"][ew]], axis=1)
-        out["et_end_mm"] = 1000 * float(np.mean(length_m - (pe - p0) @ t0))
-    if fault and fault["tick"] >= i0:
-        out["outcome"] = (f"fault {fault['name']} ({fault['value']}, joint {fault['joint'] + 1}) "
-                          f"at t = {(fault['tick'] - i0) / 1000:.2f} s")
-    elif fault:
-        out["outcome"] = f"fault {fault['name']} ({fault['value']}) before tracking"
-    elif reached and segments == 1 and out["reapproaches"] == 0:
-        out["outcome"] = "done"
-    elif reached:
-        out["outcome"] = f"done after {out['reapproaches']} re-approach(es) (contact lost)"
+        if "md_pd" in a.dtype.names:
+            pd = a["md_pd"][ew]
+        else:  # telemetry without the mode fields: p_d = p0 + L t0
+            pd = np.array([a["x"][i0], a["y"][i0]]) + length_m * t0
+        out["et_end_mm"] = 1000 * float(np.mean((pd - pe) @ t0))
+    out["fault"] = fault
+    out["track_s"] = n / 1000
+    if fault:
+        where = PHASES.get(int(a["phase"][fault["tick"] - 1]), "?")
+        ftxt = (f"fault {fault['name']} ({fault['value']}, joint {fault['joint'] + 1}) in {where} "
+                f"at t = {(fault['tick'] - i0) / 1000:.2f} s")
+    if fault and fault["tick"] < i1 + 1:
+        out["outcome"] = ftxt
+        return out
+    if reached:
+        moved = out["contact_mm"] >= 0.5 * 1000 * length_m or kind == "hold"
+        out["outcome"] = ("done" if segments == 1 and out["reapproaches"] == 0 else
+                          f"done after {out['reapproaches']} re-approach(es) (contact lost)")
+        if not moved:
+            out["outcome"] += (f", but the probe slid only {out['contact_mm']:.0f} mm in contact "
+                               f"(p_d went {1000 * length_m:.0f} mm)")
     else:
         why = {PHASE_APPROACH: "contact lost (re-approach)", PHASE_RETRACT: "retracted",
                PHASE_FAULT: "fault"}.get(nxt, PHASES.get(nxt, "log ended"))
         out["outcome"] = (f"tracking ended at t = {n / 1000:.2f} s, path "
                           f"{1000 * float(a['path'][i1 - 1]):.1f} of {1000 * length_m:.0f} mm: "
                           f"{why}; {out['reapproaches']} re-approach(es)")
-    out["fault"] = fault
-    out["track_s"] = n / 1000
+    if fault:
+        out["outcome"] += f"; then {ftxt}"
     return out
 
 
@@ -308,36 +321,58 @@ def f2(v, fmt="{:.2f}"):
 def table(task: str, results: dict) -> str:
     t = scen.TASKS[task]
     lines = [f"### {task}: {t['title']}", "",
-             "| controller | peak [N] | steady Δf [N] | RMS Δf slide [N] | RMS Δv_t [mm/s] | "
-             "e_t end [mm] | contact [mm] | outcome | Ir/tick track mean / max | Ir/tick max (phase) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| controller | peak [N] | steady Δf [N] | RMS Δf slide [N] | Δf end [N] | "
+             "RMS Δv_t [mm/s] | e_t end [mm] | in contact [mm] | outcome |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    notes = []
     for row in scen.ROWS:
         res = results.get((task, row))
         label = scen.ROWS[row][0]
         if res is None:
             continue
         if "error" in res:
-            lines.append(f"| {label} | — | — | — | — | — | — | not run: {res['error']} | — | — |")
+            lines.append(f"| {label} | — | — | — | — | — | — | — | not run: {res['error']} |")
             continue
-        ir = res.get("ir")
-        irs = ("—", "—") if not ir else (
-            f"{f2(ir['track_mean'], '{:.0f}')} / {f2(ir['track_max'], '{:.0f}')}",
-            f"{ir['all_max']} ({ir['all_max_phase']})")
-        if isinstance(res.get("ir_error"), str):
-            irs = (f"not measured: {res['ir_error']}", "—")
         reps = res["reps"]
+        kind = scen.ROWS[row][4]
         for r in reps:
             name = label if len(reps) == 1 else f"{label}, rep {r['rep']}"
             steady = f2(r.get("steady"), "{:+.3f}")
-            if scen.ROWS[row][4] == "hybrid" and "steady" in r:
+            if kind == "hybrid" and "steady" in r:
                 steady += "¹"
-            contact = f2(r.get("contact_mm"), "{:.0f}") + f" / {t['length_mm']:.0f}"
+            contact = ("holds" if kind == "hold" else
+                       f2(r.get("contact_mm"), "{:.0f}") + f" / {t['length_mm']:.0f}")
             if r.get("reapproaches"):
                 contact += f", {r['reapproaches']} re-app."
             lines.append(
                 f"| {name} | {f2(r.get('peak_true'), '{:.1f}')} | {steady} | "
-                f"{f2(r.get('rms_slide'), '{:.3f}')} | {f2(r.get('rms_vt_mm_s'), '{:.2f}')} | "
-                f"{f2(r.get('et_end_mm'), '{:+.3f}')} | {contact} | {r['outcome']} | {irs[0]} | {irs[1]} |")
+                f"{f2(r.get('rms_slide'), '{:.3f}')} | {f2(r.get('end'), '{:+.3f}')} | "
+                f"{f2(r.get('rms_vt_mm_s'), '{:.2f}')} | {f2(r.get('et_end_mm'), '{:+.3f}')} | "
+                f"{contact} | {r['outcome']} |")
+        if res.get("by_rep"):
+            notes.append(f"{label}, every repetition: " + "; ".join(
+                f"{i + 1}: {f2(x.get('rms_slide'), '{:.3f}')} N"
+                + ("" if x["outcome"] == "done" else f" ({x['outcome']})")
+                for i, x in enumerate(res["by_rep"])) + " (RMS Δf slide, outcome if not done)")
+    return "\n".join(lines + ([""] + notes if notes else []))
+
+
+def ir_table(task: str, results: dict) -> str:
+    lines = [f"### Instructions per tick of ctl_step (callgrind, replay of the {task} sessions)", "",
+             "| controller | track mean | track max | session max (phase) | ticks replayed |",
+             "|---|---|---|---|---|"]
+    for row in scen.ROWS:
+        res = results.get((task, row))
+        if res is None:
+            continue
+        label = scen.ROWS[row][0]
+        ir = res.get("ir")
+        if ir:
+            lines.append(f"| {label} | {f2(ir['track_mean'], '{:.0f}')} | {f2(ir['track_max'], '{:.0f}')} | "
+                         f"{ir['all_max']} ({ir['all_max_phase']}) | {ir['ticks']} |")
+        else:
+            why = res.get("ir_error") or res.get("error") or "not replayed"
+            lines.append(f"| {label} | not measured: {why} | — | — | — |")
     return "\n".join(lines)
 
 
@@ -364,6 +399,8 @@ def main() -> int:
                     help="tasks whose sessions are replayed under callgrind (default wall; "
                          "'' = none)")
     ap.add_argument("--doc", help="replace the compare:begin/end section of this file")
+    ap.add_argument("--no-run", action="store_true",
+                    help="analyse the session folders already in --out (no new sessions)")
     o = ap.parse_args()
     tasks = [t for t in o.tasks.split(",") if t]
     rows = [r for r in o.rows.split(",") if r]
@@ -394,7 +431,11 @@ def main() -> int:
         task, row = job
         sc_path = os.path.join(scen.OUT, task, row + ".toml")
         folder = os.path.join(o.out, task, row)
-        run = run_session(o.build, sc_path, folder)
+        if o.no_run:
+            ok = os.path.exists(os.path.join(folder, "telemetry.lcmlog"))
+            run = {"rc": 0 if ok else 3, "log": [f"{folder}: no session (--no-run)"], "wall_s": 0.0}
+        else:
+            run = run_session(o.build, sc_path, folder)
         res = {"scenario": os.path.relpath(sc_path, ROOT), "rc": run["rc"], "wall_s": run["wall_s"]}
         if run["rc"] not in (0, 1) or not os.path.exists(os.path.join(folder, "telemetry.lcmlog")):
             res["error"] = f"hil/run exit {run['rc']}: " + " / ".join(run["log"][-2:])
@@ -406,6 +447,8 @@ def main() -> int:
             nrep = int(s.sc["task"].get("repetitions", 1))
             reps = [1] if nrep == 1 else [1, nrep]
             res["reps"] = [analyse_rep(s, r, kind, L, fnames) for r in reps]
+            if nrep > 1:
+                res["by_rep"] = [analyse_rep(s, r, kind, L, fnames) for r in range(1, nrep + 1)]
             if task in ir_tasks:
                 try:
                     res["ir"] = count_instructions(replay, s, os.path.join(o.out, "replay", task, row))
@@ -425,7 +468,8 @@ def main() -> int:
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     head = (f"Measured {stamp}, commit {git_commit()}, `make report-compare` "
             f"({len(jobs)} sessions, {wall / 60:.1f} min wall with {o.jobs} at a time).")
-    md = "\n\n".join([head] + [table(t, results) for t in tasks]) + "\n"
+    md = "\n\n".join([head, FIGURES.rstrip()] + [table(t, results) for t in tasks] +
+                       [ir_table(t, results) for t in ir_tasks if t in tasks]) + "\n"
     with open(os.path.join(o.out, "comparison.md"), "w", encoding="utf-8") as f:
         f.write(md)
     with open(os.path.join(o.out, "comparison.json"), "w", encoding="utf-8") as f:

@@ -52,6 +52,19 @@ elbow = "up"
 approach_deg = 0
 approach_mm_s = 10
 """
+# F (sim/models/workpieces/F.wp: 100 x 60 mm, pose 190, 210 mm, 15 deg): the start 10 mm outside
+# the long face nearest the base at local x = +15 mm (ball centre local (15, -44) mm), approach
+# along the face's inward normal (15 + 90 deg): ccw, the corner at local x = 50 is 35 mm ahead.
+# (The derived start would be at local x = -47 mm: 97 mm of straight face, no corner.)
+F_PIECE = """[workpiece]
+name = "F"
+
+[start]
+x_mm = 215.9
+y_mm = 171.4
+approach_deg = 105
+approach_mm_s = 10
+"""
 TASKS = {
     "wall": dict(
         title="book wall, k = 10^4 N/m, frictionless, joints without Coulomb/static friction",
@@ -64,10 +77,9 @@ TASKS = {
         piece='[workpiece]\nname = "C"\n\n[start]\napproach_mm_s = 10\n', plant=None, k=2.5e5,
         length_mm=60.0),
     "F": dict(
-        title="paper rectangle F (iron, 2.5e5 N/m, sharp corners), 70 mm from the middle of a "
-              "face: past a corner",
-        piece='[workpiece]\nname = "F"\n\n[start]\napproach_mm_s = 10\n', plant=None, k=2.5e5,
-        length_mm=70.0),
+        title="paper rectangle F (iron, 2.5e5 N/m, sharp corners), 70 mm: 35 mm along its "
+              "long face nearest the base, round a corner, 35 mm up the short face",
+        piece=F_PIECE, plant=None, k=2.5e5, length_mm=70.0),
 }
 
 
