@@ -26,6 +26,15 @@ with the condition named, because the book's guarantee no longer holds for it.
 Usage:
   gaincheck.py SET_FILE [--set key=value ...] [--scenario SCENARIO.toml] [--mjcf F]
                [--plant-source F] [--plant-params F] [--json]
+  gaincheck.py --from-scenario SCENARIO.toml [--set key=value ...] [...]
+The second form checks what a HIL session would run: the scheme from the scenario's
+[controller] mode (passivity 23, adaptive 24, output_feedback 26, regulator 21,
+output_feedback_linear 25; other modes have no Ch.5 conditions: exit 0, said so), the gains from
+the firmware's parameter table (firmware/params/params.csv defaults: m5_*, m21_*, m25_*, tick_us)
+with the scenario's [controller] params over them, k_max = the contact stiffness of the
+scenario's material (its [plant] config's contact.k_<material>, else sim/models/plant.cfg; paper
+workpieces: A B E aluminium, C F iron, D wood), V_M = [task] velocity_mm_s, and the region of
+the default sets (|q2| in [1.2, 2.0]) unless --set q2_min / q2_max.
 SET_FILE lines are `key = value` (# comments). Keys: scheme (21 23 24 25 26), kpp, kdp, kfp, kip,
 alpha1, alpha2, lambda1, lambda2, ko, k_max [N/m], v_max [m/s], q2_min, q2_max [rad], dt [s]
 (default 0.001), grid (q2 samples, default 241). Units per scheme as docs/modes5.md §4.
@@ -148,6 +157,119 @@ def load_set(path, overrides, scenario=None):
             raise SetError(f"{path}: region q2_min = {lo:g}, q2_max = {hi:g} rad: expected "
                            f"0 < q2_min < q2_max < π (|q2| = 0 and π are singular)")
     return vals
+
+
+# ---- a HIL scenario as a gain set (--from-scenario) ------------------------------------------------
+MODE_SCHEME = {"passivity": 23, "adaptive": 24, "output_feedback": 26, "regulator": 21,
+               "output_feedback_linear": 25}
+# gain-set key ← firmware parameter, per scheme
+PARAM_KEYS = {
+    21: {"kpp": "m21_kpp", "kdp": "m21_kdp", "kfp": "m21_kfp", "kip": "m21_kip"},
+    25: {"kpp": "m25_kpp", "kdp": "m25_kdp", "kfp": "m25_kfp", "kip": "m25_kip",
+         "alpha1": "m25_alpha1", "alpha2": "m25_alpha2"},
+    23: {"kpp": "m5_kpp", "kip": "m5_kip", "lambda1": "m5_lambda1", "lambda2": "m5_lambda2"},
+    24: {"kpp": "m5_kpp", "kip": "m5_kip", "lambda1": "m5_lambda1", "lambda2": "m5_lambda2"},
+    26: {"kpp": "m5_kpp", "kip": "m5_kip", "lambda1": "m5_lambda1", "lambda2": "m5_lambda2",
+         "ko": "m5_ko"},
+}
+PAPER_MATERIAL = {"A": "aluminium", "B": "aluminium", "C": "iron", "D": "wood", "E": "aluminium",
+                  "F": "iron"}
+DEFAULT_REGION = (1.2, 2.0)
+
+
+def _param_defaults(csv_path):
+    import csv
+    out = {}
+    try:
+        with open(csv_path, encoding="utf-8") as f:
+            rows = [r for r in csv.reader(l for l in f if not l.startswith("#"))]
+    except OSError as e:
+        raise SetError(f"{csv_path}: cannot read: {e.strerror}")
+    for r in rows[1:]:
+        if len(r) >= 7 and r[3] not in ("angle",):
+            try:
+                out[r[0]] = float(r[6])
+            except ValueError:
+                pass
+    return out
+
+
+def _kv_file(path):
+    kv = {}
+    try:
+        lines = open(path, encoding="utf-8").read().splitlines()
+    except OSError as e:
+        raise SetError(f"{path}: cannot read: {e.strerror}")
+    for line in lines:
+        t = line.split("#", 1)[0].strip()
+        if "=" in t:
+            k, v = (x.strip() for x in t.split("=", 1))
+            kv[k] = v
+    return kv
+
+
+def scenario_set(path, overrides, root):
+    """The gain set a HIL scenario runs: (vals, note), vals None if its mode has no Ch.5 scheme."""
+    import tomllib
+    try:
+        with open(path, "rb") as f:
+            sc = tomllib.load(f)
+    except OSError as e:
+        raise SetError(f"{path}: cannot read: {e.strerror}")
+    except tomllib.TOMLDecodeError as e:
+        raise SetError(f"{path}: not valid TOML: {e}")
+    ctl = sc.get("controller", {}) if isinstance(sc.get("controller"), dict) else {}
+    mode = ctl.get("mode", "hybrid")
+    if mode not in MODE_SCHEME:
+        return None, f"{path}: [controller] mode = {mode!r} has no Chapter 5 gain conditions"
+    scheme = MODE_SCHEME[mode]
+    par = _param_defaults(os.path.join(root, "firmware", "params", "params.csv"))
+    user = ctl.get("params", {}) if isinstance(ctl.get("params"), dict) else {}
+    for k, v in user.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise SetError(f"{path}: [controller] params {k} = {v!r}: expected a number")
+        par[k] = float(v)
+    items = [("scheme", str(scheme), f"{path}: [controller] mode = {mode!r}")]
+    for key, pname in PARAM_KEYS[scheme].items():
+        if pname not in par:
+            raise SetError(f"{path}: firmware parameter '{pname}' unknown (params.csv)")
+        items.append((key, repr(par[pname]), f"{path}: firmware parameter {pname}"))
+    items.append(("dt", repr(par.get("tick_us", 1000.0) * 1e-6), f"{path}: tick_us"))
+    items.append(("q2_min", repr(DEFAULT_REGION[0]), "default region"))
+    items.append(("q2_max", repr(DEFAULT_REGION[1]), "default region"))
+    # k_max: the scenario's contact material and its stiffness
+    wp = sc.get("workpiece", {}) if isinstance(sc.get("workpiece"), dict) else {}
+    mat = wp.get("material") or PAPER_MATERIAL.get(str(wp.get("name", "")), "aluminium")
+    key = f"contact.k_{mat}"
+    plant = _kv_file(os.path.join(root, "sim", "models", "plant.cfg"))
+    src = "sim/models/plant.cfg"
+    cfg = sc.get("plant", {}).get("config") if isinstance(sc.get("plant"), dict) else None
+    if cfg:
+        cpath = cfg if os.path.isabs(cfg) else os.path.join(os.path.dirname(os.path.abspath(path)), cfg)
+        over = _kv_file(cpath)
+        if key in over:
+            plant[key], src = over[key], cpath
+    if key not in plant:
+        raise SetError(f"{path}: no contact stiffness '{key}' for material {mat!r}")
+    items.append(("k_max", plant[key], f"{src}: {key}"))
+    if scheme == 26:
+        items.append(("v_max", repr(scenario_speed(path)), f"{path}: [task] velocity_mm_s"))
+    for o in overrides:
+        if "=" not in o:
+            raise SetError(f"--set '{o}': expected key=value")
+        k, v = (t.strip() for t in o.split("=", 1))
+        items.append((k, v, f"--set {o}"))
+    vals, given = {}, set()
+    for k, v, where in items:
+        if k not in KEYS:
+            raise SetError(f"{where}: unknown key '{k}' (known: {', '.join(KEYS)})")
+        vals[k] = parse_value(k, v, where)
+        given.add(k)
+    for k, d in KEYS.items():
+        vals.setdefault(k, d)
+    return vals, (f"mode {mode} = S{scheme}, gains from the parameter table + the scenario, "
+                  f"k_max = {vals['k_max']:g} N/m ({key}), region |q2| in "
+                  f"[{vals['q2_min']:g}, {vals['q2_max']:g}] rad")
 
 
 # ---- the arm's task-space bounds -----------------------------------------------------------------
@@ -290,7 +412,9 @@ def main(argv=None):
     root = os.path.dirname(here)
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("set_file")
+    ap.add_argument("set_file", nargs="?")
+    ap.add_argument("--from-scenario", metavar="SCENARIO",
+                    help="check the gains a HIL scenario runs (instead of a SET_FILE)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--scenario", help="HIL scenario (TOML): V_M = its [task] velocity_mm_s "
                     "(overrides the set file's v_max; --set still overrides it)")
@@ -299,8 +423,19 @@ def main(argv=None):
     ap.add_argument("--plant-params")
     ap.add_argument("--json", action="store_true", help="machine-readable result on stdout")
     a = ap.parse_args(argv)
+    if (a.set_file is None) == (a.from_scenario is None):
+        print("gaincheck.py: give either SET_FILE or --from-scenario SCENARIO", file=sys.stderr)
+        return 2
     try:
-        vals = load_set(a.set_file, a.set, a.scenario)
+        if a.from_scenario is not None:
+            vals, note = scenario_set(a.from_scenario, a.set, root)
+            if vals is None:
+                print(note)
+                return 0
+            a.set_file = a.from_scenario
+            print(note, file=sys.stderr if a.json else sys.stdout)
+        else:
+            vals = load_set(a.set_file, a.set, a.scenario)
         drive = gen_model.read_plant_source(a.plant_source)
         if a.plant_params:
             gen_model.apply_plant_params(a.plant_params, drive)

@@ -441,11 +441,38 @@ def _run_other(scenario: str) -> Session:
     return _session(scenario, OPTS["build"], OPTS["out"])
 
 
+def gain_conditions(scenario: str) -> tuple[bool, str]:
+    """The book's Ch.5 sufficient conditions for the gains this scenario runs (tools/gaincheck.py
+    --from-scenario): the condition under which the asserted property is claimed. (True, '')
+    for the Ch.3-4 modes."""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import gaincheck
+    vals, _ = gaincheck.scenario_set(os.path.join(SCEN, scenario + ".toml"), [], ROOT)
+    if vals is None:
+        return True, ""
+    b = gaincheck.bounds(_ARM_CACHE.setdefault("arm", _arm()), vals["q2_min"], vals["q2_max"], 61)
+    res = gaincheck.check(vals, b)
+    bad = [r["condition"] for r in res if not r["ok"]]
+    names = ", ".join(sorted({r["condition"] for r in res if r["condition"] not in ("gains", "discrete")}))
+    if bad:
+        return False, f"S{vals['scheme']} gain conditions violated: {', '.join(bad)}"
+    return True, f"S{vals['scheme']} gain conditions {names} hold (tools/gaincheck.py --from-scenario)"
+
+
+_ARM_CACHE: dict = {}
+
+
 def run_case(name: str, build: str, out: str) -> tuple[bool, str, float]:
-    """Case 'scenario' or 'scenario/aspect': the aspect names a second check of the same session."""
+    """Case 'scenario' or 'scenario/aspect': the aspect names a second check of the same session.
+    A Ch.5 case passes only if its gains satisfy the book's conditions (gain_conditions)."""
     t0 = time.monotonic()
+    scenario = name.split("/")[0]
     try:
-        ok, msg = {**CASES, **FIGURES}[name](_session(name.split("/")[0], build, out))
+        ok, msg = {**CASES, **FIGURES}[name](_session(scenario, build, out))
+        gok, gmsg = gain_conditions(scenario)
+        if gmsg:
+            msg += "; " + gmsg
+        ok = ok and (gok or name in FIGURES)
     except AssertionError as e:
         ok, msg = False, str(e)
     return ok, msg, time.monotonic() - t0

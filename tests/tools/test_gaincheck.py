@@ -170,3 +170,59 @@ def test_scenario_speed(tmp_path):
     rc, out, err = run(os.path.join(SETS, "s26.gains"), "--scenario",
                        os.path.join(ROOT, "hil", "scenarios", "default.toml"))
     assert rc == 0, err
+
+
+BOOK = os.path.join(ROOT, "hil", "scenarios", "book")
+
+
+@pytest.mark.parametrize("case,scheme", [("s21-k10000", 21), ("s23-k10000", 23), ("s24-k10000", 24),
+                                         ("s25-k10000", 25), ("s26-k10000", 26)])
+def test_from_scenario_book_cases_hold(case, scheme):
+    """--from-scenario: the HIL sessions of test-book-hil run gains that satisfy their conditions."""
+    rc, out, err = run("--from-scenario", os.path.join(BOOK, case + ".toml"))
+    assert rc == 0, out + err
+    assert f"= S{scheme}," in out and "k_max = 10000 N/m (contact.k_wood)" in out
+    assert "FAIL" not in out
+
+
+def _scenario(tmp_path, mode, params, cfg="wall-k15000-mu0.cfg", workpiece=None):
+    sc = tmp_path / "s.toml"
+    wp = (f'name = "{workpiece}"' if workpiece else
+          'outline = { kind = "polygon", points_mm = [[450, -150], [560, -150], [560, 150], [450, 150]] }\n'
+          'material = "wood"')
+    sc.write_text(f'[workpiece]\n{wp}\n[controller]\nmode = "{mode}"\nparams = {params}\n'
+                  f'[task]\nvelocity_mm_s = 10\n[plant]\nconfig = "{os.path.join(BOOK, cfg)}"\n')
+    return str(sc)
+
+
+def test_from_scenario_refuses_violations(tmp_path):
+    """A scenario whose parameters break a condition is refused (exit 1) with the condition
+    named: S23 with the book's k_Ip = 0.1 on a 15000 N/m wall (5.70); S26 with the book's k_O
+    (5.130); S25 with k_Ip above (5.102); S21 with k_Ip beyond (5.30)/(5.31); S23 on the paper's
+    iron workpiece C (k = 2.5e5 N/m: the default k_Ip = 0.06 holds up to 2e4 only)."""
+    cases = [("passivity", "{ m5_kip = 0.1 }", None, "(5.70)"),
+             ("output_feedback", "{ m5_ko = 100 }", None, "(5.130)"),
+             ("output_feedback_linear", "{ m25_kip = 5 }", None, "(5.102)"),
+             ("regulator", "{ m21_kip = 50 }", None, "(5.30)"),
+             ("passivity", "{ }", "C", "(5.70)")]
+    for mode, params, wp, name in cases:
+        sc = _scenario(tmp_path, mode, params, workpiece=wp)
+        rc, out, err = run("--from-scenario", sc)
+        assert rc == 1, (mode, params, out, err)
+        assert f"violates {name}" in err, err
+    # the same S23 set within its condition on the 15000 N/m wall
+    rc, out, err = run("--from-scenario", _scenario(tmp_path, "passivity", "{ m5_kip = 0.06 }"))
+    assert rc == 0, out + err
+    assert "k_max = 15000 N/m" in out
+
+
+def test_from_scenario_other_modes_and_errors(tmp_path):
+    rc, out, err = run("--from-scenario", os.path.join(BOOK, "s8-k10000.toml"))
+    assert rc == 0 and "has no Chapter 5 gain conditions" in out
+    rc, out, err = run("--from-scenario", _scenario(tmp_path, "passivity", '{ m5_kip = "x" }'))
+    assert rc == 2 and "m5_kip = 'x': expected a number" in err
+    rc, out, err = run("--from-scenario", str(tmp_path / "missing.toml"))
+    assert rc == 2 and "cannot read" in err
+    rc, out, err = run(os.path.join(SETS, "s21.gains"), "--from-scenario",
+                       os.path.join(BOOK, "s21-k10000.toml"))
+    assert rc == 2 and "either SET_FILE or --from-scenario" in err
