@@ -23,3 +23,13 @@ report-compare: $(BUILD)/bin/scara-sil $(CTL_REPLAY) | deps
 # rewrite hil/scenarios/modes/ from tools/compare/scenarios.py
 compare-scenarios: | deps
 	$(PY) tools/compare/scenarios.py --write
+
+# the report's parts (tools/compare/test_compare.py, ≈ 10 s): scenario files = the generator's
+# and valid, the figures of a synthetic session, the replay's command column, and ctl_replay
+# bit-exact on a real wall session (and naming the first tick that differs)
+.PHONY: test-compare
+test-compare: $(BUILD)/bin/scara-sil $(CTL_REPLAY) | deps
+	@mkdir -p $(BUILD)/junit
+	SCARA_BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tools/compare/test_compare.py \
+	  --junitxml=$(BUILD)/junit/compare.xml -o junit_suite_name=compare
+TEST_TARGETS += test-compare
