@@ -341,7 +341,7 @@ def table(task: str, results: dict) -> str:
             if kind == "hybrid" and "steady" in r:
                 steady += "¹"
             contact = ("holds" if kind == "hold" else
-                       f2(r.get("contact_mm"), "{:.0f}") + f" / {t['length_mm']:.0f}")
+                       f2(r.get("contact_mm"), "{:.0f}") + f" / {res['length_mm']:.0f}")
             if r.get("reapproaches"):
                 contact += f", {r['reapproaches']} re-app."
             lines.append(
@@ -443,7 +443,8 @@ def main() -> int:
         try:
             s = Session(folder)
             kind = scen.ROWS[row][4]
-            L = float(s.sc["task"]["length_mm"]) / 1000
+            L = _param(s, "trk_len")  # [m]: the task's length, or its laps' (hil/run derives it)
+            res["length_mm"] = 1000 * L
             nrep = int(s.sc["task"].get("repetitions", 1))
             reps = [1] if nrep == 1 else [1, nrep]
             res["reps"] = [analyse_rep(s, r, kind, L, fnames) for r in reps]

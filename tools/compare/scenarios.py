@@ -55,7 +55,11 @@ approach_mm_s = 10
 # F (sim/models/workpieces/F.wp: 100 x 60 mm, pose 190, 210 mm, 15 deg): the start 10 mm outside
 # the long face nearest the base at local x = +15 mm (ball centre local (15, -44) mm), approach
 # along the face's inward normal (15 + 90 deg): ccw, the corner at local x = 50 is 35 mm ahead.
-# (The derived start would be at local x = -47 mm: 97 mm of straight face, no corner.)
+# (The derived start would be at local x = -47 mm, 3 mm from a corner.) One lap, not a part of
+# the contour: after a part that passes a corner, the return (a joint-space move from the
+# retract point to the start) cuts the corner and the hybrid + ILC row faults in RETURN at the
+# end of repetition 1. C's 60 mm arc: the same with the default 10 mm retract, ret_dist = 30 mm
+# clears it.
 F_PIECE = """[workpiece]
 name = "F"
 
@@ -75,11 +79,11 @@ TASKS = {
     "C": dict(
         title="paper disk C (iron, 2.5e5 N/m, diameter 90 mm), 60 mm of its contour",
         piece='[workpiece]\nname = "C"\n\n[start]\napproach_mm_s = 10\n', plant=None, k=2.5e5,
-        length_mm=60.0),
+        length_mm=60.0, params={"ret_dist": 0.03}),
     "F": dict(
-        title="paper rectangle F (iron, 2.5e5 N/m, sharp corners), 70 mm: 35 mm along its "
-              "long face nearest the base, round a corner, 35 mm up the short face",
-        piece=F_PIECE, plant=None, k=2.5e5, length_mm=70.0),
+        title="paper rectangle F (iron, 2.5e5 N/m, sharp corners), one lap (345 mm, 4 corners) "
+              "from 35 mm before a corner",
+        piece=F_PIECE, plant=None, k=2.5e5, laps=1),
 }
 
 
@@ -159,6 +163,7 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
     ilc = row == "hybrid-ilc"
     reps = ILC_REPS if ilc else 1
     params = dict(variant)
+    params.update(t.get("params", {}))
     what = ""
     if kind != "hybrid":
         ps, depth = press(row, t["k"], d)
@@ -171,8 +176,9 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
             what = f" press/hold {ps} s,"
         params["fc1"] = 0
         params["fc2"] = 0
+    dist = f"{t['laps']} lap" if "laps" in t else f"{t['length_mm']:.0f} mm"
     slide = ("then holds its pose (no trajectory)" if kind == "hold" else
-             f"slide {t['length_mm']:.0f} mm at {SPEED_MM_S:.0f} mm/s" +
+             f"slide {dist} at {SPEED_MM_S:.0f} mm/s" +
              (", hold" if kind != "hybrid" else ""))
     desc = f"Comparison {task}/{row}: {label} ({scheme}) on the {t['title']}:{what} {slide}"
     lines = [
@@ -197,7 +203,7 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
         "[task]",
         f"force_n = {fmt(FORCE_N)}",
         f"velocity_mm_s = {fmt(SPEED_MM_S)}",
-        f"length_mm = {fmt(t['length_mm'])}",
+        f"laps = {t['laps']}" if "laps" in t else f"length_mm = {fmt(t['length_mm'])}",
         f"repetitions = {reps}",
         "",
         "[ilc]",
