@@ -134,7 +134,8 @@ def test_injected_faults_are_counted():
 def test_killed_plant_ends_the_firmware_with_the_reason():
     p = subprocess.Popen([PLANT, '--transport', LCM, '--workpiece', 'A'],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    fw = subprocess.Popen([FW, '--transport', LCM, '--wait-ms', '500'],
+    # enough repetitions that the session is still running after 1 s at any speed
+    fw = subprocess.Popen([FW, '--transport', LCM, '--wait-ms', '500', '--repetitions', '100'],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         time.sleep(1.0)
@@ -154,8 +155,8 @@ def test_killed_plant_ends_the_firmware_with_the_reason():
 def test_sigterm_ends_the_firmware_cleanly_and_stops_the_plant():
     p = subprocess.Popen([PLANT, '--transport', LCM, '--workpiece', 'A'],
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    fw = subprocess.Popen([FW, '--transport', LCM], stdout=subprocess.PIPE,
-                          stderr=subprocess.PIPE, text=True)
+    fw = subprocess.Popen([FW, '--transport', LCM, '--repetitions', '100'],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         time.sleep(1.0)
         fw.send_signal(signal.SIGTERM)
