@@ -417,16 +417,51 @@ FIGURES = {
 }
 
 
-OPTS = {"build": "build", "out": "."}  # set by main(): where _run_other() runs its sessions
+OPTS = {"build": "build", "out": ".", "stiction": False}  # set by main()
 _DONE: dict[str, Session] = {}
+JOINT_FRICTION_KEYS = ("j1.coulomb", "j1.static_friction", "j2.coulomb", "j2.static_friction")
+
+
+def stiction_variant(scenario: str, out: str) -> str:
+    """The scenario with the plant's default joint friction (Coulomb 3 / 1.5 N·m, static 4.5 /
+    2.25 N·m, Stribeck) instead of the book's viscous-only joints, and ctl's Coulomb compensation
+    at 2 / 1 N·m (fc1, fc2) as a user of a real arm would set it: written to out/, path returned."""
+    src = os.path.join(SCEN, scenario + ".toml")
+    text = open(src, encoding="utf-8").read()
+    with open(src, "rb") as f:
+        sc = tomllib.load(f)
+    cfg_in = os.path.join(SCEN, sc["plant"]["config"])
+    lines = []
+    for line in open(cfg_in, encoding="utf-8").read().splitlines():
+        key = line.split("#")[0].split("=")[0].strip()
+        if key in JOINT_FRICTION_KEYS:
+            continue
+        if key == "model.scara":
+            line = "model.scara = " + os.path.join(SCEN, line.split("=", 1)[1].split("#")[0].strip())
+        lines.append(line)
+    os.makedirs(out, exist_ok=True)
+    cfg_out = os.path.join(out, scenario + "-stiction.cfg")
+    with open(cfg_out, "w", encoding="utf-8") as f:
+        f.write("# " + cfg_in + " with the plant's default joint friction (book_hil.py --stiction)\n")
+        f.write("\n".join(lines) + "\n")
+    text = text.replace(f'config = "{sc["plant"]["config"]}"', f'config = "{cfg_out}"')
+    text = text.replace("fc1 = 0,", "fc1 = 2,").replace("fc2 = 0 ", "fc2 = 1 ")
+    scen_out = os.path.join(out, scenario + "-stiction.toml")
+    with open(scen_out, "w", encoding="utf-8") as f:
+        f.write(text)
+    return scen_out
 
 
 def _session(scenario: str, build: str, out: str) -> Session:
-    """Run one scenario (hil/scenarios/book/<scenario>.toml) unless this process already did."""
+    """Run one scenario (hil/scenarios/book/<scenario>.toml, or its stiction_variant with
+    --stiction) unless this process already did."""
     if scenario in _DONE:
         return _DONE[scenario]
     scen = os.path.join(SCEN, scenario + ".toml")
     folder = os.path.join(out, scenario)
+    if OPTS["stiction"]:
+        scen = stiction_variant(scenario, out)
+        folder += "-stiction"
     r = subprocess.run([sys.executable, "-m", "hil.runner", scen, "--out", folder, "--force",
                         "--build", build, "--no-build", "--quiet"], cwd=ROOT,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -483,9 +518,12 @@ def main() -> int:
     ap.add_argument("--build", default="build")
     ap.add_argument("--out", required=True)
     ap.add_argument("--junit")
+    ap.add_argument("--stiction", action="store_true",
+                    help="run the cases with the plant's default joint friction (figures only: "
+                         "each case is evaluated and printed, passing needs only a clean run)")
     ap.add_argument("cases", nargs="*")
     o = ap.parse_args()
-    OPTS["build"], OPTS["out"] = o.build, o.out
+    OPTS["build"], OPTS["out"], OPTS["stiction"] = o.build, o.out, o.stiction
     names = o.cases or list(CASES)
     bad = [n for n in names if n not in CASES and n not in FIGURES]
     if bad:
@@ -495,6 +533,9 @@ def main() -> int:
     nfail = 0
     for n in names:
         ok, msg, dt = run_case(n, o.build, o.out)
+        if o.stiction:  # figures: the book's condition (no joint stiction) does not hold
+            msg += " [within the bound]" if ok else " [NOT within the bound]"
+            ok = "hil/run exit" not in msg
         print(f"{'PASS' if ok else 'FAIL'} {n}: {msg}  [{dt:.1f} s]", flush=True)
         tc = ET.SubElement(suite, "testcase", classname="book-hil", name=n, time=f"{dt:.2f}")
         ET.SubElement(tc, "system-out").text = msg
