@@ -300,7 +300,7 @@ void ilc_front_reset(ilc_state_t *st)
 /* the tick `age` ticks before the newest (age < ILC_RING) */
 static const ilc_tick_t *front_at(const ilc_front_t *f, uint32_t age)
 {
-    return &f->ring[(f->head + ILC_RING - age) & (ILC_RING - 1u)];
+    return &f->ring[(f->head >= age) ? f->head - age : f->head + ILC_RING - age];
 }
 
 /* round(num/den) for den > 0, |num/den| < 2^31 */
@@ -322,7 +322,7 @@ bool ilc_front_push(const ilc_config_t *cfg, ilc_front_t *f, bang_t q2, bang_t t
 {
     const uint32_t m = (cfg->qf_len > 1u) ? cfg->qf_len : 1u;
     const uint32_t lead = cfg->lead;
-    f->head = (f->head + 1u) & (ILC_RING - 1u);
+    f->head = (f->head + 1u < ILC_RING) ? f->head + 1u : 0u;
     ilc_tick_t *n = &f->ring[f->head];
     n->q2 = q2;
     n->thetar = thetar;

@@ -75,9 +75,9 @@ extern "C" {
 /* the learner's front end: a ring of the last ILC_RING ticks (position, applied correction,
  * error), long enough for the lead plus the filter's delay (L + M ≤ ILC_RING) and for the
  * filter's window update (2M + 1 ≤ ILC_RING) */
-#define ILC_RING 256u
-#define ILC_LEAD_MAX 150u
-#define ILC_QF_MAX 100u
+#define ILC_RING 192u
+#define ILC_LEAD_MAX 100u
+#define ILC_QF_MAX 90u
 
 #define ILC_N1_MAX 4096u /* grid limits accepted by ilc_config_check */
 #define ILC_N2_MAX 4096u

@@ -45,8 +45,8 @@ static ilc_config_t front_cfg(double lambda, uint16_t lead, uint16_t qf)
 static void test_front_sample_position_and_values(void **unused)
 {
     (void)unused;
-    const uint16_t leads[3] = {0, 7, 150};
-    const uint16_t qfs[3] = {1, 5, 100};
+    const uint16_t leads[3] = {0, 7, ILC_LEAD_MAX};
+    const uint16_t qfs[3] = {1, 5, ILC_QF_MAX};
     for (int a = 0; a < 3; ++a) {
         for (int b = 0; b < 3; ++b) {
             if (leads[a] == 0 && qfs[b] == 1) {
@@ -217,7 +217,7 @@ static double pulse_centroid(uint16_t lead, uint16_t qf)
 static void test_lead_moves_the_correction_earlier(void **unused)
 {
     (void)unused;
-    const uint16_t leads[4] = {0, 30, 100, 150};
+    const uint16_t leads[4] = {0, 30, 70, ILC_LEAD_MAX};
     for (int k = 0; k < 4; ++k) {
         const double c1 = pulse_centroid(leads[k], 1);
         const double c2 = pulse_centroid(leads[k], 25);

@@ -6,7 +6,8 @@
  *                        another part) at repetition 21 — which λ to recommend
  *   bench_ilc capacity   cells used per workpiece over repetitions, the store's limit in
  *                        contour length
- *   bench_ilc ticks N    N learning ticks on a learned table (for callgrind: cost per tick)
+ *   bench_ilc ticks N [LEAD QF_LEN]  N learning ticks on a learned table (for callgrind: cost
+ *                        per tick), optionally with the learner's lead and Q-filter
  *   bench_ilc endrep N   N repetition ends on a full-size table (for callgrind)
  *   bench_ilc save F [P] learn 3 repetitions of piece P (A–F, default C) and write the table
  *                        image to F (input for tools/bench/ilc/ilc_table.py)
@@ -205,15 +206,33 @@ static int bench_capacity(void)
     return 0;
 }
 
-/* learning ticks on a table learned over 3 repetitions of the disk (steady state) */
-static int bench_ticks(long n)
+/* learning ticks on a table learned over 3 repetitions of the disk (steady state); lead and
+ * qf_len > 1: the learner's front end (ilc_step once per tick, as in the control core) */
+static int bench_ticks(long n, uint16_t lead, uint16_t qf)
 {
-    const ilc_config_t c = cfg_for(0.5);
+    ilc_config_t c = cfg_for(0.5);
+    c.lead = lead;
+    c.qf_len = qf;
+    if (ilc_config_check(&c, NULL) != ILC_OK) {
+        fprintf(stderr, "bench_ilc: lead %u / qf_len %u out of range\n", lead, qf);
+        return 2;
+    }
     ilc_state_t *st = malloc(sizeof *st);
     ilc_init(&c, st);
     uint64_t rng = 1;
     for (int k = 1; k <= 3; ++k) {
-        rep(&c, st, ILC_SHAPE_C_DISK90, (uint32_t)k, 0, 0.2, &rng);
+        if (!ilc_front_active(&c)) {
+            rep(&c, st, ILC_SHAPE_C_DISK90, (uint32_t)k, 0, 0.2, &rng);
+            continue;
+        }
+        ilc_path_t w = ilc_path_make(ILC_SHAPE_C_DISK90, (uint32_t)k, 0.0003, 0.005, 1.0);
+        for (size_t i = 0; i < w.n; ++i) {
+            q16_t d;
+            ilc_step(&c, st, fixconv_bang(w.q2[i]), fixconv_bang(w.thetar[i]),
+                     fixconv_q16(18.0 + 0.2 * ilc_ref_gauss(&rng)), true, &d);
+        }
+        ilc_path_free(&w);
+        ilc_end_repetition(&c, st, false);
     }
     ilc_path_t p = ilc_path_make(ILC_SHAPE_C_DISK90, 4, 0.0003, 0.005, 1.0);
     int64_t sum = 0;
@@ -291,15 +310,21 @@ int main(int argc, char **argv)
         return bench_capacity();
     }
     if (argc >= 3 && strcmp(argv[1], "ticks") == 0) {
-        return bench_ticks(atol(argv[2]));
+        const long lead = argc >= 5 ? atol(argv[3]) : 0;
+        const long qf = argc >= 5 ? atol(argv[4]) : 1;
+        if (lead < 0 || lead > 65535 || qf < 0 || qf > 65535) {
+            fprintf(stderr, "bench_ilc: ticks N [LEAD QF_LEN]: LEAD %ld, QF_LEN %ld\n", lead, qf);
+            return 2;
+        }
+        return bench_ticks(atol(argv[2]), (uint16_t)lead, (uint16_t)qf);
     }
     if (argc >= 3 && strcmp(argv[1], "endrep") == 0) {
         return bench_endrep(atol(argv[2]));
     }
     if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
-        printf("usage: bench_ilc lambda | capacity | ticks N | endrep N | save FILE [A-F]\n");
+        printf("usage: bench_ilc lambda | capacity | ticks N [LEAD QF_LEN] | endrep N | save FILE [A-F]\n");
         return 0;
     }
-    fprintf(stderr, "usage: bench_ilc lambda | capacity | ticks N | endrep N | save FILE [A-F]\n");
+    fprintf(stderr, "usage: bench_ilc lambda | capacity | ticks N [LEAD QF_LEN] | endrep N | save FILE [A-F]\n");
     return 2;
 }

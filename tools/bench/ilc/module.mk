@@ -35,6 +35,12 @@ bench-ilc: $(BENCH_ILC)
 	    $(BENCH_ILC) ticks $$n >/dev/null 2>&1 && \
 	  ir=$$(callgrind_annotate $$cg.step 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",","",$$1); print $$1}'); \
 	  echo "ilc_step (lookup + update, learning, table learned): $$ir Ir / $$n ticks = $$((ir / n)) Ir per tick"; \
+	  lead=$$(awk -F, '$$1 == "ilc_lead" {print $$7}' firmware/params/params.csv); \
+	  qf=$$(awk -F, '$$1 == "ilc_qf_len" {print $$7}' firmware/params/params.csv); \
+	  valgrind --tool=callgrind --toggle-collect=bench_tick --callgrind-out-file=$$cg.front \
+	    $(BENCH_ILC) ticks $$n $$lead $$qf >/dev/null 2>&1 && \
+	  ir=$$(callgrind_annotate $$cg.front 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",","",$$1); print $$1}'); \
+	  echo "ilc_step with the default learner (params.csv: lead $$lead ticks, Q-filter M $$qf): $$ir Ir / $$n ticks = $$((ir / n)) Ir per tick"; \
 	  valgrind --tool=callgrind --toggle-collect=bench_end --callgrind-out-file=$$cg.end \
 	    $(BENCH_ILC) endrep 3 >/dev/null 2>&1 && \
 	  ir=$$(callgrind_annotate $$cg.end 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",","",$$1); print $$1}'); \
