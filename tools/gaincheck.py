@@ -86,16 +86,36 @@ def parse_value(key, text, where):
     return v
 
 
-def scenario_speed(path):
-    """V_M from a HIL scenario (hil/scenarios/*.toml): task.velocity_mm_s [mm/s] → [m/s]."""
+def _load_toml(path):
     import tomllib
     try:
         with open(path, "rb") as f:
-            sc = tomllib.load(f)
+            return tomllib.load(f)
     except OSError as e:
         raise SetError(f"{path}: cannot read: {e.strerror}")
     except tomllib.TOMLDecodeError as e:
         raise SetError(f"{path}: not valid TOML: {e}")
+
+
+def _parse_items(items, overrides):
+    """(key, text, where) items and the --set overrides → (values, keys given)."""
+    for o in overrides:
+        if "=" not in o:
+            raise SetError(f"--set '{o}': expected key=value")
+        k, v = (t.strip() for t in o.split("=", 1))
+        items.append((k, v, f"--set {o}"))
+    vals, given = {}, set()
+    for k, v, where in items:
+        if k not in KEYS:
+            raise SetError(f"{where}: unknown key '{k}' (known: {', '.join(KEYS)})")
+        vals[k] = parse_value(k, v, where)
+        given.add(k)
+    return vals, given
+
+
+def scenario_speed(path):
+    """V_M from a HIL scenario (hil/scenarios/*.toml): task.velocity_mm_s [mm/s] → [m/s]."""
+    sc = _load_toml(path)
     v = sc.get("task", {}).get("velocity_mm_s") if isinstance(sc.get("task"), dict) else None
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
         raise SetError(f"{path}: [task] velocity_mm_s = {v!r}: expected a number > 0 (V_M)")
@@ -103,8 +123,6 @@ def scenario_speed(path):
 
 
 def load_set(path, overrides, scenario=None):
-    vals = {}
-    given = set()
     try:
         lines = open(path, encoding="utf-8").read().splitlines()
     except OSError as e:
@@ -120,16 +138,7 @@ def load_set(path, overrides, scenario=None):
         items.append((k, v, f"{path}:{n}"))
     if scenario is not None:
         items.append(("v_max", repr(scenario_speed(scenario)), f"{scenario}: [task] velocity_mm_s"))
-    for o in overrides:
-        if "=" not in o:
-            raise SetError(f"--set '{o}': expected key=value")
-        k, v = (t.strip() for t in o.split("=", 1))
-        items.append((k, v, f"--set {o}"))
-    for k, v, where in items:
-        if k not in KEYS:
-            raise SetError(f"{where}: unknown key '{k}' (known: {', '.join(KEYS)})")
-        vals[k] = parse_value(k, v, where)
-        given.add(k)
+    vals, given = _parse_items(items, overrides)
     if "scheme" not in vals:
         raise SetError(f"{path}: no 'scheme' (expected one of {SCHEMES})")
     if vals["scheme"] not in SCHEMES:
@@ -210,14 +219,7 @@ def _kv_file(path):
 
 def scenario_set(path, overrides, root):
     """The gain set a HIL scenario runs: (vals, note), vals None if its mode has no Ch.5 scheme."""
-    import tomllib
-    try:
-        with open(path, "rb") as f:
-            sc = tomllib.load(f)
-    except OSError as e:
-        raise SetError(f"{path}: cannot read: {e.strerror}")
-    except tomllib.TOMLDecodeError as e:
-        raise SetError(f"{path}: not valid TOML: {e}")
+    sc = _load_toml(path)
     ctl = sc.get("controller", {}) if isinstance(sc.get("controller"), dict) else {}
     mode = ctl.get("mode", "hybrid")
     if mode not in MODE_SCHEME:
@@ -254,17 +256,7 @@ def scenario_set(path, overrides, root):
     items.append(("k_max", plant[key], f"{src}: {key}"))
     if scheme == 26:
         items.append(("v_max", repr(scenario_speed(path)), f"{path}: [task] velocity_mm_s"))
-    for o in overrides:
-        if "=" not in o:
-            raise SetError(f"--set '{o}': expected key=value")
-        k, v = (t.strip() for t in o.split("=", 1))
-        items.append((k, v, f"--set {o}"))
-    vals, given = {}, set()
-    for k, v, where in items:
-        if k not in KEYS:
-            raise SetError(f"{where}: unknown key '{k}' (known: {', '.join(KEYS)})")
-        vals[k] = parse_value(k, v, where)
-        given.add(k)
+    vals, _ = _parse_items(items, overrides)
     for k, d in KEYS.items():
         vals.setdefault(k, d)
     return vals, (f"mode {mode} = S{scheme}, gains from the parameter table + the scenario, "

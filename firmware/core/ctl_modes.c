@@ -166,36 +166,35 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
         }
     }
     /* Ch.5 regulators S21, S25 (mode5_regulator.h; gains docs/modes5.md §4). k_Pp is stored in
-     * the table as Q15.16 [N/m] and converted to the module's Q19.12 */
-    mode5_reg_config_t *r21 = &mc->reg[0];
-    r21->arm = arm;
-    r21->variant = MODE5_S21;
-    r21->along_n = p->mode_along_n != 0;
-    r21->kpp = q16_to_q12(p->m21_kpp);
-    r21->kdp = p->m21_kdp;
-    r21->kfp = p->m21_kfp;
-    r21->kip = p->m21_kip;
-    r21->int_max = p->f_int_max;
-    if (mode5_reg_config_check(r21) != 0) {
-        return cm_fail(err, PARAM_M21_KPP, p->m21_kpp,
-                       "S21 gains refused by mode5_reg_config_check (m21_kpp, m21_kdp > 0, "
-                       "m21_kfp, m21_kip >= 0)");
-    }
-    mode5_reg_config_t *r25 = &mc->reg[1];
-    r25->arm = arm;
-    r25->variant = MODE5_S25;
-    r25->along_n = p->mode_along_n != 0;
-    r25->kpp = q16_to_q12(p->m25_kpp);
-    r25->kdp = p->m25_kdp;
-    r25->kfp = p->m25_kfp;
-    r25->kip = p->m25_kip;
-    r25->int_max = p->f_int_max;
-    r25->alpha1 = p->m25_alpha1;
-    r25->alpha2 = p->m25_alpha2;
-    if (mode5_reg_config_check(r25) != 0) {
-        return cm_fail(err, PARAM_M25_ALPHA1, p->m25_alpha1,
-                       "S25 gains refused by mode5_reg_config_check (m25_kpp, m25_kdp, "
-                       "m25_alpha1, m25_alpha2 > 0, m25_alpha1 T < 1, m25_kfp, m25_kip >= 0)");
+     * the table as Q15.16 [N/m] and converted to the module's Q19.12; α1, α2 are S25's only */
+    const struct {
+        int32_t variant, kpp, kdp, kfp, kip, alpha1, alpha2;
+        int param; /* the parameter a refusal names */
+        const char *reason;
+    } rg[2] = {
+        {MODE5_S21, p->m21_kpp, p->m21_kdp, p->m21_kfp, p->m21_kip, 0, 0, PARAM_M21_KPP,
+         "S21 gains refused by mode5_reg_config_check (m21_kpp, m21_kdp > 0, m21_kfp, m21_kip "
+         ">= 0)"},
+        {MODE5_S25, p->m25_kpp, p->m25_kdp, p->m25_kfp, p->m25_kip, p->m25_alpha1, p->m25_alpha2,
+         PARAM_M25_ALPHA1,
+         "S25 gains refused by mode5_reg_config_check (m25_kpp, m25_kdp, m25_alpha1, m25_alpha2 "
+         "> 0, m25_alpha1 T < 1, m25_kfp, m25_kip >= 0)"},
+    };
+    for (unsigned v = 0; v < 2U; v++) {
+        mode5_reg_config_t *rc = &mc->reg[v];
+        rc->arm = arm;
+        rc->variant = rg[v].variant;
+        rc->along_n = p->mode_along_n != 0;
+        rc->kpp = q16_to_q12(rg[v].kpp);
+        rc->kdp = rg[v].kdp;
+        rc->kfp = rg[v].kfp;
+        rc->kip = rg[v].kip;
+        rc->int_max = p->f_int_max;
+        rc->alpha1 = rg[v].alpha1;
+        rc->alpha2 = rg[v].alpha2;
+        if (mode5_reg_config_check(rc) != 0) {
+            return cm_fail(err, rg[v].param, (v == 0U) ? p->m21_kpp : p->m25_alpha1, rg[v].reason);
+        }
     }
     /* trajectory */
     mc->press_ticks =
