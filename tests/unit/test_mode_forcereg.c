@@ -11,7 +11,7 @@
 
 #include <cmocka.h>
 
-#include "modes_ref_cmp.h"
+#include "mode_vs_ref.h"
 
 typedef struct {
     mode_forcereg_config_t cfg;
@@ -35,24 +35,17 @@ static void reset(void *p, const moderef_cfg_t *cq, moderef_state_t *rs, const m
     moderef_reset(cq, rs, pq, in0->pd_d);
 }
 
+static int config(void *p, const moderef_cfg_t *c)
+{
+    ctx_t *x = p;
+    mrc_forcereg(c, &x->cfg);
+    return mode_forcereg_config_check(&x->cfg);
+}
+
 static void run_variant(int scheme, double abs_tol, double rel_tol)
 {
-    mrc_stats_t s = {0};
-    for (uint64_t seed = 1; seed <= 8; ++seed) {
-        moderef_cfg_t c;
-        mrr_default_cfg(&c, scheme);
-        c.along_n = seed > 4;
-        mrc_quantize(&c);
-        ctx_t x;
-        mrc_forcereg(&c, &x.cfg);
-        assert_int_equal(mode_forcereg_config_check(&x.cfg), 0);
-        mrc_run(&c, step, reset, &x, seed * 13U + (uint64_t)scheme, 2000, abs_tol, rel_tol, &s);
-    }
-    char name[16];
-    snprintf(name, sizeof name, "S%d", scheme);
-    mrc_print(name, &s, abs_tol, rel_tol);
-    assert_true(s.max_tau > 1.0);
-    assert_true(s.max_norm <= 1.0);
+    ctx_t x;
+    mvr_run_variant(scheme, 13U, NULL, config, step, reset, &x, abs_tol, rel_tol);
 }
 
 static void test_s14_vs_reference(void **state)

@@ -12,7 +12,7 @@
 
 #include <cmocka.h>
 
-#include "modes_ref_cmp.h"
+#include "mode_vs_ref.h"
 
 typedef struct {
     mode_parallel_config_t cfg;
@@ -32,27 +32,24 @@ static void reset(void *p, const moderef_cfg_t *cq, moderef_state_t *rs, const m
     moderef_reset(cq, rs, in0->pd, in0->pd_d);
 }
 
+static int config(void *p, const moderef_cfg_t *c)
+{
+    ctx_t *x = p;
+    mrc_parallel(c, &x->cfg);
+    return mode_parallel_config_check(&x->cfg);
+}
+
+static void tweak(moderef_cfg_t *c, uint64_t seed)
+{
+    if (seed == 3) {
+        c->int_max = 2.0; /* exercise the anti-windup clamp */
+    }
+}
+
 static void run_variant(int scheme, double abs_tol, double rel_tol)
 {
-    mrc_stats_t s = {0};
-    for (uint64_t seed = 1; seed <= 8; ++seed) {
-        moderef_cfg_t c;
-        mrr_default_cfg(&c, scheme);
-        c.along_n = seed > 4;
-        if (seed == 3) {
-            c.int_max = 2.0; /* exercise the anti-windup clamp */
-        }
-        mrc_quantize(&c);
-        ctx_t x;
-        mrc_parallel(&c, &x.cfg);
-        assert_int_equal(mode_parallel_config_check(&x.cfg), 0);
-        mrc_run(&c, step, reset, &x, seed * 17U + (uint64_t)scheme, 2000, abs_tol, rel_tol, &s);
-    }
-    char name[16];
-    snprintf(name, sizeof name, "S%d", scheme);
-    mrc_print(name, &s, abs_tol, rel_tol);
-    assert_true(s.max_tau > 1.0);
-    assert_true(s.max_norm <= 1.0);
+    ctx_t x;
+    mvr_run_variant(scheme, 17U, tweak, config, step, reset, &x, abs_tol, rel_tol);
 }
 
 static void test_s16_vs_reference(void **state)
