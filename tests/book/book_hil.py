@@ -362,6 +362,39 @@ def check_s24_mismatch(s: Session) -> tuple[bool, str]:
                           f"S23 {1000 * f23:.3f}/{1000 * l23:.3f} mm (claim: S24 last leg < 0.5 x S23)")
 
 
+def check_s18_decoupled(s: Session) -> tuple[bool, str]:
+    """S18 (4.38): the force dynamics k_Ap p_c'' + k_Vp p_c' = Delta f do not depend on the inner
+    position gains. The force response to the same f_d ramp after the same contact, with K_Pp,
+    K_Dp = 6400, 160 (this session) and 2500, 90 (s18-k10000), over the first second: RMS of the
+    difference <= 5 % of the RMS tracking error f_n - f_d itself (and the end state regulated).
+    The bound discriminates: a 50 % change of a force gain (k_Ap 8 -> 12) gives 8.9 %."""
+    ok, msg = check_parallel(s, 0.1)
+    ref = _run_other("s18-k10000")
+    if ref.i0 != s.i0:
+        raise AssertionError(f"contact at tick {s.i0} vs {ref.i0}: the two runs are not comparable")
+    w = s.win(0, 1000)
+    fa, fb, fd = ref.fn_tel(w), s.fn_tel(w), ref.a["fn_ref"][w]
+    d, e = _rms(fa - fb), _rms(fa - fd)
+    ok = ok and d <= 0.05 * e
+    return ok, (msg + f"; first 1 s after contact (f_d ramp 5 -> 20 N): RMS |f_n(K_Pp 6400) - f_n(K_Pp 2500)| "
+                f"{d:.3f} N (max {float(np.max(np.abs(fa - fb))):.3f} N) vs RMS |f_n - f_d| {e:.3f} N "
+                f"(bound 5 %: ratio {d / e:.3f})")
+
+
+def check_s20_vs_fixed(s: Session) -> tuple[bool, str]:
+    """S20: with the adaptation the force follows the 10 N/s ramp on the unknown 5000 N/m wall
+    better than the same law with its estimate frozen at the design 15000 N/m (s20_adapt = 0,
+    (4.53)): RMS f_n - f_d(t) from 0.5 to 1.5 s after contact at most half the fixed one's."""
+    fixed = _run_other("s20-k5000-fixed")
+    w = s.win(500, 1500)
+    ea = _rms(s.fn_tel(w) - s.a["fn_ref"][w])
+    wf = fixed.win(500, 1500)
+    ef = _rms(fixed.fn_tel(wf) - fixed.a["fn_ref"][wf])
+    ok = ea <= 0.5 * ef and s.fault() == 0 and fixed.fault() == 0
+    return ok, (f"RMS f_n - f_d(t) 0.5-1.5 s after contact (ramp): adaptive {ea:.3f} N, fixed estimate "
+                f"{ef:.3f} N (bound: adaptive <= 0.5 x fixed; ratio {ea / ef:.2f})")
+
+
 # asserted cases (make test-book-hil runs these)
 CASES = {
     "s8-k5000": check_s8,
@@ -391,6 +424,8 @@ CASES = {
     "s11-k10000-tip2kg": check_s11_mismatch,
     "s20-k5000-est": check_s20_est,
     "s20-k10000-est": check_s20_est,
+    "s18-k10000-stiffpos": check_s18_decoupled,
+    "s20-k5000-est/vs-fixed": check_s20_vs_fixed,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
