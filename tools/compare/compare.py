@@ -48,27 +48,18 @@ STEADY_TICKS = 500  # the mean force error is taken over this many ticks
 SLIDE_SKIP = 1000  # sliding ticks closer than this to the contact are not in the sliding RMS
 
 FIGURES = """\
-Figures (firmware telemetry unless marked "truth" = the plant's ground truth; f_d = 20 N; t = 0
-at the first tracking tick, i.e. the contact detection):
-- **peak**: the largest normal force from −0.3 s to +1.0 s around the contact (impact), truth.
-- **steady Δf**: mean of f_n − f_d over the last 0.5 s of the press (book modes: the
-  `bk_press_s` hold before the slide); the hybrid controller has no press, it slides from the
-  contact on: its figure is the mean over the last 0.5 s of the slide (marked ¹).
-- **RMS Δf slide**: RMS of f_n − f_d over the ticks where the tangential set-point ṡ ≠ 0 and
-  t ≥ 1 s (the same window for every row; S14/S15 do not slide: —).
-- **RMS Δv_t**: RMS of v_t − v_t,ref over the same ticks [mm/s] (v_t from the encoders, along the
-  estimated tangent) — the tangential error of the hybrid controller, a velocity controller.
-- **e_t end**: tangential position error p_d,t − p_e,t at the end of the slide (mean over the
-  last 0.5 s of the end hold, p_d = p0 + L t0 straight from the contact point along the tangent
-  at contact): the book's position/force-position laws; — for the hybrid controller (no
-  position reference) and S14/S15 (no trajectory).
-- **contact**: path length the probe travelled in contact (truth, f_n > 1 N) during tracking
-  / the task's length, and re-approaches (contact lost during tracking).
-- **outcome**: `done` = tracking ended by reaching its length (and hold) without a fault;
-  otherwise the fault the supervisor latched (with its value and time) or why tracking ended.
-- **Ir/tick**: instructions of ctl_step and everything it calls per tick (valgrind callgrind,
-  host -O2, x86-64; replay of the session's own inputs), mean and max over the tracking ticks,
-  and max over all ticks of the session.
+Figures (docs/comparison.md section 3): firmware telemetry unless "truth" (the plant's ground
+truth); f_d = 20 N; t = 0 at the first tracking tick (contact detection).
+- peak: largest normal force from -0.3 s to +1.0 s around the contact, truth.
+- steady Δf: mean f_n - f_d over the last 0.5 s of the press (bk_press_s) before the slide;
+  hybrid (¹): the last 0.5 s of the slide (it has no press).
+- RMS Δf slide: over the ticks with a sliding set-point (ṡ ≠ 0) and t >= 1 s.
+- Δf end: mean f_n - f_d over the last 0.5 s of tracking (book modes: the end hold).
+- RMS Δv_t: v_t - v_t,ref over the sliding window [mm/s].
+- e_t end: t0·(p_d - p_e) over the last 0.5 s of the end hold (position-based laws).
+- in contact: path of the true ball centre while the true normal force > 1 N / task length.
+- outcome: done, or the fault (value, joint, phase, time), or why tracking ended.
+- Ir: instructions of ctl_step per tracking tick (callgrind, bit-exact replay of the session).
 """
 
 
@@ -280,36 +271,35 @@ def _param(s: Session, name: str) -> float:
 
 
 def count_instructions(replay: str, s: Session, work: str) -> dict:
+    """Instructions of ctl_step per tracking tick: the replay dumps one callgrind part per
+    tracking tick (the other phases run the same approach/retract/return code in every mode:
+    `make bench-ctl` has their worst case)."""
     os.makedirs(work, exist_ok=True)
     inp = os.path.join(work, "inputs.txt")
     replay_inputs(s, inp)
     prof = os.path.join(work, "callgrind.out")
     cmd = ["valgrind", "--tool=callgrind", "--toggle-collect=ctl_step", "--combine-dumps=yes",
            "--dump-line=no", f"--callgrind-out-file={prof}", replay,
-           os.path.join(s.folder, "firmware.params"), inp]
+           os.path.join(s.folder, "firmware.params"), inp, str(PHASE_TRACK)]
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if r.returncode != 0:
         err = [l for l in r.stderr.splitlines() if l.startswith("ctl_replay")] or r.stderr.splitlines()[-3:]
         raise RuntimeError(f"replay of {s.folder}: {' '.join(err)}")
-    phases = [int(x) for x in r.stdout.split()]
-    counts = []
-    with open(prof, encoding="utf-8", errors="replace") as f:
-        for line in f:
-            if line.startswith("totals:"):
-                counts.append(int(line.split()[1]))
-    # one part per step (ZERO before, DUMP after), then the part of the exit
-    if len(counts) == len(phases) + 1:
-        counts = counts[:-1]
-    if len(counts) != len(phases):
-        raise RuntimeError(f"replay of {s.folder}: {len(counts)} profile parts for {len(phases)} steps")
-    c = np.array(counts)
-    p = np.array(phases)
-    tr = c[p == PHASE_TRACK]
+    dumped = len(r.stdout.split())
+    g = subprocess.run(["grep", "-a", "^totals:", prof], stdout=subprocess.PIPE, text=True)
+    counts = [int(l.split()[1]) for l in g.stdout.splitlines()]
     os.remove(prof)
-    return {"track_mean": float(tr.mean()) if len(tr) else None,
-            "track_max": int(tr.max()) if len(tr) else None,
-            "all_max": int(c.max()), "all_max_phase": PHASES.get(int(p[int(np.argmax(c))]), "?"),
-            "ticks": int(len(c))}
+    # one part per dumped step, then the part of the exit (the steps after the last dump)
+    if len(counts) == dumped + 1:
+        counts = counts[:-1]
+    if len(counts) != dumped:
+        raise RuntimeError(f"replay of {s.folder}: {len(counts)} profile parts for {dumped} steps")
+    tr = np.array(counts)
+    if len(tr) == 0:
+        return {"track_mean": None, "track_max": None, "ticks": int(len(s.a)), "track_ticks": 0}
+    return {"track_mean": float(tr.mean()), "track_max": int(tr.max()),
+            "track_p99": float(np.percentile(tr, 99)), "ticks": int(len(s.a)),
+            "track_ticks": int(len(tr))}
 
 
 # ---- tables ------------------------------------------------------------------------------------
@@ -358,8 +348,8 @@ def table(task: str, results: dict) -> str:
 
 
 def ir_table(task: str, results: dict) -> str:
-    lines = [f"### Instructions per tick of ctl_step (callgrind, replay of the {task} sessions)", "",
-             "| controller | track mean | track max | session max (phase) | ticks replayed |",
+    lines = [f"### Instructions per tracking tick of ctl_step (callgrind, replay of the {task} sessions)",
+             "", "| controller | mean | 99th percentile | max | tracking ticks (of all ticks) |",
              "|---|---|---|---|---|"]
     for row in scen.ROWS:
         res = results.get((task, row))
@@ -367,11 +357,11 @@ def ir_table(task: str, results: dict) -> str:
             continue
         label = scen.ROWS[row][0]
         ir = res.get("ir")
-        if ir:
-            lines.append(f"| {label} | {f2(ir['track_mean'], '{:.0f}')} | {f2(ir['track_max'], '{:.0f}')} | "
-                         f"{ir['all_max']} ({ir['all_max_phase']}) | {ir['ticks']} |")
+        if ir and ir.get("track_mean") is not None:
+            lines.append(f"| {label} | {ir['track_mean']:.0f} | {ir['track_p99']:.0f} | {ir['track_max']} | "
+                         f"{ir['track_ticks']} ({ir['ticks']}) |")
         else:
-            why = res.get("ir_error") or res.get("error") or "not replayed"
+            why = res.get("ir_error") or res.get("error") or ("no tracking tick" if ir else "not replayed")
             lines.append(f"| {label} | not measured: {why} | — | — | — |")
     return "\n".join(lines)
 
@@ -469,10 +459,10 @@ def main() -> int:
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     head = (f"Measured {stamp}, commit {git_commit()}, `make report-compare` "
             f"({len(jobs)} sessions, {wall / 60:.1f} min wall with {o.jobs} at a time).")
-    md = "\n\n".join([head, FIGURES.rstrip()] + [table(t, results) for t in tasks] +
+    md = "\n\n".join([head] + [table(t, results) for t in tasks] +
                        [ir_table(t, results) for t in ir_tasks if t in tasks]) + "\n"
     with open(os.path.join(o.out, "comparison.md"), "w", encoding="utf-8") as f:
-        f.write(md)
+        f.write("# Comparison of the interaction controllers\n\n" + FIGURES + "\n" + md)
     with open(os.path.join(o.out, "comparison.json"), "w", encoding="utf-8") as f:
         json.dump({"measured": stamp, "commit": git_commit(),
                    "results": {f"{t}/{r}": v for (t, r), v in results.items()}}, f, indent=1)

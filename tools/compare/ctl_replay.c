@@ -2,7 +2,7 @@
  * ctl_replay — replays the inputs a HIL session recorded through ctl_step, for instruction
  * counting under valgrind callgrind (tools/compare/compare.py, `make report-compare`).
  *
- *   ctl_replay PARAMS INPUTS
+ *   ctl_replay PARAMS INPUTS [PHASE]
  *
  * PARAMS: the session's firmware.params (loaded on the defaults with params_file_load, as
  * scara-fc does). INPUTS: one line per tick, from the session's telemetry log:
@@ -13,9 +13,10 @@
  *
  * Every tick's phase and duty are compared with the recorded ones: the replay is the session's
  * own computation, bit for bit, or the program stops with the first tick that differs (exit 1).
- * Each ctl_step is bracketed by CALLGRIND_ZERO_STATS / CALLGRIND_DUMP_STATS (run with
- * --collect-atstart=no --toggle-collect=ctl_step --combine-dumps=yes: one profile part per
- * step); stdout gets one line per step, "PHASE", so that the parts can be split by phase.
+ * Each ctl_step (with PHASE: each step whose recorded phase is PHASE) is bracketed by
+ * CALLGRIND_ZERO_STATS / CALLGRIND_DUMP_STATS (run with --toggle-collect=ctl_step
+ * --combine-dumps=yes: one profile part per such step; a dump is ≈ 9 KB, so a long session
+ * dumps only the phase it measures); stdout gets one line per dumped step, its phase.
  * Outside valgrind the client requests are no-ops. Exit 0 = replayed, 1 = diverged or I/O
  * error, 2 = usage or bad parameters.
  */
@@ -31,12 +32,22 @@
 int main(int argc, char **argv)
 {
     if (argc == 2 && strcmp(argv[1], "--help") == 0) {
-        printf("usage: ctl_replay PARAMS INPUTS\n");
+        printf("usage: ctl_replay PARAMS INPUTS [PHASE]\n");
         return 0;
     }
-    if (argc != 3) {
-        fprintf(stderr, "usage: ctl_replay PARAMS INPUTS\n");
+    if (argc != 3 && argc != 4) {
+        fprintf(stderr, "usage: ctl_replay PARAMS INPUTS [PHASE]\n");
         return 2;
+    }
+    int only = -1; /* dump every step */
+    if (argc == 4) {
+        char *end = NULL;
+        const long v = strtol(argv[3], &end, 10);
+        if (end == argv[3] || *end != '\0' || v < 0 || v > 255) {
+            fprintf(stderr, "ctl_replay: PHASE '%s': expected a phase number 0..255\n", argv[3]);
+            return 2;
+        }
+        only = (int)v;
     }
     static params_t p;
     params_defaults(&p);
@@ -76,9 +87,14 @@ int main(int argc, char **argv)
                                  .cmd = (uint8_t)cmd,
                                  .mode = (uint8_t)mode};
         ctl_outputs_t out;
-        CALLGRIND_ZERO_STATS;
+        const int dump = only < 0 || phase == only;
+        if (dump) {
+            CALLGRIND_ZERO_STATS;
+        }
         ctl_step(&cfg, &st, &in, &out);
-        CALLGRIND_DUMP_STATS;
+        if (dump) {
+            CALLGRIND_DUMP_STATS;
+        }
         if ((int)out.phase != phase || out.duty[0] != d1 || out.duty[1] != d2) {
             fprintf(stderr, "ctl_replay: %s line %ld (tick %lu): replay gives phase %d duty %d %d, "
                             "the session recorded phase %d duty %d %d\n",
@@ -87,7 +103,9 @@ int main(int argc, char **argv)
             fclose(f);
             return 1;
         }
-        printf("%d\n", phase);
+        if (dump) {
+            printf("%d\n", phase);
+        }
     }
     const int bad = n != EOF || ferror(f);
     fclose(f);
