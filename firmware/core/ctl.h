@@ -88,16 +88,16 @@ typedef enum {
  * 6..8 are the Ch.5 passivity-based laws S23, S24, S26, 9 and 10 the Ch.5 regulators S21, S25;
  * START with a mode above 10 is refused (CTL_ST_REFUSED). */
 typedef enum {
-    CTL_MODE_HYBRID = 0,     /* the seed paper's explicit hybrid force/velocity control */
-    CTL_MODE_COMPLIANCE = 1, /* S8 active compliance */
-    CTL_MODE_IMPEDANCE = 2,  /* S1 / S10 / S11 (imp_variant) */
-    CTL_MODE_FORCEREG = 3,   /* S14 / S15 (freg_variant) */
-    CTL_MODE_PARALLEL = 4,   /* S16 / S17 / S18 (par_variant) */
-    CTL_MODE_TRACKING = 5,   /* S20 force tracking with stiffness adaptation (s20_adapt) */
-    CTL_MODE_PASSIVITY = 6,  /* Ch.5 S23 passivity-based force/position control */
-    CTL_MODE_ADAPTIVE = 7,   /* Ch.5 S24 S23 with parameter adaptation */
-    CTL_MODE_OUTPUT_FB = 8,  /* Ch.5 S26 nonlinear observer, no velocity measurement */
-    CTL_MODE_REGULATOR = 9,  /* Ch.5 S21 task-space force/position regulator */
+    CTL_MODE_HYBRID = 0,         /* the seed paper's explicit hybrid force/velocity control */
+    CTL_MODE_COMPLIANCE = 1,     /* S8 active compliance */
+    CTL_MODE_IMPEDANCE = 2,      /* S1 / S10 / S11 (imp_variant) */
+    CTL_MODE_FORCEREG = 3,       /* S14 / S15 (freg_variant) */
+    CTL_MODE_PARALLEL = 4,       /* S16 / S17 / S18 (par_variant) */
+    CTL_MODE_TRACKING = 5,       /* S20 force tracking with stiffness adaptation (s20_adapt) */
+    CTL_MODE_PASSIVITY = 6,      /* Ch.5 S23 passivity-based force/position control */
+    CTL_MODE_ADAPTIVE = 7,       /* Ch.5 S24 S23 with parameter adaptation */
+    CTL_MODE_OUTPUT_FB = 8,      /* Ch.5 S26 nonlinear observer, no velocity measurement */
+    CTL_MODE_REGULATOR = 9,      /* Ch.5 S21 task-space force/position regulator */
     CTL_MODE_OUTPUT_FB_LIN = 10, /* Ch.5 S25 linear observer, no velocity measurement */
 } ctl_mode_t;
 

@@ -54,15 +54,15 @@ extern "C" {
 #endif
 
 /* Modes by number (= firmware parameter `mode`, hil/runner/scenario.py CONTROLLER_MODES). */
-#define CTL_MODES_COMPLIANCE 1U /* S8 */
-#define CTL_MODES_IMPEDANCE 2U  /* S1 / S10 / S11 (imp_variant) */
-#define CTL_MODES_FORCEREG 3U   /* S14 / S15 (freg_variant) */
-#define CTL_MODES_PARALLEL 4U   /* S16 / S17 / S18 (par_variant) */
-#define CTL_MODES_TRACKING 5U   /* S20 (s20_adapt) */
-#define CTL_MODES_PASSIVITY 6U  /* S23 (Ch.5) */
-#define CTL_MODES_ADAPTIVE 7U   /* S24 (Ch.5) */
-#define CTL_MODES_OUTPUT_FB 8U  /* S26 (Ch.5, nonlinear observer) */
-#define CTL_MODES_REGULATOR 9U  /* S21 (Ch.5 task-space force/position regulator) */
+#define CTL_MODES_COMPLIANCE 1U     /* S8 */
+#define CTL_MODES_IMPEDANCE 2U      /* S1 / S10 / S11 (imp_variant) */
+#define CTL_MODES_FORCEREG 3U       /* S14 / S15 (freg_variant) */
+#define CTL_MODES_PARALLEL 4U       /* S16 / S17 / S18 (par_variant) */
+#define CTL_MODES_TRACKING 5U       /* S20 (s20_adapt) */
+#define CTL_MODES_PASSIVITY 6U      /* S23 (Ch.5) */
+#define CTL_MODES_ADAPTIVE 7U       /* S24 (Ch.5) */
+#define CTL_MODES_OUTPUT_FB 8U      /* S26 (Ch.5, nonlinear observer) */
+#define CTL_MODES_REGULATOR 9U      /* S21 (Ch.5 task-space force/position regulator) */
 #define CTL_MODES_OUTPUT_FB_LIN 10U /* S25 (Ch.5 output-feedback regulator, linear observer) */
 #define CTL_MODES_LAST_WIRED 10U
 
@@ -72,14 +72,14 @@ typedef struct {
     mode_forcereg_config_t freg;
     mode_parallel_config_t par;
     mode_stiffadapt_config_t s20;
-    mode5_pb_config_t pb[3]; /* S23, S24, S26 */
+    mode5_pb_config_t pb[3];   /* S23, S24, S26 */
     mode5_reg_config_t reg[2]; /* S21, S25 */
-    uint32_t press_ticks;    /* bk_press_s in ticks */
-    q24_t press;             /* bk_press [m] */
-    q24_t press_step;        /* app_speed per tick [m] */
-    q24_t press_speed;       /* app_speed [m/s] */
-    q16_t acc_t;             /* vt_acc [m/s²] Q15.16 (p̈_d while ṡ ramps) */
-    uint32_t legs;           /* bk_legs: slide legs (1: one slide; odd legs come back) */
+    uint32_t press_ticks;      /* bk_press_s in ticks */
+    q24_t press;               /* bk_press [m] */
+    q24_t press_step;          /* app_speed per tick [m] */
+    q24_t press_speed;         /* app_speed [m/s] */
+    q16_t acc_t;               /* vt_acc [m/s²] Q15.16 (p̈_d while ṡ ramps) */
+    uint32_t legs;             /* bk_legs: slide legs (1: one slide; odd legs come back) */
 } ctl_modes_config_t;
 
 /* The running law's state: only the member of the latched mode is live. */
