@@ -256,6 +256,7 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
         shutil.copyfile(sc.ilc["table"], os.path.join(out, procs.F_ILC))
     try:
         sc.transport = procs.session_transport(sc)
+        cpu = procs.session_cpu(sc)
     except RuntimeError as e:
         raise SetupError(str(e)) from None
     common = procs.common_args(sc)
@@ -272,7 +273,8 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
                           "sil": [os.path.join(out, procs.F_TELEMETRY), os.path.join(out, procs.F_TRUTH)]}[r]
         plist.append(Proc(r, argv, os.path.join(out, f"{r}.log"), progress_files))
     say(f"session {sc.name}: {sc.task['repetitions']} repetition(s), transport {sc.transport}, "
-        f"timing {sc.timing['mode']}, seed {sc.seed}")
+        f"timing {sc.timing['mode']}, seed {sc.seed}"
+        + (f", both processes on CPU {cpu}" if cpu is not None else ""))
     say(f"  folder {out}")
     prog = Progress(sc, telemetry.Follower(os.path.join(out, procs.F_TELEMETRY)), quiet)
     sup = Supervisor(plist, hang_timeout_s=sc.timing["hang_timeout_s"], max_wall_s=sc.timing["max_wall_s"],

@@ -117,8 +117,32 @@ def session_transport(sc) -> str:
     raise RuntimeError("no free UDP port for the LCM tunnel in 17000-26999")
 
 
+def session_cpu(sc) -> int | None:
+    """The CPU both processes of the session are pinned to (scenario `timing.cpu`), or None.
+    `auto` pins only two-process lockstep sessions, to one CPU of the runner's own affinity set
+    chosen by process id (so concurrent sessions spread over the CPUs).  An explicit CPU that is
+    not in the affinity set is refused."""
+    want = sc.timing.get("cpu", "auto")
+    allowed = sorted(os.sched_getaffinity(0))
+    if want == "none":
+        return None
+    if want == "auto":
+        if sc.timing["mode"] != "lockstep" or sc.transport_kind == "loopback":
+            return None
+        return allowed[os.getpid() % len(allowed)]
+    cpu = int(want)
+    if cpu not in allowed:
+        raise RuntimeError(f"timing.cpu = {want}: CPU {cpu} is not available to this process; "
+                           f"expected one of {', '.join(map(str, allowed))}, 'auto' or 'none'")
+    return cpu
+
+
 def common_args(sc) -> list[str]:
-    return ["--transport", sc.transport, "--timing", sc.timing["mode"], "--seed", str(sc.seed)]
+    a = ["--transport", sc.transport, "--timing", sc.timing["mode"], "--seed", str(sc.seed)]
+    cpu = session_cpu(sc)
+    if cpu is not None:
+        a += ["--cpu", str(cpu)]
+    return a
 
 
 def firmware_args(sc, session: str) -> list[str]:

@@ -149,6 +149,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
                                 doc="a process that makes no progress this long is declared hung"),
         "max_wall_s": Field("float", 3600.0, lo=1, hi=86400, unit="s",
                             doc="the whole session is stopped (failed) after this wall time"),
+        "cpu": Field("str", "auto",
+                     doc="CPU the firmware and plant processes are pinned to (`--cpu`): `auto` = in "
+                         "lockstep over a bus (lcm, socketcan), both on one CPU of this process's "
+                         "affinity set (each tick's hand-over is then a context switch, not a "
+                         "cross-CPU wake-up: 1.5-2x faster on a loaded machine, docs/bus.md), not "
+                         "pinned otherwise; `none` = never pinned; or a CPU number (both processes "
+                         "on that CPU)"),
     },
     "faults": {  # each [[faults]] entry
         "kind": Field("choice", REQUIRED, choices=FAULT_KINDS,
@@ -532,6 +539,10 @@ def parse(text: str, path: str = "<scenario>", frames: set[str] | None = None,
         kinds = {f["kind"] for f in faults}
         if not kinds & set(PROCESS_FAULTS):
             chk.fail("limits.expect_failure", "needs a process fault (kill_*/hang_*) in [[faults]]")
+    cpu = sec["timing"]["cpu"]
+    if cpu not in ("auto", "none") and not re.fullmatch(r"[0-9]{1,4}", cpu):
+        chk.fail("timing.cpu", f"value {_fmt(cpu)} is not allowed; expected 'auto', 'none' or a CPU "
+                               "number (0, 1, ...)")
     pl = sec["plant"]
     if pl["config"] is not None:
         p = pl["config"] if os.path.isabs(pl["config"]) else os.path.join(base_dir, pl["config"])

@@ -146,7 +146,7 @@ def test_mode_option():
     with tempfile.TemporaryDirectory() as tmp:
         r, _ = session(tmp, 'm', os.path.join(tmp, 'x.ilc'), 1, '--mode', 'bogus', expect=2)
         assert "--mode 'bogus': expected one of hybrid, compliance" in r.stderr
-        r, _ = session(tmp, 'm', os.path.join(tmp, 'x.ilc'), 1, '--mode', '9', expect=2)
+        r, _ = session(tmp, 'm', os.path.join(tmp, 'x.ilc'), 1, '--mode', '11', expect=2)
         r = subprocess.run([SIL, '--transport', 'loopback', '--workpiece', 'C', '--mode', '0',
                             '--max-ticks', '50'], capture_output=True, text=True, timeout=60)
         assert r.returncode == 0 and 'mode hybrid (--mode)' in r.stdout, r.stdout + r.stderr

@@ -40,6 +40,7 @@ def main():
     ap.add_argument("--timing", required=True, choices=("lockstep", "realtime"))
     ap.add_argument("--seed", required=True, type=int)
     ap.add_argument("--fault", action="append", default=[])
+    ap.add_argument("--cpu", type=int)  # the real nodes pin their threads; the fake only checks the form
     if role == "firmware":
         ap.add_argument("--params", required=True)
         ap.add_argument("--repetitions", required=True, type=int)

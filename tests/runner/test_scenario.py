@@ -128,6 +128,27 @@ def test_transport():
     assert parse('transport = "loopback"\n' + MIN, "x").transport == "loopback"
 
 
+def test_timing_cpu():
+    from hil.runner import procs
+    bad(MIN + '[timing]\ncpu = "fast"\n', "`timing.cpu`", "'fast'", "'auto', 'none' or a CPU number")
+    bad(MIN + '[timing]\ncpu = 1\n', "`timing.cpu`", "a string")
+    allowed = sorted(os.sched_getaffinity(0))
+    lcm = parse('transport = "lcm"\n' + MIN, "x")
+    assert lcm.timing["cpu"] == "auto"
+    cpu = procs.session_cpu(lcm)  # auto, lockstep over the tunnel: pinned to an allowed CPU
+    assert cpu in allowed
+    assert procs.common_args(lcm)[-2:] == ["--cpu", str(cpu)]
+    assert procs.session_cpu(parse('transport = "loopback"\n' + MIN, "x")) is None
+    assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) is None
+    assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x")) is None
+    assert "--cpu" not in procs.common_args(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x"))
+    mine = parse('transport = "loopback"\n' + MIN + f'[timing]\ncpu = "{allowed[-1]}"\n', "x")
+    assert procs.session_cpu(mine) == allowed[-1]
+    gone = parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "4000"\n', "x")
+    with pytest.raises(RuntimeError, match="timing.cpu = 4000: CPU 4000 is not available"):
+        procs.session_cpu(gone)
+
+
 def test_workpiece_exactly_one_source():
     bad("seed = 1\n", "`workpiece`", "missing")
     bad('[workpiece]\nname = "C"\noutline = { kind = "circle", radius_mm = 40 }\n', "`workpiece`",
