@@ -921,12 +921,16 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     } else if (torque_on && mode_law) {
         /* a book law: its τ plus ctl's Coulomb compensation only (the laws' gains were designed
          * with the plant's viscous friction, and the inverse-dynamics laws model it as F q̇:
-         * ctl's viscous term would count it twice, docs/modes.md §2) */
+         * ctl's viscous term would count it twice, docs/modes.md §2), of the measured q̇ or, with
+         * fric_src = 1, of the joint velocity the law's reference ṗ_d asks for (J⁻¹ ṗ_d) */
+        if (cfg->fric_src == (uint8_t)FRIC_SRC_COMMANDED) {
+            fric_qd_from_task(&kp, tm->md.pd_d, qd_fric);
+        }
         for (unsigned j = 0; j < 2U; j++) {
             fric_config_t coulomb = cfg->fric[j];
             coulomb.fv = 0;
             tau_task[j] = tau_mode[j];
-            tau_fric[j] = fric_torque(&coulomb, qd[j]);
+            tau_fric[j] = fric_torque(&coulomb, qd_fric[j]);
             tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);
         }
         /* 7. supervisor: torque limits */

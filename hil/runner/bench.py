@@ -47,6 +47,67 @@ def run_suite(name: str, out: str, build: str, transport: str | None, built: boo
     return rows, None
 
 
+def _rep_rows(folder: str) -> dict[str, dict]:
+    """workpiece -> {first, last repetition rows of report.json, the session's times, passed}."""
+    out = {}
+    for p in sorted(glob.glob(os.path.join(folder, "*", "report.json"))):
+        with open(p, encoding="utf-8") as fh:
+            doc = json.load(fh)
+        reps = [r for r in doc["repetitions"] if r.get("complete", True) and r.get("rms_fn") is not None]
+        wp = doc["scenario"]["workpiece"].get("name") or doc["scenario"]["name"]
+        out[wp] = {"first": reps[0] if reps else None, "last": reps[-1] if reps else None, "n": len(reps),
+                   "planned": doc["scenario"]["task"].get("repetitions"),
+                   "v": doc["scenario"]["task"]["velocity_mm_s"], "sim": doc["sim_time_s"],
+                   "wall": doc["wall_time_s"], "passed": doc["passed"],
+                   "peak": max((r.get("peak_fn") for r in doc["repetitions"] if r.get("peak_fn") is not None),
+                               default=None),
+                   "faults": sorted({str(f) for r in doc["repetitions"] for f in (r.get("faults") or [])})}
+    return out
+
+
+def _f(x, fmt: str) -> str:
+    return "—" if x is None else fmt.format(x)
+
+
+def per_workpiece(out: str, names: list[str]) -> list[str]:
+    """One table per workpiece: the ILC-off baseline and each ILC setting side by side (issue 6)."""
+    data = {n: _rep_rows(os.path.join(out, n)) for n in names}
+    label = {"paper-noilc": "off", "paper": "λ = 1 (paper)", "paper-default": "default"}
+    pieces = sorted({wp for d in data.values() for wp in d})
+    lines = ["## Per workpiece: ILC off, the paper's λ = 1 and the default, side by side", "",
+             "Repetition 1 and the last complete repetition (10 when the session ran all 10); raw / "
+             "0.25 Hz LP / HP RMS normal-force error [N]; ratio = last / first (raw, LP); tangential-"
+             "velocity RMS error first → last [mm/s] and its ratio; peak normal force over all "
+             "repetitions [N]; sensor floor = RMS(measured − true normal force) of the last repetition, "
+             "beside the last repetition's absolute RMS; last vs off = the last repetition's raw RMS "
+             "over the ILC-off session's; simulated / wall time of the session [s].", "",
+             "| piece | v [mm/s] | ILC | reps | rms fn rep 1 (raw / LP / HP) | rms fn last (raw / LP / HP) "
+             "| ratio raw | ratio LP | sensor floor | last vs off | rms vt 1 → last | vt ratio | peak fn "
+             "| sim / wall [s] | faults |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for wp in pieces:
+        off = data.get("paper-noilc", {}).get(wp)
+        for n in names:
+            d = data[n].get(wp)
+            if d is None or d["first"] is None:
+                lines.append(f"| {wp} | | {label.get(n, n)} | 0 | not run or no complete repetition "
+                             "| | | | | | | | | | |")
+                continue
+            a, b = d["first"], d["last"]
+            tri = lambda r: f"{r['rms_fn']:.3f} / {r['rms_fn_lp']:.3f} / {r['rms_fn_hp']:.3f}"  # noqa: E731
+            ratio = b["rms_fn"] / a["rms_fn"] if a["rms_fn"] else None
+            ratio_lp = b["rms_fn_lp"] / a["rms_fn_lp"] if a["rms_fn_lp"] else None
+            vs_off = (b["rms_fn"] / off["last"]["rms_fn"]) if off and off["last"] and off["last"]["rms_fn"] else None
+            vtr = b["rms_vt"] / a["rms_vt"] if a["rms_vt"] else None
+            lines.append(
+                f"| {wp} | {d['v']:g} | {label.get(n, n)} | {d['n']}/{d['planned']} | {tri(a)} | {tri(b)} | "
+                f"{_f(ratio, '{:.3f}')} | {_f(ratio_lp, '{:.3f}')} | {_f(b.get('rms_fn_sensor'), '{:.3f}')} | "
+                f"{_f(vs_off, '{:.3f}')} | {a['rms_vt'] * 1e3:.2f} → {b['rms_vt'] * 1e3:.2f} | {_f(vtr, '{:.3f}')} | "
+                f"{_f(d['peak'], '{:.1f}')} | {d['sim']:.0f} / {d['wall']:.1f} | "
+                f"{', '.join(map(str, d['faults'])) or '—'} |")
+    return lines + [""]
+
+
 def speed(scen: str, out: str, build: str) -> list[dict]:
     res = []
     for tr in ("loopback", "lcm"):
@@ -97,6 +158,9 @@ def main(argv: list[str] | None = None) -> int:
              "RMS normal-force error over the tracking phase (docs/report.md), first and last (10th) "
              "repetition, raw and 0.25 Hz low-/high-pass; ratio = last / first; the sensor floor is the "
              "RMS of measured − true normal force (noise, quantisation, DSP).", ""]
+    done = [n for n, (rows, why) in results.items() if not why]
+    if done:
+        lines += per_workpiece(a.out, done)
     for name, (rows, why) in results.items():
         lines += [f"## `{name}`: {SUITES.get(name, name)}", ""]
         if why:

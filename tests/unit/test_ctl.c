@@ -499,7 +499,8 @@ static void expect_trip(sup_fault_t code)
 }
 
 /* The supervisor tests pin the controller gains (the first sweep's: kp_v 400, ki_v 4000, kp_f
- * 0.3, ki_f 15, kvfb 800, friction compensation on): they test the limits, not the gains. Their
+ * 0.3, ki_f 15, kvfb 800, friction compensation of the measured velocity): they test the
+ * limits, not the gains. Their
  * rig does not follow the torque, so what the law commands there depends on the gains: the
  * torque case's 10 N.m limit is crossed on joint 1 after about 200 ticks with these gains, while
  * with the tuned defaults the command settles at 9.0 N.m and nothing trips. */
@@ -516,6 +517,8 @@ static void sup_params(params_t *p)
     p->fc2 = fixconv_q16(1.0);
     p->fv1 = fixconv_q16(4.0);
     p->fv2 = fixconv_q16(2.0);
+    p->fric_eps = fixconv_q16(0.02);
+    p->fric_src = FRIC_SRC_MEASURED;
 }
 
 static void tracking_rig(void)
@@ -768,6 +771,51 @@ static void friction_source(void **state)
     }
 }
 
+/* The book modes' Coulomb compensation with fric_src = 1: of J⁻¹ ṗ_d, the law's reference
+ * velocity (S8: zero while p_d is pressed in and held, the slide's speed along t0 after
+ * bk_press_s), not of the measured q̇ (0 on this rig). */
+static void friction_source_book_mode(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    p.fc1 = fixconv_q16(2.0);
+    p.fc2 = fixconv_q16(1.0);
+    p.fric_src = FRIC_SRC_COMMANDED;
+    p.trk_len = fixconv_q24(0.02);
+    rig_init(&R, &p);
+    const double eps = fixconv_from_q16(p.fric_eps);
+    R.mode = CTL_MODE_COMPLIANCE;
+    to_track();
+    set_force_dir(20.0, 0.0);
+    int moving = 0, still = 0;
+    for (int k = 0; k < 2500 && R.out.phase == CTL_PHASE_TRACK; k++) {
+        step(CTL_CMD_NONE);
+        if (R.out.phase != CTL_PHASE_TRACK) {
+            break;
+        }
+        double x, y, j[2][2];
+        ctl_ref_fk(0.33, 0.33, R.q[0], R.q[1], &x, &y, j);
+        const double v[2] = {fixconv_from_q24(R.out.tm.md.pd_d[0]), fixconv_from_q24(R.out.tm.md.pd_d[1])};
+        const double det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        const double qc[2] = {(j[1][1] * v[0] - j[0][1] * v[1]) / det,
+                              (j[0][0] * v[1] - j[1][0] * v[0]) / det};
+        const double fc[2] = {2.0, 1.0};
+        for (int jj = 0; jj < 2; jj++) {
+            assert_true(fabs(fixconv_from_q16(R.out.tm.tau_fric[jj]) - fric_model(fc[jj], eps, qc[jj])) <
+                        1e-3);
+        }
+        if (fabs(v[0]) + fabs(v[1]) > 1e-3) {
+            moving++;
+            assert_true(fabs(fixconv_from_q16(R.out.tm.tau_fric[0])) > 0.1);
+        } else if (v[0] == 0.0 && v[1] == 0.0) {
+            still++;
+            assert_int_equal(R.out.tm.tau_fric[0], 0);
+        }
+    }
+    assert_true(moving > 100 && still > 100);
+}
+
 /* The configuration: defaults are valid, every cross-check refuses with the parameter named. */
 /* The book's modes through ctl_step: selected by START while idle only, approach as the hybrid
  * mode, the law in TRACK with p_d = p_e at the contact (bumpless), p_d pressed along n, τ of the
@@ -918,6 +966,7 @@ int main(void)
         cmocka_unit_test(stop_during_return),
         cmocka_unit_test(fault_during_return),
         cmocka_unit_test(friction_source),
+        cmocka_unit_test(friction_source_book_mode),
     };
     return cmocka_run_group_tests_name("ctl", tests, NULL, NULL);
 }

@@ -9,11 +9,11 @@
  * the fixed-point duty itself has; the phase, the fault code and every discrete decision must
  * be identical in every tick.
  *
- * The sequence runs three times: (1) at the parameter table's defaults; (2) with the friction
- * compensation on from the measured velocity, at the first sweep's gains (pinned: fc 2/1 N·m,
- * fv 4/2 N·m·s/rad, kp_v 400, ki_v 4000, kp_f 0.3, ki_f 15, kvfb 800, 100 Hz velocity filter);
- * (3) the defaults' gains with the same compensation from the commanded joint velocity
- * (fric_src = 1: J⁻¹ v̄, the return's q̇_ref). The hash covers the three runs.
+ * The sequence runs three times: (1) at the parameter table's defaults (the tuned gains, f̂ from
+ * the commanded joint velocity: J⁻¹ v̄, the return's q̇_ref); (2) f̂ from the measured velocity
+ * at the first sweep's gains (pinned: fc 2/1 N·m, fv 4/2 N·m·s/rad, eps 0.02 rad/s, kp_v 400,
+ * ki_v 4000, kp_f 0.3, ki_f 15, kvfb 800, 100 Hz velocity filter); (3) the defaults' gains
+ * without friction compensation. The hash covers the three runs.
  *
  * The inputs react to the controller's phase (contact appears some time into the approach,
  * lasts a random time with corners, noise, dropouts and contact losses, then a stop; now and
@@ -295,6 +295,7 @@ static void equivalence_friction(void **state)
     p.fv1 = fixconv_q16(4.0);
     p.fv2 = fixconv_q16(2.0);
     p.fric_eps = fixconv_q16(0.02);
+    p.fric_src = FRIC_SRC_MEASURED;
     p.kp_v = fixconv_q16(400.0);
     p.ki_v = fixconv_q16(4000.0);
     p.kp_f = fixconv_q16(0.3);
@@ -304,19 +305,18 @@ static void equivalence_friction(void **state)
     run(&p, "friction measured");
 }
 
-/* The same, with f̂ from the commanded joint velocity (J⁻¹ v̄; the return's q̇_ref). */
-static void equivalence_friction_commanded(void **state)
+/* The defaults' gains without friction compensation (the tuned set of docs/tuning.md §3): the
+ * path without f̂. */
+static void equivalence_no_friction(void **state)
 {
     (void)state;
     params_t p;
     params_defaults(&p);
-    p.fc1 = fixconv_q16(2.0);
-    p.fc2 = fixconv_q16(1.0);
-    p.fv1 = fixconv_q16(4.0);
-    p.fv2 = fixconv_q16(2.0);
-    p.fric_eps = fixconv_q16(0.02);
-    p.fric_src = FRIC_SRC_COMMANDED;
-    run(&p, "friction commanded");
+    p.fc1 = 0;
+    p.fc2 = 0;
+    p.fv1 = 0;
+    p.fv2 = 0;
+    run(&p, "no friction compensation");
 }
 
 int main(void)
@@ -324,7 +324,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(equivalence_defaults),
         cmocka_unit_test(equivalence_friction),
-        cmocka_unit_test(equivalence_friction_commanded),
+        cmocka_unit_test(equivalence_no_friction),
     };
     const int rc = cmocka_run_group_tests_name("ctl_equiv", tests, NULL, NULL);
     print_message("ctl_equiv hash 0x%016llx\n", (unsigned long long)hash);
