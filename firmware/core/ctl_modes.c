@@ -344,6 +344,7 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
     uint32_t st = MODE_ST_OK;
     const mode_tm_t *ltm = NULL;
     const q24_t *vhat = NULL; /* S25 θ, S26 ν */
+    const q24_t *pi = NULL;   /* S23/S24/S26 π (S24 π̂) */
     switch (ms->mode) {
     case CTL_MODES_COMPLIANCE:
         st = mode_compliance_step(&mc->s8, &ms->law.s8, &mi, tau);
@@ -377,6 +378,7 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
         if (ms->mode == CTL_MODES_OUTPUT_FB) {
             vhat = ms->law.pb.t5.nu;
         }
+        pi = ms->law.pb.t5.pi;
         break;
     }
     case CTL_MODES_REGULATOR:
@@ -402,6 +404,9 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
         tm->pd_d[i] = mi.pd_d[i];
         tm->fd[i] = mi.fd[i];
         tm->vhat[i] = (vhat != NULL) ? vhat[i] : 0;
+    }
+    for (unsigned j = 0; j < MODE5_NPI; j++) {
+        tm->pi[j] = (pi != NULL) ? pi[j] : 0;
     }
     tm->s = s;
     tm->mstat = st;

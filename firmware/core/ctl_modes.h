@@ -115,6 +115,8 @@ typedef struct {
     uint32_t mstat; /* MODE_ST_* bits of the law */
     q24_t vhat[2];  /* the observer's velocity estimate [m/s]: S25 θ (= the low-passed ṗ_e when
                        m25_alpha1 = m25_alpha2), S26 ν; 0 in the other modes */
+    q24_t pi[MODE5_NPI]; /* S23/S24/S26: the dynamic parameters of this tick (S24: π̂), Q7.24;
+                            0 in the other modes */
     mode_tm_t
         law; /* the law's terms (mode_common.h): p_e, errors, p_c, Δf, integral, a_p, τ, ε̂, ψ */
 } ctl_modes_tm_t;

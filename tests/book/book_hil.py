@@ -358,8 +358,18 @@ def check_s24_mismatch(s: Session) -> tuple[bool, str]:
     f23, l23 = legs(s23)
     claim = l24 < 0.5 * l23
     ok, msg = check_parallel(s, 0.1)
+    # the estimates (telemetry md_pi) against the plant's own parameters (its MJCF variant)
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import gen_model
+    model = s.plant.get("model.scara", "")
+    true = gen_model.derive(os.path.join(SCEN, model) if model else os.path.join(ROOT, "sim", "models", "scara.xml"),
+                            gen_model.read_plant_source(os.path.join(ROOT, "sim", "params.cc")))
+    pi0, pi1 = s.a["md_pi"][s.i0], s.a["md_pi"][s.i1 - 1]
+    est = ", ".join(f"{n} {a:.3f} -> {b:.3f} (plant {true[k]:.3f})"
+                    for n, k, a, b in zip(("piA", "piB", "piC", "piD", "piE"), ("pa", "pb", "pc", "pd", "pe"), pi0, pi1))
     return ok and claim, (msg + f"; RMS tangential error first/last leg: S24 {1000 * f24:.3f}/{1000 * l24:.3f} mm, "
-                          f"S23 {1000 * f23:.3f}/{1000 * l23:.3f} mm (claim: S24 last leg < 0.5 x S23)")
+                          f"S23 {1000 * f23:.3f}/{1000 * l23:.3f} mm (claim: S24 last leg < 0.5 x S23); "
+                          f"estimates {est}")
 
 
 def check_s18_decoupled(s: Session) -> tuple[bool, str]:
