@@ -6,7 +6,7 @@ usage: ilc2_sweep.py OUT TAG PIECES MEMORY LEAD QF [REPS] [name=value ...]
           per session)
   TAG     label of the learner setting
   PIECES  workpieces, e.g. ABCDEF or CD
-  MEMORY  ILC memory factor λ (1 = the paper's literal tables)
+  MEMORY  ILC memory factor λ (1 = the paper's literal tables), or off (ILC disabled)
   LEAD    ilc_lead [ticks]; QF: ilc_qf_len [ticks] (1 = no filter)
   REPS    repetitions (default 10)
   extra name=value pairs go to [controller.params]; gain=G sets the scenario's [ilc] gain
@@ -28,10 +28,15 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def scenario(piece, tag, memory, extra):
     src = open(os.path.join(ROOT, 'tools/tuning/scenarios/paper-default', piece + '.toml')).read()
     src = re.sub(r'(?m)^name = .*$', f'name = "{tag}-{piece}"', src, count=1)
+    extra = dict(extra)
     gain = extra.pop('gain', '0.5')  # the scenario's [ilc] gain (ilc_gain)
-    src = src.replace('[ilc]\nenabled = true\ngain = 0.5\n',
-                      f'[ilc]\nenabled = true\ngain = {gain}\nmemory = {memory}\n')
-    assert f'memory = {memory}' in src, 'scenario layout changed'
+    if memory == 'off':  # the baseline without learning
+        src = src.replace('[ilc]\nenabled = true\n', '[ilc]\nenabled = false\n')
+        assert 'enabled = false' in src, 'scenario layout changed'
+    else:
+        src = src.replace('[ilc]\nenabled = true\ngain = 0.5\n',
+                          f'[ilc]\nenabled = true\ngain = {gain}\nmemory = {memory}\n')
+        assert f'memory = {memory}' in src, 'scenario layout changed'
     src = src.rstrip('\n') + '\n' + ''.join(f'{k} = {v}\n' for k, v in extra.items())
     return src
 
