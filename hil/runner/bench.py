@@ -28,8 +28,9 @@ from . import cli, scenario, suite
 from .params import ROOT
 
 SUITES = {"paper-noilc": "ILC off — the baseline (the controller at its best without learning)",
-          "paper": "the paper's literal ILC: g = 0.5, λ = 1 (eqs. 12–15)",
-          "paper-default": "the project's default ILC memory (the firmware's ilc_lambda default)"}
+          "paper": "the paper's literal ILC: g = 0.5, λ = 1 (eqs. 12–15), no phase lead, no Q-filter",
+          "paper-default": "the project's default ILC (the firmware's ilc_* defaults: memory λ, phase "
+                           "lead, Q-filter; docs/ilc.md)"}
 
 
 def run_suite(name: str, out: str, build: str, transport: str | None, built: bool) -> tuple[list[dict], str | None]:
