@@ -430,6 +430,18 @@ def main() -> int:
         if run["rc"] not in (0, 1) or not os.path.exists(os.path.join(folder, "telemetry.lcmlog")):
             res["error"] = f"hil/run exit {run['rc']}: " + " / ".join(run["log"][-2:])
             return job, res
+        # a session that failed as a session (a process crashed, hung or was stopped, the runner
+        # could not read a log) is an error of the run, not a result of the controller; a
+        # controller that faulted or never tracked is a result (the scenarios allow faults)
+        try:
+            with open(os.path.join(folder, "report.json"), encoding="utf-8") as f:
+                failure = json.load(f).get("failure")
+        except (OSError, ValueError) as e:
+            failure = {"process": "runner", "reason": f"report.json: {e}"}
+        if failure:
+            res["error"] = (f"session failed ({failure.get('process', '?')}): "
+                            f"{failure.get('reason', failure)}")
+            return job, res
         try:
             s = Session(folder)
             kind = scen.ROWS[row][4]
