@@ -37,6 +37,12 @@ def scenario(piece, tag, memory, extra):
         src = src.replace('[ilc]\nenabled = true\ngain = 0.5\n',
                           f'[ilc]\nenabled = true\ngain = {gain}\nmemory = {memory}\n')
         assert f'memory = {memory}' in src, 'scenario layout changed'
+    # the rows are appended to [controller.params], which must be the last table (or is added)
+    heads = re.findall(r'(?m)^\[[^\]]+\]', src)
+    if '[controller.params]' not in heads:
+        src = src.rstrip('\n') + '\n\n[controller.params]\n'
+    elif heads[-1] != '[controller.params]':
+        raise SystemExit('ilc2_sweep: [controller.params] is not the last table of the scenario')
     src = src.rstrip('\n') + '\n' + ''.join(f'{k} = {v}\n' for k, v in extra.items())
     return src
 
