@@ -469,8 +469,9 @@ JOINT_FRICTION_KEYS = ("j1.coulomb", "j1.static_friction", "j2.coulomb", "j2.sta
 
 def stiction_variant(scenario: str, out: str) -> str:
     """The scenario with the plant's default joint friction (Coulomb 3 / 1.5 N·m, static 4.5 /
-    2.25 N·m, Stribeck) instead of the book's viscous-only joints, and ctl's Coulomb compensation
-    at 2 / 1 N·m (fc1, fc2) as a user of a real arm would set it: written to out/, path returned."""
+    2.25 N·m, Stribeck) instead of the book's viscous-only joints, and ctl's friction
+    compensation at the firmware's defaults (the scenario's fc1 = fc2 = 0 removed), as a user of
+    the real arm would run it: written to out/, path returned."""
     src = os.path.join(SCEN, scenario + ".toml")
     text = open(src, encoding="utf-8").read()
     with open(src, "rb") as f:
@@ -490,7 +491,7 @@ def stiction_variant(scenario: str, out: str) -> str:
         f.write("# " + cfg_in + " with the plant's default joint friction (book_hil.py --stiction)\n")
         f.write("\n".join(lines) + "\n")
     text = text.replace(f'config = "{sc["plant"]["config"]}"', f'config = "{cfg_out}"')
-    text = text.replace("fc1 = 0,", "fc1 = 2,").replace("fc2 = 0 ", "fc2 = 1 ")
+    text = text.replace(", fc1 = 0, fc2 = 0 }", " }")
     scen_out = os.path.join(out, scenario + "-stiction.toml")
     with open(scen_out, "w", encoding="utf-8") as f:
         f.write(text)
@@ -564,7 +565,8 @@ def main() -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--junit")
     ap.add_argument("--stiction", action="store_true",
-                    help="run the cases with the plant's default joint friction (figures only: "
+                    help="run the cases with the plant's default joint friction and the firmware's "
+                         "default friction compensation (figures only: "
                          "each case is evaluated and printed, passing needs only a clean run)")
     ap.add_argument("cases", nargs="*")
     o = ap.parse_args()
