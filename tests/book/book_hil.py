@@ -436,6 +436,9 @@ CASES = {
     "s20-k10000-est": check_s20_est,
     "s18-k10000-stiffpos": check_s18_decoupled,
     "s20-k5000-est/vs-fixed": check_s20_vs_fixed,
+    # S24 with the plant's probe 50 % heavier than its model: force and position converge at the
+    # hold after 8 legs (the comparison with S23 is the figure case of the same name)
+    "s24-k10000-probe150/hold": check_s18,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
