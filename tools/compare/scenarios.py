@@ -17,7 +17,11 @@ docs/modes5.md section 4), with the only per-task settings the laws need:
     f_d / k_eq with k_eq = k K / (k + K) and the task's true contact stiffness k (these laws set a
     force only through a known stiffness; K = s8_kp for S8, imp_kp for S10/S11; S1 is a motion
     controller with no stiffness of its own: it gets the depth of an ideal position servo, f_d/k);
-  - fc1 = fc2 = 0 (no Coulomb compensation) for the book modes, as in hil/scenarios/book/.
+  - on the `wall` task (the book's model: the plant's joints have no Coulomb/static friction)
+    fc1 = fc2 = 0 for every row — compensating a friction the plant lacks is a model error — as
+    in hil/scenarios/book/*-nojf; on the other tasks every row runs the firmware's friction
+    compensation (hybrid: Coulomb + viscous; book modes: ctl's Coulomb term, docs/modes.md 10).
+Task settings that every row of a task shares are in TASKS[task]["params"].
 Tasks: the book's wall (k = 10^4 N/m, frictionless wall, joints without Coulomb/static friction:
 the book's model), the same wall with the plant's default joint friction, the paper's disk C and
 rectangle F (iron, 2.5e5 N/m) over a part of their contour that, on F, passes a corner.
@@ -72,7 +76,8 @@ approach_mm_s = 10
 TASKS = {
     "wall": dict(
         title="book wall, k = 10^4 N/m, frictionless, joints without Coulomb/static friction",
-        piece=WALL_PIECE, plant="../../book/wall-k10000-mu0-nojf.cfg", k=1e4, length_mm=20.0),
+        piece=WALL_PIECE, plant="../../book/wall-k10000-mu0-nojf.cfg", k=1e4, length_mm=20.0,
+        params={"fc1": 0, "fc2": 0}),
     "wall-jf": dict(
         title="book wall, k = 10^4 N/m, frictionless, the plant's default joint friction",
         piece=WALL_PIECE, plant="../../book/wall-k10000-mu0.cfg", k=1e4, length_mm=20.0),
@@ -174,8 +179,6 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
                     f" in {ps} s,")
         else:
             what = f" press/hold {ps} s,"
-        params["fc1"] = 0
-        params["fc2"] = 0
     dist = f"{t['laps']} lap" if "laps" in t else f"{t['length_mm']:.0f} mm"
     slide = ("then holds its pose (no trajectory)" if kind == "hold" else
              f"slide {dist} at {SPEED_MM_S:.0f} mm/s" +
