@@ -546,11 +546,51 @@ def gain_conditions(scenario: str) -> tuple[bool, str]:
 _ARM_CACHE: dict = {}
 
 
+# The model-mismatch plants: copies of sim/models/scara.xml that may differ from it only in the
+# probe's <inertial> line (and their header comment), so that the mismatch is exactly the one the
+# scenario says. variant file -> what its inertial line must be.
+MODEL_VARIANTS = {
+    "scara-probe150.xml": '<inertial pos="0 0 -0.08" mass="0.675" diaginertia="0.0015 0.0015 0.0003"/>',
+    "scara-tip2kg.xml": '<inertial pos="0 0 -0.08" mass="2.45" diaginertia="0.0010 0.0010 0.0002"/>',
+}
+PROBE_INERTIAL = '<inertial pos="0 0 -0.08" mass="0.45" diaginertia="0.0010 0.0010 0.0002"/>'
+
+
+def _body_lines(path: str) -> list[str]:
+    """The file's lines after its leading <!-- ... --> comment, stripped."""
+    text = open(path, encoding="utf-8").read()
+    if text.lstrip().startswith("<!--"):
+        text = text[text.index("-->") + 3:]
+    return [ln.strip() for ln in text.splitlines()]
+
+
+def check_model_variants() -> tuple[bool, str]:
+    base = _body_lines(os.path.join(ROOT, "sim", "models", "scara.xml"))
+    if base.count(PROBE_INERTIAL) != 1:
+        return False, (f"sim/models/scara.xml: the probe's inertial line {PROBE_INERTIAL!r} is not "
+                       "there exactly once: update MODEL_VARIANTS/PROBE_INERTIAL in book_hil.py")
+    msgs = []
+    for name, line in MODEL_VARIANTS.items():
+        var = _body_lines(os.path.join(SCEN, name))
+        want = [line if ln == PROBE_INERTIAL else ln for ln in base]
+        if var != want:
+            i = next((k for k, (a, b) in enumerate(zip(var, want)) if a != b), min(len(var), len(want)))
+            got = var[i] if i < len(var) else "<end of file>"
+            exp = want[i] if i < len(want) else "<end of file>"
+            return False, (f"hil/scenarios/book/{name}: differs from sim/models/scara.xml beyond the "
+                           f"probe's inertial at body line {i + 1}: {got!r}, expected {exp!r}")
+        msgs.append(f"{name} = scara.xml with {line}")
+    return True, "; ".join(msgs)
+
+
 def run_case(name: str, build: str, out: str) -> tuple[bool, str, float]:
     """Case 'scenario' or 'scenario/aspect': the aspect names a second check of the same session.
     A Ch.5 case passes only if its gains satisfy the book's conditions (gain_conditions)."""
     t0 = time.monotonic()
     scenario = name.split("/")[0]
+    if name == "model-variants":
+        ok, msg = check_model_variants()
+        return ok, msg, time.monotonic() - t0
     try:
         ok, msg = {**CASES, **FIGURES}[name](_session(scenario, build, out))
         gok, gmsg = gain_conditions(scenario)
@@ -574,8 +614,8 @@ def main() -> int:
     ap.add_argument("cases", nargs="*")
     o = ap.parse_args()
     OPTS["build"], OPTS["out"], OPTS["stiction"] = o.build, o.out, o.stiction
-    names = o.cases or list(CASES)
-    bad = [n for n in names if n not in CASES and n not in FIGURES]
+    names = o.cases or ["model-variants", *CASES]
+    bad = [n for n in names if n not in CASES and n not in FIGURES and n != "model-variants"]
     if bad:
         print(f"book_hil: unknown case(s) {', '.join(bad)}; known: {', '.join([*CASES, *FIGURES])}", file=sys.stderr)
         return 2
