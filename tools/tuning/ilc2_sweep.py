@@ -11,6 +11,7 @@ usage: ilc2_sweep.py OUT TAG PIECES MEMORY LEAD QF [REPS] [name=value ...]
   REPS    repetitions (default 10)
   extra name=value pairs go to [controller.params]; gain=G sets the scenario's [ilc] gain
 
+The session logs are deleted after the report (about 200 MB a session), unless KEEP_LOGS=1.
 The scenarios are tools/tuning/scenarios/paper-default/<piece>.toml (tuned gains, loopback,
 lockstep, seed 1) with [ilc] memory and the ILC rows set; TB = build folder (default
 build-ilc2). Prints, per session, the raw RMS of every repetition, rep-10/rep-1 ratios (raw,
@@ -70,7 +71,10 @@ def main(argv):
         r = subprocess.run(['nice', '-n', '5', os.path.join(ROOT, 'hil/run'), sc, '--out', d,
                             '--force', '--no-build', '--build', tb, '--quiet'],
                            cwd=ROOT, capture_output=True, text=True)
-        for fn in ('bus.candump',):
+        # the logs are ~200 MB a session: keep them only with KEEP_LOGS=1 (for ilc2_lag.py)
+        logs = ('bus.candump',) if os.environ.get('KEEP_LOGS') == '1' else (
+            'bus.candump', 'truth.lcmlog', 'telemetry.lcmlog')
+        for fn in logs:
             try:
                 os.remove(os.path.join(d, fn))
             except OSError:
