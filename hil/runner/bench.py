@@ -83,7 +83,7 @@ def per_workpiece(out: str, names: list[str]) -> list[str]:
              "beside the last repetition's absolute RMS; last vs off = the last repetition's raw RMS "
              "over the ILC-off session's; simulated / wall time of the session [s].", "",
              "| piece | v [mm/s] | ILC | reps | rms fn rep 1 (raw / LP / HP) | rms fn last (raw / LP / HP) "
-             "| ratio raw | ratio LP | sensor floor | last vs off | rms vt 1 → last | vt ratio | peak fn "
+             "| sensor floor | ratio raw | ratio LP | last vs off | rms vt 1 → last | vt ratio | peak fn "
              "| sim / wall [s] | faults |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for wp in pieces:
@@ -102,7 +102,7 @@ def per_workpiece(out: str, names: list[str]) -> list[str]:
             vtr = b["rms_vt"] / a["rms_vt"] if a["rms_vt"] else None
             lines.append(
                 f"| {wp} | {d['v']:g} | {label.get(n, n)} | {d['n']}/{d['planned']} | {tri(a)} | {tri(b)} | "
-                f"{_f(ratio, '{:.3f}')} | {_f(ratio_lp, '{:.3f}')} | {_f(b.get('rms_fn_sensor'), '{:.3f}')} | "
+                f"{_f(b.get('rms_fn_sensor'), '{:.3f}')} | {_f(ratio, '{:.3f}')} | {_f(ratio_lp, '{:.3f}')} | "
                 f"{_f(vs_off, '{:.3f}')} | {a['rms_vt'] * 1e3:.2f} → {b['rms_vt'] * 1e3:.2f} | {_f(vtr, '{:.3f}')} | "
                 f"{_f(d['peak'], '{:.1f}')} | {d['sim']:.0f} / {d['wall']:.1f} | "
                 f"{', '.join(map(str, d['faults'])) or '—'} |")
