@@ -355,7 +355,7 @@ bool ilc_front_push(const ilc_config_t *cfg, ilc_front_t *f, bang_t q2, bang_t t
     }
     out->q2 = ps->q2;
     out->thetar = ps->thetar;
-    out->df = front_at(f, lead)->fu; /* u filtered around s (computed L ticks ago) */
+    out->df = front_at(f, lead)->fu;      /* u filtered around s (computed L ticks ago) */
     out->e = div_round(f->t[1], f->t[2]); /* e filtered around s + L; t[2] ≥ M > 0 */
     return true;
 }
@@ -363,8 +363,8 @@ bool ilc_front_push(const ilc_config_t *cfg, ilc_front_t *f, bang_t q2, bang_t t
 /* ---- one tick ------------------------------------------------------------------------------- */
 
 /* eq. 15 for one sample (averages df24, e24 in Q24) at the cells of wh */
-static void learn_at(const ilc_config_t *cfg, ilc_state_t *st, const ilc_where_t *wh,
-                     int32_t df24, int32_t e24)
+static void learn_at(const ilc_config_t *cfg, ilc_state_t *st, const ilc_where_t *wh, int32_t df24,
+                     int32_t e24)
 {
     for (uint32_t c = 0u; c < 4u; ++c) {
         if (wh->w[c] != 0u) { /* p⁺ = 0: this cell is outside the 2×2 portion (eq. 6) */

@@ -249,10 +249,10 @@ uint32_t ilc_cell_scale_w(const ilc_config_t *cfg, uint32_t w);
 
 /* What the front end hands to eq. 15: a position and the averages to store there. */
 typedef struct {
-    bang_t q2;     /* position s = t − L − (M − 1) */
+    bang_t q2; /* position s = t − L − (M − 1) */
     bang_t thetar;
-    int32_t df;    /* Q-filtered applied correction around s [N] Q15.16 */
-    int32_t e;     /* Q-filtered error around s + L [N] Q15.16 */
+    int32_t df; /* Q-filtered applied correction around s [N] Q15.16 */
+    int32_t e;  /* Q-filtered error around s + L [N] Q15.16 */
 } ilc_sample_t;
 
 /* true when the front end is in use (lead > 0 or qf_len > 1); otherwise ilc_step learns each

@@ -63,7 +63,7 @@ typedef enum {
     ILC_PERSIST_DUPLICATE_CELL,    /* cell `index` repeats key `got` */
     ILC_PERSIST_DOES_NOT_FIT,      /* cell `index` finds no slot in this store */
     ILC_PERSIST_BUSY,              /* save: the end of a repetition is still being merged */
-    ILC_PERSIST_LEARNER_MISMATCH,  /* `field` (lead, qf_len) differs: table `got`, config `expected` */
+    ILC_PERSIST_LEARNER_MISMATCH, /* `field` (lead, qf_len) differs: table `got`, config `expected` */
 } ilc_persist_code_t;
 
 typedef struct {
