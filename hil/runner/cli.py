@@ -231,9 +231,36 @@ def plots_safe(tr, rows, sc, out) -> dict:
     return plots.all_plots(tr, rows, sc.workpiece, out, sc.name, (q2[0], q2[1]))
 
 
+def gain_check(sc, out: str, say) -> None:
+    """The book's Chapter 5 gain conditions for a Ch.5 mode (scenario `controller.gain_check`):
+    tools/gaincheck.py --from-scenario on the scenario file, its output kept in gaincheck.txt.
+    A violation refuses the scenario (exit 2, naming the condition) with `refuse`, printed with `warn`."""
+    from .scenario import CH5_MODES
+    how = sc.controller.get("gain_check", "warn")
+    if how == "off" or sc.controller["mode"] not in CH5_MODES:
+        return
+    tool = os.path.join(params.ROOT, "tools", "gaincheck.py")
+    r = subprocess.run([sys.executable, tool, "--from-scenario", sc.path], capture_output=True,
+                       text=True, cwd=params.ROOT)
+    with open(os.path.join(out, "gaincheck.txt"), "w", encoding="utf-8") as fh:
+        fh.write(r.stdout + r.stderr)
+    if r.returncode == 0:
+        say(f"  gain conditions of mode {sc.controller['mode']} hold (gaincheck.txt)")
+        return
+    why = [ln for ln in r.stderr.splitlines() if ln.strip()] or ["gaincheck.py exit %d" % r.returncode]
+    if r.returncode != 1:  # the tool could not check (bad set, model): always an error
+        raise SetupError(f"{sc.path}: controller.gain_check: the gain check could not run: {why[-1]}")
+    if how == "refuse":
+        raise scenario.ScenarioError(f"{sc.path}: `controller.gain_check` = 'refuse': {'; '.join(why)} "
+                         "(set controller.gain_check = 'warn' to run anyway)")
+    for ln in why:
+        print(f"  warning: {ln}", file=sys.stderr, flush=True)
+
+
 def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet: bool) -> dict:
     prepare(sc, out, force)
     say = (lambda m: None) if quiet else (lambda m: print(m, flush=True))
+    gain_check(sc, out, say)
     roles = ["sil"] if sc.transport_kind == "loopback" else ["plant", "firmware"]
     cmds = {r: procs.command(r, build_dir) for r in roles}
     targets = [t for _, t in cmds.values() if t]

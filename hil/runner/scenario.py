@@ -27,11 +27,13 @@ CONTROLLER_MODES = (
     "parallel",  # book S16-S18
     "force_tracking",  # book S20 (contact-stiffness adaptation)
     "passivity",  # book S23
-    "adaptive",  # book S24/S25
+    "adaptive",  # book S24
     "output_feedback",  # book S26
     "regulator",  # book S21
     "output_feedback_linear",  # book S25
 )
+# the modes whose gains have the book's Chapter 5 sufficient conditions (tools/gaincheck.py)
+CH5_MODES = ("passivity", "adaptive", "output_feedback", "regulator", "output_feedback_linear")
 TIMING_MODES = ("lockstep", "realtime")
 FAULT_KINDS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware",
                "corrupt_crc", "stale_counter", "drop_frame")
@@ -110,6 +112,14 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "controller": {
         "mode": Field("choice", "hybrid", choices=CONTROLLER_MODES,
                       doc="control law (firmware parameter `mode`)"),
+        "gain_check": Field("choice", "warn", choices=("warn", "refuse", "off"),
+                            doc="Chapter 5 modes (passivity, adaptive, output_feedback, regulator, "
+                                "output_feedback_linear): the book's sufficient gain conditions are "
+                                "checked before the session (tools/gaincheck.py --from-scenario, with "
+                                "the workpiece's contact stiffness and the task speed). `warn` prints "
+                                "and records a violated condition (gaincheck.txt) and runs; `refuse` "
+                                "refuses the session naming the condition; `off` skips the check. "
+                                "The conditions are sufficient, not necessary (docs/modes5.md)"),
         "params": Field("table", {}, doc="overrides of the firmware's parameter table: "
                                           "name = number; checked by the firmware's loader"),
     },

@@ -132,3 +132,27 @@ def test_missing_binary_is_a_setup_error(tmp_path, env):
     env["SCARA_PLANT"] = str(tmp_path / "no-plant")
     r = hil_run(env, scen(tmp_path, BASIC), "--out", str(tmp_path / "out"))
     assert r.returncode == 3 and "plant binary" in r.stderr and "no-plant" in r.stderr
+
+
+def test_chapter5_gain_conditions(tmp_path, env):
+    """A Ch.5 mode's gains are checked against the book's sufficient conditions before the session
+    (controller.gain_check): on workpiece C (iron, 250 000 N/m) the default S23 gains violate
+    (5.70); 'refuse' refuses naming it, 'warn' runs and records it, 'off' does not check."""
+    e = dict(env)
+    del e["HIL_PARAM_TABLE"]  # the real table: the Ch.5 gains and the mode row
+    body = ('transport = "lcm"\n[workpiece]\nname = "C"\n[controller]\nmode = "passivity"\n'
+            'gain_check = "{how}"\n[task]\nrepetitions = 1\n[timing]\nhang_timeout_s = 3\n'
+            '[limits]\nfaults_allowed = true\n')
+    out = tmp_path / "refused"
+    r = hil_run(e, scen(tmp_path, body.format(how="refuse"), "r"), "--out", str(out))
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "bad scenario" in r.stderr and "`controller.gain_check` = 'refuse'" in r.stderr and "S23 violates (5.70)" in r.stderr, r.stderr
+    assert not (out / "telemetry.lcmlog").exists()  # nothing was started
+    out = tmp_path / "warned"
+    r = hil_run(e, scen(tmp_path, body.format(how="warn"), "w"), "--out", str(out))
+    assert "warning: " in r.stderr and "S23 violates (5.70)" in r.stderr, r.stdout + r.stderr
+    assert "(5.70)" in (out / "gaincheck.txt").read_text()
+    assert (out / "report.json").is_file()  # the session ran
+    out = tmp_path / "off"
+    r = hil_run(e, scen(tmp_path, body.format(how="off"), "o"), "--out", str(out))
+    assert "(5.70)" not in r.stderr and not (out / "gaincheck.txt").exists(), r.stdout + r.stderr
