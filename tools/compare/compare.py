@@ -9,7 +9,7 @@ lockstep — for every row on every task, then computes the same figures for eve
 session's firmware telemetry and the plant's ground truth (definitions: FIGURES below and
 docs/comparison.md), and counts the instructions of ctl_step per tick with valgrind callgrind by
 replaying each session's recorded inputs (tools/compare/ctl_replay.c; the replay must reproduce
-every recorded duty bit for bit, else no figure). Writes DIR/comparison.md and
+every recorded duty bit for bit, else no figure). Writes the sessions into DIR/<task>/<row>/ (replaced), DIR/comparison.md and
 DIR/comparison.json; with --doc FILE, replaces FILE's text between the markers
 <!-- compare:begin --> and <!-- compare:end --> with the tables.
 Exit 0 = every row measured (a row whose controller faulted or lost contact is a result, not
@@ -87,6 +87,9 @@ def fault_value_text(code: int, value: int) -> str:
 # ---- sessions --------------------------------------------------------------------------------
 
 def run_session(build: str, scenario: str, folder: str) -> dict:
+    """One session into folder (emptied first: a run cut short, e.g. by a full disk, leaves a
+    folder hil/run does not overwrite)."""
+    shutil.rmtree(folder, ignore_errors=True)
     t0 = time.monotonic()
     r = subprocess.run([sys.executable, "-m", "hil.runner", scenario, "--out", folder, "--force",
                         "--build", build, "--no-build", "--quiet"], cwd=ROOT,
