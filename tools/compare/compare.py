@@ -233,6 +233,17 @@ def analyse_rep(s: Session, rep: int, kind: str, length_m: float, fnames: dict[i
     return out
 
 
+def gain_check_failures(folder: str) -> list[str]:
+    """The Chapter 5 gain conditions hil/run found violated (its gaincheck.txt), e.g.
+    '(5.70): k_Pp² = 1600 > (4/3) k_Ip k_max = 20000 ...'; [] if none or not checked."""
+    try:
+        with open(os.path.join(folder, "gaincheck.txt"), encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return []
+    return [" ".join(l.split()[1:]) for l in lines if l.strip().startswith("FAIL")]
+
+
 # ---- instructions per tick -------------------------------------------------------------------
 
 def replay_inputs(s: Session, path: str) -> None:
@@ -453,6 +464,11 @@ def main() -> int:
             nrep = int(s.sc["task"].get("repetitions", 1))
             reps = [1] if nrep == 1 else [1, nrep]
             res["reps"] = [analyse_rep(s, r, kind, L, fnames) for r in reps]
+            fails = gain_check_failures(folder)
+            if fails:
+                res["gain_check"] = fails
+                for r in res["reps"]:
+                    r["outcome"] += "; gain condition " + "; ".join(fails) + " not met"
             if nrep > 1:
                 res["by_rep"] = [analyse_rep(s, r, kind, L, fnames) for r in range(1, nrep + 1)]
             if task in ir_tasks:

@@ -125,6 +125,15 @@ def test_hybrid_steady_is_the_end_of_the_slide():
     assert "et_end_mm" not in r
 
 
+def test_gain_check_failures_are_read(tmp_path):
+    assert compare.gain_check_failures(str(tmp_path)) == []
+    (tmp_path / "gaincheck.txt").write_text(
+        "S23: x.toml\n  ok   gains     k_Pp = 40 1/s > 0\n"
+        "  FAIL (5.70)    k_Pp² = 1600 > (4/3) k_Ip k_max = 20000 (holds up to k = 20000)\n")
+    assert compare.gain_check_failures(str(tmp_path)) == [
+        "(5.70) k_Pp² = 1600 > (4/3) k_Ip k_max = 20000 (holds up to k = 20000)"]
+
+
 def test_replay_commands_follow_the_session_logic(tmp_path):
     s = synthetic("force")
     a = s.a
