@@ -159,6 +159,12 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
         for (unsigned j = 0; j < MODE5_NPI; j++) {
             pc->gamma[j] = (j < 5U) ? p->m5_gamma_pi : p->m5_gamma_f;
         }
+        /* S24 option: the adaptation error against ϱ delayed like q̇ (the velocity filter's) */
+        pc->adapt_match = p->m5_adapt_match != 0;
+        if (pc->adapt_match && !lpf2_design(&pc->adapt_lp, p->vel_lp_fc, p->vel_lp_zeta, tick_us)) {
+            return cm_fail(err, PARAM_M5_ADAPT_MATCH, p->m5_adapt_match,
+                           "m5_adapt_match needs a valid velocity filter (vel_lp_fc, vel_lp_zeta)");
+        }
         if (mode5_pb_config_check(pc) != 0) {
             return cm_fail(err, PARAM_M5_KPP, p->m5_kpp,
                            "Ch.5 passivity gains refused by mode5_pb_config_check (m5_kpp, "

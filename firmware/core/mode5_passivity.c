@@ -72,6 +72,13 @@ void mode5_pb_reset(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const mo
         st->phat[0] = (int64_t)pose.x * ((int64_t)1 << 24);
         st->phat[1] = (int64_t)pose.y * ((int64_t)1 << 24);
     }
+    /* S24 adapt_match: F starts at rest at the measured velocity (ϱ ≈ q̇ at the start) */
+    for (unsigned i = 0; i < 2U; ++i) {
+        const q24_t v = fix_shift_sat(in0->qd[i], 8); /* Q16 → Q24 */
+        lpf2_reset(&st->elp[i], v);
+        st->vrho_prev[i] = v;
+        st->vrho_f[i] = in0->qd[i];
+    }
 }
 
 /* (a·b + c·d) / 2^sh for Q30 sin/cos a, c and Q16 values b, d: exact in int64 (|·| < 2^62) */
@@ -193,6 +200,7 @@ uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const
     /* joint space: ϱ = J⁻¹ r, v = q̇ (S23/S24) or q_ν = J⁻¹ ν (S26), ϱ̇ = J⁻¹(ṙ − J̇(q, v) ϱ) */
     int32_t x24[2];
     jsolve(pose, det_min, t5->r, x24, &status);
+    const q24_t vr24[2] = {x24[0], x24[1]}; /* ϱ in Q24 (S24 adapt_match) */
     t5->vrho[0] = fix_shift_sat(x24[0], -8);
     t5->vrho[1] = fix_shift_sat(x24[1], -8);
     q16_t v[2];
@@ -240,8 +248,19 @@ uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const
 
     /* S24: dπ̂/dt = Γ Yᵀ (ϱ − q̇) */
     if (cfg->variant == MODE5_S24) {
-        const q16_t e[2] = {fix_sub_sat(t5->vrho[0], in->qd[0]),
-                            fix_sub_sat(t5->vrho[1], in->qd[1])};
+        q16_t ref[2] = {t5->vrho[0], t5->vrho[1]};
+        if (cfg->adapt_match) {
+            for (unsigned i = 0; i < 2U; ++i) {
+                /* ½(ϱ(k) + ϱ(k−1)): the backward difference's half-tick delay, Q24 */
+                const int64_t sum = (int64_t)vr24[i] + st->vrho_prev[i];
+                const q24_t half = fix_sat32(fix_rshift_round64(sum, 1U));
+                st->vrho_prev[i] = vr24[i];
+                const q24_t f = lpf2_step(&cfg->adapt_lp, &st->elp[i], half);
+                ref[i] = fix_shift_sat(f, -8); /* Q24 → Q16 */
+                st->vrho_f[i] = ref[i];
+            }
+        }
+        const q16_t e[2] = {fix_sub_sat(ref[0], in->qd[0]), fix_sub_sat(ref[1], in->qd[1])};
         for (unsigned j = 0; j < MODE5_NPI; ++j) {
             const q16_t yte = dot2_q16(y[0][j], e[0], y[1][j], e[1]);
             const q16_t rate = fix_mul(cfg->gamma[j], yte, 16U);

@@ -13,6 +13,12 @@
  * MODE5_S24 — adaptive passivity-based control (5.77)–(5.80):
  *   τ = Y(q, q̇, ϱ, ϱ̇) π̂ + Jᵀ (f + λ1 J (ϱ − q̇) + λ2 ρ),   dπ̂/dt = Γ Yᵀ (ϱ − q̇)
  *   (Γ = Υ⁻¹ diagonal; π̂(0) = cfg->arm.dyn). Errata used: (5.77) λ2 ρ, (5.79) J̇.
+ *   Option (not in the book), cfg->adapt_match: the adaptation error is formed against a
+ *   reference delayed like the measured velocity, e = F(ϱ) − q̇, where F is the velocity
+ *   estimator's own path (half a tick of the backward difference, then cfg->adapt_lp, the same
+ *   biquad as vel.h's): with q̇ = F(q̇_true), e = F(ϱ − q̇_true) has no bias from the lag; the
+ *   book's e = ϱ − F(q̇_true) carries ≈ τ_F q̈, which Yᵀ correlates with the inertia columns and
+ *   makes π̂ drift (docs/modes5.md §7). The torque law is unchanged.
  * MODE5_S26 — passivity-based control with the nonlinear observer (5.104)–(5.110), (5.131)–
  *   (5.134), the corrected observer (erratum 4: dp̂_e/dt where dp̃_e/dt is printed); no q̇:
  *   p̃ = p̂ − p_e,  ν = κ − k_O p̃,  dp̂/dt = ν − k_Pp p̃ (= κ − (k_Pp + k_O) p̃)
@@ -40,6 +46,7 @@
 #define SCARA_MODE5_PASSIVITY_H
 
 #include "mode_common.h"
+#include "vel.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -62,6 +69,9 @@ typedef struct {
     q16_t int_max;          /* |∫Δf| limit per axis [N·s] Q15.16, > 0 */
     q30_t inv_kr2;          /* 1/k_r2 (rotor-2 coupling πEk = πE/k_r2), Q1.30, in [0, 1] */
     q16_t gamma[MODE5_NPI]; /* S24: Γ = Υ⁻¹ (diagonal) Q15.16, ≥ 0 */
+    /* S24 option: e = F(ϱ) − q̇ with F = ½(1 + z⁻¹)·adapt_lp (false: the book's (5.80)) */
+    bool adapt_match;
+    lpf2_config_t adapt_lp; /* S24 with adapt_match: the velocity estimator's biquad */
 } mode5_pb_config_t;
 
 typedef struct {
@@ -85,6 +95,9 @@ typedef struct {
     int64_t pihat[MODE5_NPI]; /* S24: π̂ Q16.48 */
     int64_t phat[2];          /* S26: p̂ [m] Q16.48 */
     int64_t kappa[2];         /* S26: κ [m/s] Q16.48 */
+    lpf2_state_t elp[2];      /* S24 adapt_match: F's biquad states (rad/s Q24) */
+    q24_t vrho_prev[2];       /* S24 adapt_match: ϱ of the previous tick [rad/s] Q24 */
+    q16_t vrho_f[2];          /* S24 adapt_match: F(ϱ) this tick [rad/s] Q16 (telemetry) */
     mode_tm_t tm;             /* shared telemetry (pe, ve (not S26), dp, df, ucmd, tau) */
     mode5_pb_tm_t t5;
 } mode5_pb_state_t;
@@ -130,6 +143,8 @@ void mode5_regressor_mul(const q16_t y[2][MODE5_NPI], const q24_t pi[MODE5_NPI],
  * λ1 σ, λ2 ρ Q16×Q24 → Q16 [N]; Jᵀ by dyn_jt; B_p⁻¹ by dyn_minv/dyn_bp_inv (Q24), B_p⁻¹·(λ2(ρ − p̃))
  * Q24×Q16 → Q16; k_Pp k_O (Q16, saturating at 32768 1/s²) × p̃ → Q16. Adaptation: (Yᵀe)_j exact
  * Q32 in int64 (saturating), rounded to Q16, × Γ_j → Q16 rate, integrated by mode_integ.
+ * adapt_match: ½(ϱ + ϱ_prev) in Q24 (int64 sum, exact halving with rounding), lpf2_step (Q24,
+ * clamped to ±64 rad/s, vel.h), rounded to Q16.
  * All sums saturate.
  */
 uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const mode_in_t *in,

@@ -372,6 +372,46 @@ def check_s24_mismatch(s: Session) -> tuple[bool, str]:
                           f"estimates {est}")
 
 
+def _leg_rms(x: Session) -> list[float]:
+    """RMS tangential error p_d,t - p_e,t (the law's p_e) of each slide leg."""
+    w = _track(x)
+    e = (x.a["md_pd"][w] - x.a["md_pe"][w]) @ x.t0
+    idx = np.nonzero(_moving(x))[0]
+    idx = idx[idx >= x.press_ticks]
+    br = np.nonzero(np.diff(idx) > 1)[0]
+    st, en = np.r_[idx[0], idx[br + 1]], np.r_[idx[br], idx[-1]]
+    return [_rms(e[a:b + 1]) for a, b in zip(st, en)]
+
+
+def check_s24_adapts(s: Session) -> tuple[bool, str]:
+    """S24 (5.77)-(5.80) with a +2 kg plant payload its model does not know, on a task where the
+    payload matters (lambda1 = 100: S23's last-leg RMS tangential error with the payload >= 2x the
+    exact plant's, s23-k10000-l100), against S23 on the same plant (s23-k10000-tip2kg-l100): the
+    last leg's error <= 0.5 x S23's (the book's claim, issue 9) and <= 2 x the exact-model S23's
+    (book-spec's S24 test); the S24/S23 ratio of the last leg <= 0.5 x the first leg's (the
+    adaptation is what closes the gap); the last leg <= 1.25 x S24's best leg (no drift back: the
+    book's error (5.80) under the velocity filter's lag fails this, figure -book); force and end
+    position as check_parallel."""
+    ok, msg = check_parallel(s, 0.1)
+    s23, ex = _run_other("s23-k10000-tip2kg-l100"), _run_other("s23-k10000-l100")
+    l24, l23, lex = _leg_rms(s), _leg_rms(s23), _leg_rms(ex)
+    if not (len(l24) == len(l23) == len(lex) >= 4):
+        raise AssertionError(f"legs: S24 {len(l24)}, S23 {len(l23)}, exact {len(lex)} (expected the same, >= 4)")
+    r_first, r_last = l24[0] / l23[0], l24[-1] / l23[-1]
+    excited = l23[-1] >= 2.0 * lex[-1]
+    drift = l24[-1] / min(l24)  # the last leg against the best one: no drift back up
+    ok = (ok and excited and r_last <= 0.5 and r_last <= 0.5 * r_first and l24[-1] <= 2.0 * lex[-1]
+          and drift <= 1.25 and s23.fault() == 0 and ex.fault() == 0)
+    pi1 = s.a["md_pi"][s.i1 - 1]
+    return ok, (msg + f"; RMS tangential error per leg [mm] S24 " + " ".join(f"{1000 * v:.3f}" for v in l24)
+                + "; S23 same plant " + " ".join(f"{1000 * v:.3f}" for v in l23)
+                + "; S23 exact plant " + " ".join(f"{1000 * v:.3f}" for v in lex)
+                + f"; last leg: payload matters (S23 {1000 * l23[-1]:.3f} vs exact {1000 * lex[-1]:.3f} mm, bound 2x), "
+                f"S24/S23 {r_last:.2f} (bound 0.5; first leg {r_first:.2f}, bound last <= 0.5 x first), S24 vs exact "
+                f"S23 {l24[-1] / lex[-1]:.2f} (bound 2), S24 last / best leg {drift:.2f} (bound 1.25); S24 estimates at the end piA {pi1[0]:.3f} piB {pi1[1]:.3f} "
+                f"piC {pi1[2]:.3f} piD {pi1[3]:.3f} piE {pi1[4]:.3f}")
+
+
 def check_s18_decoupled(s: Session) -> tuple[bool, str]:
     """S18 (4.38): the force dynamics k_Ap p_c'' + k_Vp p_c' = Delta f do not depend on the inner
     position gains. The force response to the same f_d ramp after the same contact, with K_Pp,
@@ -439,6 +479,9 @@ CASES = {
     # S24 with the plant's probe 50 % heavier than its model: force and position converge at the
     # hold after 8 legs (the comparison with S23 is the figure case of the same name)
     "s24-k10000-probe150/hold": check_s18,
+    # S24 with +2 kg on a task that excites it (lambda1 = 100), with m5_adapt_match = 1 (the
+    # adaptation error against the reference through the velocity filter's path; docs/modes5.md §7)
+    "s24-k10000-tip2kg-l100": check_s24_adapts,
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
@@ -462,6 +505,7 @@ FIGURES = {
     "s15-k10000-c0-book": figure(check_s15_book),
     "s24-k10000-probe150": figure(check_s24_mismatch),
     "s24-k10000-tip2kg": figure(check_s24_mismatch),
+    "s24-k10000-tip2kg-l100-book": figure(check_s24_adapts),  # the book's (5.80) error, no lag match
 }
 
 

@@ -119,6 +119,12 @@ typedef struct {
 static const double Q0[2] = {0.3, 1.6};
 static const double NDEG = 30.0;
 
+/* measurement options of run() (test-only state): q̇ from the encoder angle by the firmware's
+ * velocity estimator (backward difference + vel.h's biquad at VF_HZ, ζ = 1) instead of exact, and
+ * S24's adapt_match option (the same biquad on ϱ) */
+static bool g_qd_filtered, g_adapt_match;
+#define VF_HZ 200
+
 static void run(const scen_t *sc, trace_t *tr)
 {
     modes5ref_cfg_t c;
@@ -136,8 +142,16 @@ static void run(const scen_t *sc, trace_t *tr)
         assert_int_equal(mode5_reg_config_check(&fr), 0);
     } else {
         m5c_pb(&c, &fp);
+        fp.adapt_match = g_adapt_match;
+        assert_true(lpf2_design(&fp.adapt_lp, VF_HZ << 16, 1 << 16, 1000U));
         assert_int_equal(mode5_pb_config_check(&fp), 0);
     }
+    lpf2_config_t vlp;
+    assert_true(lpf2_design(&vlp, VF_HZ << 16, 1 << 16, 1000U));
+    lpf2_state_t vst[2];
+    lpf2_reset(&vst[0], 0);
+    lpf2_reset(&vst[1], 0);
+    double qprev[2] = {Q0[0], Q0[1]};
     sim_t s;
     memset(&s, 0, sizeof(s));
     s.m = c.m;
@@ -194,6 +208,11 @@ static void run(const scen_t *sc, trace_t *tr)
             in.f[j] = fixconv_q16(f[j]);
             /* output-feedback modes get no velocity: garbage, which they must never read */
             in.qd[j] = no_qd ? (q16_t)(0x55555555 ^ (i * 7919)) : fixconv_q16(s.qd[j]);
+            if (g_qd_filtered && !no_qd) {
+                const double raw = (qm - qprev[j]) * 1000.0;
+                qprev[j] = qm;
+                in.qd[j] = fix_shift_sat(lpf2_step(&vlp, &vst[j], fixconv_q24(raw)), -8);
+            }
         }
         q16_t tau[2];
         double vest[2] = {0, 0};
@@ -347,6 +366,54 @@ static void test_s24_adapts_wrong_payload(void **state)
     assert_true(f24 <= 1.0);
 }
 
+/* The HIL finding at model level (docs/modes5.md §7): with q̇ from the firmware's velocity
+ * estimator (backward difference + 200 Hz biquad: ≈ 2 ms of lag), the book's error ϱ − q̇ carries
+ * ≈ τ q̈, which Yᵀ correlates with the inertia columns: π̂ drifts and the tracking error grows
+ * back. adapt_match (ϱ through the same path) removes the bias. Same task as above, 16 s. */
+static double mean_abs_dpi(const trace_t *a, const trace_t *b)
+{
+    double d = 0;
+    for (int j = 0; j < 5; ++j) {
+        d += fabs(a->pi_last[j] - b->pi_last[j]);
+    }
+    return d;
+}
+
+static void test_s24_filtered_qd_drift(void **state)
+{
+    (void)state;
+    const double me = 0.225, amp = 0.02, hz = 1.0;
+    g_qd_filtered = true;
+    const scen_t wrong23 = {23, 1e4, 0.0, 0, amp, hz, me, 0, 16.0, 0, 0};
+    const scen_t wrong24 = {24, 1e4, 0.0, 0, amp, hz, me, 0, 16.0, 0, 0};
+    run(&wrong23, &tr_a);
+    g_adapt_match = false;
+    run(&wrong24, &tr_b);
+    trace_t *book = &tr_b;
+    g_adapt_match = true;
+    run(&wrong24, &tr_c);
+    trace_t *match = &tr_c;
+    g_adapt_match = false;
+    g_qd_filtered = false;
+    const double e23 = rms(tr_a.et, 14000, 16000);
+    const double eb_mid = rms(book->et, 5000, 7000), eb_last = rms(book->et, 14000, 16000);
+    const double em_mid = rms(match->et, 5000, 7000), em_last = rms(match->et, 14000, 16000);
+    const double fm = max_dev(match->fn, 14000, 16000, 20.0);
+    printf("  S24 with q̇ from the 200 Hz velocity filter, probe +50 %%: RMS e_t 5–7 s / 14–16 s: "
+           "book (5.80) %.4f / %.4f mm, adapt_match %.4f / %.4f mm; S23 wrong %.4f mm; max "
+           "|n·f − f_d| (match) %.3f N\n",
+           1e3 * eb_mid, 1e3 * eb_last, 1e3 * em_mid, 1e3 * em_last, 1e3 * e23, fm);
+    printf("  π̂ at 16 s: book πA %.4f πB %.4f πC %.4f πD %.4f πE %.4f; match πA %.4f πB %.4f πC "
+           "%.4f πD %.4f πE %.4f (Σ|diff| %.4f)\n",
+           book->pi_last[0], book->pi_last[1], book->pi_last[2], book->pi_last[3],
+           book->pi_last[4], match->pi_last[0], match->pi_last[1], match->pi_last[2],
+           match->pi_last[3], match->pi_last[4], mean_abs_dpi(book, match));
+    assert_true(em_last < 0.5 * e23);     /* with the option S24 beats S23 by a clear margin */
+    assert_true(em_last < 0.25 * eb_last); /* and the book's error under the lag does not */
+    assert_true(em_last < 0.5 * em_mid);   /* it converges */
+    assert_true(fm <= 1.0);
+}
+
 static void check_observer(int scheme)
 {
     /* S25 needs 16 s (slow integral action, docs/modes5.md §4): two stiffnesses only */
@@ -434,6 +501,7 @@ int main(void)
         cmocka_unit_test(test_s23_force_and_tracking),
         cmocka_unit_test(test_s23_beyond_condition),
         cmocka_unit_test(test_s24_adapts_wrong_payload),
+        cmocka_unit_test(test_s24_filtered_qd_drift),
         cmocka_unit_test(test_s25_observer),
         cmocka_unit_test(test_s26_observer),
         cmocka_unit_test(test_s25_quantized),

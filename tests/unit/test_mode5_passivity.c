@@ -223,6 +223,68 @@ static void test_s26_ignores_qd(void **state)
     assert_true(differ_s23 > 1000);
 }
 
+/* S24 adapt_match: the torque law is unchanged (same τ on the first tick, where π̂ = π(0) in
+ * both); F has unit DC gain, so with inputs held constant the adaptation rate converges to the
+ * book's (5.80) rate; during a random sequence the estimates differ (the option is live). */
+static void test_s24_adapt_match(void **state)
+{
+    (void)state;
+    modes5ref_cfg_t c;
+    m5c_default_cfg(&c, 24);
+    mode5_pb_config_t fb, fm;
+    m5c_pb(&c, &fb);
+    fm = fb;
+    fm.adapt_match = true;
+    assert_true(lpf2_design(&fm.adapt_lp, 200 << 16, 1 << 16, 1000U));
+    assert_int_equal(mode5_pb_config_check(&fm), 0);
+    mrr_seq_t seq;
+    mrr_seq_init(&seq, 5, &c.m);
+    mode_in_t a;
+    moderef_in_t d;
+    mrr_seq_next(&seq, c.dt);
+    mrc_in(&seq.in, &a, &d);
+    mode5_pb_state_t sb, sm;
+    mode5_pb_reset(&fb, &sb, &a);
+    mode5_pb_reset(&fm, &sm, &a);
+    q16_t tb[2], tm[2];
+    mode5_pb_step(&fb, &sb, &a, tb);
+    mode5_pb_step(&fm, &sm, &a, tm);
+    assert_int_equal(tb[0], tm[0]);
+    assert_int_equal(tb[1], tm[1]);
+    int64_t db = 0;
+    for (int k = 0; k < 1000; ++k) {
+        mrr_seq_next(&seq, c.dt);
+        mrc_in(&seq.in, &a, &d);
+        mode5_pb_step(&fb, &sb, &a, tb);
+        mode5_pb_step(&fm, &sm, &a, tm);
+    }
+    for (unsigned j = 0; j < MODE5_NPI; ++j) {
+        const int64_t x = sb.pihat[j] - sm.pihat[j];
+        db += x < 0 ? -x : x;
+    }
+    assert_true(db > 0);
+    /* hold the last inputs: after the biquad settles the per-tick increments agree */
+    int64_t pb[MODE5_NPI], pm[MODE5_NPI];
+    for (int k = 0; k < 300; ++k) {
+        for (unsigned j = 0; j < MODE5_NPI; ++j) {
+            pb[j] = sb.pihat[j];
+            pm[j] = sm.pihat[j];
+        }
+        mode5_pb_step(&fb, &sb, &a, tb);
+        mode5_pb_step(&fm, &sm, &a, tm);
+    }
+    double worst = 0;
+    for (unsigned j = 0; j < MODE5_NPI; ++j) {
+        const double ib = (double)(sb.pihat[j] - pb[j]), im = (double)(sm.pihat[j] - pm[j]);
+        const double tol = 0.01 * fabs(ib) + 4.0 * 65536.0; /* 1 % + 4 Q16 LSB of rate × dt */
+        worst = fmax(worst, fabs(ib - im) / tol);
+        assert_true(fabs(ib - im) <= tol);
+    }
+    printf("  S24 adapt_match: τ on tick 1 identical; π̂ differ after 1000 random ticks (Σ %.3g); "
+           "held inputs: increments within %.2f of the bound (1 %% + 4 LSB)\n",
+           (double)db / 281474976710656.0, worst);
+}
+
 static void test_config_refusals(void **state)
 {
     (void)state;
@@ -270,6 +332,7 @@ int main(void)
         cmocka_unit_test(test_regressor),      cmocka_unit_test(test_s23_vs_ref),
         cmocka_unit_test(test_s24_vs_ref),     cmocka_unit_test(test_s26_vs_ref),
         cmocka_unit_test(test_s26_ignores_qd), cmocka_unit_test(test_config_refusals),
+        cmocka_unit_test(test_s24_adapt_match),
     };
     return cmocka_run_group_tests_name("mode5_passivity", tests, NULL, NULL);
 }
