@@ -12,7 +12,7 @@
 
 #include <cmocka.h>
 
-#include "modes5_ref_conv.h"
+#include "mode_vs_ref.h"
 
 #define STEPS 4000
 #define SEEDS 6
@@ -79,88 +79,79 @@ static void test_regressor(void **state)
 }
 
 typedef struct {
-    double max_abs, max_norm, max_tau, max_pi, max_nu, max_move;
-} stats_t;
+    mode5_pb_config_t cfg;
+    mode5_pb_state_t st;
+    double pi0[MODES5REF_NPI]; /* the model's π, from which S24's π̂ starts */
+} ctx_t;
 
-static void cmp_run(int scheme, uint64_t seed, double abs_tol, double rel_tol, stats_t *out)
+static int pb_config(void *p, const modes5ref_cfg_t *c)
 {
-    modes5ref_cfg_t c;
-    m5c_default_cfg(&c, scheme);
-    c.along_n = (seed % 2U) == 1U;
+    ctx_t *x = p;
+    m5c_pb(c, &x->cfg);
+    modes5ref_pi(&c->m, x->pi0);
+    return mode5_pb_config_check(&x->cfg);
+}
+
+static void pb_reset(void *p, const mode_in_t *in)
+{
+    ctx_t *x = p;
+    mode5_pb_reset(&x->cfg, &x->st, in);
+}
+
+static void pb_step(void *p, const mode_in_t *in, q16_t tau[2])
+{
+    ctx_t *x = p;
+    (void)mode5_pb_step(&x->cfg, &x->st, in, tau);
+}
+
+static void pb_tweak(modes5ref_cfg_t *c, int scheme)
+{
     if (scheme == 24) {
         /* the random sequence is open loop (ϱ − q̇ does not go to 0): small Γ keeps π̂ bounded */
         for (int j = 0; j < MODES5REF_NPI; ++j) {
-            c.gamma[j] = 2e-3;
-        }
-    }
-    m5c_quantize(&c);
-    mode5_pb_config_t f;
-    m5c_pb(&c, &f);
-    assert_int_equal(mode5_pb_config_check(&f), 0);
-    mrr_seq_t seq;
-    mrr_seq_init(&seq, seed, &c.m);
-    mrr_seq_next(&seq, c.dt);
-    mode_in_t fin;
-    moderef_in_t din;
-    mrc_in(&seq.in, &fin, &din);
-    mode5_pb_state_t st;
-    modes5ref_state_t rs;
-    mode5_pb_reset(&f, &st, &fin);
-    modes5ref_reset(&c, &rs, &din);
-    double pi0[MODES5REF_NPI];
-    modes5ref_pi(&c.m, pi0);
-    for (int k = 0; k < STEPS; ++k) {
-        if (k > 0) {
-            mrr_seq_next(&seq, c.dt);
-            mrc_in(&seq.in, &fin, &din);
-        }
-        q16_t tf[2];
-        double tr[2];
-        (void)mode5_pb_step(&f, &st, &fin, tf);
-        modes5ref_step(&c, &rs, &din, tr);
-        for (int i = 0; i < 2; ++i) {
-            const double e = fabs(fixconv_from_q16(tf[i]) - tr[i]);
-            out->max_abs = fmax(out->max_abs, e);
-            out->max_norm = fmax(out->max_norm, e / (abs_tol + rel_tol * fabs(tr[i])));
-            out->max_tau = fmax(out->max_tau, fabs(tr[i]));
-            if (scheme == 26) {
-                out->max_nu = fmax(out->max_nu, fabs(fixconv_from_q24(st.t5.nu[i]) - rs.nu[i]));
-            }
-        }
-        if (scheme == 24) {
-            for (int j = 0; j < MODE5_NPI; ++j) {
-                const double pf = fixconv_from_q(st.pihat[j], 48);
-                out->max_pi = fmax(out->max_pi, fabs(pf - rs.pihat[j]));
-                out->max_move = fmax(out->max_move, fabs(rs.pihat[j] - pi0[j]));
-            }
+            c->gamma[j] = 2e-3;
         }
     }
 }
 
+/* extra[0] = max |Δπ̂| and extra[1] = how far π̂ moved from π(0) (S24); extra[2] = max |Δν| (S26) */
+static void pb_after(void *p, const modes5ref_cfg_t *c, const modes5ref_state_t *rs, m5v_stats_t *s)
+{
+    const ctx_t *x = p;
+    (void)c;
+    if (x->cfg.variant == MODE5_S26) {
+        for (int i = 0; i < 2; ++i) {
+            s->extra[2] = fmax(s->extra[2], fabs(fixconv_from_q24(x->st.t5.nu[i]) - rs->nu[i]));
+        }
+    }
+    if (x->cfg.variant == MODE5_S24) {
+        for (int j = 0; j < MODE5_NPI; ++j) {
+            s->extra[0] = fmax(s->extra[0], fabs(fixconv_from_q(x->st.pihat[j], 48) - rs->pihat[j]));
+            s->extra[1] = fmax(s->extra[1], fabs(rs->pihat[j] - x->pi0[j]));
+        }
+    }
+}
+
+static const m5v_law_t PB = {pb_config, pb_reset, pb_step, pb_tweak, pb_after};
+
 static void check_scheme(int scheme, double abs_tol, double rel_tol)
 {
-    stats_t s = {0, 0, 0, 0, 0, 0};
-    for (uint64_t seed = 1; seed <= SEEDS; ++seed) {
-        cmp_run(scheme, seed, abs_tol, rel_tol, &s);
-    }
-    printf("  S%d: %d seeds × %d steps, max |Δτ| = %.3e N·m (|τ| up to %.1f N·m), bound %.0e + "
-           "%.0e·|τ|: worst ratio %.3f",
-           scheme, SEEDS, STEPS, s.max_abs, s.max_tau, abs_tol, rel_tol, s.max_norm);
+    ctx_t x;
+    m5v_stats_t s = {0};
+    m5v_check(scheme, SEEDS, STEPS, &PB, &x, abs_tol, rel_tol, &s);
     if (scheme == 24) {
-        printf("; max |Δπ̂| = %.2e (π̂ moved up to %.3f from π(0))", s.max_pi, s.max_move);
+        printf("; max |Δπ̂| = %.2e (π̂ moved up to %.3f from π(0))", s.extra[0], s.extra[1]);
     }
     if (scheme == 26) {
-        printf("; max |Δν| = %.2e m/s", s.max_nu);
+        printf("; max |Δν| = %.2e m/s", s.extra[2]);
     }
     printf("\n");
-    assert_true(s.max_tau > 1.0);
-    assert_true(s.max_norm <= 1.0);
     if (scheme == 24) {
-        assert_true(s.max_pi <= 1e-4);
-        assert_true(s.max_move > 0.05); /* the adaptation is exercised */
+        assert_true(s.extra[0] <= 1e-4);
+        assert_true(s.extra[1] > 0.05); /* the adaptation is exercised */
     }
     if (scheme == 26) {
-        assert_true(s.max_nu <= 1e-4);
+        assert_true(s.extra[2] <= 1e-4);
     }
 }
 
@@ -189,38 +180,14 @@ static void test_s26_ignores_qd(void **state)
     (void)state;
     modes5ref_cfg_t c;
     m5c_default_cfg(&c, 26);
-    mode5_pb_config_t f;
-    m5c_pb(&c, &f);
-    mrr_seq_t seq;
-    mrr_seq_init(&seq, 3, &c.m);
-    mode_in_t a, b;
-    moderef_in_t d;
-    mrr_seq_next(&seq, c.dt);
-    mrc_in(&seq.in, &a, &d);
-    mode5_pb_state_t sa, sb, x, y;
-    mode5_pb_reset(&f, &sa, &a);
-    mode5_pb_reset(&f, &sb, &a);
-    mode5_pb_config_t f23 = f;
-    f23.variant = MODE5_S23;
-    mode5_pb_reset(&f23, &x, &a);
-    mode5_pb_reset(&f23, &y, &a);
-    int differ_s23 = 0;
-    for (int k = 0; k < 2000; ++k) {
-        mrr_seq_next(&seq, c.dt);
-        mrc_in(&seq.in, &a, &d);
-        b = a;
-        b.qd[0] = (q16_t)(12345 * k);
-        b.qd[1] = (q16_t)(-54321 * k);
-        q16_t ta[2], tb[2];
-        mode5_pb_step(&f, &sa, &a, ta);
-        mode5_pb_step(&f, &sb, &b, tb);
-        assert_int_equal(ta[0], tb[0]);
-        assert_int_equal(ta[1], tb[1]);
-        mode5_pb_step(&f23, &x, &a, ta);
-        mode5_pb_step(&f23, &y, &b, tb);
-        differ_s23 += (ta[0] != tb[0] || ta[1] != tb[1]);
-    }
-    assert_true(differ_s23 > 1000);
+    ctx_t a, b, x, y;
+    m5c_pb(&c, &a.cfg);
+    b.cfg = a.cfg;
+    /* the same check fails for S23 (it uses q̇): the test can tell */
+    x.cfg = a.cfg;
+    x.cfg.variant = MODE5_S23;
+    y.cfg = x.cfg;
+    m5v_check_ignores_qd(&c, 3, &PB, &a, &b, &PB, &x, &y);
 }
 
 /* S24 adapt_match: the torque law is unchanged (same τ on the first tick, where π̂ = π(0) in

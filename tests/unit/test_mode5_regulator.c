@@ -13,69 +13,43 @@
 
 #include <cmocka.h>
 
-#include "modes5_ref_conv.h"
+#include "mode_vs_ref.h"
 
 #define STEPS 4000
 #define SEEDS 6
 
 typedef struct {
-    double max_abs, max_norm, max_tau;
-} stats_t;
-
-/* run fixed point and reference side by side; bound abs_tol + rel_tol·|τ| */
-static void cmp_run(int scheme, uint64_t seed, double abs_tol, double rel_tol, bool garbage_qd,
-                    stats_t *out)
-{
-    modes5ref_cfg_t c;
-    m5c_default_cfg(&c, scheme);
-    c.along_n = (seed % 2U) == 1U;
-    m5c_quantize(&c);
-    mode5_reg_config_t f;
-    m5c_reg(&c, &f);
-    assert_int_equal(mode5_reg_config_check(&f), 0);
-    mrr_seq_t seq;
-    mrr_seq_init(&seq, seed, &c.m);
-    mrr_seq_next(&seq, c.dt);
-    mode_in_t fin;
-    moderef_in_t din;
-    mrc_in(&seq.in, &fin, &din);
+    mode5_reg_config_t cfg;
     mode5_reg_state_t st;
-    modes5ref_state_t rs;
-    mode5_reg_reset(&f, &st, &fin);
-    modes5ref_reset(&c, &rs, &din);
-    for (int k = 0; k < STEPS; ++k) {
-        if (k > 0) {
-            mrr_seq_next(&seq, c.dt);
-            mrc_in(&seq.in, &fin, &din);
-        }
-        if (garbage_qd) {
-            fin.qd[0] = (q16_t)(0x7fff0000 - k * 977);
-            fin.qd[1] = (q16_t)(-0x7fff0000 + k * 1313);
-        }
-        q16_t tf[2];
-        double tr[2];
-        (void)mode5_reg_step(&f, &st, &fin, tf);
-        modes5ref_step(&c, &rs, &din, tr);
-        for (int i = 0; i < 2; ++i) {
-            const double e = fabs(fixconv_from_q16(tf[i]) - tr[i]);
-            out->max_abs = fmax(out->max_abs, e);
-            out->max_norm = fmax(out->max_norm, e / (abs_tol + rel_tol * fabs(tr[i])));
-            out->max_tau = fmax(out->max_tau, fabs(tr[i]));
-        }
-    }
+} ctx_t;
+
+static int reg_config(void *p, const modes5ref_cfg_t *c)
+{
+    ctx_t *x = p;
+    m5c_reg(c, &x->cfg);
+    return mode5_reg_config_check(&x->cfg);
 }
+
+static void reg_reset(void *p, const mode_in_t *in)
+{
+    ctx_t *x = p;
+    mode5_reg_reset(&x->cfg, &x->st, in);
+}
+
+static void reg_step(void *p, const mode_in_t *in, q16_t tau[2])
+{
+    ctx_t *x = p;
+    (void)mode5_reg_step(&x->cfg, &x->st, in, tau);
+}
+
+static const m5v_law_t REG = {reg_config, reg_reset, reg_step, NULL, NULL};
 
 static void check_scheme(int scheme, double abs_tol, double rel_tol)
 {
-    stats_t s = {0, 0, 0};
-    for (uint64_t seed = 1; seed <= SEEDS; ++seed) {
-        cmp_run(scheme, seed, abs_tol, rel_tol, false, &s);
-    }
-    printf("  S%d: %d seeds × %d steps, max |Δτ| = %.3e N·m (|τ| up to %.1f N·m), bound %.0e + "
-           "%.0e·|τ|: worst ratio %.3f\n",
-           scheme, SEEDS, STEPS, s.max_abs, s.max_tau, abs_tol, rel_tol, s.max_norm);
-    assert_true(s.max_tau > 1.0); /* the sequence exercises the law */
-    assert_true(s.max_norm <= 1.0);
+    ctx_t x;
+    m5v_stats_t s = {0};
+    m5v_check(scheme, SEEDS, STEPS, &REG, &x, abs_tol, rel_tol, &s);
+    printf("\n");
 }
 
 static void test_s21_vs_ref(void **state)
@@ -98,40 +72,14 @@ static void test_s25_ignores_qd(void **state)
     (void)state;
     modes5ref_cfg_t c;
     m5c_default_cfg(&c, 25);
-    mode5_reg_config_t f;
-    m5c_reg(&c, &f);
-    mrr_seq_t seq;
-    mrr_seq_init(&seq, 7, &c.m);
-    mode_in_t a, b;
-    moderef_in_t d;
-    mrr_seq_next(&seq, c.dt);
-    mrc_in(&seq.in, &a, &d);
-    mode5_reg_state_t sa, sb;
-    mode5_reg_reset(&f, &sa, &a);
-    mode5_reg_reset(&f, &sb, &a);
-    int differ_s21 = 0;
-    for (int k = 0; k < 2000; ++k) {
-        mrr_seq_next(&seq, c.dt);
-        mrc_in(&seq.in, &a, &d);
-        b = a;
-        b.qd[0] = (q16_t)(12345 * k);
-        b.qd[1] = (q16_t)(-54321 * k);
-        q16_t ta[2], tb[2];
-        mode5_reg_step(&f, &sa, &a, ta);
-        mode5_reg_step(&f, &sb, &b, tb);
-        assert_int_equal(ta[0], tb[0]);
-        assert_int_equal(ta[1], tb[1]);
-        /* the same check would fail for S21 (it uses q̇): the test can tell */
-        mode5_reg_config_t f21 = f;
-        f21.variant = MODE5_S21;
-        mode5_reg_state_t x, y;
-        mode5_reg_init(&f21, &x);
-        mode5_reg_init(&f21, &y);
-        mode5_reg_step(&f21, &x, &a, ta);
-        mode5_reg_step(&f21, &y, &b, tb);
-        differ_s21 += (ta[0] != tb[0] || ta[1] != tb[1]);
-    }
-    assert_true(differ_s21 > 1000);
+    ctx_t a, b, x, y;
+    m5c_reg(&c, &a.cfg);
+    b.cfg = a.cfg;
+    /* the same check fails for S21 (it uses q̇): the test can tell */
+    x.cfg = a.cfg;
+    x.cfg.variant = MODE5_S21;
+    y.cfg = x.cfg;
+    m5v_check_ignores_qd(&c, 7, &REG, &a, &b, &REG, &x, &y);
 }
 
 static void test_s25_initial_conditions(void **state)
