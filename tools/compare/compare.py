@@ -381,6 +381,11 @@ def ir_table(task: str, results: dict) -> str:
 
 
 def git_commit() -> str:
+    """HEAD (+ a note when firmware/sim/hil have uncommitted changes); a tree exported without
+    .git (git archive, to measure exactly one commit in a shared checkout) names it in
+    SCARA_COMMIT."""
+    if os.environ.get("SCARA_COMMIT"):
+        return os.environ["SCARA_COMMIT"] + " (exported tree)"
     try:
         c = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                            text=True).stdout.strip()
