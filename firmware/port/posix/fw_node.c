@@ -741,6 +741,34 @@ static const char *fault_name(uint8_t f)
 /* Waits for boot-up/operational heartbeats of the three nodes, sending NMT start every 100 ms,
  * and at once (at most every 10 ms) when a node reports that it is not operational yet: a node
  * that boots after our first NMT start is started on its boot-up heartbeat, not 100 ms later. */
+/* The bring-up's end: every node is operational, but answers to an NMT start sent just before
+ * (a node that is already operational says so again with its heartbeat) may still be on the
+ * way. They are received here, until the bus has been quiet for SETTLE_QUIET_MS (at most
+ * SETTLE_MAX_MS), so that they do not land in the first ticks: how many there are depends on
+ * wall-clock timing, and the session's counters (frames_rx) must not (docs/bus.md). */
+#define SETTLE_QUIET_MS 30
+#define SETTLE_MAX_MS 500
+static int settle(node_t *n)
+{
+    const int64_t t0 = now_mono_us();
+    while (now_mono_us() - t0 < (int64_t)SETTLE_MAX_MS * 1000) {
+        if (g_stop) {
+            return -1;
+        }
+        hil_can_frame_t f;
+        const int rc = hil_transport_recv(n->bus, &f, SETTLE_QUIET_MS * 1000);
+        if (rc < 0) {
+            fprintf(stderr, "scara-fc: %s\n", hil_transport_error(n->bus));
+            return -1;
+        }
+        if (rc == 0) {
+            return 0;
+        }
+        handle_frame(n, &f);
+    }
+    return 0; /* a bus that is never quiet: the run goes on, the counters may differ */
+}
+
 static int bring_up(node_t *n)
 {
     const int64_t t0 = now_mono_us();
@@ -752,7 +780,7 @@ static int bring_up(node_t *n)
         }
         const int64_t now = now_mono_us();
         if (n->node_state[2] == 5 && n->node_state[3] == 5 && n->node_state[4] == 5) {
-            return 0;
+            return settle(n);
         }
         if (now - t0 > (int64_t)STARTUP_TIMEOUT_MS * 1000) {
             fprintf(stderr,
