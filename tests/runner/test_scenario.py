@@ -33,13 +33,13 @@ def test_minimal_file_gets_documented_defaults():
     sc = parse(MIN, "my.toml")
     assert sc.name == "my"
     assert sc.transport == "lcm:" + scenario.DEFAULT_LCM_URL
-    assert sc.timing["mode"] == "lockstep" and sc.seed == 1
+    assert sc.timing["mode"] == "lockstep" and sc.timing["cpu"] == "auto" and sc.seed == 1
     assert {k: sc.task[k] for k in ("force_n", "velocity_mm_s", "laps", "repetitions", "direction")} == \
         {"force_n": 20.0, "velocity_mm_s": 30.0, "laps": 1.0, "repetitions": 1, "direction": "ccw"}
     # one lap of disk C (radius 45 mm) is the ball-centre circle of radius 49 mm
     assert sc.task["length_mm"] == pytest.approx(2 * math.pi * 49.0, abs=1e-3)
     assert sc.ilc["enabled"] is True and sc.ilc["gain"] == 0.5 and sc.ilc["memory"] is None
-    assert sc.faults == [] and sc.controller == {"mode": "hybrid", "params": {}}
+    assert sc.faults == [] and sc.controller == {"mode": "hybrid", "gain_check": "warn", "params": {}}
     assert sc.plant == {"config": None}
 
 
