@@ -248,18 +248,25 @@ struct ilc_sums {
     std::vector<SumTick> hist; // the front end's ticks since its last reset
 };
 
+// eq. 7 in double: the continuous grid coordinates (q̃2 clamped to [0, N1], θ̃r in [0, N2))
+static void sums_grid(const ilc_config_t &c, double q2, double thetar, double *qt, double *tt)
+{
+    const double q2min = double(c.q2_min) * kPi / 2147483648.0;
+    const double q2max = double(c.q2_max) * kPi / 2147483648.0;
+    const double q = (q2 - q2min) / (q2max - q2min) * c.n1;
+    *qt = q < 0 ? 0 : (q > c.n1 ? c.n1 : q);
+    double tr = std::fmod(thetar, 2 * kPi);
+    if (tr < 0)
+        tr += 2 * kPi;
+    *tt = tr / (2 * kPi) * c.n2;
+}
+
 // the 4 cells (dense index) of (q2, θr) in radians
 static void sums_cells(const ilc_sums *s, double q2, double thetar, size_t idx[4])
 {
     const ilc_config_t &c = s->cfg;
-    const double q2min = double(c.q2_min) * kPi / 2147483648.0;
-    const double q2max = double(c.q2_max) * kPi / 2147483648.0;
-    double qt = (q2 - q2min) / (q2max - q2min) * c.n1;
-    qt = qt < 0 ? 0 : (qt > c.n1 ? c.n1 : qt);
-    double tr = std::fmod(thetar, 2 * kPi);
-    if (tr < 0)
-        tr += 2 * kPi;
-    const double tt = tr / (2 * kPi) * c.n2;
+    double qt, tt;
+    sums_grid(c, q2, thetar, &qt, &tt);
     const uint32_t i = uint32_t(std::floor(qt)), j = uint32_t(std::floor(tt)) % c.n2;
     for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b)
@@ -283,14 +290,8 @@ static double sums_window(const std::vector<SumTick> &h, long c, long m, bool er
 
 extern "C" void ilc_sums_weights(const ilc_config_t *cfg, double q2, double thetar, double w[4])
 {
-    const double q2min = double(cfg->q2_min) * kPi / 2147483648.0;
-    const double q2max = double(cfg->q2_max) * kPi / 2147483648.0;
-    double qt = (q2 - q2min) / (q2max - q2min) * cfg->n1; // eq. 7
-    qt = qt < 0 ? 0 : (qt > cfg->n1 ? cfg->n1 : qt);
-    double tr = std::fmod(thetar, 2 * kPi);
-    if (tr < 0)
-        tr += 2 * kPi;
-    const double tt = tr / (2 * kPi) * cfg->n2;
+    double qt, tt;
+    sums_grid(*cfg, q2, thetar, &qt, &tt); // eq. 7
     const double i = std::floor(qt), j = std::floor(tt); // eqs. 8–9
     double p[4], sum = 0;
     for (int a = 0; a < 2; ++a)
@@ -327,14 +328,8 @@ extern "C" double ilc_sums_step(ilc_sums_t *s, double q2, double thetar, double 
                                 double fn_meas, bool learn)
 {
     const ilc_config_t &c = s->cfg;
-    const double q2min = double(c.q2_min) * kPi / 2147483648.0;
-    const double q2max = double(c.q2_max) * kPi / 2147483648.0;
-    double qt = (q2 - q2min) / (q2max - q2min) * c.n1;
-    qt = qt < 0 ? 0 : (qt > c.n1 ? c.n1 : qt);
-    double tr = std::fmod(thetar, 2 * kPi);
-    if (tr < 0)
-        tr += 2 * kPi;
-    const double tt = tr / (2 * kPi) * c.n2;
+    double qt, tt;
+    sums_grid(c, q2, thetar, &qt, &tt);
     const uint32_t i = uint32_t(std::floor(qt)), j = uint32_t(std::floor(tt)) % c.n2;
     double w[4];
     ilc_sums_weights(&c, q2, thetar, w);
