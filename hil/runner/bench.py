@@ -24,7 +24,7 @@ import os
 import sys
 from contextlib import redirect_stderr, redirect_stdout
 
-from . import cli, scenario, suite
+from . import cli, ilcfloor, scenario, suite
 from .params import ROOT
 
 SUITES = {"paper-noilc": "ILC off — the baseline (the controller at its best without learning)",
@@ -109,6 +109,45 @@ def per_workpiece(out: str, names: list[str]) -> list[str]:
     return lines + [""]
 
 
+FLOOR_PATH_MM = 0.25  # the finer index the floor table compares the paper's grid with
+
+
+def floor_table(out: str, names: list[str]) -> list[str]:
+    """Per workpiece, from the ILC-off sessions: what any learner on the table could reach at best
+    (hil.runner.ilcfloor), beside the ratios the learners reached."""
+    if "paper-noilc" not in names:
+        return []
+    data = {n: _rep_rows(os.path.join(out, n)) for n in names}
+    lines = ["## What any learner could reach: the learnable floor (`python -m hil.runner.ilcfloor`)", "",
+             "From the ILC-off sessions: σ_nr = the error that differs between repetitions of the same task "
+             "(no learner can predict it); not representable = what remains of the repeatable error after "
+             "the best least-squares correction stored on the paper's (q2, θr) grid with its read-back "
+             f"weights (eqs. 7–11), and on a {FLOOR_PATH_MM:g} mm path-length table for comparison; floor = "
+             "√(σ_nr² + not representable²) / rep 1, an estimate (not a strict bound) of the smallest ratio "
+             "any learner on that index could reach (docs/ilc.md §9).", "",
+             "| piece | rms rep 1 [N] | σ_nr [N] (/ rep 1) | not representable, grid [N] | floor, grid | "
+             f"not representable, {FLOOR_PATH_MM:g} mm path [N] | floor, path | ratio reached: λ = 1 / default |",
+             "|---|---|---|---|---|---|---|---|"]
+    for p in sorted(glob.glob(os.path.join(out, "paper-noilc", "*", "report.json"))):
+        folder = os.path.dirname(p)
+        with open(p, encoding="utf-8") as fh:
+            wp = json.load(fh)["scenario"]["workpiece"].get("name") or os.path.basename(folder)
+        try:
+            f = ilcfloor.floor(folder, None, [FLOOR_PATH_MM])
+        except ilcfloor.FloorError as e:
+            lines.append(f"| {wp} | {e} | | | | | | |")
+            continue
+        (_, _, ug), (_, _, up) = f.rows
+        got = []
+        for n in ("paper", "paper-default"):
+            d = data.get(n, {}).get(wp)
+            got.append(_f(d["last"]["rms_fn"] / d["first"]["rms_fn"] if d and d["first"] and d["first"]["rms_fn"]
+                          else None, "{:.3f}"))
+        lines.append(f"| {wp} | {f.rms1:.3f} | {f.sigma_nr:.3f} ({f.sigma_nr / f.rms1:.3f}) | {ug:.3f} | "
+                     f"{f.ratio(ug):.3f} | {up:.3f} | {f.ratio(up):.3f} | {' / '.join(got)} |")
+    return lines + [""]
+
+
 def speed(scen: str, out: str, build: str) -> list[dict]:
     res = []
     for tr in ("loopback", "lcm"):
@@ -162,6 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     done = [n for n, (rows, why) in results.items() if not why]
     if done:
         lines += per_workpiece(a.out, done)
+        lines += floor_table(a.out, done)
     for name, (rows, why) in results.items():
         lines += [f"## `{name}`: {SUITES.get(name, name)}", ""]
         if why:

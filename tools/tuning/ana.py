@@ -1,6 +1,6 @@
 import sys, os, numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
-from hil.runner import lcmlog, telemetry, metrics
+from hil.runner import ilcfloor, lcmlog, telemetry, metrics
 def load(d):
     ev = lcmlog.read(os.path.join(d, 'telemetry.lcmlog'))
     ev = [e for e in ev if e.channel == telemetry.TELEMETRY_CHANNEL]
@@ -62,17 +62,4 @@ def filtfilt(b, a, x):
     y = metrics.filt(b, a, x)
     return metrics.filt(b, a, y[::-1])[::-1]
 
-def nearest(x0, y0, x1, y1, dec=20, win=40):
-    P0 = np.c_[x0, y0]; P1 = np.c_[x1, y1]
-    c0 = P0[::dec]
-    nn = np.empty(len(P1), dtype=np.int64)
-    for s in range(0, len(P1), 2000):
-        d = ((P1[s:s+2000, None, :] - c0[None, :, :])**2).sum(-1)
-        nn[s:s+2000] = np.argmin(d, 1) * dec
-    # refine
-    best = nn.copy(); bd = np.full(len(P1), np.inf)
-    for o in range(-win, win + 1):
-        j = np.clip(nn + o, 0, len(P0) - 1)
-        d = ((P1 - P0[j])**2).sum(-1)
-        m = d < bd; bd[m] = d[m]; best[m] = j[m]
-    return np.sqrt(bd), best
+nearest = ilcfloor.nearest  # one copy: hil/runner/ilcfloor.py
