@@ -6,6 +6,37 @@ void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps)
     cfg->fc = fc;
     cfg->fv = fv;
     cfg->inv_eps = fix_div(FIX_Q16_ONE, (eps > 0) ? eps : 1, 16U);
+    cfg->dfs = 0;
+    cfg->inv_vs = FIX_Q16_ONE;
+}
+
+void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs)
+{
+    cfg->dfs = (fh > 0) ? fh : 0;
+    cfg->inv_vs = fix_div(FIX_Q16_ONE, (vs > 0) ? vs : 1, 16U);
+}
+
+#define FRIC_LOG2E_Q30 1549082005LL /* log2(e) · 2^30 */
+#define FRIC_LN2_Q30 744261118LL    /* ln(2) · 2^30 */
+#define FRIC_EXP_Y_MAX (24 * FIX_Q16_ONE)
+
+q30_t fric_exp_neg(q16_t y)
+{
+    if (y <= 0) {
+        return FIX_Q30_ONE;
+    }
+    if (y >= FRIC_EXP_Y_MAX) {
+        return 0;
+    }
+    const int64_t z = ((int64_t)y * FRIC_LOG2E_Q30) >> 16; /* y · log2 e, Q30, < 35 · 2^30 */
+    const int64_t k = z >> 30;                              /* 0 … 34 */
+    const int64_t t = fix_rshift_round64((z & (FIX_Q30_ONE - 1)) * FRIC_LN2_Q30, 30U); /* Q30 */
+    /* e^(−t) = 1 − t(1 − t/2(1 − t/3(… (1 − t/7)))) */
+    int64_t p = FIX_Q30_ONE;
+    for (int64_t n = 7; n >= 1; n--) {
+        p = FIX_Q30_ONE - fix_rshift_round64(t * p, 30U) / n;
+    }
+    return (q30_t)fix_rshift_round64(p, (unsigned)k);
 }
 
 q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
@@ -16,7 +47,15 @@ q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
     } else if (r < -FIX_Q24_ONE) {
         r = -FIX_Q24_ONE;
     }
-    return fix_add_sat(fix_mul(cfg->fc, r, 24U), fix_mul(cfg->fv, qd_q24, 24U));
+    q16_t level = cfg->fc;
+    if (cfg->dfs > 0) {
+        const int32_t x = fix_mul(qd_q24, cfg->inv_vs, 16U); /* qd / vs, Q24 */
+        if (x < 6 * FIX_Q24_ONE && x > -6 * FIX_Q24_ONE) {
+            const q16_t x2 = (q16_t)fix_rshift_round64((int64_t)x * x, 32U); /* Q16, < 36 */
+            level = fix_add_sat(level, fix_mul(cfg->dfs, fric_exp_neg(x2), 30U));
+        }
+    }
+    return fix_add_sat(fix_mul(level, r, 24U), fix_mul(cfg->fv, qd_q24, 24U));
 }
 
 /* num / den rounded to nearest (ties away from zero), den ≠ 0, |num| < 2^62. */

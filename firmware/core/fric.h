@@ -1,7 +1,14 @@
 /*
- * fric.h — joint friction compensation f̂ of paper eq. 2: Coulomb + viscous, smooth near zero.
+ * fric.h — joint friction compensation f̂ of paper eq. 2: Coulomb + Stribeck + viscous, smooth
+ * near zero.
  *
- *   f̂(q̇) = fc · sat(q̇ / eps) + fv · q̇,  sat(x) = clamp(x, −1, 1)
+ *   f̂(q̇) = (fc + fh · exp(−(q̇/vs)²)) · sat(q̇ / eps) + fv · q̇,  sat(x) = clamp(x, −1, 1)
+ *
+ * fh = fs − fc is the Stribeck hump: the friction of a Harmonic Drive at low sliding velocity is
+ * above its Coulomb level (breakaway fs at q̇ → 0, decaying over vs). fh = 0 (the default):
+ * Coulomb + viscous only, the form before session 3. The Gaussian decay is the plant's (sim/plant.cc) and the
+ * common identified form (Armstrong-Hélouvry); on a real arm fs and vs come from a slow
+ * constant-velocity sweep (docs/parameters.md).
  * The linear ramp over |q̇| < eps avoids the chatter a sign function gives at velocity reversals
  * (paper §III-C names static friction at reversals as a main error source; a smooth ramp trades a
  * little compensation near zero for no limit cycle from the quantised velocity).
@@ -33,16 +40,33 @@ typedef struct {
     q16_t fc;        /* Coulomb [N·m] Q15.16, ≥ 0 */
     q16_t fv;        /* viscous [N·m·s/rad] Q15.16, ≥ 0 */
     int32_t inv_eps; /* 1/eps [s/rad] Q15.16, > 0 */
+    q16_t dfs;       /* Stribeck hump fh = fs − fc [N·m] Q15.16, ≥ 0 (0: none) */
+    int32_t inv_vs;  /* 1/vs [s/rad] Q15.16, > 0 */
 } fric_config_t;
 
-/* fric_config_init: inv_eps = 1/eps (eps [rad/s] Q15.16 > 0). */
+/* fric_config_init: inv_eps = 1/eps (eps [rad/s] Q15.16 > 0), no Stribeck hump (dfs = 0). */
 void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps);
+
+/* fric_config_stribeck: the hump fh = fs − fc [N·m] Q15.16 (a negative one is held at 0) over the
+ * Stribeck velocity vs [rad/s] Q15.16 > 0. */
+void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs);
+
+/*
+ * fric_exp_neg: exp(−y) for y [-] Q15.16 → Q30 (y ≤ 0 gives 1.0; y ≥ 24 gives 0).
+ * exp(−y) = 2^−k · e^(−t), k = ⌊y·log2 e⌋, t = (y·log2 e − k)·ln 2 ∈ [0, ln 2): the Taylor
+ * series of e^(−t) to the 7th power (remainder ≤ t⁸/8! < 1.3e-6), Horner in Q30 (7 steps, each
+ * rounded). Error ≤ 2e-6 absolute (test_fric compares with exp over 0..24).
+ */
+q30_t fric_exp_neg(q16_t y);
 
 /*
  * fric_torque: f̂ for the joint velocity qd [rad/s] Q7.24 → [N·m] Q15.16.
  * Scaling and overflow: the ramp qd · inv_eps is rounded to Q24 (shift 16) and clamped to ±1
- * (saturating); fc · ramp (shift 24) and fv · qd (shift 24) by fix_mul (rounded, saturating);
- * sum saturating. Error ≤ 1 LSB + fc · 2^-25 (the ramp's rounding), i.e. < 3e-5 N·m.
+ * (saturating); the hump's argument x = qd · inv_vs (Q24, saturating; |x| ≥ 6 gives
+ * exp(−x²) < 2.4e-16, taken as 0) squared to Q16, dfs · exp(−x²) (shift 30) added to fc
+ * (saturating); that level · ramp (shift 24) and fv · qd (shift 24) by fix_mul (rounded,
+ * saturating); sum saturating. Error ≤ 5 LSB (the roundings of x², the hump, the level and the
+ * ramp), i.e. < 1e-4 N·m (test_fric measures 7.5e-5 with fs − fc = 1.5 N·m, vs = 0.02 rad/s).
  */
 q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24);
 

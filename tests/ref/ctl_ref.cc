@@ -177,7 +177,9 @@ struct ctl_ref {
     double f_on, f_off, rate_tick;
     double kp_v, ki_v, kd_v, kp_f, ki_f, kvfb, kvff, kfff;
     bool gs;
-    double fc[2], fv[2], eps;
+    double fc[2], fv[2], eps, fh[2] = {0, 0}, vs = 1;
+    // Coulomb + Stribeck hump level at the joint velocity v (fric.h)
+    double fric_level(int j, double v) const { return fc[j] + std::max(fh[j], 0.0) * std::exp(-(v / vs) * (v / vs)); }
     int fric_src = 0;  // 0: f̂(measured q̇); 1: f̂(J⁻¹ v̄), in the return f̂(q̇_ref)
     double f_max, tau_max[2], qd_max, qmin[2], qmax[2];
     unsigned stale_max, wd_max;
@@ -333,6 +335,9 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->fv[0] = pv(p, PARAM_FV1);
     r->fv[1] = pv(p, PARAM_FV2);
     r->eps = pv(p, PARAM_FRIC_EPS);
+    r->fh[0] = pv(p, PARAM_FH1);
+    r->fh[1] = pv(p, PARAM_FH2);
+    r->vs = pv(p, PARAM_FRIC_VS);
     r->fric_src = int(p->fric_src);
     r->f_max = pv(p, PARAM_SUP_F_MAX);
     r->tau_max[0] = pv(p, PARAM_SUP_TAU1_MAX);
@@ -653,7 +658,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
                 r->ri[j] = std::max(-r->home_imax, std::min(r->home_imax, r->ri[j] + r->home_ki[j] * e * r->dt));
             const double qf = r->fric_src == 1 ? r->rdq[j] * vel : qd[j];
             const double ramp = std::max(-1.0, std::min(1.0, qf / r->eps));
-            const double base = r->home_kp[j] * e + r->home_kd[j] * ev + r->ri[j] + r->fc[j] * ramp + r->fv[j] * qf;
+            const double base = r->home_kp[j] * e + r->home_kd[j] * ev + r->ri[j] + r->fric_level(j, qf) * ramp + r->fv[j] * qf;
             if (r->phase_ticks == 0) r->tb0[j] = r->tau_last[j] - base;
             tau[j] = base + r->tb0[j] * blend;
         }
@@ -669,7 +674,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         if (r->fric_src == 1) qf = J.partialPivLu().solve(r->vt_ref * t + vn_cmd * n);
         for (int j = 0; j < 2; j++) {
             const double ramp = std::max(-1.0, std::min(1.0, qf[j] / r->eps));
-            tau[j] += r->fc[j] * ramp + r->fv[j] * qf[j];
+            tau[j] += r->fric_level(j, qf[j]) * ramp + r->fv[j] * qf[j];
         }
         r->u_n_last = u_n;
         r->tau_last[0] = tau[0];

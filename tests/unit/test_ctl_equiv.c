@@ -305,6 +305,19 @@ static void equivalence_friction(void **state)
     run(&p, "friction measured");
 }
 
+/* The defaults with the Stribeck hump of the friction compensation on (fh = the plant's
+ * fs − fc: 1.5 / 0.75 N·m over 0.02 rad/s): the firmware's exp(−(q̇/vs)²) against exp. */
+static void equivalence_stribeck(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    p.fh1 = fixconv_q16(1.5);
+    p.fh2 = fixconv_q16(0.75);
+    p.fric_vs = fixconv_q16(0.02);
+    run(&p, "friction with Stribeck hump");
+}
+
 /* The defaults' gains without friction compensation (the tuned set of docs/tuning.md §3): the
  * path without f̂. */
 static void equivalence_no_friction(void **state)
@@ -324,6 +337,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(equivalence_defaults),
         cmocka_unit_test(equivalence_friction),
+        cmocka_unit_test(equivalence_stribeck),
         cmocka_unit_test(equivalence_no_friction),
     };
     const int rc = cmocka_run_group_tests_name("ctl_equiv", tests, NULL, NULL);

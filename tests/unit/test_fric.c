@@ -40,6 +40,61 @@ static void shape(void **state)
     assert_true(fric_torque(&c, INT32_MIN) < 0);
 }
 
+/* exp(−y) in fixed point against exp over 0 … 30 (the hump's decay) */
+static void exp_neg(void **state)
+{
+    (void)state;
+    double worst = 0;
+    for (double y = 0; y <= 30.0; y += 0.000977) {
+        const q16_t yq = fixconv_q16(y);
+        const double got = (double)fric_exp_neg(yq) / 1073741824.0;
+        worst = fmax(worst, fabs(got - exp(-fixconv_from_q16(yq))));
+    }
+    print_message("exp(-y) worst error %.3g\n", worst);
+    assert_true(worst < 2e-6);
+    assert_int_equal(fric_exp_neg(0), 1 << 30);
+    assert_int_equal(fric_exp_neg(-5), 1 << 30);
+    assert_int_equal(fric_exp_neg(INT32_MAX), 0);
+    /* monotone non-increasing */
+    q30_t prev = fric_exp_neg(0);
+    for (q16_t y = 1; y < 24 * 65536; y += 97) {
+        const q30_t e = fric_exp_neg(y);
+        assert_true(e <= prev);
+        prev = e;
+    }
+}
+
+/* Coulomb + Stribeck hump + viscous against the double model (the plant's Gaussian decay);
+ * a negative hump is held at none; a zero hump is exactly the Coulomb + viscous form */
+static void stribeck(void **state)
+{
+    (void)state;
+    fric_config_t c, plain;
+    fric_config_init(&c, fixconv_q16(3.0), fixconv_q16(6.0), fixconv_q16(0.002));
+    fric_config_init(&plain, fixconv_q16(3.0), fixconv_q16(6.0), fixconv_q16(0.002));
+    fric_config_stribeck(&c, fixconv_q16(1.5), fixconv_q16(0.02));
+    const double eps = fixconv_from_q16(fixconv_q16(0.002)), vs = fixconv_from_q16(fixconv_q16(0.02));
+    double worst = 0;
+    for (double qd = -1.0; qd <= 1.0; qd += 0.0000731) {
+        const double got = fixconv_from_q16(fric_torque(&c, fixconv_q24(qd)));
+        const double want = model(3.0 + 1.5 * exp(-(qd / vs) * (qd / vs)), 6.0, eps, qd);
+        worst = fmax(worst, fabs(got - want));
+    }
+    print_message("Stribeck friction worst error %.3g N.m\n", worst);
+    assert_true(worst < 1e-4);
+    /* the hump is there: at qd = eps the level is fc + (fs − fc)·exp(−0.01) ≈ 4.485, not 3 */
+    assert_true(fabs(fixconv_from_q16(fric_torque(&c, fixconv_q24(0.002))) - (4.485 + 0.012)) < 2e-3);
+    /* far above vs it is gone: the Coulomb + viscous value */
+    assert_int_equal(fric_torque(&c, fixconv_q24(0.5)), fric_torque(&plain, fixconv_q24(0.5)));
+    assert_int_equal(fric_torque(&c, 0), 0);
+    assert_true(fric_torque(&c, INT32_MAX) > 0 && fric_torque(&c, INT32_MIN) < 0);
+    /* a negative hump is held at none: bit-identical to the plain form */
+    fric_config_stribeck(&c, fixconv_q16(-1.0), fixconv_q16(0.02));
+    assert_int_equal(c.dfs, 0);
+    for (double qd = -0.1; qd <= 0.1; qd += 0.00037)
+        assert_int_equal(fric_torque(&c, fixconv_q24(qd)), fric_torque(&plain, fixconv_q24(qd)));
+}
+
 /* J⁻¹ v against the double-precision inverse over random poses of the workspace and both
  * elbows, the round trip J (J⁻¹ v) = v, and a finite, saturated result at a singular pose. */
 static void qd_from_task(void **state)
@@ -118,6 +173,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(shape),
+        cmocka_unit_test(exp_neg),
+        cmocka_unit_test(stribeck),
         cmocka_unit_test(qd_from_task),
     };
     return cmocka_run_group_tests_name("fric", tests, NULL, NULL);
