@@ -119,15 +119,16 @@ def session_transport(sc) -> str:
 
 def session_cpu(sc) -> int | None:
     """The CPU both processes of the session are pinned to (scenario `timing.cpu`), or None.
-    `auto` pins only two-process lockstep sessions, to one CPU of the runner's own affinity set
-    chosen by process id (so concurrent sessions spread over the CPUs).  An explicit CPU that is
+    `auto` pins lockstep sessions (both processes over a bus, or both threads of scara-sil on
+    loopback) to one CPU of the runner's own affinity set chosen by process id (so concurrent
+    sessions spread over the CPUs); real-time sessions are not pinned.  An explicit CPU that is
     not in the affinity set is refused."""
     want = sc.timing.get("cpu", "auto")
     allowed = sorted(os.sched_getaffinity(0))
     if want == "none":
         return None
     if want == "auto":
-        if sc.timing["mode"] != "lockstep" or sc.transport_kind == "loopback":
+        if sc.timing["mode"] != "lockstep":
             return None
         return allowed[os.getpid() % len(allowed)]
     cpu = int(want)

@@ -138,7 +138,9 @@ def test_timing_cpu():
     cpu = procs.session_cpu(lcm)  # auto, lockstep over the tunnel: pinned to an allowed CPU
     assert cpu in allowed
     assert procs.common_args(lcm)[-2:] == ["--cpu", str(cpu)]
-    assert procs.session_cpu(parse('transport = "loopback"\n' + MIN, "x")) is None
+    # auto, lockstep in process: scara-sil's two threads on one allowed CPU as well
+    assert procs.session_cpu(parse('transport = "loopback"\n' + MIN, "x")) in allowed
+    assert procs.session_cpu(parse('transport = "loopback"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) is None
     assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) is None
     assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x")) is None
     assert "--cpu" not in procs.common_args(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x"))
