@@ -19,6 +19,13 @@ void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs)
 #define FRIC_LOG2E_Q30 1549082005LL /* log2(e) · 2^30 */
 #define FRIC_LN2_Q30 744261118LL    /* ln(2) · 2^30 */
 #define FRIC_EXP_Y_MAX (24 * FIX_Q16_ONE)
+#define FRIC_Q30_INV(n) ((((int64_t)1 << 30) + (n) / 2) / (n)) /* 1/n in Q30, a constant */
+
+/* one Horner step of the series: 1 − t·p/n, all Q30 (t, p ∈ [0, 1], so t·p < 2^60) */
+static int64_t horner_step(int64_t t, int64_t p, int64_t inv_n)
+{
+    return FIX_Q30_ONE - fix_rshift_round64(fix_rshift_round64(t * p, 30U) * inv_n, 30U);
+}
 
 q30_t fric_exp_neg(q16_t y)
 {
@@ -31,11 +38,15 @@ q30_t fric_exp_neg(q16_t y)
     const int64_t z = ((int64_t)y * FRIC_LOG2E_Q30) >> 16; /* y · log2 e, Q30, < 35 · 2^30 */
     const int64_t k = z >> 30;                              /* 0 … 34 */
     const int64_t t = fix_rshift_round64((z & (FIX_Q30_ONE - 1)) * FRIC_LN2_Q30, 30U); /* Q30 */
-    /* e^(−t) = 1 − t(1 − t/2(1 − t/3(… (1 − t/7)))) */
+    /* e^(−t) = 1 − t(1 − t/2(1 − t/3(… (1 − t/7)))), the 1/n as Q30 constants (no division) */
     int64_t p = FIX_Q30_ONE;
-    for (int64_t n = 7; n >= 1; n--) {
-        p = FIX_Q30_ONE - fix_rshift_round64(t * p, 30U) / n;
-    }
+    p = horner_step(t, p, FRIC_Q30_INV(7));
+    p = horner_step(t, p, FRIC_Q30_INV(6));
+    p = horner_step(t, p, FRIC_Q30_INV(5));
+    p = horner_step(t, p, FRIC_Q30_INV(4));
+    p = horner_step(t, p, FRIC_Q30_INV(3));
+    p = horner_step(t, p, FRIC_Q30_INV(2));
+    p = horner_step(t, p, FIX_Q30_ONE);
     return (q30_t)fix_rshift_round64(p, (unsigned)k);
 }
 
