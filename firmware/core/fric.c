@@ -36,7 +36,7 @@ q30_t fric_exp_neg(q16_t y)
         return 0;
     }
     const int64_t z = ((int64_t)y * FRIC_LOG2E_Q30) >> 16; /* y · log2 e, Q30, < 35 · 2^30 */
-    const int64_t k = z >> 30;                              /* 0 … 34 */
+    const int64_t k = z >> 30;                             /* 0 … 34 */
     const int64_t t = fix_rshift_round64((z & (FIX_Q30_ONE - 1)) * FRIC_LN2_Q30, 30U); /* Q30 */
     /* e^(−t) = 1 − t(1 − t/2(1 − t/3(… (1 − t/7)))), the 1/n as Q30 constants (no division) */
     int64_t p = FIX_Q30_ONE;

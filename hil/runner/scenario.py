@@ -161,11 +161,11 @@ SCHEMA: dict[str, dict[str, Field]] = {
                             doc="the whole session is stopped (failed) after this wall time"),
         "cpu": Field("str", "auto",
                      doc="CPU the firmware and plant processes are pinned to (`--cpu`): `auto` = in "
-                         "lockstep over a bus (lcm, socketcan), both on one CPU of this process's "
-                         "affinity set (each tick's hand-over is then a context switch, not a "
-                         "cross-CPU wake-up: 1.5-2x faster on a loaded machine, docs/bus.md), not "
-                         "pinned otherwise; `none` = never pinned; or a CPU number (both processes "
-                         "on that CPU)"),
+                         "lockstep, both processes (lcm, socketcan) or both threads of `scara-sil` "
+                         "(loopback) on one CPU of this process's affinity set (each tick's hand-over "
+                         "is then a context switch, not a cross-CPU wake-up: 1.5-2x faster, "
+                         "docs/bus.md), not pinned in real time; `none` = never pinned; or a CPU "
+                         "number (both processes on that CPU)"),
     },
     "faults": {  # each [[faults]] entry
         "kind": Field("choice", REQUIRED, choices=FAULT_KINDS,
