@@ -173,12 +173,15 @@ def load_session(folder: str) -> tuple[dict, dict[int, np.ndarray], dict[str, fl
     pfile = os.path.join(folder, "firmware.params")
     if os.path.isfile(pfile):
         with open(pfile, encoding="utf-8") as fh:
-            for ln in fh:
+            for no, ln in enumerate(fh, 1):
                 ln = ln.split("#", 1)[0].strip()
                 if "=" in ln:
                     k, v = (t.strip() for t in ln.split("=", 1))
                     if k in vals:
-                        vals[k] = float(v)
+                        try:
+                            vals[k] = float(v)
+                        except ValueError:
+                            raise FloorError(f"{pfile}: line {no}: {k} = {v!r}: expected a number") from None
     missing = [k for k, v in vals.items() if v is None]
     if missing:
         raise FloorError(f"{folder}: parameters {', '.join(missing)} neither in firmware.params nor in the table")

@@ -82,6 +82,15 @@ def test_refuses_one_repetition_and_a_missing_log(tmp_path):
         ilcfloor.floor(str(tmp_path / "none"))
 
 
+def test_refuses_a_bad_parameter_file(tmp_path):
+    d = lambda s: 0 * s  # noqa: E731
+    folder = write_session(str(tmp_path / "s"), d)
+    with open(os.path.join(folder, "firmware.params"), "a", encoding="utf-8") as fh:
+        fh.write("ilc_n2 = lots\n")
+    with pytest.raises(ilcfloor.FloorError, match="line 3: ilc_n2 = 'lots': expected a number"):
+        ilcfloor.floor(folder)
+
+
 def test_cli_names_bad_options(capsys):
     with pytest.raises(SystemExit):
         ilcfloor.main(["x", "--grid", "700by360"])
