@@ -211,3 +211,37 @@ bang_t fix_atan2(int32_t y, int32_t x)
     }
     return ang;
 }
+
+#define FIX_LOG2E_Q30 1549082005LL /* log2(e) · 2^30 */
+#define FIX_LN2_Q30 744261118LL    /* ln(2) · 2^30 */
+#define FIX_EXP_Y_MAX (24 * FIX_Q16_ONE)
+#define FIX_Q30_INV(n) ((((int64_t)1 << 30) + (n) / 2) / (n)) /* 1/n in Q30, a constant */
+
+/* one Horner step of the series: 1 − t·p/n, all Q30 (t, p ∈ [0, 1], so t·p < 2^60) */
+static int64_t exp_horner_step(int64_t t, int64_t p, int64_t inv_n)
+{
+    return FIX_Q30_ONE - fix_rshift_round64(fix_rshift_round64(t * p, 30U) * inv_n, 30U);
+}
+
+q30_t fix_exp_neg(q16_t y)
+{
+    if (y <= 0) {
+        return FIX_Q30_ONE;
+    }
+    if (y >= FIX_EXP_Y_MAX) {
+        return 0;
+    }
+    const int64_t z = ((int64_t)y * FIX_LOG2E_Q30) >> 16; /* y · log2 e, Q30, < 35 · 2^30 */
+    const int64_t k = z >> 30;                            /* 0 … 34 */
+    const int64_t t = fix_rshift_round64((z & (FIX_Q30_ONE - 1)) * FIX_LN2_Q30, 30U); /* Q30 */
+    /* e^(−t) = 1 − t(1 − t/2(1 − t/3(… (1 − t/7)))), the 1/n as Q30 constants (no division) */
+    int64_t p = FIX_Q30_ONE;
+    p = exp_horner_step(t, p, FIX_Q30_INV(7));
+    p = exp_horner_step(t, p, FIX_Q30_INV(6));
+    p = exp_horner_step(t, p, FIX_Q30_INV(5));
+    p = exp_horner_step(t, p, FIX_Q30_INV(4));
+    p = exp_horner_step(t, p, FIX_Q30_INV(3));
+    p = exp_horner_step(t, p, FIX_Q30_INV(2));
+    p = exp_horner_step(t, p, FIX_Q30_ONE);
+    return (q30_t)fix_rshift_round64(p, (unsigned)k);
+}

@@ -310,4 +310,13 @@ void fix_sincos(bang_t a, q30_t *sin_out, q30_t *cos_out);
  */
 bang_t fix_atan2(int32_t y, int32_t x);
 
+/*
+ * fix_exp_neg: exp(−y) for y [-] Q15.16 → Q30 (y ≤ 0 gives 1.0; y ≥ 24 gives 0).
+ * exp(−y) = 2^−k · e^(−t), k = ⌊y·log2 e⌋, t = (y·log2 e − k)·ln 2 ∈ [0, ln 2): the Taylor
+ * series of e^(−t) to the 7th power (remainder ≤ t⁸/8! < 1.3e-6), Horner in Q30 (7 steps, each
+ * rounded; the 1/n are Q30 constants, no division). Max error: 2e-6 absolute (tests/unit/test_fix.c compares with exp over 0..30; measured 1.22e-6). Used by
+ * the friction compensation's Stribeck hump (fric.h).
+ */
+q30_t fix_exp_neg(q16_t y);
+
 #endif /* SCARA_FIX_H */

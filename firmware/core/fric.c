@@ -16,40 +16,6 @@ void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs)
     cfg->inv_vs = fix_div(FIX_Q16_ONE, (vs > 0) ? vs : 1, 16U);
 }
 
-#define FRIC_LOG2E_Q30 1549082005LL /* log2(e) · 2^30 */
-#define FRIC_LN2_Q30 744261118LL    /* ln(2) · 2^30 */
-#define FRIC_EXP_Y_MAX (24 * FIX_Q16_ONE)
-#define FRIC_Q30_INV(n) ((((int64_t)1 << 30) + (n) / 2) / (n)) /* 1/n in Q30, a constant */
-
-/* one Horner step of the series: 1 − t·p/n, all Q30 (t, p ∈ [0, 1], so t·p < 2^60) */
-static int64_t horner_step(int64_t t, int64_t p, int64_t inv_n)
-{
-    return FIX_Q30_ONE - fix_rshift_round64(fix_rshift_round64(t * p, 30U) * inv_n, 30U);
-}
-
-q30_t fric_exp_neg(q16_t y)
-{
-    if (y <= 0) {
-        return FIX_Q30_ONE;
-    }
-    if (y >= FRIC_EXP_Y_MAX) {
-        return 0;
-    }
-    const int64_t z = ((int64_t)y * FRIC_LOG2E_Q30) >> 16; /* y · log2 e, Q30, < 35 · 2^30 */
-    const int64_t k = z >> 30;                             /* 0 … 34 */
-    const int64_t t = fix_rshift_round64((z & (FIX_Q30_ONE - 1)) * FRIC_LN2_Q30, 30U); /* Q30 */
-    /* e^(−t) = 1 − t(1 − t/2(1 − t/3(… (1 − t/7)))), the 1/n as Q30 constants (no division) */
-    int64_t p = FIX_Q30_ONE;
-    p = horner_step(t, p, FRIC_Q30_INV(7));
-    p = horner_step(t, p, FRIC_Q30_INV(6));
-    p = horner_step(t, p, FRIC_Q30_INV(5));
-    p = horner_step(t, p, FRIC_Q30_INV(4));
-    p = horner_step(t, p, FRIC_Q30_INV(3));
-    p = horner_step(t, p, FRIC_Q30_INV(2));
-    p = horner_step(t, p, FIX_Q30_ONE);
-    return (q30_t)fix_rshift_round64(p, (unsigned)k);
-}
-
 q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
 {
     int32_t r = fix_mul(qd_q24, cfg->inv_eps, 16U); /* Q24 */
@@ -63,7 +29,7 @@ q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
         const int32_t x = fix_mul(qd_q24, cfg->inv_vs, 16U); /* qd / vs, Q24 */
         if (x < 6 * FIX_Q24_ONE && x > -6 * FIX_Q24_ONE) {
             const q16_t x2 = (q16_t)fix_rshift_round64((int64_t)x * x, 32U); /* Q16, < 36 */
-            level = fix_add_sat(level, fix_mul(cfg->dfs, fric_exp_neg(x2), 30U));
+            level = fix_add_sat(level, fix_mul(cfg->dfs, fix_exp_neg(x2), 30U));
         }
     }
     return fix_add_sat(fix_mul(level, r, 24U), fix_mul(cfg->fv, qd_q24, 24U));

@@ -52,14 +52,6 @@ void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps);
 void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs);
 
 /*
- * fric_exp_neg: exp(−y) for y [-] Q15.16 → Q30 (y ≤ 0 gives 1.0; y ≥ 24 gives 0).
- * exp(−y) = 2^−k · e^(−t), k = ⌊y·log2 e⌋, t = (y·log2 e − k)·ln 2 ∈ [0, ln 2): the Taylor
- * series of e^(−t) to the 7th power (remainder ≤ t⁸/8! < 1.3e-6), Horner in Q30 (7 steps, each
- * rounded; the 1/n are Q30 constants, no division). Error ≤ 2e-6 absolute (test_fric compares with exp over 0..24).
- */
-q30_t fric_exp_neg(q16_t y);
-
-/*
  * fric_torque: f̂ for the joint velocity qd [rad/s] Q7.24 → [N·m] Q15.16.
  * Scaling and overflow: the ramp qd · inv_eps is rounded to Q24 (shift 16) and clamped to ±1
  * (saturating); the hump's argument x = qd · inv_vs (Q24, saturating; |x| ≥ 6 gives

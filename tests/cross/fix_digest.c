@@ -4,7 +4,6 @@
 #include "fix_digest.h"
 
 #include "fix.h"
-#include "fric.h"
 
 typedef struct {
     uint32_t hash;
@@ -74,8 +73,8 @@ uint32_t fix_digest(uint32_t rounds)
         mix_s32(&d, fix_bang_diff(ang, (bang_t)a));
         mix_s32(&d, fix_s32_to_rad_q24(a));
         mix32(&d, fix_rad_q24_to_bang(b));
-        /* the friction compensation's exp(−y) (Stribeck hump), y over 0 … 32 */
-        mix_s32(&d, fric_exp_neg((q16_t)(next(&d) >> 11)));
+        /* exp(−y), y over 0 … 32 */
+        mix_s32(&d, fix_exp_neg((q16_t)(next(&d) >> 11)));
     }
     return d.hash;
 }

@@ -639,6 +639,30 @@ static void test_atan2_of_sincos(void **state)
     }
 }
 
+/* exp(−y) in fixed point against exp over 0 … 30 (the hump's decay) */
+static void test_exp_neg(void **state)
+{
+    (void)state;
+    double worst = 0;
+    for (double y = 0; y <= 30.0; y += 0.000977) {
+        const q16_t yq = fixconv_q16(y);
+        const double got = (double)fix_exp_neg(yq) / 1073741824.0;
+        worst = fmax(worst, fabs(got - exp(-fixconv_from_q16(yq))));
+    }
+    print_message("exp(-y) worst error %.3g\n", worst);
+    assert_true(worst < 2e-6);
+    assert_int_equal(fix_exp_neg(0), 1 << 30);
+    assert_int_equal(fix_exp_neg(-5), 1 << 30);
+    assert_int_equal(fix_exp_neg(INT32_MAX), 0);
+    /* monotone non-increasing */
+    q30_t prev = fix_exp_neg(0);
+    for (q16_t y = 1; y < 24 * 65536; y += 97) {
+        const q30_t e = fix_exp_neg(y);
+        assert_true(e <= prev);
+        prev = e;
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -650,6 +674,7 @@ int main(void)
         cmocka_unit_test(test_isqrt64),      cmocka_unit_test(test_hypot),
         cmocka_unit_test(test_sin_cos),      cmocka_unit_test(test_atan2_axes_quadrants),
         cmocka_unit_test(test_atan2_sweeps), cmocka_unit_test(test_atan2_of_sincos),
+        cmocka_unit_test(test_exp_neg),
     };
     return cmocka_run_group_tests_name("fix", tests, NULL, NULL);
 }

@@ -40,30 +40,6 @@ static void shape(void **state)
     assert_true(fric_torque(&c, INT32_MIN) < 0);
 }
 
-/* exp(−y) in fixed point against exp over 0 … 30 (the hump's decay) */
-static void exp_neg(void **state)
-{
-    (void)state;
-    double worst = 0;
-    for (double y = 0; y <= 30.0; y += 0.000977) {
-        const q16_t yq = fixconv_q16(y);
-        const double got = (double)fric_exp_neg(yq) / 1073741824.0;
-        worst = fmax(worst, fabs(got - exp(-fixconv_from_q16(yq))));
-    }
-    print_message("exp(-y) worst error %.3g\n", worst);
-    assert_true(worst < 2e-6);
-    assert_int_equal(fric_exp_neg(0), 1 << 30);
-    assert_int_equal(fric_exp_neg(-5), 1 << 30);
-    assert_int_equal(fric_exp_neg(INT32_MAX), 0);
-    /* monotone non-increasing */
-    q30_t prev = fric_exp_neg(0);
-    for (q16_t y = 1; y < 24 * 65536; y += 97) {
-        const q30_t e = fric_exp_neg(y);
-        assert_true(e <= prev);
-        prev = e;
-    }
-}
-
 /* Coulomb + Stribeck hump + viscous against the double model (the plant's Gaussian decay);
  * a negative hump is held at none; a zero hump is exactly the Coulomb + viscous form */
 static void stribeck(void **state)
@@ -173,7 +149,6 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(shape),
-        cmocka_unit_test(exp_neg),
         cmocka_unit_test(stribeck),
         cmocka_unit_test(qd_from_task),
     };
