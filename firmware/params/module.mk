@@ -32,6 +32,7 @@ $(BUILD)/$(1)/firmware/port/posix/params_file.o: firmware/port/posix/params_file
 	@mkdir -p $$(@D)
 	$$(CC) -std=c11 $$(WARN) $$(CFG_$(1)_CFLAGS) $$(CPPFLAGS_COMMON) -Ifirmware/port/posix -c $$< -o $$@
 $(BUILD)/$(1)/tests/test_params_file: $(BUILD)/$(1)/firmware/port/posix/params_file.o
+-include $(BUILD)/$(1)/firmware/port/posix/params_file.d
 endef
 $(foreach c,host o0 asan,$(eval $(call params_file_cfg,$(c))))
 TEST_params_file_EXTRA := firmware/port/posix/params_file.o
