@@ -217,6 +217,8 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     fric_config_init(&cfg->fric[1], p->fc2, p->fv2, p->fric_eps);
     fric_config_stribeck(&cfg->fric[0], p->fh1, p->fric_vs);
     fric_config_stribeck(&cfg->fric[1], p->fh2, p->fric_vs);
+    fric_config_init(&cfg->fric_coulomb[0], p->fc1, 0, p->fric_eps);
+    fric_config_init(&cfg->fric_coulomb[1], p->fc2, 0, p->fric_eps);
     cfg->fric_src = (uint8_t)p->fric_src; /* 0..1 by the table's range */
     /* supervisor */
     cfg->sup.f_max = p->sup_f_max;
@@ -929,11 +931,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             fric_qd_from_task(&kp, tm->md.pd_d, qd_fric);
         }
         for (unsigned j = 0; j < 2U; j++) {
-            fric_config_t coulomb = cfg->fric[j];
-            coulomb.fv = 0;
-            coulomb.dfs = 0; /* the book modes: the Coulomb term only, no Stribeck hump */
             tau_task[j] = tau_mode[j];
-            tau_fric[j] = fric_torque(&coulomb, qd_fric[j]);
+            tau_fric[j] = fric_torque(&cfg->fric_coulomb[j], qd_fric[j]);
             tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);
         }
         /* 7. supervisor: torque limits */

@@ -208,6 +208,7 @@ typedef struct {
     int32_t kp_v, ki_v, kd_v, kp_f, ki_f, kvfb, kvff, kfff; /* Q15.16, see params.csv */
     bool gs_enable;
     fric_config_t fric[2];
+    fric_config_t fric_coulomb[2]; /* fric without viscous term and hump: the book modes' (1–10) */
     uint8_t fric_src; /* fric_src_t: f̂ from the measured or the commanded joint velocity */
     sup_config_t sup;
     q24_t vt_set;    /* [m/s] */

@@ -6,13 +6,13 @@ void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps)
     cfg->fc = fc;
     cfg->fv = fv;
     cfg->inv_eps = fix_div(FIX_Q16_ONE, (eps > 0) ? eps : 1, 16U);
-    cfg->dfs = 0;
+    cfg->fh = 0;
     cfg->inv_vs = FIX_Q16_ONE;
 }
 
 void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs)
 {
-    cfg->dfs = (fh > 0) ? fh : 0;
+    cfg->fh = (fh > 0) ? fh : 0;
     cfg->inv_vs = fix_div(FIX_Q16_ONE, (vs > 0) ? vs : 1, 16U);
 }
 
@@ -25,11 +25,11 @@ q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
         r = -FIX_Q24_ONE;
     }
     q16_t level = cfg->fc;
-    if (cfg->dfs > 0) {
+    if (cfg->fh > 0) {
         const int32_t x = fix_mul(qd_q24, cfg->inv_vs, 16U); /* qd / vs, Q24 */
         if (x < 6 * FIX_Q24_ONE && x > -6 * FIX_Q24_ONE) {
             const q16_t x2 = (q16_t)fix_rshift_round64((int64_t)x * x, 32U); /* Q16, < 36 */
-            level = fix_add_sat(level, fix_mul(cfg->dfs, fix_exp_neg(x2), 30U));
+            level = fix_add_sat(level, fix_mul(cfg->fh, fix_exp_neg(x2), 30U));
         }
     }
     return fix_add_sat(fix_mul(level, r, 24U), fix_mul(cfg->fv, qd_q24, 24U));

@@ -40,11 +40,11 @@ typedef struct {
     q16_t fc;        /* Coulomb [N·m] Q15.16, ≥ 0 */
     q16_t fv;        /* viscous [N·m·s/rad] Q15.16, ≥ 0 */
     int32_t inv_eps; /* 1/eps [s/rad] Q15.16, > 0 */
-    q16_t dfs;       /* Stribeck hump fh = fs − fc [N·m] Q15.16, ≥ 0 (0: none) */
+    q16_t fh;        /* Stribeck hump fh = fs − fc [N·m] Q15.16, ≥ 0 (0: none) */
     int32_t inv_vs;  /* 1/vs [s/rad] Q15.16, > 0 */
 } fric_config_t;
 
-/* fric_config_init: inv_eps = 1/eps (eps [rad/s] Q15.16 > 0), no Stribeck hump (dfs = 0). */
+/* fric_config_init: inv_eps = 1/eps (eps [rad/s] Q15.16 > 0), no Stribeck hump (fh = 0). */
 void fric_config_init(fric_config_t *cfg, q16_t fc, q16_t fv, q16_t eps);
 
 /* fric_config_stribeck: the hump fh = fs − fc [N·m] Q15.16 (a negative one is held at 0) over the
@@ -55,7 +55,7 @@ void fric_config_stribeck(fric_config_t *cfg, q16_t fh, q16_t vs);
  * fric_torque: f̂ for the joint velocity qd [rad/s] Q7.24 → [N·m] Q15.16.
  * Scaling and overflow: the ramp qd · inv_eps is rounded to Q24 (shift 16) and clamped to ±1
  * (saturating); the hump's argument x = qd · inv_vs (Q24, saturating; |x| ≥ 6 gives
- * exp(−x²) < 2.4e-16, taken as 0) squared to Q16, dfs · exp(−x²) (shift 30) added to fc
+ * exp(−x²) < 2.4e-16, taken as 0) squared to Q16, fh · exp(−x²) (shift 30) added to fc
  * (saturating); that level · ramp (shift 24) and fv · qd (shift 24) by fix_mul (rounded,
  * saturating); sum saturating. Error ≤ 5 LSB (the roundings of x², the hump, the level and the
  * ramp), i.e. < 1e-4 N·m (test_fric measures 7.5e-5 with fs − fc = 1.5 N·m, vs = 0.02 rad/s).

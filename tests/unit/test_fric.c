@@ -66,7 +66,7 @@ static void stribeck(void **state)
     assert_true(fric_torque(&c, INT32_MAX) > 0 && fric_torque(&c, INT32_MIN) < 0);
     /* a negative hump is held at none: bit-identical to the plain form */
     fric_config_stribeck(&c, fixconv_q16(-1.0), fixconv_q16(0.02));
-    assert_int_equal(c.dfs, 0);
+    assert_int_equal(c.fh, 0);
     for (double qd = -0.1; qd <= 0.1; qd += 0.00037)
         assert_int_equal(fric_torque(&c, fixconv_q24(qd)), fric_torque(&plain, fixconv_q24(qd)));
 }
