@@ -56,7 +56,7 @@ def _rep_rows(folder: str) -> dict[str, dict]:
             doc = json.load(fh)
         reps = [r for r in doc["repetitions"] if r.get("complete", True) and r.get("rms_fn") is not None]
         wp = doc["scenario"]["workpiece"].get("name") or doc["scenario"]["name"]
-        out[wp] = {"first": reps[0] if reps else None, "last": reps[-1] if reps else None, "n": len(reps),
+        out[wp] = {"folder": os.path.dirname(p), "first": reps[0] if reps else None, "last": reps[-1] if reps else None, "n": len(reps),
                    "planned": doc["scenario"]["task"].get("repetitions"),
                    "v": doc["scenario"]["task"]["velocity_mm_s"], "sim": doc["sim_time_s"],
                    "wall": doc["wall_time_s"], "passed": doc["passed"],
@@ -128,12 +128,9 @@ def floor_table(out: str, names: list[str]) -> list[str]:
              "| piece | rms rep 1 [N] | σ_nr [N] (/ rep 1) | not representable, grid [N] | floor, grid | "
              f"not representable, {FLOOR_PATH_MM:g} mm path [N] | floor, path | ratio reached: λ = 1 / default |",
              "|---|---|---|---|---|---|---|---|"]
-    for p in sorted(glob.glob(os.path.join(out, "paper-noilc", "*", "report.json"))):
-        folder = os.path.dirname(p)
-        with open(p, encoding="utf-8") as fh:
-            wp = json.load(fh)["scenario"]["workpiece"].get("name") or os.path.basename(folder)
+    for wp, off in sorted(data["paper-noilc"].items()):
         try:
-            f = ilcfloor.floor(folder, None, [FLOOR_PATH_MM])
+            f = ilcfloor.floor(off["folder"], None, [FLOOR_PATH_MM])
         except ilcfloor.FloorError as e:
             lines.append(f"| {wp} | {e} | | | | | | |")
             continue

@@ -24,6 +24,7 @@ learnt, so they show what a learner is up against:
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -32,8 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import lcmlog, metrics, params, telemetry
+from .trace import PHASE_TRACK, Trace
 
-PHASE_TRACK = 2
 
 
 class FloorError(ValueError):
@@ -150,42 +151,35 @@ class Floor:
         return math.hypot(unrep, self.sigma_nr) / self.rms1 if self.rms1 > 0 else float("nan")
 
 
-def load_session(folder: str) -> tuple[dict, dict[int, np.ndarray], dict[str, float]]:
-    """Telemetry arrays, the tracking ticks of each repetition, and the grid parameters."""
+def load_session(folder: str) -> tuple[Trace, dict[int, np.ndarray], dict[str, float]]:
+    """The session's trace (telemetry.read_trace), the tracking ticks of each repetition, and
+    the grid parameters: the table's defaults under the session's own (scenario.json)."""
     log = os.path.join(folder, "telemetry.lcmlog")
     if not os.path.isfile(log):
         raise FloorError(f"{log}: no telemetry log (is {folder} a session folder?)")
     try:
-        ev = [e for e in lcmlog.read(log) if e.channel == telemetry.TELEMETRY_CHANNEL]
+        tr = telemetry.read_trace([log])
     except lcmlog.LogError as e:
         raise FloorError(f"{log}: {e}") from None
-    if not ev:
-        raise FloorError(f"{log}: no {telemetry.TELEMETRY_CHANNEL} messages")
-    a = telemetry._type("telemetry_t").decode([e.data for e in ev], telemetry.TELEMETRY_CHANNEL)
     reps = {}
-    for r in sorted(set(a["rep"].tolist())):
-        idx = np.flatnonzero((a["rep"] == r) & (a["phase"] == PHASE_TRACK))
+    for r in tr.repetitions():
+        idx = np.flatnonzero((tr["rep"] == r) & (tr["phase"] == PHASE_TRACK))
         if len(idx) > 100:
             reps[int(r)] = idx
     table = params.load_table() or {}
     vals = {k: (table[k].default if k in table else None)
             for k in ("q2_min", "q2_max", "ilc_n1", "ilc_n2", "ilc_fn_min", "ilc_enable")}
-    pfile = os.path.join(folder, "firmware.params")
-    if os.path.isfile(pfile):
-        with open(pfile, encoding="utf-8") as fh:
-            for no, ln in enumerate(fh, 1):
-                ln = ln.split("#", 1)[0].strip()
-                if "=" in ln:
-                    k, v = (t.strip() for t in ln.split("=", 1))
-                    if k in vals:
-                        try:
-                            vals[k] = float(v)
-                        except ValueError:
-                            raise FloorError(f"{pfile}: line {no}: {k} = {v!r}: expected a number") from None
+    sfile = os.path.join(folder, "scenario.json")
+    try:
+        with open(sfile, encoding="utf-8") as fh:
+            own = json.load(fh).get("firmware_params") or {}
+    except (OSError, ValueError) as e:
+        raise FloorError(f"{sfile}: cannot read the session's parameters ({e})") from None
+    vals.update({k: float(v) for k, v in own.items() if k in vals})
     missing = [k for k, v in vals.items() if v is None]
     if missing:
-        raise FloorError(f"{folder}: parameters {', '.join(missing)} neither in firmware.params nor in the table")
-    return a, reps, vals
+        raise FloorError(f"{folder}: parameters {', '.join(missing)} neither in scenario.json nor in the table")
+    return tr, reps, vals
 
 
 def floor(folder: str, grids: list[tuple[int, int]] | None = None,
@@ -196,7 +190,7 @@ def floor(folder: str, grids: list[tuple[int, int]] | None = None,
                          "from a session with the ILC off (repetitions that learnt nothing)")
     if len(reps) < 2:
         raise FloorError(f"{folder}: {len(reps)} repetition(s) with a tracking phase, expected at least 2")
-    e_all = (a["fn_ref"] - a["fn_ilc"]) - a["fn"]
+    e_all = a["fn_ref"] - a["fn"]  # the trace's fn_ref is the nominal set-point (eq. 14)
     keys = sorted(reps)
     i1 = reps[keys[0]]
     errs = [e_all[i1]]  # repetition 1 as it is; the others resampled at its positions
@@ -216,7 +210,8 @@ def floor(folder: str, grids: list[tuple[int, int]] | None = None,
     rows = []
     deg = math.pi / 180.0
     for n1, n2 in grids or [(int(p["ilc_n1"]), int(p["ilc_n2"]))]:
-        cells, w = grid_basis(a["q"][i1, 1], a["theta_r"][i1], p["q2_min"] * deg, p["q2_max"] * deg, n1, n2)
+        theta_r = a["theta"][i1] - a["q1"][i1]  # θr = θ − q1, as ctl computes it
+        cells, w = grid_basis(a["q2"][i1], theta_r, p["q2_min"] * deg, p["q2_max"] * deg, n1, n2)
         r, n = ls_residual(cells, w, m, ok)
         rows.append((f"(q2, θr) {n1} × {n2}", n, unrepresentable(r)))
     for h in path_mm or []:

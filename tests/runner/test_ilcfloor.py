@@ -1,5 +1,6 @@
 """hil.runner.ilcfloor: the learnable floor of an ILC-off session, on synthetic sessions with known
 answers (a probe on a circle; the error = a function of the position + white noise per repetition)."""
+import json
 import math
 import os
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from hil.runner import ilcfloor, lcmlog, telemetry
+from hil.runner.trace import PHASE_TRACK
 
 CX, CY, R = 0.40, 0.10, 0.049
 L1 = L2 = 0.33
@@ -29,10 +31,10 @@ def write_session(folder, disturbance, reps=4, noise=0.05, ilc_enable=0, seed=3,
         q1, q2 = _ik(x, y)
         s = R * ang  # path length [m]
         r = np.zeros(n, dtype=t.dtype)
-        r["rep"], r["phase"] = k, ilcfloor.PHASE_TRACK
+        r["rep"], r["phase"] = k, PHASE_TRACK
         r["x"], r["y"] = x, y
         r["q"][:, 0], r["q"][:, 1] = q1, q2
-        r["theta_r"] = np.mod(ang - q1, 2 * math.pi)
+        r["theta"] = ang  # the contact normal's direction; θr = θ − q1
         r["fn_ref"] = 20.0
         r["fn"] = 20.0 - disturbance(s) - noise * rng.standard_normal(n)
         rows.append(r)
@@ -41,8 +43,8 @@ def write_session(folder, disturbance, reps=4, noise=0.05, ilc_enable=0, seed=3,
     for i, p in enumerate(t.encode(np.concatenate(rows))):
         w.write(telemetry.TELEMETRY_CHANNEL, p, i * 1000)
     w.close()
-    with open(os.path.join(folder, "firmware.params"), "w", encoding="utf-8") as fh:
-        fh.write(f"# synthetic\nilc_enable = {ilc_enable}\n")
+    with open(os.path.join(folder, "scenario.json"), "w", encoding="utf-8") as fh:
+        json.dump({"firmware_params": {"ilc_enable": ilc_enable}}, fh)
     return folder
 
 
@@ -82,12 +84,12 @@ def test_refuses_one_repetition_and_a_missing_log(tmp_path):
         ilcfloor.floor(str(tmp_path / "none"))
 
 
-def test_refuses_a_bad_parameter_file(tmp_path):
+def test_refuses_an_unreadable_scenario_json(tmp_path):
     d = lambda s: 0 * s  # noqa: E731
     folder = write_session(str(tmp_path / "s"), d)
-    with open(os.path.join(folder, "firmware.params"), "a", encoding="utf-8") as fh:
-        fh.write("ilc_n2 = lots\n")
-    with pytest.raises(ilcfloor.FloorError, match="line 3: ilc_n2 = 'lots': expected a number"):
+    with open(os.path.join(folder, "scenario.json"), "w", encoding="utf-8") as fh:
+        fh.write("{not json")
+    with pytest.raises(ilcfloor.FloorError, match="scenario.json: cannot read the session's parameters"):
         ilcfloor.floor(folder)
 
 
