@@ -332,6 +332,21 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     if (ctl_modes_config(p, &cfg->kin, cfg->tick_us, &cfg->modes, &me) != 0) {
         return cfg_fail(err, me.param, -1, me.value, me.reason);
     }
+    /* loop-analysis excitation (excite.h): off unless exc_mode is 1 or 2 */
+    switch (exc_config_init(&cfg->exc, (uint8_t)p->exc_mode, p->exc_amp, p->exc_f0, p->exc_f1,
+                            p->exc_dur, p->exc_delay, cfg->tick_us)) {
+    case EXC_CFG_OK:
+        break;
+    case EXC_CFG_TARGET:
+        return cfg_fail(err, PARAM_EXC_MODE, -1, p->exc_mode, "expected 0, 1 or 2");
+    case EXC_CFG_NYQUIST:
+        return cfg_fail(err, PARAM_EXC_F1, PARAM_TICK_US, p->exc_f1,
+                        "must be below half the tick rate (1 / (2 tick_us))");
+    default:
+        return cfg_fail(err, PARAM_EXC_F0, PARAM_EXC_F1, p->exc_f0,
+                        "must be below exc_f1, with at least one harmonic of 1/(1024 ticks) "
+                        "between them");
+    }
     if (err != NULL) {
         err->param = -1;
         err->param2 = -1;
@@ -765,6 +780,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     q16_t ff_n = 0;
     q16_t vfb = 0;
     q16_t un_app = 0;
+    q16_t exc = 0;   /* loop-analysis excitation (excite.h), 0 when off */
+    q16_t exc_d = 0; /* … of it, the force disturbance along n (exc_mode 2) */
     bool torque_on = false;
     bool mode_law = false;
     q16_t tau_mode[2] = {0, 0};
@@ -846,6 +863,14 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         }
         fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact && st->vt_ref != 0);
         fn_ref = fix_add_sat(st->fn_ramp, fn_ilc);
+        if (cfg->exc.target != (uint8_t)EXC_OFF) {
+            exc = exc_value(&cfg->exc, st->phase_ticks);
+            if (cfg->exc.target == (uint8_t)EXC_SETPOINT) {
+                fn_ref = fix_add_sat(fn_ref, exc); /* r */
+            } else {
+                exc_d = exc; /* d: added at the plant input below */
+            }
+        }
         const q16_t ut =
             pid_step(&cfg->pid_v, &st->pid_t, kp_t, ki_t, kd_t, fix_sub_sat(st->vt_ref, vt), vt);
         const int32_t kvfb = gain_scale(cfg->kvfb, s_n);
@@ -939,8 +964,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         sup_check_torque(&cfg->sup, &st->sup, in->tick, tau);
     } else if (torque_on) {
         /* F(0) = M0T(θ) (U + K_R R) = u_t t + u_n n */
-        fc[0] = dot30(u_t, sn, u_n, cn);
-        fc[1] = dot30(u_t, -cn, u_n, sn);
+        /* + the excitation d along n (0 unless exc_mode 2: then u_n itself stays d-free) */
+        const q16_t u_n_d = fix_add_sat(u_n, exc_d);
+        fc[0] = dot30(u_t, sn, u_n_d, cn);
+        fc[1] = dot30(u_t, -cn, u_n_d, sn);
         kin_jt(&kp, fc, tau_task);
         for (unsigned j = 0; j < 2U; j++) {
             tau_fric[j] = fric_torque(&cfg->fric[j], qd_fric[j]);
@@ -1055,4 +1082,5 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     tm->mode = st->mode;
     tm->q_ref[0] = q_ref[0];
     tm->q_ref[1] = q_ref[1];
+    tm->exc = exc;
 }

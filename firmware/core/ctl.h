@@ -48,6 +48,7 @@ extern "C" {
 
 #include "ctl_modes.h"
 #include "enc.h"
+#include "excite.h"
 #include "fix.h"
 #include "fric.h"
 #include "fsens.h"
@@ -182,6 +183,8 @@ typedef struct {
     bang_t q_ref[2];   /* return: joint reference of the trajectory (else 0) */
     uint8_t mode;      /* running (latched) ctl_mode_t */
     ctl_modes_tm_t md; /* book modes in TRACK: p_d, ṗ_d, f_d, s and the law's terms (else 0) */
+    q16_t exc;         /* loop-analysis excitation this tick [N] (excite.h; 0 when off): r in
+                          fn_ref (exc_mode 1) or d along n in f_cmd (exc_mode 2) */
 } ctl_telemetry_t;
 
 typedef struct {
@@ -242,6 +245,7 @@ typedef struct {
     uint8_t mode;              /* parameter `mode`: the mode START selects by default (the port
                                   passes it as ctl_inputs_t.mode) */
     ctl_modes_config_t modes;  /* every wired book mode (ctl_modes.h), all checked */
+    exc_config_t exc;          /* loop-analysis excitation (excite.h; off by default) */
 } ctl_config_t;
 
 /* What ctl_config_from_params refused. */

@@ -642,6 +642,7 @@ static const tel_copy_t k_tel_copy[] = {
     TEL(md_fi, md.law.fi, TEL_Q16), TEL(md_ucmd, md.law.ucmd, TEL_Q16),
     TEL(md_tau, md.law.tau, TEL_Q16), TEL(md_psi, md.law.psi, TEL_Q16),
     TEL(md_fc, md.law.fc, TEL_Q16), TEL(md_pi, md.pi, TEL_Q24),
+    TEL(exc, exc, TEL_Q16), /* loop-analysis excitation (excite.h) */
 };
 
 /* node_t's counters rx … deadline_misses are telemetry_t's frames_rx … deadline_misses */
