@@ -5,9 +5,9 @@
 
 #include <string.h>
 
-#define E_Q12_MAX 4095u              /* samples summed per cell and repetition */
-#define E_Q16_LIM ((1 << 23) - 1)    /* |e| ≤ 128 N in Q16 */
-#define D_LIM (1 << 30)              /* position offsets saturate at 64 m (Q24) */
+#define E_Q12_MAX 4095u           /* samples summed per cell and repetition */
+#define E_Q16_LIM ((1 << 23) - 1) /* |e| ≤ 128 N in Q16 */
+#define D_LIM (1 << 30)           /* position offsets saturate at 64 m (Q24) */
 
 static int32_t clamp32(int32_t v, int32_t lo, int32_t hi)
 {
@@ -231,10 +231,8 @@ ilc_path_where_t ilc_path_locate(const ilc_path_config_t *cfg, ilc_path_state_t 
                 st->cur = st->n_cells - 1u;
                 return ILC_PATH_BEYOND;
             }
-            const q24_t nx =
-                fix_sat32((int64_t)last->x + div_round((int64_t)dx * cfg->cell_m, d));
-            const q24_t ny =
-                fix_sat32((int64_t)last->y + div_round((int64_t)dy * cfg->cell_m, d));
+            const q24_t nx = fix_sat32((int64_t)last->x + div_round((int64_t)dx * cfg->cell_m, d));
+            const q24_t ny = fix_sat32((int64_t)last->y + div_round((int64_t)dy * cfg->cell_m, d));
             lay_cell(st, nx, ny);
         }
         n = st->n_cells;
@@ -421,8 +419,7 @@ static void commit_filter(const ilc_path_config_t *cfg, ilc_path_state_t *st, ui
         acc += h * st->cell[idx].esum;
         hs += h;
     }
-    st->cell[i].a =
-        clamp32(fix_sat32(div_round(acc, hs)), -cfg->corr_limit, cfg->corr_limit);
+    st->cell[i].a = clamp32(fix_sat32(div_round(acc, hs)), -cfg->corr_limit, cfg->corr_limit);
 }
 
 bool ilc_path_commit_step(const ilc_path_config_t *cfg, ilc_path_state_t *st, uint32_t max_cells)

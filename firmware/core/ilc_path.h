@@ -82,12 +82,12 @@ typedef struct {
 
 /* One cell. */
 typedef struct {
-    q24_t x;      /* traced point P_i [m] Q7.24 */
-    q24_t y;      /* [m] Q7.24 */
-    q16_t a;      /* learned correction [N] Q15.16 */
-    int32_t esum; /* this repetition: Σ e [N] Q19.12 (|e| ≤ 128 N; at most 4095 samples);
+    q24_t x;       /* traced point P_i [m] Q7.24 */
+    q24_t y;       /* [m] Q7.24 */
+    q16_t a;       /* learned correction [N] Q15.16 */
+    int32_t esum;  /* this repetition: Σ e [N] Q19.12 (|e| ≤ 128 N; at most 4095 samples);
                      during the commit: r(i) of pass 1 [N] Q15.16 */
-    uint16_t cnt; /* this repetition: samples in esum (≤ 4095) */
+    uint16_t cnt;  /* this repetition: samples in esum (≤ 4095) */
     int16_t dprev; /* d of the last repetition with data [N] Q7.8; ILC_PATH_D_NONE = none */
 } ilc_path_cell_t;
 
@@ -121,7 +121,7 @@ typedef struct {
     uint32_t ticks_off;     /* this repetition: ticks before / lost / scanning */
     uint32_t ticks_beyond;  /* this repetition: ticks past a full store */
     /* last tick (telemetry) */
-    int32_t last_s;   /* s [cells] Q16 (−1 when off path) */
+    int32_t last_s; /* s [cells] Q16 (−1 when off path) */
     uint8_t last_where;
     bool last_learned;
     q16_t last_delta; /* correction [N] */
