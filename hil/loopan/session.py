@@ -1,0 +1,261 @@
+"""Loop analysis of one HIL session folder (docs/loop-analysis.md).
+
+Reads the telemetry (telemetry.lcmlog, decoded with hil.runner.telemetry's telemetry_t type),
+the firmware parameters (the table's defaults under scenario.json's firmware_params), the plant
+config and the workpiece's material; finds the excitation window of repetition 1 (the first
+tracking tick + exc_delay, exc_dur whole periods; the first period is dropped as the transient)
+and identifies, at the multisine's lines:
+
+exc_mode 1 (r added to the set-point f̄n):
+  T = fn / r,  S = e / r with e = fn_ref − fn (fn_ref includes r),  L_TS = T / S;
+  C_f = uf / e (the force PI, a check), P_f = fn / F, P_v = vn / F with F = u_n the normal
+  command; the loop at the plant input L_in = (C_f·H_fn,r − H_vfb,r) / H_F,r (vfb = −k_v,fb vn:
+  every feedback path, the force PI and the velocity feedback; the tangential loop stays closed).
+exc_mode 2 (d added along n to the force command, plant input F = u_n + d):
+  L_in = −H_un,d / H_F,d, S_in = F / d, the process sensitivity PS = fn / d, P_f = fn / F.
+
+Margins and Ms are those of L_in (ident.margins); with the feed-forward k_f,ff = 1 the brief's
+L_TS = T/S = (k_f,ff + C_f) P_f / (1 − k_f,ff P_f) is not a loop gain (it is reported beside it).
+The linear model (model.py) at the session's mean (q2, θr) and material is evaluated at the same
+lines. Writes loop.json and bode.png into the session folder.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+
+from hil.runner import lcmlog, params as rparams, telemetry
+from hil.runner.trace import PHASE_TRACK
+
+from . import ident, model
+
+ROOT = model.ROOT
+
+
+class SessionError(Exception):
+    pass
+
+
+FIELDS = ("tick", "rep", "phase", "exc", "fn", "fn_ref", "uf", "un_vfb", "u_n", "ff_n", "vn",
+          "gs_n", "gs_t", "q", "qd", "theta_r", "status")
+
+
+def read_telemetry(folder: str) -> dict:
+    log = os.path.join(folder, "telemetry.lcmlog")
+    if not os.path.isfile(log):
+        raise SessionError(f"{folder}: no telemetry.lcmlog (is it a session folder?)")
+    ev = [e for e in lcmlog.read(log) if e.channel == telemetry.TELEMETRY_CHANNEL]
+    if not ev:
+        raise SessionError(f"{log}: no {telemetry.TELEMETRY_CHANNEL} messages")
+    a = telemetry._type("telemetry_t").decode([e.data for e in ev], telemetry.TELEMETRY_CHANNEL)
+    names = a.dtype.names
+    if "exc" not in names:
+        raise SessionError(f"{log}: telemetry has no field 'exc' (recorded before the excitation existed)")
+    return {k: np.asarray(a[k]) for k in FIELDS}
+
+
+def session_params(folder: str) -> tuple[dict, dict]:
+    table = rparams.load_table() or {}
+    p = {k: v.default for k, v in table.items()}
+    sj = os.path.join(folder, "scenario.json")
+    if not os.path.isfile(sj):
+        raise SessionError(f"{folder}: no scenario.json")
+    with open(sj, encoding="utf-8") as fh:
+        sc = json.load(fh)
+    for k, v in (sc.get("firmware_params") or {}).items():
+        try:
+            p[k] = float(v)
+        except (TypeError, ValueError):
+            raise SessionError(f"{sj}: firmware_params.{k} = {v!r}: expected a number") from None
+    missing = [k for k in ("tick_us", "exc_mode", "exc_f0", "exc_f1", "exc_dur", "exc_delay", "kp_f",
+                           "ki_f", "kvfb", "kfff", "kp_v", "ki_v", "vel_lp_fc", "vel_lp_zeta") if k not in p]
+    if missing:
+        raise SessionError(f"{folder}: parameters {', '.join(missing)} neither in scenario.json nor in the table")
+    return p, sc
+
+
+def session_plant(folder: str, sc: dict) -> tuple[dict, str | None, str]:
+    """The plant config in force (defaults + the scenario's file) and the contact material."""
+    cfg = (sc.get("plant") or {}).get("config")
+    path = None
+    if cfg:
+        path = cfg if os.path.isabs(cfg) else os.path.join(os.path.dirname(sc.get("path") or folder), cfg)
+        if not os.path.isfile(path):
+            cand = os.path.join(folder, os.path.basename(cfg))
+            path = cand if os.path.isfile(cand) else path
+        if not os.path.isfile(path):
+            raise SessionError(f"{folder}: plant config {cfg} not found")
+    plant = model.read_plant_cfg(model.PLANT_CFG)
+    if path:
+        plant = model.read_plant_cfg(path, plant)
+    mat = None
+    wp = os.path.join(folder, "workpiece.wp")
+    if os.path.isfile(wp):
+        for ln in open(wp, encoding="utf-8"):
+            k, _, v = ln.partition("=")
+            if k.strip() == "material":
+                mat = v.split("#")[0].strip()
+    mat = mat or (sc.get("workpiece") or {}).get("material") or "aluminium"
+    if f"contact.k_{mat}" not in plant:
+        raise SessionError(f"{folder}: material {mat!r}: no contact.k_{mat} in the plant config")
+    return plant, path, mat
+
+
+def window(tm: dict, p: dict) -> tuple[int, int]:
+    """[i0, i1) of the excitation in repetition 1 (first tracking phase)."""
+    tr = np.flatnonzero((tm["phase"] == PHASE_TRACK) & (tm["rep"] == tm["rep"][tm["phase"] == PHASE_TRACK][0])
+                        if np.any(tm["phase"] == PHASE_TRACK) else np.zeros(0, bool))
+    if tr.size == 0:
+        raise SessionError("no tracking phase in the telemetry")
+    tick_s = p["tick_us"] * 1e-6
+    delay = int(round(p["exc_delay"] / tick_s))
+    per = ident.PERIOD
+    nper = max(1, int(round(round(p["exc_dur"] / tick_s) / per)))
+    i0 = tr[0] + delay
+    i1 = i0 + nper * per
+    if i1 > len(tm["phase"]):
+        raise SessionError(f"the session ends {i1 - len(tm['phase'])} ticks before the excitation does")
+    seg = tm["phase"][i0:i1]
+    if np.any(seg != PHASE_TRACK):
+        j = int(np.flatnonzero(seg != PHASE_TRACK)[0])
+        raise SessionError(f"tracking ended {j} ticks into the excitation (phase {int(seg[j])}): "
+                           "a longer task.length_mm or a shorter exc_dur is needed")
+    return int(i0), int(i1)
+
+
+def analyse(folder: str, plots: bool = True) -> dict:
+    tm = read_telemetry(folder)
+    p, sc = session_params(folder)
+    mode = int(p["exc_mode"])
+    if mode not in (1, 2):
+        raise SessionError(f"{folder}: exc_mode = {mode}: the session has no excitation (expected 1 or 2)")
+    plant, plant_path, mat = session_plant(folder, sc)
+    tick_s = p["tick_us"] * 1e-6
+    k = ident.lines(p["exc_f0"], p["exc_f1"], tick_s)
+    i0, i1 = window(tm, p)
+    per = ident.PERIOD
+    if (i1 - i0) // per >= 2:
+        i0 += per  # the first period is the transient
+    sl = slice(i0, i1)
+    x = tm["exc"][sl]
+    if not np.any(x != 0):
+        raise SessionError(f"{folder}: the excitation is zero over its window")
+
+    def H(y):
+        return ident.h1(x, y[sl], k, per, tick_s)
+
+    fn, fn_ref, u_n = tm["fn"], tm["fn_ref"], tm["u_n"]
+    res = {"folder": os.path.abspath(folder), "exc_mode": mode,
+           "excitation": {"rms_n": float(np.sqrt(np.mean(x ** 2))), "peak_n": float(np.max(np.abs(x))),
+                          "f0_hz": float(k[0] / (per * tick_s)), "f1_hz": float(k[-1] / (per * tick_s)),
+                          "lines": int(len(k)), "periods_used": int((i1 - i0) // per)}}
+    q2 = float(np.mean(tm["q"][sl, 1]))
+    thr = float(np.angle(np.mean(np.exp(1j * tm["theta_r"][sl]))))
+    res["config"] = {"q2_deg": math.degrees(q2), "theta_r_deg": math.degrees(thr), "material": mat,
+                     "k_contact": float(plant[f"contact.k_{mat}"]), "gs_n": float(np.mean(tm["gs_n"][sl])),
+                     "gs_t": float(np.mean(tm["gs_t"][sl])), "fn_mean": float(np.mean(fn[sl])),
+                     "plant_config": plant_path}
+    if mode == 1:
+        e = fn_ref - fn
+        hT, hS, hF, hfb, huf = H(fn), H(e), H(u_n), H(tm["un_vfb"]), H(tm["uf"])
+        Cf = huf.h / hS.h
+        L = (Cf * hT.h - hfb.h) / hF.h
+        meas = {"T": hT.h, "S": hS.h, "L_TS": hT.h / hS.h, "C_f": Cf, "P_f": hT.h / hF.h,
+                "P_v": H(tm["vn"]).h / hF.h, "L_in": L, "S_in": 1 / (1 + L)}
+        coh = hT.coh
+    else:
+        F = u_n + tm["exc"]
+        hF, hU, hPS = H(F), H(u_n), H(fn)
+        L = -hU.h / hF.h
+        meas = {"L_in": L, "S_in": hF.h, "PS": hPS.h, "P_f": hPS.h / hF.h, "P_v": H(tm["vn"]).h / hF.h}
+        coh = hPS.coh
+    f = hT.f if mode == 1 else hF.f
+    res["measured"] = ident.margins(f, meas["L_in"])
+    res["measured"]["coherence_min"] = float(np.min(coh))
+    res["measured"]["coherence_median"] = float(np.median(coh))
+    if mode == 1:
+        m2 = ident.margins(f, meas["L_TS"])
+        res["measured"]["L_TS"] = {"crossover_hz": m2["crossover_hz"], "phase_margin_deg": m2["phase_margin_deg"],
+                                   "gain_margin_db": m2["gain_margin_db"]}
+        res["measured"]["max_abs_S"] = float(np.max(np.abs(meas["S"])))
+        res["measured"]["max_abs_T"] = float(np.max(np.abs(meas["T"])))
+    else:
+        res["measured"]["max_abs_PS"] = float(np.max(np.abs(meas["PS"])))
+    lm = model.LoopModel(p, plant, model.arm_model(plant_path))
+    mcfg = model.Config(q2=q2, theta_r=thr, k_contact=res["config"]["k_contact"], fn_set=p.get("fn_set", 20.0),
+                        gs_n=res["config"]["gs_n"], gs_t=res["config"]["gs_t"],
+                        a_force_n=res["excitation"]["peak_n"],
+                        qd=(float(np.mean(tm["qd"][sl, 0])), float(np.mean(tm["qd"][sl, 1]))),
+                        qd_std=(float(np.std(tm["qd"][sl, 0])), float(np.std(tm["qd"][sl, 1]))))
+    mod = lm.response(mcfg, f)
+    res["model"] = ident.margins(f, mod["L_in"])
+    res["model"]["backlash_df"] = mod["nbl"]
+    res["model"]["m_n_kg"] = mod["m_n"]
+    res["model"]["b_motor"] = mod["b_motor"]
+    res["config"]["qd"] = list(mcfg.qd)
+    res["config"]["qd_std"] = list(mcfg.qd_std)
+    # how well the model predicts: |L| ratio (dB) and phase difference over the band
+    d_db = 20 * np.log10(np.abs(mod["L_in"]) / np.abs(meas["L_in"]))
+    d_ph = np.degrees(np.angle(mod["L_in"] / meas["L_in"]))
+    res["model_vs_measured"] = {"L_db_rms": float(np.sqrt(np.mean(d_db ** 2))),
+                                "L_db_max": float(np.max(np.abs(d_db))),
+                                "L_phase_deg_rms": float(np.sqrt(np.mean(d_ph ** 2)))}
+    res["frf"] = {"f_hz": f.tolist(), "coherence": coh.tolist()}
+    for name, v in meas.items():
+        res["frf"][name] = [[float(c.real), float(c.imag)] for c in v]
+    res["frf"]["model_L_in"] = [[float(c.real), float(c.imag)] for c in mod["L_in"]]
+    res["frf"]["model_P_f"] = [[float(c.real), float(c.imag)] for c in mod["P_f"]]
+    with open(os.path.join(folder, "loop.json"), "w", encoding="utf-8") as fh:
+        json.dump(res, fh, indent=1)
+    if plots:
+        bode(os.path.join(folder, "bode.png"), f, meas, mod, res, coh)
+    return res
+
+
+def bode(path, f, meas, mod, res, coh):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    L, Lm = meas["L_in"], mod["L_in"]
+    ax[0].semilogx(f, 20 * np.log10(np.abs(L)), "o", ms=3, label="L_in measured")
+    ax[0].semilogx(f, 20 * np.log10(np.abs(Lm)), "-", label="L_in model")
+    ax[0].semilogx(f, 20 * np.log10(np.abs(meas["S_in"])), "s", ms=3, label="S_in = 1/(1+L_in) measured")
+    ax[0].semilogx(f, 20 * np.log10(np.abs(1 / (1 + Lm))), "--", label="S_in model")
+    if "T" in meas:
+        ax[0].semilogx(f, 20 * np.log10(np.abs(meas["T"])), "^", ms=3, label="T = fn/r")
+    if "PS" in meas:
+        ax[0].semilogx(f, 20 * np.log10(np.abs(meas["PS"])), "^", ms=3, label="PS = fn/d [N/N]")
+    ax[0].axhline(0, color="k", lw=0.5)
+    ax[0].set_ylabel("dB")
+    ax[0].legend(fontsize=7)
+    ph = np.degrees(np.unwrap(np.angle(L)))
+    ph -= 360 * math.ceil((ph[0] - 90) / 360)
+    phm = np.degrees(np.unwrap(np.angle(Lm)))
+    phm -= 360 * math.ceil((phm[0] - 90) / 360)
+    ax[1].semilogx(f, ph, "o", ms=3, label="measured")
+    ax[1].semilogx(f, phm, "-", label="model")
+    ax[1].axhline(-180, color="k", lw=0.5)
+    ax[1].set_ylabel("∠L_in [deg]")
+    ax[1].legend(fontsize=7)
+    ax[2].semilogx(f, coh, "o", ms=3)
+    ax[2].set_ylabel("coherence")
+    ax[2].set_ylim(0, 1.05)
+    ax[2].set_xlabel("Hz")
+    c, m, mm = res["config"], res["measured"], res["model"]
+
+    def fmt(v, spec):
+        return "-" if v is None else format(v, spec)
+
+    fig.suptitle(f"q2 {c['q2_deg']:.0f}°, θr {c['theta_r_deg']:.0f}°, {c['material']}: measured "
+                 f"PM {fmt(m['phase_margin_deg'], '.0f')}° GM {fmt(m['gain_margin_db'], '.1f')} dB "
+                 f"Ms {m['ms']:.2f}; model PM {fmt(mm['phase_margin_deg'], '.0f')}° "
+                 f"GM {fmt(mm['gain_margin_db'], '.1f')} dB Ms {mm['ms']:.2f}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
