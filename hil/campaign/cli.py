@@ -312,6 +312,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["_row"]:
         return W.main(argv[1:])
+    if argv[:1] == ["_serve"]:
+        return W.serve(argv[1:])
     ap = argparse.ArgumentParser(prog="python -m hil.campaign", description="Campaigns of HIL sessions "
                                  "(docs/campaigns.md).")
     sub = ap.add_subparsers(dest="cmd", required=True)

@@ -38,7 +38,8 @@ def _cpus() -> list[int]:
 _slot: dict = {}
 
 
-def _pool_init(counter) -> None:
+def _pool_init(counter, driver: int) -> None:
+    _slot["driver"] = driver
     with counter.get_lock():
         _slot["slot"] = counter.value
         counter.value += 1
@@ -58,6 +59,9 @@ def _on_term(signum, _frame):
 
 
 def _pool_task(row_dir: str, build: str, keep_logs: bool) -> dict:
+    if os.getppid() != _slot.get("driver", os.getppid()):
+        # the driver is gone: a row still queued to this worker is left for the next `run`
+        return {"row_id": os.path.basename(row_dir), "status": "interrupted", "error": "driver gone"}
     cpus = _cpus()
     slot = _slot.get("slot", 0)
     return W.run_row(row_dir, build, cpus[slot % len(cpus)], keep_logs, f"local-{slot}")
@@ -68,7 +72,7 @@ def run_local(row_dirs: list[str], build: str, keep_logs: bool, workers: int, on
     ctx = multiprocessing.get_context("fork")
     counter = ctx.Value("i", 0)
     ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
-                                initargs=(counter,))
+                                initargs=(counter, os.getpid()))
     futs = {}
     try:
         for d in row_dirs:
@@ -100,24 +104,52 @@ def _python() -> str:
     return venv if os.path.isfile(venv) else sys.executable
 
 
+_servers: dict = {}  # thread id -> (the Popen of `python -m hil.campaign _serve`, build)
+
+
+def _server(build: str):
+    import threading
+    tid = threading.get_ident()
+    srv = _servers.get(tid)
+    if srv is not None and (srv[0].poll() is not None or srv[1] != build):
+        srv[0].kill()
+        srv = None
+    if srv is None:
+        env = dict(os.environ, PYTHONPATH=ROOT + (os.pathsep + os.environ["PYTHONPATH"]
+                                                  if os.environ.get("PYTHONPATH") else ""))
+        p = subprocess.Popen([_python(), "-m", "hil.campaign", "_serve", "--build", build], cwd=ROOT, env=env,
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        srv = _servers[tid] = (p, build)
+    return srv[0]
+
+
 def _dask_task(row_dir: str, build: str, keep_logs: bool, slots: dict) -> dict:
-    """On a Dask worker: the row in a fresh process (python -m hil.campaign _row), so that the
-    session supervisor has a main thread for its signal handlers."""
+    """On a Dask worker: the row in a child process of the worker (`python -m hil.campaign
+    _serve`, one per worker thread, kept for the next rows), so that the session supervisor has
+    a main thread for its signal handlers and the imports are paid once per worker."""
     from distributed import get_worker
     w = get_worker()
     cpus = _cpus()
     slot = slots.get(w.address, 0)
     name = f"dask:{w.name}@{socket.gethostname()}"
-    cmd = [_python(), "-m", "hil.campaign", "_row", row_dir, "--build", build,
-           "--cpu", str(cpus[slot % len(cpus)]), "--worker", name] + (["--keep-logs"] if keep_logs else [])
-    env = dict(os.environ, PYTHONPATH=ROOT + (os.pathsep + os.environ["PYTHONPATH"] if os.environ.get("PYTHONPATH") else ""))
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
-    for ln in reversed(r.stdout.splitlines()):
-        if ln.startswith("CAMPAIGN-RESULT "):
-            return json.loads(ln.split(" ", 1)[1])
-    tail = (r.stderr.strip().splitlines() or [f"exit {r.returncode}"])[-3:]
-    return {"row_id": os.path.basename(row_dir), "status": "error", "error": f"{name}: the row process ended without a result (exit "
-                                         f"{r.returncode}): " + " / ".join(tail), "worker": name}
+    job = {"row_dir": row_dir, "cpu": cpus[slot % len(cpus)], "worker": name, "keep_logs": keep_logs}
+    p = _server(build)
+    try:
+        p.stdin.write(json.dumps(job) + "\n")
+        p.stdin.flush()
+        while True:
+            ln = p.stdout.readline()
+            if not ln:
+                break
+            if ln.startswith("CAMPAIGN-RESULT "):
+                return json.loads(ln.split(" ", 1)[1])
+    except (OSError, ValueError) as e:
+        p.kill()
+        return {"row_id": os.path.basename(row_dir), "status": "error", "worker": name,
+                "error": f"{name}: lost the row process: {e}"}
+    rc = p.wait()
+    return {"row_id": os.path.basename(row_dir), "status": "error", "worker": name,
+            "error": f"{name}: the row process ended without a result (exit {rc})"}
 
 
 def run_dask(row_dirs: list[str], build: str, keep_logs: bool, scheduler: str, on_result,

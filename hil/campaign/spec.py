@@ -138,7 +138,8 @@ class _Keys:
         if key.startswith(("plant.", "plant_scale.")):
             pk = key.split(".", 1)[1]
             if pk not in self.plant:
-                close = [k for k in self.plant if k.split(".")[-1] == pk.split(".")[-1]]
+                import difflib
+                close = difflib.get_close_matches(pk, list(self.plant), n=4, cutoff=0.6)
                 self.fail(where, key, f"unknown plant parameter {pk!r}; expected one of the plant's "
                                       f"parameters (plant_info --params-md, docs/plant.md)"
                                       + (f", e.g. {', '.join(close[:4])}" if close else ""))
@@ -386,7 +387,7 @@ def _set(raw: dict, key: str, v, plant: dict, plant_table: dict) -> None:
         for c, k in zip(v, ("x_mm", "y_mm", "phi_deg")):
             _set(raw, f"workpiece.{k}", c, plant, plant_table)
         return
-    if key in S.SCHEMA and key:
+    if key in S.SCHEMA and key and "." not in key:  # a whole section
         raw[key] = copy.deepcopy(v)
         return
     if key in S.SCHEMA[""]:
@@ -517,10 +518,12 @@ def validate(c: Campaign, rows: list[Row], build: str) -> None:
                     seen_cfg[key] = P.check_cfg_file(build, os.path.join(rd, "plant.cfg"))
                 if seen_cfg[key]:
                     raise CampaignError(f"{where}: the plant refuses its parameter file: {seen_cfg[key]}")
+            sp = os.path.join(rd, "scenario.toml")
             try:
-                S.parse(text, os.path.join(rd, "scenario.toml"), frames=frames, param_table=table)
+                S.parse(text, sp, frames=frames, param_table=table)
             except S.ScenarioError as e:
-                raise CampaignError(f"{where}: the generated scenario is refused: {e}") from None
+                msg = str(e).replace(f"{sp}: ", "")
+                raise CampaignError(f"{where}: the generated scenario is refused by the runner: {msg}") from None
 
 
 def load(path: str, build: str, out_dir: str | None = None, text: str | None = None,

@@ -79,7 +79,9 @@ def figures(doc: dict, session: str, setpoint: float) -> dict:
     out["faults"] = " ".join(str(f) for f in sorted({f for r in reps for f in (r.get("faults") or [])}))
     o = {"max_rms1s_n": None, "at_s": None, "peak_fn_n": None, "rms1s_ratio": None, "peak_ratio": None}
     tel = os.path.join(session, procs.F_TELEMETRY)
-    if os.path.isfile(tel):
+    if not os.path.isfile(tel):
+        out["failure"] = (out["failure"] + "; " if out["failure"] else "") + "no telemetry log for the oscillation metrics"
+    else:
         try:
             o = osc.of_trace(telemetry.read_trace([tel], truncated=[]), setpoint)
         except Exception as e:  # a damaged log: the row says so, the figures stay empty
@@ -155,4 +157,27 @@ def main(argv: list[str]) -> int:
     a = ap.parse_args(argv)
     res = run_row(a.row_dir, a.build, a.cpu, a.keep_logs, a.worker)
     sys.stdout.write("CAMPAIGN-RESULT " + json.dumps(res) + "\n")
+    return 0
+
+
+def serve(argv: list[str]) -> int:
+    """`python -m hil.campaign _serve --build B`: rows one after the other, each a JSON line
+    {row_dir, cpu, worker, keep_logs} on stdin, each answered by a `CAMPAIGN-RESULT {json}` line
+    on stdout; ends at the end of stdin.  The Dask engine's worker threads each keep one."""
+    import argparse
+    ap = argparse.ArgumentParser(prog="hil.campaign _serve")
+    ap.add_argument("--build", required=True)
+    a = ap.parse_args(argv)
+    out = sys.stdout
+    for ln in sys.stdin:
+        if not ln.strip():
+            continue
+        job = json.loads(ln)
+        try:
+            res = run_row(job["row_dir"], a.build, job.get("cpu"), bool(job.get("keep_logs")), job.get("worker", ""))
+        except Exception as e:  # the row is an error; the server goes on
+            res = {"row_id": os.path.basename(job["row_dir"]), "status": "error",
+                   "error": f"{type(e).__name__}: {e}", "worker": job.get("worker", "")}
+        out.write("CAMPAIGN-RESULT " + json.dumps(res) + "\n")
+        out.flush()
     return 0
