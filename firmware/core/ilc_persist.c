@@ -6,6 +6,7 @@
 #include <string.h>
 
 static const uint8_t magic[4] = {'I', 'L', 'C', 'T'};
+static const uint8_t magic_path[4] = {'I', 'L', 'C', 'P'};
 
 /* CRC-32 nibble table for the reflected polynomial 0xEDB88320 */
 static const uint32_t crc_nib[16] = {
@@ -45,6 +46,7 @@ const char *ilc_persist_code_str(ilc_persist_code_t code)
     case ILC_PERSIST_BUSY: return "end of repetition still being merged";
     case ILC_PERSIST_DOES_NOT_FIT: return "cell does not fit the store";
     case ILC_PERSIST_LEARNER_MISMATCH: return "learned with another phase lead or Q-filter";
+    case ILC_PERSIST_INDEX_MISMATCH: return "learned on another ILC index";
     default: return "unknown error";
     }
 }
@@ -163,6 +165,10 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
     if (len < ILC_PERSIST_HEADER + 4u) {
         return res(ILC_PERSIST_TRUNCATED, NULL, (int64_t)len, ILC_PERSIST_HEADER + 4, 0);
     }
+    if (memcmp(buf, magic_path, 4) == 0) {
+        return res(ILC_PERSIST_INDEX_MISMATCH, "index", ILC_PERSIST_INDEX_PATH,
+                   ILC_PERSIST_INDEX_PAPER, 0);
+    }
     if (memcmp(buf, magic, 4) != 0) {
         return res(ILC_PERSIST_BAD_MAGIC, "magic", get32(buf), get32(magic), 0);
     }
@@ -265,5 +271,154 @@ ilc_persist_result_t ilc_persist_load(const ilc_config_t *cfg, ilc_state_t *st, 
     st->reps_learned = get32(buf + 32);
     st->reps_faulted = get32(buf + 36);
     st->full = false;
+    return r;
+}
+
+/* ---- the contour-position table ---------------------------------------------------------- */
+
+size_t ilc_path_persist_size(const ilc_path_state_t *st)
+{
+    return ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * (size_t)st->n_committed + 4u;
+}
+
+ilc_persist_result_t ilc_path_persist_save(const ilc_path_config_t *cfg, const ilc_path_state_t *st,
+                                           uint8_t *buf, size_t cap, size_t *len)
+{
+    if (cfg == NULL || st == NULL || buf == NULL || len == NULL) {
+        return res(ILC_PERSIST_NULL, NULL, 0, 0, 0);
+    }
+    *len = 0;
+    if (ilc_path_committing(st)) {
+        return res(ILC_PERSIST_BUSY, NULL, 0, 0, 0);
+    }
+    const uint32_t n = (st->n_committed <= ILC_PATH_CELLS) ? st->n_committed : ILC_PATH_CELLS;
+    const size_t need = ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * (size_t)n + 4u;
+    if (cap < need) {
+        return res(ILC_PERSIST_BUFFER_SMALL, NULL, (int64_t)cap, (int64_t)need, 0);
+    }
+    memset(buf, 0, ILC_PATH_PERSIST_HEADER);
+    memcpy(buf, magic_path, 4);
+    put16(buf + 4, ILC_PATH_PERSIST_VERSION);
+    put16(buf + 6, ILC_PATH_PERSIST_HEADER);
+    put16(buf + 8, ILC_PERSIST_INDEX_PATH);
+    put16(buf + 10, cfg->qf_m);
+    put32(buf + 12, from_s32(cfg->cell_m));
+    put32(buf + 16, cfg->lead_q8);
+    put32(buf + 20, from_s32(cfg->link1_m));
+    put32(buf + 24, from_s32(cfg->link2_m));
+    put32(buf + 28, n);
+    put32(buf + 32, st->reps_learned);
+    put32(buf + 36, st->reps_faulted);
+    put32(buf + 40, from_s32(cfg->tol_m));
+    put32(buf + 44, from_s32(cfg->rep_floor));
+    uint8_t *p = buf + ILC_PATH_PERSIST_HEADER;
+    for (uint32_t i = 0; i < n; ++i) {
+        const ilc_path_cell_t *c = &st->cell[i];
+        put32(p, from_s32(c->x));
+        put32(p + 4, from_s32(c->y));
+        put32(p + 8, from_s32(c->a));
+        put16(p + 12, (uint32_t)(uint16_t)c->dprev);
+        p += ILC_PATH_PERSIST_CELL;
+    }
+    const size_t body = ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * (size_t)n;
+    put32(buf + body, ilc_crc32(buf, body));
+    *len = body + 4u;
+    return res(ILC_PERSIST_OK, NULL, 0, 0, 0);
+}
+
+ilc_persist_result_t ilc_path_persist_check(const ilc_path_config_t *cfg, const uint8_t *buf,
+                                            size_t len)
+{
+    if (cfg == NULL || buf == NULL) {
+        return res(ILC_PERSIST_NULL, NULL, 0, 0, 0);
+    }
+    if (len < ILC_PATH_PERSIST_HEADER + 4u) {
+        return res(ILC_PERSIST_TRUNCATED, NULL, (int64_t)len, ILC_PATH_PERSIST_HEADER + 4, 0);
+    }
+    if (memcmp(buf, magic, 4) == 0) {
+        return res(ILC_PERSIST_INDEX_MISMATCH, "index", ILC_PERSIST_INDEX_PAPER,
+                   ILC_PERSIST_INDEX_PATH, 0);
+    }
+    if (memcmp(buf, magic_path, 4) != 0) {
+        return res(ILC_PERSIST_BAD_MAGIC, "magic", get32(buf), get32(magic_path), 0);
+    }
+    if (get16(buf + 4) != ILC_PATH_PERSIST_VERSION) {
+        return res(ILC_PERSIST_BAD_VERSION, "version", get16(buf + 4), ILC_PATH_PERSIST_VERSION, 0);
+    }
+    if (get16(buf + 6) != ILC_PATH_PERSIST_HEADER) {
+        return res(ILC_PERSIST_BAD_HEADER, "header size", get16(buf + 6), ILC_PATH_PERSIST_HEADER,
+                   0);
+    }
+    const uint32_t n = get32(buf + 28);
+    if (n > ILC_PATH_CELLS) {
+        return res(ILC_PERSIST_TOO_MANY_CELLS, "cells", n, (int64_t)ILC_PATH_CELLS, 0);
+    }
+    const size_t body = ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * (size_t)n;
+    if (len < body + 4u) {
+        return res(ILC_PERSIST_TRUNCATED, NULL, (int64_t)len, (int64_t)(body + 4u), 0);
+    }
+    if (len > body + 4u) {
+        return res(ILC_PERSIST_TRAILING, NULL, (int64_t)len, (int64_t)(body + 4u), 0);
+    }
+    const uint32_t stored = get32(buf + body);
+    const uint32_t computed = ilc_crc32(buf, body);
+    if (stored != computed) {
+        return res(ILC_PERSIST_BAD_CRC, "crc32", stored, computed, 0);
+    }
+    if (get16(buf + 8) != ILC_PERSIST_INDEX_PATH) {
+        return res(ILC_PERSIST_INDEX_MISMATCH, "index", get16(buf + 8), ILC_PERSIST_INDEX_PATH, 0);
+    }
+    if (to_s32(get32(buf + 20)) != cfg->link1_m) {
+        return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link1_m", to_s32(get32(buf + 20)), cfg->link1_m,
+                   0);
+    }
+    if (to_s32(get32(buf + 24)) != cfg->link2_m) {
+        return res(ILC_PERSIST_GEOMETRY_MISMATCH, "link2_m", to_s32(get32(buf + 24)), cfg->link2_m,
+                   0);
+    }
+    if (to_s32(get32(buf + 12)) != cfg->cell_m) {
+        return res(ILC_PERSIST_LEARNER_MISMATCH, "cell_m", to_s32(get32(buf + 12)), cfg->cell_m, 0);
+    }
+    if (get32(buf + 16) != cfg->lead_q8) {
+        return res(ILC_PERSIST_LEARNER_MISMATCH, "lead_q8", get32(buf + 16), cfg->lead_q8, 0);
+    }
+    if (get16(buf + 10) != cfg->qf_m) {
+        return res(ILC_PERSIST_LEARNER_MISMATCH, "qf_m", get16(buf + 10), cfg->qf_m, 0);
+    }
+    for (uint32_t k = 0; k < n; ++k) {
+        const uint8_t *p = buf + ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * (size_t)k;
+        const int32_t a = to_s32(get32(p + 8));
+        if (a > cfg->corr_limit || a < -cfg->corr_limit) {
+            return res(ILC_PERSIST_BAD_CELL, "a", a, cfg->corr_limit, k);
+        }
+    }
+    return res(ILC_PERSIST_OK, NULL, 0, 0, 0);
+}
+
+ilc_persist_result_t ilc_path_persist_load(const ilc_path_config_t *cfg, ilc_path_state_t *st,
+                                           const uint8_t *buf, size_t len)
+{
+    if (st == NULL) {
+        return res(ILC_PERSIST_NULL, NULL, 0, 0, 0);
+    }
+    const ilc_persist_result_t r = ilc_path_persist_check(cfg, buf, len);
+    ilc_path_init(st);
+    if (r.code != ILC_PERSIST_OK) {
+        return r;
+    }
+    const uint32_t n = get32(buf + 28);
+    for (uint32_t k = 0; k < n; ++k) {
+        const uint8_t *p = buf + ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * (size_t)k;
+        ilc_path_cell_t *c = &st->cell[k];
+        c->x = to_s32(get32(p));
+        c->y = to_s32(get32(p + 4));
+        c->a = to_s32(get32(p + 8));
+        const uint32_t d = get16(p + 12);
+        c->dprev = (d >= 32768u) ? (int16_t)((int32_t)d - 65536) : (int16_t)d;
+    }
+    st->n_cells = n;
+    st->n_committed = n;
+    st->reps_learned = get32(buf + 32);
+    st->reps_faulted = get32(buf + 36);
     return r;
 }

@@ -35,6 +35,7 @@
 #include <stdint.h>
 
 #include "ilc.h"
+#include "ilc_path.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -64,7 +65,14 @@ typedef enum {
     ILC_PERSIST_DOES_NOT_FIT,      /* cell `index` finds no slot in this store */
     ILC_PERSIST_BUSY,              /* save: the end of a repetition is still being merged */
     ILC_PERSIST_LEARNER_MISMATCH, /* `field` (lead, qf_len) differs: table `got`, config `expected` */
+    ILC_PERSIST_INDEX_MISMATCH,   /* the file holds index `got`, the config uses `expected`
+                                     (ILC_PERSIST_INDEX_PAPER / _PATH) */
 } ilc_persist_code_t;
+
+/* Which index a table holds: the image's magic says it ("ILCT" the paper's (q2, θr) table, "ILCP"
+ * the contour-position table of ilc_path.h); each loader refuses the other's. */
+#define ILC_PERSIST_INDEX_PAPER 1
+#define ILC_PERSIST_INDEX_PATH 2
 
 typedef struct {
     ilc_persist_code_t code;
@@ -95,6 +103,43 @@ ilc_persist_result_t ilc_persist_check(const ilc_config_t *cfg, const uint8_t *b
  * (as after ilc_init): learning starts from zero, nothing is half-applied. */
 ilc_persist_result_t ilc_persist_load(const ilc_config_t *cfg, ilc_state_t *st, const uint8_t *buf,
                                       size_t len);
+
+/*
+ * The contour-position table (ilc_path.h) as a byte image, version 1, little-endian:
+ *   off  size  field
+ *   0    4     magic "ILCP"
+ *   4    2     format version (1)
+ *   6    2     header size in bytes (48)
+ *   8    2     index (ILC_PERSIST_INDEX_PATH)
+ *   10   2     Q filter M [cells]        } the learner the cells were learned with:
+ *   12   4     cell length [m] Q7.24     } must equal the config's
+ *   16   4     lead [cells] Q8           }
+ *   20   4     l1 [m] Q7.24              } robot geometry the points were traced with:
+ *   24   4     l2 [m] Q7.24              } must equal the config's
+ *   28   4     number of cells n (≤ ILC_PATH_CELLS)
+ *   32   4     repetitions learned
+ *   36   4     repetitions faulted
+ *   40   4     tol [m] Q7.24 (information only)
+ *   44   4     repeatability floor [N] Q16 (information only)
+ *   48   14·n  cells in path order: x i32 Q24, y i32 Q24, a i32 Q16, d′ i16 Q8
+ *   ..   4     CRC-32 (as above) of every byte before it
+ * Only the committed table is saved (not while ilc_path_committing).
+ */
+#define ILC_PATH_PERSIST_VERSION 1u
+#define ILC_PATH_PERSIST_HEADER 48u
+#define ILC_PATH_PERSIST_CELL 14u
+#define ILC_PATH_PERSIST_MAX                                                                       \
+    (ILC_PATH_PERSIST_HEADER + ILC_PATH_PERSIST_CELL * ILC_PATH_CELLS + 4u) /* 43 060 */
+
+size_t ilc_path_persist_size(const ilc_path_state_t *st);
+ilc_persist_result_t ilc_path_persist_save(const ilc_path_config_t *cfg, const ilc_path_state_t *st,
+                                           uint8_t *buf, size_t cap, size_t *len);
+/* Validate an image against cfg (an "ILCT" image: ILC_PERSIST_INDEX_MISMATCH). */
+ilc_persist_result_t ilc_path_persist_check(const ilc_path_config_t *cfg, const uint8_t *buf,
+                                            size_t len);
+/* Validate, then load (replacing the table); on any error st is left empty (ilc_path_init). */
+ilc_persist_result_t ilc_path_persist_load(const ilc_path_config_t *cfg, ilc_path_state_t *st,
+                                           const uint8_t *buf, size_t len);
 
 #ifdef __cplusplus
 }

@@ -10,8 +10,12 @@
  *    a stated bound; and the learning cuts the error;
  *  - the repeatability weight: a disturbance that changes sign every repetition is not learned;
  *  - the commit spread over ticks gives the same bits; the end of the store (uncorrected);
- *  - bad configurations refused naming the field.
+ *  - bad configurations refused naming the field;
+ *  - persistence: round trip, the index mismatch refused both ways (image loaders and the
+ *    POSIX file layer, with its message), another learner or geometry or a corrupt image
+ *    refused, the state left empty.
  */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -20,12 +24,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
 #include "fixconv.h"
+#include "ilc_dense.h"
+#include "ilc_file.h"
 #include "ilc_path.h"
 #include "ilc_path_ref.h"
+#include "ilc_persist.h"
 
 static const double kPi = 3.14159265358979323846;
 
@@ -504,6 +512,137 @@ static void test_config_refused(void **unused)
     assert_int_equal(ilc_path_config_check(NULL, &e), ILC_ERR_NULL);
 }
 
+/* ---- persistence --------------------------------------------------------------------------- */
+
+static ilc_path_state_t *learned(const ilc_path_config_t *c)
+{
+    ilc_path_state_t *st = calloc(1, sizeof *st);
+    ilc_path_init(st);
+    for (int k = 0; k < 2; ++k) {
+        (void)run_rep(c, st, NULL, 0.0, 0.0, 6000, 21u + (unsigned)k, 1.0, NULL);
+        assert_int_equal(ilc_path_end_repetition(c, st, false), ILC_OK);
+    }
+    return st;
+}
+
+static void assert_path_empty(const ilc_path_state_t *st)
+{
+    assert_int_equal(st->n_cells, 0u);
+    assert_int_equal(st->n_committed, 0u);
+    assert_int_equal(st->reps_learned, 0u);
+}
+
+static void test_persist_round_trip_and_index_mismatch(void **unused)
+{
+    (void)unused;
+    const ilc_path_config_t c = path_cfg(0.2);
+    ilc_path_state_t *st = learned(&c);
+    static uint8_t img[ILC_PATH_PERSIST_MAX];
+    size_t len = 0;
+    assert_int_equal(ilc_path_persist_save(&c, st, img, sizeof img, &len).code, ILC_PERSIST_OK);
+    assert_int_equal(len, ilc_path_persist_size(st));
+    assert_int_equal(len, 48u + 14u * st->n_committed + 4u);
+    ilc_path_state_t *b = calloc(1, sizeof *b);
+    assert_int_equal(ilc_path_persist_load(&c, b, img, len).code, ILC_PERSIST_OK);
+    assert_int_equal(b->n_committed, st->n_committed);
+    assert_int_equal(b->reps_learned, 2u);
+    for (uint32_t i = 0; i < st->n_committed; ++i) {
+        assert_int_equal(b->cell[i].x, st->cell[i].x);
+        assert_int_equal(b->cell[i].y, st->cell[i].y);
+        assert_int_equal(b->cell[i].a, st->cell[i].a);
+        assert_int_equal(b->cell[i].dprev, st->cell[i].dprev);
+    }
+    /* the paper's loader refuses the path table: index mismatch, state left empty */
+    const ilc_config_t pc = ilc_paper_config(FIX_Q16_ONE);
+    ilc_state_t *ps = calloc(1, sizeof *ps);
+    ilc_persist_result_t r = ilc_persist_load(&pc, ps, img, len);
+    assert_int_equal(r.code, ILC_PERSIST_INDEX_MISMATCH);
+    assert_string_equal(r.field, "index");
+    assert_int_equal(r.got, ILC_PERSIST_INDEX_PATH);
+    assert_int_equal(r.expected, ILC_PERSIST_INDEX_PAPER);
+    assert_int_equal(ps->cells_used, 0u);
+    /* and the path loader refuses the paper's table */
+    static uint8_t pimg[ILC_PERSIST_MAX];
+    size_t plen = 0;
+    assert_int_equal(ilc_persist_save(&pc, ps, pimg, sizeof pimg, &plen).code, ILC_PERSIST_OK);
+    r = ilc_path_persist_load(&c, b, pimg, plen);
+    assert_int_equal(r.code, ILC_PERSIST_INDEX_MISMATCH);
+    assert_int_equal(r.got, ILC_PERSIST_INDEX_PAPER);
+    assert_int_equal(r.expected, ILC_PERSIST_INDEX_PATH);
+    assert_path_empty(b);
+    /* another learner, another geometry, a corrupt byte */
+    ilc_path_config_t o = c;
+    o.cell_m = fixconv_q24(0.2e-3);
+    r = ilc_path_persist_load(&o, b, img, len);
+    assert_int_equal(r.code, ILC_PERSIST_LEARNER_MISMATCH);
+    assert_string_equal(r.field, "cell_m");
+    o = c;
+    o.qf_m = 5;
+    assert_int_equal(ilc_path_persist_load(&o, b, img, len).code, ILC_PERSIST_LEARNER_MISMATCH);
+    o = c;
+    o.link2_m = fixconv_q24(0.30);
+    r = ilc_path_persist_load(&o, b, img, len);
+    assert_int_equal(r.code, ILC_PERSIST_GEOMETRY_MISMATCH);
+    assert_string_equal(r.field, "link2_m");
+    for (size_t n = 0; n < len; n += 97u) {
+        img[n] ^= 0x10u;
+        assert_int_not_equal(ilc_path_persist_load(&c, b, img, len).code, ILC_PERSIST_OK);
+        assert_path_empty(b);
+        img[n] ^= 0x10u;
+    }
+    assert_int_equal(ilc_path_persist_load(&c, b, img, len - 1u).code, ILC_PERSIST_TRUNCATED);
+    /* no save while a commit runs */
+    (void)run_rep(&c, st, NULL, 0.0, 0.0, 1000, 5u, 1.0, NULL);
+    assert_int_equal(ilc_path_end_begin(&c, st, false), ILC_OK);
+    assert_int_equal(ilc_path_persist_save(&c, st, img, sizeof img, &len).code, ILC_PERSIST_BUSY);
+    free(ps);
+    free(b);
+    free(st);
+}
+
+static void test_file_index_mismatch_message(void **unused)
+{
+    (void)unused;
+    char dir[] = "/tmp/test_ilc_path.XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256];
+    snprintf(path, sizeof path, "%s/t.ilc", dir);
+    const ilc_path_config_t c = path_cfg(0.2);
+    ilc_path_state_t *st = learned(&c);
+    char msg[1024];
+    assert_int_equal(ilc_path_file_save(path, &c, st, msg, sizeof msg), ILC_FILE_OK);
+    ilc_path_state_t *b = calloc(1, sizeof *b);
+    assert_int_equal(ilc_path_file_load(path, &c, b, msg, sizeof msg), ILC_FILE_OK);
+    assert_int_equal(b->n_committed, st->n_committed);
+    /* a firmware configured with the paper's index: refused, says which index, moved aside */
+    const ilc_config_t pc = ilc_paper_config(FIX_Q16_ONE);
+    ilc_state_t *ps = calloc(1, sizeof *ps);
+    assert_int_equal(ilc_file_load(path, &pc, ps, msg, sizeof msg), ILC_FILE_REFUSED);
+    print_message("%s\n", msg);
+    assert_non_null(strstr(msg, "learned on another ILC index"));
+    assert_non_null(strstr(msg, "holds the contour-position (path) table"));
+    assert_non_null(strstr(msg, "ilc_index = 0 (paper) is configured"));
+    assert_non_null(strstr(msg, ".rejected.1"));
+    assert_int_equal(access(path, F_OK), -1);
+    /* the other way: a paper table where the path learner expects its own */
+    assert_int_equal(ilc_file_save(path, &pc, ps, msg, sizeof msg), ILC_FILE_OK);
+    assert_int_equal(ilc_path_file_load(path, &c, b, msg, sizeof msg), ILC_FILE_REFUSED);
+    print_message("%s\n", msg);
+    assert_non_null(strstr(msg, "ilc_index = 1 (path) is configured"));
+    assert_path_empty(b);
+    /* and the path learner does not overwrite a paper table it finds there */
+    assert_int_equal(ilc_file_save(path, &pc, ps, msg, sizeof msg), ILC_FILE_OK);
+    assert_int_equal(ilc_path_file_save(path, &c, st, msg, sizeof msg), ILC_FILE_REFUSED);
+    assert_non_null(strstr(msg, "not saved"));
+    assert_int_equal(ilc_file_load(path, &pc, ps, msg, sizeof msg), ILC_FILE_OK);
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+    free(ps);
+    free(b);
+    free(st);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -515,6 +654,8 @@ int main(void)
         cmocka_unit_test(test_commit_spread_same_bits),
         cmocka_unit_test(test_store_end_uncorrected),
         cmocka_unit_test(test_config_refused),
+        cmocka_unit_test(test_persist_round_trip_and_index_mismatch),
+        cmocka_unit_test(test_file_index_mismatch_message),
     };
     return cmocka_run_group_tests_name("ilc_path", tests, NULL, NULL);
 }

@@ -39,8 +39,15 @@ static void describe(const ilc_persist_result_t *r, char *out, size_t len)
         snprintf(out, len, "%s: %" PRId64 " bytes, expected %" PRId64, what, r->got, r->expected);
         break;
     case ILC_PERSIST_BAD_MAGIC:
-        snprintf(out, len, "%s: %s 0x%08" PRIx64 ", expected 0x%08" PRIx64 " (\"ILCT\")", what,
-                 r->field, (uint64_t)r->got, (uint64_t)r->expected);
+        snprintf(out, len, "%s: %s 0x%08" PRIx64 ", expected 0x%08" PRIx64 " (\"%s\")", what,
+                 r->field, (uint64_t)r->got, (uint64_t)r->expected,
+                 r->expected == 0x50434C49 ? "ILCP" : "ILCT");
+        break;
+    case ILC_PERSIST_INDEX_MISMATCH:
+        snprintf(out, len, "%s: the file holds the %s table, ilc_index = %s is configured", what,
+                 r->got == ILC_PERSIST_INDEX_PATH ? "contour-position (path)"
+                                                  : "paper's (q2, theta_r)",
+                 r->expected == ILC_PERSIST_INDEX_PATH ? "1 (path)" : "0 (paper)");
         break;
     case ILC_PERSIST_BAD_VERSION:
         snprintf(out, len, "%s: version %" PRId64 " in the file, %" PRId64 " supported%s", what,
@@ -83,7 +90,10 @@ static void describe(const ilc_persist_result_t *r, char *out, size_t len)
     }
 }
 
-/* Read the whole file (at most ILC_PERSIST_MAX + 1 bytes, so a too-long file is seen). */
+/* the largest image of either index */
+#define FILE_MAX ((ILC_PERSIST_MAX > ILC_PATH_PERSIST_MAX) ? ILC_PERSIST_MAX : ILC_PATH_PERSIST_MAX)
+
+/* Read the whole file (at most FILE_MAX + 1 bytes, so a too-long file is seen). */
 static int read_file(const char *path, uint8_t *buf, size_t cap, size_t *len)
 {
     const int fd = open(path, O_RDONLY);
@@ -132,17 +142,57 @@ static int move_aside(const char *path, char *dst, size_t dstlen)
     return -1;
 }
 
-ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_state_t *st,
-                                char *msg, size_t msglen)
+/* The learner a file belongs to: the paper's (cfg, st) or the path's (pcfg, pst). */
+typedef struct {
+    const ilc_config_t *cfg;
+    const ilc_state_t *st;
+    const ilc_path_config_t *pcfg;
+    const ilc_path_state_t *pst;
+} learner_t;
+
+/* where a load writes (the same learner, mutable) */
+typedef struct {
+    const ilc_config_t *cfg;
+    ilc_state_t *st;
+    const ilc_path_config_t *pcfg;
+    ilc_path_state_t *pst;
+} learner_mut_t;
+
+static void learner_clear(const learner_mut_t *l)
 {
-    (void)ilc_init(cfg, st);
-    uint8_t *buf = malloc(ILC_PERSIST_MAX + 1u);
+    if (l->pst != NULL) {
+        ilc_path_init(l->pst);
+    } else {
+        (void)ilc_init(l->cfg, l->st);
+    }
+}
+
+static size_t learner_max(const ilc_path_config_t *pcfg)
+{
+    return (pcfg != NULL) ? ILC_PATH_PERSIST_MAX : ILC_PERSIST_MAX;
+}
+
+static ilc_persist_result_t too_long(size_t len, size_t max)
+{
+    ilc_persist_result_t r;
+    r.code = ILC_PERSIST_TRAILING;
+    r.field = NULL;
+    r.got = (int64_t)len;
+    r.expected = (int64_t)max;
+    r.index = 0;
+    return r;
+}
+
+static ilc_file_status_t load(const char *path, const learner_mut_t *l, char *msg, size_t msglen)
+{
+    learner_clear(l);
+    uint8_t *buf = malloc(FILE_MAX + 1u);
     if (buf == NULL) {
         say(msg, msglen, "ILC table %s: out of memory", path);
         return ILC_FILE_IO_ERROR;
     }
     size_t len = 0;
-    if (read_file(path, buf, ILC_PERSIST_MAX + 1u, &len) != 0) {
+    if (read_file(path, buf, FILE_MAX + 1u, &len) != 0) {
         const int e = errno;
         free(buf);
         if (e == ENOENT) {
@@ -154,23 +204,28 @@ ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_s
         return ILC_FILE_IO_ERROR;
     }
     ilc_persist_result_t r;
-    if (len > ILC_PERSIST_MAX) {
-        r.code = ILC_PERSIST_TRAILING;
-        r.field = NULL;
-        r.got = (int64_t)len;
-        r.expected = ILC_PERSIST_MAX;
-        r.index = 0;
-        (void)ilc_init(cfg, st);
+    if (len > FILE_MAX) {
+        r = too_long(len, learner_max(l->pcfg));
+        learner_clear(l);
+    } else if (l->pst != NULL) {
+        r = ilc_path_persist_load(l->pcfg, l->pst, buf, len);
     } else {
-        r = ilc_persist_load(cfg, st, buf, len);
+        r = ilc_persist_load(l->cfg, l->st, buf, len);
     }
     free(buf);
     if (r.code == ILC_PERSIST_OK) {
-        say(msg, msglen, "ILC table %s: loaded %" PRIu32 " cells, %" PRIu32 " repetitions", path,
-            st->cells_used, st->reps_learned);
+        if (l->pst != NULL) {
+            say(msg, msglen,
+                "ILC table %s: loaded the contour-position table, %" PRIu32 " cells, %" PRIu32
+                " repetitions",
+                path, l->pst->n_committed, l->pst->reps_learned);
+        } else {
+            say(msg, msglen, "ILC table %s: loaded %" PRIu32 " cells, %" PRIu32 " repetitions",
+                path, l->st->cells_used, l->st->reps_learned);
+        }
         return ILC_FILE_OK;
     }
-    char why[200];
+    char why[240];
     describe(&r, why, sizeof why);
     char dst[4096];
     if (move_aside(path, dst, sizeof dst) == 0) {
@@ -185,16 +240,30 @@ ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_s
     return ILC_FILE_REFUSED;
 }
 
-/* An existing file at path that is not a valid table for cfg must not be replaced. */
-static int existing_is_foreign(const char *path, const ilc_config_t *cfg, char *why, size_t whylen)
+ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_state_t *st,
+                                char *msg, size_t msglen)
 {
-    uint8_t *buf = malloc(ILC_PERSIST_MAX + 1u);
+    const learner_mut_t l = {cfg, st, NULL, NULL};
+    return load(path, &l, msg, msglen);
+}
+
+ilc_file_status_t ilc_path_file_load(const char *path, const ilc_path_config_t *cfg,
+                                     ilc_path_state_t *st, char *msg, size_t msglen)
+{
+    const learner_mut_t l = {NULL, NULL, cfg, st};
+    return load(path, &l, msg, msglen);
+}
+
+/* An existing file at path that is not a valid table for cfg must not be replaced. */
+static int existing_is_foreign(const char *path, const learner_t *l, char *why, size_t whylen)
+{
+    uint8_t *buf = malloc(FILE_MAX + 1u);
     if (buf == NULL) {
         snprintf(why, whylen, "out of memory");
         return 1;
     }
     size_t len = 0;
-    if (read_file(path, buf, ILC_PERSIST_MAX + 1u, &len) != 0) {
+    if (read_file(path, buf, FILE_MAX + 1u, &len) != 0) {
         const int e = errno;
         free(buf);
         if (e == ENOENT) {
@@ -204,14 +273,12 @@ static int existing_is_foreign(const char *path, const ilc_config_t *cfg, char *
         return 1;
     }
     ilc_persist_result_t r;
-    if (len > ILC_PERSIST_MAX) {
-        r.code = ILC_PERSIST_TRAILING;
-        r.field = NULL;
-        r.got = (int64_t)len;
-        r.expected = ILC_PERSIST_MAX;
-        r.index = 0;
+    if (len > FILE_MAX) {
+        r = too_long(len, learner_max(l->pcfg));
+    } else if (l->pcfg != NULL) {
+        r = ilc_path_persist_check(l->pcfg, buf, len);
     } else {
-        r = ilc_persist_check(cfg, buf, len);
+        r = ilc_persist_check(l->cfg, buf, len);
     }
     free(buf);
     if (r.code == ILC_PERSIST_OK) {
@@ -221,24 +288,26 @@ static int existing_is_foreign(const char *path, const ilc_config_t *cfg, char *
     return 1;
 }
 
-static ilc_file_status_t save(const char *path, const ilc_config_t *cfg, const ilc_state_t *st,
-                              size_t crash_after, char *msg, size_t msglen)
+static ilc_file_status_t save(const char *path, const learner_t *l, size_t crash_after, char *msg,
+                              size_t msglen)
 {
-    char why[200];
-    if (existing_is_foreign(path, cfg, why, sizeof why)) {
+    char why[240];
+    if (existing_is_foreign(path, l, why, sizeof why)) {
         say(msg, msglen,
             "ILC table %s: not saved, the file there is not a table for this "
             "configuration (%s) and is kept for inspection",
             path, why);
         return ILC_FILE_REFUSED;
     }
-    uint8_t *buf = malloc(ILC_PERSIST_MAX);
+    uint8_t *buf = malloc(FILE_MAX);
     if (buf == NULL) {
         say(msg, msglen, "ILC table %s: out of memory", path);
         return ILC_FILE_IO_ERROR;
     }
     size_t len = 0;
-    const ilc_persist_result_t r = ilc_persist_save(cfg, st, buf, ILC_PERSIST_MAX, &len);
+    const ilc_persist_result_t r = (l->pcfg != NULL)
+                                       ? ilc_path_persist_save(l->pcfg, l->pst, buf, FILE_MAX, &len)
+                                       : ilc_persist_save(l->cfg, l->st, buf, FILE_MAX, &len);
     if (r.code != ILC_PERSIST_OK) {
         free(buf);
         say(msg, msglen, "ILC table %s: %s", path, ilc_persist_code_str(r.code));
@@ -302,20 +371,29 @@ static ilc_file_status_t save(const char *path, const ilc_config_t *cfg, const i
         (void)fsync(dfd);
         close(dfd);
     }
-    say(msg, msglen, "ILC table %s: saved %" PRIu32 " cells (%zu bytes)", path, st->cells_used,
-        len);
+    say(msg, msglen, "ILC table %s: saved %" PRIu32 " cells (%zu bytes)", path,
+        (l->pst != NULL) ? l->pst->n_committed : l->st->cells_used, len);
     return ILC_FILE_OK;
 }
 
 ilc_file_status_t ilc_file_save(const char *path, const ilc_config_t *cfg, const ilc_state_t *st,
                                 char *msg, size_t msglen)
 {
-    return save(path, cfg, st, SIZE_MAX, msg, msglen);
+    const learner_t l = {cfg, st, NULL, NULL};
+    return save(path, &l, SIZE_MAX, msg, msglen);
 }
 
 ilc_file_status_t ilc_file_save_crash(const char *path, const ilc_config_t *cfg,
                                       const ilc_state_t *st, size_t crash_after, char *msg,
                                       size_t msglen)
 {
-    return save(path, cfg, st, crash_after, msg, msglen);
+    const learner_t l = {cfg, st, NULL, NULL};
+    return save(path, &l, crash_after, msg, msglen);
+}
+
+ilc_file_status_t ilc_path_file_save(const char *path, const ilc_path_config_t *cfg,
+                                     const ilc_path_state_t *st, char *msg, size_t msglen)
+{
+    const learner_t l = {NULL, NULL, cfg, st};
+    return save(path, &l, SIZE_MAX, msg, msglen);
 }

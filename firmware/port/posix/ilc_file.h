@@ -16,6 +16,7 @@
 #include <stddef.h>
 
 #include "ilc.h"
+#include "ilc_path.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -35,6 +36,13 @@ ilc_file_status_t ilc_file_load(const char *path, const ilc_config_t *cfg, ilc_s
                                 char *msg, size_t msglen);
 ilc_file_status_t ilc_file_save(const char *path, const ilc_config_t *cfg, const ilc_state_t *st,
                                 char *msg, size_t msglen);
+
+/* The same for the contour-position table (ilc_path.h): a file holding the paper's table (or the
+ * paper's loader given a path table) is refused with "learned on another ILC index". */
+ilc_file_status_t ilc_path_file_load(const char *path, const ilc_path_config_t *cfg,
+                                     ilc_path_state_t *st, char *msg, size_t msglen);
+ilc_file_status_t ilc_path_file_save(const char *path, const ilc_path_config_t *cfg,
+                                     const ilc_path_state_t *st, char *msg, size_t msglen);
 
 /* Test hook: a save that "crashes" after writing crash_after bytes of the temporary file
  * (no fsync, no rename), as a power cut would. Returns ILC_FILE_IO_ERROR. */

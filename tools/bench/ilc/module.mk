@@ -9,10 +9,13 @@ $(BUILD)/$(1)/ilc/ilc_file.o: firmware/port/posix/ilc_file.c
 	$$(CC) -std=c11 $$(WARN) $$(CFG_$(1)_CFLAGS) $$(CPPFLAGS_COMMON) -Ifirmware/port/posix -c $$< -o $$@
 $(BUILD)/$(1)/tests/test_ilc_persist: $(BUILD)/$(1)/ilc/ilc_file.o
 $(BUILD)/$(1)/tests/unit/test_ilc_persist.o: TEST_CPPFLAGS += -Ifirmware/port/posix
+$(BUILD)/$(1)/tests/test_ilc_path: $(BUILD)/$(1)/ilc/ilc_file.o
+$(BUILD)/$(1)/tests/unit/test_ilc_path.o: TEST_CPPFLAGS += -Ifirmware/port/posix
 -include $(BUILD)/$(1)/ilc/ilc_file.d
 endef
 $(foreach c,host asan o0,$(eval $(call ilc_unit_cfg,$(c))))
 TEST_ilc_persist_EXTRA := ilc/ilc_file.o
+TEST_ilc_path_EXTRA := ilc/ilc_file.o
 
 BENCH_ILC := $(BUILD)/host/bench/bench_ilc
 $(BUILD)/host/bench/bench_ilc.o: tools/bench/ilc/bench_ilc.c
