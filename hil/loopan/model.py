@@ -37,12 +37,12 @@ tangential loop closed inside the plant):
   L_in(jω) = C_f P_f + kvfb gs_n P_v,   P_f = fn_meas / F_n,  P_v = vn_meas / F_n
 and, for the set-point excitation r added to f̄n: T = (kfff + C_f) P_f / (1 + L_in), S = 1 − T.
 
-Backlash: joint j's Harmonic Drive is preloaded by the static joint torque τ0 = Jᵀ n f̄n; with
-a joint deflection oscillating with amplitude A about the loaded flank, the describing function
-of the dead band b (spring k) is N = b1 / (k A), b1 the first harmonic of k·dz(δ0 + A sin φ),
-δ0 = b/2 + |τ0|/k (computed numerically). N = 1 while A < |τ0|/k (the flank never lifts); an
-unloaded joint (τ0 ≈ 0) sees N → 1 − (2/π)(asin(β) + β√(1−β²)), β = b/(2A) (the classic dead
-zone). A follows from a force amplitude along n (a_force_n): A_j = |(Jᵀ n)_j| a / k_j.
+Backlash: joint j's Harmonic Drive carries the static joint torque τ0 = Jᵀ n f̄n; with a joint
+deflection oscillating with amplitude A, the (dual-input) describing function of the dead band
+b (spring k) is N = b1 / (k A), b1 the first harmonic of k·dz(δ0 + A sin φ), with the mean δ0
+such that the mean torque is τ0 (computed numerically). N = 1 while A < |τ0|/k (the flank never
+lifts); an unloaded joint (τ0 = 0) has N = 1 − (2/π)(asin(β) + β√(1−β²)), β = b/(2A) (the
+classic dead zone). A follows from a force amplitude along n (a_force_n): A_j = |(Jᵀ n)_j| a / k_j.
 Not modelled: the tool mass seen by the sensor, the encoder quantisation, stick-slip (the
 Karnopp stick band), the tangential contact friction, the Coriolis terms at the tracking speed.
 """
@@ -87,15 +87,28 @@ def arm_model(plant_cfg: str | None = None):
 
 
 def backlash_df(b: float, k: float, tau0: float, amp: float, n: int = 720) -> float:
-    """Describing function N (0 … 1) of a spring k with dead band b (total) preloaded by tau0,
-    for a deflection amplitude amp about the operating point."""
+    """Describing function N (0 … 1) of a spring k with dead band b (total) that carries the mean
+    torque tau0, for a deflection oscillating with amplitude amp (the dual-input describing
+    function: the mean deflection δ0 is the one whose cycle-averaged torque is tau0, found by
+    bisection; N = b1 / (k amp), b1 the first harmonic of the torque). tau0 = 0 gives the
+    classic dead zone; |tau0|/k > amp keeps the flank closed (N = 1)."""
     if b <= 0 or amp <= 0:
         return 1.0
-    d0 = b / 2 + abs(tau0) / k
     phi = (np.arange(n) + 0.5) * (2 * math.pi / n)
-    x = d0 + amp * np.sin(phi)
-    tau = np.where(x > b / 2, k * (x - b / 2), np.where(x < -b / 2, k * (x + b / 2), 0.0))
-    b1 = 2.0 / n * np.sum(tau * np.sin(phi))
+    sn = np.sin(phi)
+
+    def torque(d0):
+        x = d0 + amp * sn
+        return np.where(x > b / 2, k * (x - b / 2), np.where(x < -b / 2, k * (x + b / 2), 0.0))
+
+    lo, hi = 0.0, b / 2 + abs(tau0) / k + amp
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if np.mean(torque(mid)) < abs(tau0):
+            lo = mid
+        else:
+            hi = mid
+    b1 = 2.0 / n * np.sum(torque(0.5 * (lo + hi)) * sn)
     return float(b1 / (k * amp))
 
 

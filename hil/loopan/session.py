@@ -21,6 +21,7 @@ lines. Writes loop.json and bode.png into the session folder.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -93,6 +94,9 @@ def session_plant(folder: str, sc: dict) -> tuple[dict, str | None, str]:
         plant = model.read_plant_cfg(path, plant)
     mat = None
     wp = os.path.join(folder, "workpiece.wp")
+    name = (sc.get("workpiece") or {}).get("name")
+    if not os.path.isfile(wp) and name:
+        wp = os.path.join(ROOT, "sim", "models", "workpieces", f"{name}.wp")
     if os.path.isfile(wp):
         for ln in open(wp, encoding="utf-8"):
             k, _, v = ln.partition("=")
@@ -197,12 +201,28 @@ def analyse(folder: str, plots: bool = True) -> dict:
     res["model"]["b_motor"] = mod["b_motor"]
     res["config"]["qd"] = list(mcfg.qd)
     res["config"]["qd_std"] = list(mcfg.qd_std)
+    # what-if: the model with one ingredient changed (the role of friction, scheduling, delays)
+    var = {}
+    for name, cfg_kw, plant_kw in (
+            ("viscous_only", {"stribeck": False}, {}),
+            ("gs_n_1", {"gs_n": 1.0}, {}),
+            ("kvfb_x2", {"gs_n": 2.0 * res["config"]["gs_n"]}, {}),
+            ("no_cmd_delay", {}, {"sim.cmd_delay_us": 0.0}),
+            ("static_friction_x1.5", {}, {"j1.static_friction": 1.5 * float(plant["j1.static_friction"]),
+                                          "j2.static_friction": 1.5 * float(plant["j2.static_friction"])})):
+        lv = model.LoopModel(p, dict(plant, **plant_kw), lm.arm)
+        mv = ident.margins(f, lv.response(dataclasses.replace(mcfg, **cfg_kw), f)["L_in"])
+        var[name] = {"ms": mv["ms"], "phase_margin_deg": mv["phase_margin_deg"], "gain_margin_db": mv["gain_margin_db"]}
+    res["model_variants"] = var
     # how well the model predicts: |L| ratio (dB) and phase difference over the band
     d_db = 20 * np.log10(np.abs(mod["L_in"]) / np.abs(meas["L_in"]))
     d_ph = np.degrees(np.angle(mod["L_in"] / meas["L_in"]))
     res["model_vs_measured"] = {"L_db_rms": float(np.sqrt(np.mean(d_db ** 2))),
                                 "L_db_max": float(np.max(np.abs(d_db))),
                                 "L_phase_deg_rms": float(np.sqrt(np.mean(d_ph ** 2)))}
+    res["self_excited"] = residual_peak(fn[sl], k, per, tick_s)
+    q2w = tm["q"][sl, 1]
+    res["config"]["q2_range_deg"] = [math.degrees(float(np.min(q2w))), math.degrees(float(np.max(q2w)))]
     res["frf"] = {"f_hz": f.tolist(), "coherence": coh.tolist()}
     for name, v in meas.items():
         res["frf"][name] = [[float(c.real), float(c.imag)] for c in v]
@@ -213,6 +233,22 @@ def analyse(folder: str, plots: bool = True) -> dict:
     if plots:
         bode(os.path.join(folder, "bode.png"), f, meas, mod, res, coh)
     return res
+
+
+def residual_peak(y: np.ndarray, k: np.ndarray, period: int, tick_s: float, fmin: float = 2.5,
+                  fmax: float = 100.0) -> dict:
+    """The largest component of y at the bins the multisine does not excite (1 … fmax Hz): a
+    self-excited oscillation (a limit cycle) shows here. Amplitude of the sinusoid [N] (RMS over
+    the periods of the bin's amplitude), and the RMS of y over all those bins. Below fmin the
+    slow drift of the contact force along the contour dominates."""
+    X = ident.spectra(y - np.mean(y), period)
+    amp = 2 * np.sqrt(np.mean(np.abs(X) ** 2, axis=0)) / period
+    f = np.arange(X.shape[1]) / (period * tick_s)
+    free = (f >= fmin) & (f <= fmax)
+    free[np.asarray(k)] = False
+    j = int(np.flatnonzero(free)[np.argmax(amp[free])])
+    return {"hz": float(f[j]), "amplitude_n": float(amp[j]),
+            "rms_n": float(np.sqrt(np.sum((amp[free] / math.sqrt(2)) ** 2)))}
 
 
 def bode(path, f, meas, mod, res, coh):
