@@ -65,7 +65,7 @@ def _cell(v):
 
 def label(v):
     if isinstance(v, dict):
-        return v.get("name") or v.get("label") or json.dumps(v, sort_keys=True, separators=(",", ":"))
+        return v.get("label") or v.get("name") or json.dumps(v, sort_keys=True, separators=(",", ":"))
     return v
 
 

@@ -387,8 +387,8 @@ def _set(raw: dict, key: str, v, plant: dict, plant_table: dict) -> None:
         for c, k in zip(v, ("x_mm", "y_mm", "phi_deg")):
             _set(raw, f"workpiece.{k}", c, plant, plant_table)
         return
-    if key in S.SCHEMA and key and "." not in key:  # a whole section
-        raw[key] = copy.deepcopy(v)
+    if key in S.SCHEMA and key and "." not in key:  # a whole section; `label` names it in the table
+        raw[key] = copy.deepcopy({k: x for k, x in v.items() if k != "label"} if isinstance(v, dict) else v)
         return
     if key in S.SCHEMA[""]:
         raw[key] = v
@@ -408,7 +408,7 @@ def _set(raw: dict, key: str, v, plant: dict, plant_table: dict) -> None:
 def _label(v):
     """The results-table value of a varied key (a table or list as compact JSON)."""
     if isinstance(v, dict):
-        return v.get("name") or v.get("label") or json.dumps(v, sort_keys=True, separators=(",", ":"))
+        return v.get("label") or v.get("name") or json.dumps(v, sort_keys=True, separators=(",", ":"))
     if isinstance(v, list):
         return json.dumps(v, separators=(",", ":"))
     return v

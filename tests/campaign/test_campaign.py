@@ -8,7 +8,6 @@ import json
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -128,46 +127,13 @@ def test_resume_after_max_rows_and_after_sigkill(tmp_path):
     check_rows_against_reports(str(out))
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def dask_cluster(tmp_path):
-    dask = os.path.join(os.path.dirname(PY), "dask")
-    port = _free_port()
-    addr = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              env=ENV, cwd=ROOT, stdout=open(tmp_path / "scheduler.log", "w"), stderr=subprocess.STDOUT)]
-    try:
-        for i in range(2):
-            procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", "1", "--nthreads", "1", "--name", f"w{i}",
-                                           "--no-dashboard", "--local-directory", str(tmp_path / f"w{i}")],
-                                          env=ENV, cwd=ROOT, stdout=open(tmp_path / f"worker{i}.log", "w"),
-                                          stderr=subprocess.STDOUT))
-        from distributed import Client
-        t0 = time.monotonic()
-        while True:
-            try:
-                with Client(addr, timeout="5s") as c:
-                    c.wait_for_workers(2, timeout=60)
-                break
-            except OSError:
-                if time.monotonic() - t0 > 60:
-                    raise
-                time.sleep(0.5)
-        yield addr
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+    """A scheduler and two workers, each its own process on 127.0.0.1, torn down afterwards."""
+    from hil.campaign.localcluster import LocalCluster
+    with LocalCluster(2, str(tmp_path / "cluster")) as c:
+        yield c.address
+    assert all(p.poll() is not None for p in c.procs) and not c.procs
 
 
 def test_dask_cluster_table_matches_reports_and_local(tmp_path, dask_cluster):
