@@ -132,8 +132,10 @@ def dask_cluster(tmp_path):
     """A scheduler and two workers, each its own process on 127.0.0.1, torn down afterwards."""
     from hil.campaign.localcluster import LocalCluster
     with LocalCluster(2, str(tmp_path / "cluster")) as c:
+        procs = list(c.procs)
+        assert len(procs) == 3 and all(p.poll() is None for p in procs)
         yield c.address
-    assert all(p.poll() is not None for p in c.procs) and not c.procs
+    assert all(p.poll() is not None for p in procs)  # scheduler and workers are gone
 
 
 def test_dask_cluster_table_matches_reports_and_local(tmp_path, dask_cluster):
