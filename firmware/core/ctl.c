@@ -326,6 +326,34 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         return cfg_fail(err, PARAM_ILC_GAIN, -1, p->ilc_gain,
                         "the ILC configuration is refused by ilc_config_check");
     }
+    /* the path learner (ilc_index = 1): cells along the contour, the lead from the loop's delay
+     * at the tangential set-point, the Q filter's length from its cut-off */
+    cfg->ilc_index = (uint8_t)p->ilc_index;
+    cfg->ilc_path_commit = (uint32_t)p->ilc_path_commit;
+    cfg->ilc_path.gain = p->ilc_gain;
+    cfg->ilc_path.fn_nominal = p->fn_set;
+    cfg->ilc_path.fn_contact_min = p->ilc_fn_min;
+    cfg->ilc_path.corr_limit = p->ilc_corr_max;
+    cfg->ilc_path.cell_m = p->ilc_cell;
+    cfg->ilc_path.tol_m = p->ilc_path_tol;
+    cfg->ilc_path.lead_q8 = ilc_path_lead_q8((uint32_t)p->ilc_lead_ms, p->vt_set, p->ilc_cell);
+    cfg->ilc_path.qf_m = ilc_path_qf_m_from_cut(p->ilc_qcut, p->ilc_cell);
+    cfg->ilc_path.rep_floor = p->ilc_rep_floor;
+    cfg->ilc_path.link1_m = p->l1;
+    cfg->ilc_path.link2_m = p->l2;
+    if (p->ilc_path_tol < p->ilc_cell) {
+        return cfg_fail(err, PARAM_ILC_PATH_TOL, PARAM_ILC_CELL, p->ilc_path_tol,
+                        "must be at least ilc_cell");
+    }
+    if (p->ilc_lead_ms > 0 && cfg->ilc_path.lead_q8 >= ILC_PATH_LEAD_MAX * 256U) {
+        return cfg_fail(err, PARAM_ILC_LEAD_MS, PARAM_VT_SET, p->ilc_lead_ms,
+                        "ilc_lead_ms * |vt_set| / ilc_cell exceeds the path ILC's 64-cell lead");
+    }
+    ilc_path_cfg_error_t pe;
+    if (ilc_path_config_check(&cfg->ilc_path, &pe) != ILC_OK) {
+        return cfg_fail(err, PARAM_ILC_CELL, -1, (int32_t)pe.value,
+                        "the path ILC configuration is refused by ilc_path_config_check");
+    }
     /* the book's modes: every wired one is configured and checked (any may be started) */
     cfg->mode = (uint8_t)p->mode;
     ctl_modes_err_t me;
@@ -375,6 +403,29 @@ q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, ba
     return dfn;
 }
 
+q16_t ctl_ilc_path_correction(const ctl_config_t *cfg, ctl_state_t *st, q24_t x, q24_t y,
+                              q16_t fn_meas, bool learn)
+{
+    if (!cfg->ilc_enable) {
+        return 0;
+    }
+    if (!st->ilc_run_open) {
+        ilc_path_run_start(&st->ilc_path); /* a new run locates from the path's start */
+    }
+    st->ilc_run_open = true;
+    q16_t dfn = 0;
+    if (ilc_path_step(&cfg->ilc_path, &st->ilc_path, x, y, fn_meas, learn, &dfn) != ILC_OK) {
+        return 0; /* busy merging the previous run: no correction */
+    }
+    return dfn;
+}
+
+bool ctl_ilc_committing(const ctl_config_t *cfg, const ctl_state_t *st)
+{
+    return (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) ? ilc_path_committing(&st->ilc_path)
+                                                            : ilc_committing(&st->ilc);
+}
+
 /* End of a tracking run: start merging it into the tables (spread over the next ticks). */
 static void ctl_ilc_end_run(const ctl_config_t *cfg, ctl_state_t *st, bool faulted)
 {
@@ -382,6 +433,10 @@ static void ctl_ilc_end_run(const ctl_config_t *cfg, ctl_state_t *st, bool fault
         return;
     }
     st->ilc_run_open = false;
+    if (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
+        (void)ilc_path_end_begin(&cfg->ilc_path, &st->ilc_path, faulted);
+        return;
+    }
     (void)ilc_end_repetition_begin(&cfg->ilc, &st->ilc, faulted);
 }
 
@@ -401,7 +456,11 @@ void ctl_init(const ctl_config_t *cfg, ctl_state_t *st)
     pid_reset(&st->pid_f);
     pid_reset(&st->pid_n);
     sup_reset(&st->sup);
-    (void)ilc_init(&cfg->ilc, &st->ilc);
+    if (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
+        ilc_path_init(&st->ilc_path);
+    } else {
+        (void)ilc_init(&cfg->ilc, &st->ilc);
+    }
 }
 
 static void set_phase(ctl_state_t *st, ctl_phase_t ph)
@@ -861,7 +920,15 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         } else {
             st->fn_ramp = ramp_to(st->fn_ramp, cfg->fn_set, cfg->fn_step);
         }
-        fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact && st->vt_ref != 0);
+        if (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
+            /* the path learner also skips the force ramp (its error is the ramp, not the part) */
+            fn_ilc = ctl_ilc_path_correction(
+                cfg, st, kp.x, kp.y, fn,
+                st->tf.contact && st->vt_ref != 0 && st->fn_ramp == cfg->fn_set);
+        } else {
+            fn_ilc =
+                ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact && st->vt_ref != 0);
+        }
         fn_ref = fix_add_sat(st->fn_ramp, fn_ilc);
         if (cfg->exc.target != (uint8_t)EXC_OFF) {
             exc = exc_value(&cfg->exc, st->phase_ticks);
@@ -1006,7 +1073,11 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         st->phase_ticks++;
     }
     /* the end of the last ILC run is merged a few slots per tick, in any phase */
-    if (cfg->ilc_enable && ilc_committing(&st->ilc)) {
+    if (cfg->ilc_enable && cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
+        if (ilc_path_committing(&st->ilc_path)) {
+            (void)ilc_path_commit_step(&cfg->ilc_path, &st->ilc_path, cfg->ilc_path_commit);
+        }
+    } else if (cfg->ilc_enable && ilc_committing(&st->ilc)) {
         (void)ilc_commit_step(&cfg->ilc, &st->ilc, cfg->ilc_commit_slots);
     }
 

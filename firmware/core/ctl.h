@@ -54,6 +54,7 @@ extern "C" {
 #include "fsens.h"
 #include "gsched.h"
 #include "ilc.h"
+#include "ilc_path.h"
 #include "kin.h"
 #include "params_gen.h"
 #include "pid.h"
@@ -242,6 +243,9 @@ typedef struct {
     bool ilc_enable;
     ilc_config_t ilc;          /* ILC of the normal-force set-point (firmware/core/ilc.h) */
     uint32_t ilc_commit_slots; /* end of repetition: slots merged per tick */
+    uint8_t ilc_index;         /* ctl_ilc_index_t: which learner (ilc_index) */
+    ilc_path_config_t ilc_path; /* the contour-position learner (firmware/core/ilc_path.h) */
+    uint32_t ilc_path_commit;   /* its end of repetition: cells per tick */
     uint8_t mode;              /* parameter `mode`: the mode START selects by default (the port
                                   passes it as ctl_inputs_t.mode) */
     ctl_modes_config_t modes;  /* every wired book mode (ctl_modes.h), all checked */
@@ -304,8 +308,11 @@ typedef struct {
     q16_t fn_ramp_d;        /* book modes: rate of fn_ramp this tick [N/s] */
     bool mode_done;         /* book modes: the tracking phase reached its end (hold or slide) */
     ctl_modes_state_t ms;   /* book modes: trajectory and law state */
-    ilc_state_t ilc;        /* the learned tables (58 KB): the port may persist them
-                              (ilc_persist.h) between runs, never while ilc_committing() */
+    union {                  /* one memory budget: the learner of cfg->ilc_index */
+        ilc_state_t ilc;     /* the paper's tables (58 KB): the port may persist them
+                                (ilc_persist.h) between runs, never while ilc_committing() */
+        ilc_path_state_t ilc_path; /* the contour-position table (61.5 KB) */
+    };
 } ctl_state_t;
 
 /* Note: ctl_state_t is large (the ILC tables): give it static storage, not the stack. */
@@ -332,6 +339,20 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
  * after a contact loss stay within the run. The end is merged over the following ticks,
  * ilc_commit_slots slots per tick.
  */
+/* ilc_index: the learner (the state union holds one of them) */
+typedef enum {
+    CTL_ILC_INDEX_PAPER = 0, /* (q2, θr) grid, ilc.h */
+    CTL_ILC_INDEX_PATH = 1,  /* position along the contour, ilc_path.h */
+} ctl_ilc_index_t;
+
+/* The path learner's hook (cfg->ilc_index = path): (x, y) the probe [m], learn as for
+ * ctl_ilc_correction and not during the force ramp. */
+q16_t ctl_ilc_path_correction(const ctl_config_t *cfg, ctl_state_t *st, q24_t x, q24_t y,
+                              q16_t fn_meas, bool learn);
+
+/* true while the end of a repetition is being merged (whichever learner): no save meanwhile */
+bool ctl_ilc_committing(const ctl_config_t *cfg, const ctl_state_t *st);
+
 q16_t ctl_ilc_correction(const ctl_config_t *cfg, ctl_state_t *st, bang_t q2, bang_t theta_r,
                          q16_t fn_meas, bool learn);
 

@@ -835,7 +835,10 @@ static void ilc_table_load(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         return;
     }
     char msg[1024];
-    const ilc_file_status_t s = ilc_file_load(n->o.ilc_table, &cfg->ilc, &st->ilc, msg, sizeof msg);
+    const ilc_file_status_t s =
+        (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH)
+            ? ilc_path_file_load(n->o.ilc_table, &cfg->ilc_path, &st->ilc_path, msg, sizeof msg)
+            : ilc_file_load(n->o.ilc_table, &cfg->ilc, &st->ilc, msg, sizeof msg);
     if (s == ILC_FILE_OK || s == ILC_FILE_ABSENT) {
         printf("scara-fc: %s\n", msg);
     } else {
@@ -850,9 +853,14 @@ static void ilc_table_save(node_t *n, const ctl_config_t *cfg, const ctl_state_t
 {
     char msg[1024];
     n->ilc_save_pending = 0;
-    if (ilc_file_save(n->o.ilc_table, &cfg->ilc, &st->ilc, msg, sizeof msg) == ILC_FILE_OK) {
+    const bool path = cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH;
+    const ilc_file_status_t s =
+        path ? ilc_path_file_save(n->o.ilc_table, &cfg->ilc_path, &st->ilc_path, msg, sizeof msg)
+             : ilc_file_save(n->o.ilc_table, &cfg->ilc, &st->ilc, msg, sizeof msg);
+    if (s == ILC_FILE_OK) {
         printf("scara-fc: repetition %u: %s, %" PRIu32 " repetitions learned, %" PRIu32
-               " faulted\n", rep, msg, st->ilc.reps_learned, st->ilc.reps_faulted);
+               " faulted\n", rep, msg, path ? st->ilc_path.reps_learned : st->ilc.reps_learned,
+               path ? st->ilc_path.reps_faulted : st->ilc.reps_faulted);
         fflush(stdout);
     } else {
         fprintf(stderr, "scara-fc: repetition %u: %s\n", rep, msg);
@@ -1086,7 +1094,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         }
         last_phase = out.phase;
         /* the ILC table after each repetition, once its end is merged into the tables */
-        const int save_now = n->ilc_save_pending && !ilc_committing(&st->ilc);
+        const int save_now = n->ilc_save_pending && !ctl_ilc_committing(cfg, st);
         /* after the last repetition: as soon as its table is saved (the merge of its end takes
          * a few idle ticks when it ended in a fault) */
         const int last = quit || (finishing && (!n->ilc_save_pending || save_now)) ||
@@ -1139,7 +1147,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         }
     }
     if (n->ilc_save_pending) {
-        if (!ilc_committing(&st->ilc)) {
+        if (!ctl_ilc_committing(cfg, st)) {
             ilc_table_save(n, cfg, st, rep);
         } else {
             fprintf(stderr, "scara-fc: ILC table %s not saved: the end of repetition %u was still "
