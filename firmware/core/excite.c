@@ -75,8 +75,7 @@ q16_t exc_value(const exc_config_t *cfg, uint32_t n)
     }
     const uint32_t m = (n - cfg->delay_ticks) & (EXC_PERIOD - 1U);
     int64_t sum = 0;
-    const unsigned lines = (cfg->n_lines > EXC_MAX_LINES) ? EXC_MAX_LINES : cfg->n_lines;
-    for (unsigned i = 0; i < lines; i++) {
+    for (unsigned i = 0; i < EXC_MAX_LINES && i < (unsigned)cfg->n_lines; i++) {
         const uint32_t k = (uint32_t)cfg->k_lo + (uint32_t)i * cfg->stride;
         const bang_t ang = (bang_t)((k * m) << (32U - EXC_PERIOD_LOG2)) + cfg->phase[i];
         sum += (int64_t)cfg->a_line * fix_sin(ang);
