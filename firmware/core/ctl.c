@@ -363,8 +363,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     /* loop-analysis excitation (excite.h): off unless exc_mode is 1 or 2 */
     switch (exc_config_init(&cfg->exc, (uint8_t)p->exc_mode, p->exc_amp, p->exc_f0, p->exc_f1,
                             p->exc_dur, p->exc_delay, cfg->tick_us)) {
-    case EXC_CFG_OK:
-        break;
+    case EXC_CFG_OK: break;
     case EXC_CFG_TARGET:
         return cfg_fail(err, PARAM_EXC_MODE, -1, p->exc_mode, "expected 0, 1 or 2");
     case EXC_CFG_NYQUIST:
