@@ -145,9 +145,9 @@ def _line(res: dict, done: int, total: int, t0: float) -> str:
 
 def cmd_run(a) -> int:
     path, text, folder = _source(a.campaign)
-    out = os.path.abspath(a.out or folder or "")
-    if not out or out == os.path.abspath(""):
+    if not (a.out or folder):
         raise spec.CampaignError("run: --out DIR is required with a campaign file")
+    out = os.path.abspath(a.out or folder)
     engine_name = "dask" if a.scheduler else a.engine
     if engine_name == "dask" and not a.scheduler:
         raise spec.CampaignError("run: --engine dask needs --scheduler tcp://HOST:PORT")

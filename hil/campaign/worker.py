@@ -45,9 +45,7 @@ def write_json_atomic(path: str, doc) -> None:
     tmp = f"{path}.tmp{os.getpid()}"
     with open(tmp, "w", encoding="utf-8") as fh:
         json.dump(doc, fh, indent=1, sort_keys=False)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    os.replace(tmp, path)  # atomic against a killed process (no fsync: not against a power cut)
 
 
 def is_complete(row_dir: str, spec_hash: str) -> dict | None:
