@@ -220,6 +220,11 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     fric_config_init(&cfg->fric_coulomb[0], p->fc1, 0, p->fric_eps);
     fric_config_init(&cfg->fric_coulomb[1], p->fc2, 0, p->fric_eps);
     cfg->fric_src = (uint8_t)p->fric_src; /* 0..1 by the table's range */
+    if (jdamp_config_init(&cfg->jdamp, p->jd1, p->jd2, p->jd_fc, cfg->tick_us, p->sup_tau1_max) !=
+        0) {
+        return cfg_fail(err, PARAM_JD_FC, PARAM_TICK_US, p->jd_fc,
+                        "must be 0 (no filter) or from 1 Hz to below a fifth of the tick rate");
+    }
     /* supervisor */
     cfg->sup.f_max = p->sup_f_max;
     cfg->sup.tau_max[0] = p->sup_tau1_max;
@@ -1035,6 +1040,19 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         fc[0] = dot30(u_t, sn, u_n_d, cn);
         fc[1] = dot30(u_t, -cn, u_n_d, sn);
         kin_jt(&kp, fc, tau_task);
+        if (st->phase == CTL_PHASE_TRACK) {
+            /* joint damping about the commanded joint velocity (jdamp.h) */
+            const q24_t v_ref[2] = {dot30(st->vt_ref, sn, 0, cn), dot30(st->vt_ref, -cn, 0, sn)};
+            int32_t qd_c[2];
+            q16_t tau_d[2];
+            fric_qd_from_task(&kp, v_ref, qd_c);
+            if (st->phase_ticks == 0U) {
+                jdamp_reset(&st->jdamp); /* the filter starts at rest with each tracking run */
+            }
+            jdamp_step(&cfg->jdamp, &st->jdamp, qd, qd_c, tau_d);
+            tau_task[0] = fix_add_sat(tau_task[0], tau_d[0]);
+            tau_task[1] = fix_add_sat(tau_task[1], tau_d[1]);
+        }
         for (unsigned j = 0; j < 2U; j++) {
             tau_fric[j] = fric_torque(&cfg->fric[j], qd_fric[j]);
             tau[j] = fix_add_sat(tau_task[j], tau_fric[j]);

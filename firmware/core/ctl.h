@@ -55,6 +55,7 @@ extern "C" {
 #include "gsched.h"
 #include "ilc.h"
 #include "ilc_path.h"
+#include "jdamp.h"
 #include "kin.h"
 #include "params_gen.h"
 #include "pid.h"
@@ -213,6 +214,7 @@ typedef struct {
     bool gs_enable;
     fric_config_t fric[2];
     fric_config_t fric_coulomb[2]; /* fric without viscous term and hump: the book modes' (1–10) */
+    jdamp_config_t jdamp;          /* joint damping about q̇_c in hybrid tracking (jdamp.h) */
     uint8_t fric_src; /* fric_src_t: f̂ from the measured or the commanded joint velocity */
     sup_config_t sup;
     q24_t vt_set;    /* [m/s] */
@@ -280,6 +282,7 @@ typedef struct {
     int16_t force_raw_last[2];
     tframe_state_t tf;
     pid_state_t pid_t; /* tangential velocity PID */
+    jdamp_state_t jdamp; /* joint damping (hybrid tracking) */
     pid_state_t pid_f; /* normal force PI */
     pid_state_t pid_n; /* normal velocity loop in approach/retract */
     sup_state_t sup;

@@ -181,6 +181,8 @@ struct ctl_ref {
     // Coulomb + Stribeck hump level at the joint velocity v (fric.h)
     double fric_level(int j, double v) const { return fc[j] + std::max(fh[j], 0.0) * std::exp(-(v / vs) * (v / vs)); }
     int fric_src = 0;  // 0: f̂(measured q̇); 1: f̂(J⁻¹ v̄), in the return f̂(q̇_ref)
+    // joint damping about q̇_c = J⁻¹ v̄t t in tracking (jdamp.h): gains, low-pass coefficient, state
+    double jd[2] = {0, 0}, jd_a = 0, jd_e[2] = {0, 0};
     double f_max, tau_max[2], qd_max, qmin[2], qmax[2];
     unsigned stale_max, wd_max;
     double vt_set, vt_step, fn_set, fn_step;
@@ -339,6 +341,12 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->fh[1] = pv(p, PARAM_FH2);
     r->vs = pv(p, PARAM_FRIC_VS);
     r->fric_src = int(p->fric_src);
+    r->jd[0] = pv(p, PARAM_JD1);
+    r->jd[1] = pv(p, PARAM_JD2);
+    {
+        const double fc = pv(p, PARAM_JD_FC);
+        r->jd_a = fc > 0 ? std::exp(-2 * kPi * fc * r->dt) : 0.0;
+    }
     r->f_max = pv(p, PARAM_SUP_F_MAX);
     r->tau_max[0] = pv(p, PARAM_SUP_TAU1_MAX);
     r->tau_max[1] = pv(p, PARAM_SUP_TAU2_MAX);
@@ -669,6 +677,16 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
     } else if (torque_on) {
         const Eigen::Vector2d fc = u_t * t + u_n * n;  // M0T(θ) (U + K_R R)
         tau = J.transpose() * fc;
+        if (r->phase == CTL_PHASE_TRACK) {
+            // joint damping about the commanded joint velocity (jdamp.h)
+            const Eigen::Vector2d qc = J.partialPivLu().solve(r->vt_ref * t);
+            if (r->phase_ticks == 0) r->jd_e[0] = r->jd_e[1] = 0;
+            for (int j = 0; j < 2; j++) {
+                const double e = qd[j] - qc[j];
+                r->jd_e[j] = r->jd_a > 0 ? r->jd_e[j] + (1 - r->jd_a) * (e - r->jd_e[j]) : e;
+                tau[j] += std::max(-r->tau_max[0], std::min(r->tau_max[0], -r->jd[j] * r->jd_e[j]));
+            }
+        }
         // f̂ from the measured q̇, or from the commanded q̇_c = J⁻¹ (v̄t t + v̄n n)
         Eigen::Vector2d qf(qd[0], qd[1]);
         if (r->fric_src == 1) qf = J.partialPivLu().solve(r->vt_ref * t + vn_cmd * n);
