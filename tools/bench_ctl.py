@@ -24,6 +24,8 @@ def main(argv):
     ap.add_argument("--steps", type=int, default=12000)
     ap.add_argument("--out-dir", default=".")
     ap.add_argument("--no-ilc", action="store_true", help="run with ilc_enable = 0")
+    ap.add_argument("--ilc-path", action="store_true",
+                    help="run with ilc_index = 1 (the contour-position learner)")
     a = ap.parse_args(argv)
     if shutil.which("valgrind") is None:
         print("bench_ctl.py: valgrind not found (Debian package 'valgrind')", file=sys.stderr)
@@ -31,7 +33,8 @@ def main(argv):
     os.makedirs(a.out_dir, exist_ok=True)
     prof = os.path.join(a.out_dir, "callgrind.out")
     cmd = ["valgrind", "--tool=callgrind", "--combine-dumps=yes", "--dump-line=no",
-           f"--callgrind-out-file={prof}", a.bin, str(a.steps)] + (["noilc"] if a.no_ilc else [])
+           f"--callgrind-out-file={prof}", a.bin, str(a.steps)] + (["noilc"] if a.no_ilc else []) + \
+        (["ilcpath"] if a.ilc_path else [])
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if r.returncode != 0:
         print(f"bench_ctl.py: {' '.join(cmd)} failed:\n{r.stderr}", file=sys.stderr)
@@ -78,7 +81,7 @@ def main(argv):
             out.append(row(name, xs))
     text = "\n".join(out)
     print(f"instructions per ctl_step (valgrind callgrind, x86-64, {os.path.basename(a.bin)}, "
-          f"{len(counts)} steps{', ILC off' if a.no_ilc else ', ILC on'}):")
+          f"{len(counts)} steps{', ILC off' if a.no_ilc else (', ILC on, path index' if a.ilc_path else ', ILC on')}):")
     print(text)
     with open(os.path.join(a.out_dir, "bench_ctl" + ("_noilc" if a.no_ilc else "") + ".md"), "w",
               encoding="utf-8") as f:

@@ -59,7 +59,7 @@ extern "C" {
 
 #define ILC_PATH_CELLS 3072u  /* cells; 20 bytes each */
 #define ILC_PATH_WINDOW 64u   /* ± cells searched around the last index each tick */
-#define ILC_PATH_SCAN 256u    /* cells per tick of the full re-search when lost */
+#define ILC_PATH_SCAN 128u    /* cells per tick of the full re-search when lost */
 #define ILC_PATH_QF_MAX 32u   /* Q filter: M ≤ this (2M − 1 ≤ 63 taps) */
 #define ILC_PATH_LEAD_MAX 64u /* lead ≤ this many cells */
 #define ILC_PATH_D_NONE INT16_MIN

@@ -39,13 +39,18 @@ int main(int argc, char **argv)
 {
     const long n = (argc > 1) ? strtol(argv[1], NULL, 10) : 12000;
     if (n <= 0) {
-        fprintf(stderr, "usage: bench_ctl [steps > 0] [noilc]\n");
+        fprintf(stderr, "usage: bench_ctl [steps > 0] [noilc | ilcpath]\n");
         return 2;
     }
     params_t p;
     params_defaults(&p);
     if (argc > 2 && strcmp(argv[2], "noilc") == 0) {
         p.ilc_enable = 0; /* the cost without the ILC */
+    } else if (argc > 2 && strcmp(argv[2], "ilcpath") == 0) {
+        p.ilc_index = 1; /* the contour-position learner (ilc_path.h) */
+    } else if (argc > 2) {
+        fprintf(stderr, "bench_ctl: unknown mode '%s' (expected noilc or ilcpath)\n", argv[2]);
+        return 2;
     }
     static ctl_config_t cfg;
     ctl_cfg_error_t e;

@@ -239,7 +239,7 @@ static void test_resync_early_late(void **unused)
         }
         assert_true(fabs(s1[k] / 65536.0 - sigma / kCell) < 0.1);
     }
-    assert_true(lost > 0 && lost < 40); /* a few ticks of re-search (3 × 256 cells) */
+    assert_true(lost > 0 && lost < 40); /* a few ticks of re-search (5 × 128 cells) */
     free(s0);
     free(s1);
     free(u0);
