@@ -193,40 +193,51 @@ def cmd_run(a) -> int:
         + f"; engine {engine_name}" + (f" ({a.scheduler})" if a.scheduler else f", {workers} worker(s)")
         + f"; folder {out}")
     got: list[dict] = []
-    t0 = time.monotonic()
+    t_setup = time.monotonic()
+    clock = {"t0": t_setup, "t0_wall": time.time()}
+
+    def on_start():  # the engine is connected / created: its first row is submitted now
+        clock["t0"], clock["t0_wall"] = time.monotonic(), time.time()
 
     def on_result(res):
+        res["t_received"] = time.time()
         got.append(res)
-        say(_line(res, len(got), len(pending), t0))
+        say(_line(res, len(got), len(pending), clock["t0"]))
 
     interrupted = False
     nworkers = workers
     try:
         if pending:
             if engine_name == "local":
-                nworkers = engine.run_local(pending, a.build, c.keep_logs, workers, on_result)
+                nworkers = engine.run_local(pending, a.build, c.keep_logs, workers, on_result, on_start)
             else:
-                nworkers = engine.run_dask(pending, a.build, c.keep_logs, a.scheduler, on_result, c.name)
+                nworkers = engine.run_dask(pending, a.build, c.keep_logs, a.scheduler, on_result, c.name, on_start)
     except KeyboardInterrupt:
         interrupted = True
         print("campaign: interrupted; finished rows are kept, `run` again resumes", file=sys.stderr)
     except engine.EngineError as e:
         raise SetupFailure(str(e)) from None
-    wall = time.monotonic() - t0
+    t_end = time.monotonic()
+    wall, setup = t_end - clock["t0"], clock["t0"] - t_setup
+    t0_wall = clock["t0_wall"]
     ran = [g for g in got if g.get("status") in ("passed", "failed")]
     if ran:
         s = sum(g.get("row_wall_s") or 0.0 for g in ran)
         ideal = s / max(1, min(nworkers, len(ran)))
         rec = {"started_utc": _now(), "engine": engine_name + (f" {a.scheduler}" if a.scheduler else ""),
-               "workers": nworkers, "sessions": len(ran), "driver_wall_s": wall, "sum_row_wall_s": s,
+               "workers": nworkers, "sessions": len(ran), "engine_setup_s": setup,
+               "driver_wall_s": wall, "sum_row_wall_s": s,
                "sessions_per_min": len(ran) / wall * 60.0 if wall > 0 else None,
                "overhead_s": wall - ideal, "overhead_pct": (wall - ideal) / ideal * 100.0 if ideal > 0 else None,
-               "interrupted": interrupted}
+               "interrupted": interrupted} | _overhead_split(ran, t0_wall, t0_wall + wall, nworkers)
         with open(os.path.join(out, RUNS), "a", encoding="utf-8") as fh:
             fh.write(json.dumps(rec) + "\n")
-        say(f"engine: {len(ran)} session(s) in {wall:.1f} s on {nworkers} worker(s): "
+        say(f"engine: set-up (pool / cluster connection) {setup:.2f} s, then "
+            f"{len(ran)} session(s) in {wall:.1f} s on {nworkers} worker(s): "
             f"{rec['sessions_per_min']:.1f} sessions/min; sum of the rows' times {s:.1f} s, "
-            f"overhead {rec['overhead_s']:.1f} s = {rec['overhead_pct']:.1f} % of the sessions' time per worker")
+            f"overhead {rec['overhead_s']:.1f} s = {rec['overhead_pct']:.1f} % of the sessions' time per worker"
+            + (f" (per worker: start {rec['start_s']:.2f} s, hand-overs {rec['handover_s']:.2f} s, "
+               f"idle tail {rec['tail_s']:.2f} s)" if "start_s" in rec else ""))
     table, files = write_outputs(out, c, rows, a.quiet)
     say(f"results: {len(table)} of {len(rows)} rows complete; " + ", ".join(os.path.join(out, f) for f in files[:2]))
     if interrupted:
@@ -242,6 +253,25 @@ def cmd_run(a) -> int:
               "(--allow-fail to exit 0)", file=sys.stderr)
         return 1
     return 0
+
+
+def _overhead_split(ran: list[dict], t0: float, t1: float, nworkers: int) -> dict:
+    """The overhead per worker, split: until its first row started, between its rows, after its
+    last row until the driver's end (mean over the workers that ran rows; wall clock)."""
+    by: dict[str, list[dict]] = {}
+    for g in ran:
+        if g.get("t_start") is not None:
+            by.setdefault(g.get("worker", "?"), []).append(g)
+    if not by:
+        return {}
+    st, ho, tl = [], [], []
+    for rs in by.values():
+        rs.sort(key=lambda g: g["t_start"])
+        st.append(rs[0]["t_start"] - t0)
+        ho.append(sum(b["t_start"] - a["t_end"] for a, b in zip(rs, rs[1:])))
+        tl.append(t1 - rs[-1]["t_end"])
+    n = len(by)
+    return {"start_s": sum(st) / n, "handover_s": sum(ho) / n, "tail_s": sum(tl) / n, "workers_used": n}
 
 
 def cmd_check(a) -> int:

@@ -67,13 +67,14 @@ def _pool_task(row_dir: str, build: str, keep_logs: bool) -> dict:
     return W.run_row(row_dir, build, cpus[slot % len(cpus)], keep_logs, f"local-{slot}")
 
 
-def run_local(row_dirs: list[str], build: str, keep_logs: bool, workers: int, on_result) -> int:
+def run_local(row_dirs: list[str], build: str, keep_logs: bool, workers: int, on_result, on_start=lambda: None) -> int:
     """Runs every row on a pool of `workers` processes; returns the number of workers."""
     ctx = multiprocessing.get_context("fork")
     counter = ctx.Value("i", 0)
     ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
                                 initargs=(counter, os.getpid()))
     futs = {}
+    on_start()
     try:
         for d in row_dirs:
             futs[ex.submit(_pool_task, d, build, keep_logs)] = d
@@ -153,7 +154,7 @@ def _dask_task(row_dir: str, build: str, keep_logs: bool, slots: dict) -> dict:
 
 
 def run_dask(row_dirs: list[str], build: str, keep_logs: bool, scheduler: str, on_result,
-             tag: str) -> int:
+             tag: str, on_start=lambda: None) -> int:
     """Runs every row on the Dask cluster at `scheduler`; returns its number of worker threads."""
     try:
         from distributed import Client, as_completed
@@ -173,6 +174,7 @@ def run_dask(row_dirs: list[str], build: str, keep_logs: bool, scheduler: str, o
             by_host.setdefault(w.get("host", addr), []).append(addr)
         slots = {a: i for addrs in by_host.values() for i, a in enumerate(sorted(addrs))}
         threads = sum(int(w.get("nthreads", 1)) for w in info.values())
+        on_start()
         futs = {client.submit(_dask_task, d, build, keep_logs, slots, pure=False,
                               key=f"campaign-{tag}-{os.path.basename(d)}-{time.time_ns()}"): d
                 for d in row_dirs}

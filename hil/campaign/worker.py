@@ -102,6 +102,7 @@ def run_row(row_dir: str, build: str, cpu: int | None = None, keep_logs: bool = 
     except for a session that was interrupted or could not be set up: status 'interrupted' /
     'error', no result.json, so that the next run redoes it)."""
     t0 = time.monotonic()
+    t_start = time.time()
     row = read_json(os.path.join(row_dir, "row.json"))
     if row is None:
         return {"status": "error", "error": f"{row_dir}/row.json is missing or unreadable", "worker": worker}
@@ -134,6 +135,7 @@ def run_row(row_dir: str, build: str, cpu: int | None = None, keep_logs: bool = 
             if os.path.exists(p):
                 os.remove(p)
     res["row_wall_s"] = time.monotonic() - t0
+    res["t_start"], res["t_end"] = t_start, t_start + res["row_wall_s"]  # wall clock, for the engine's figures
     res["worker"] = worker
     res["host"] = socket.gethostname()
     res["spec_hash"] = row["spec_hash"]
