@@ -31,9 +31,16 @@ Measured signals (what the controller sees):
 The controller (firmware/core/ctl.c, TRACK, at z = e^{sT}):
   u_t = −C_t(z) vt_meas,  C_t = (kp_v + ki_v T/(1 − z⁻¹)) · gs_t   (the tangential PID, closed)
   F_n = −C_f(z) fn_meas − kvfb gs_n vn_meas + (kfff + C_f) f̄n,  C_f = kp_f + ki_f T/(1 − z⁻¹)
+  τ_d = −diag(jd1, jd2) H_jd(z) (q̇_meas − q̇_c)   (the joint damping, firmware/core/jdamp.c,
+       added to Jᵀ(u_t t + u_n n) in TRACK only; closed inside the plant like the tangential
+       loop). q̇_meas = D(z) H_vel(z) qm, the same estimate as v_meas; H_jd = (1 − a)/(1 − a z⁻¹),
+       a = exp(−2π jd_fc T) (jdamp_config_init's fc·T in Q16 rounded down), H_jd = 1 at
+       jd_fc = 0 (the default: no filter). q̇_c = J⁻¹ v̄t t is the reference: it enters as a
+       feed-forward (its variation with q at 10 mm/s is neglected), so only −d H_jd q̇_meas is
+       in the loop. The torque clamp (sup_tau_max) is not reached by the small signal.
 
 The loop broken at the normal command F_n (all feedback: the force PI and k_v,fb, with the
-tangential loop closed inside the plant):
+tangential loop and the joint damping closed inside the plant):
   L_in(jω) = C_f P_f + kvfb gs_n P_v,   P_f = fn_meas / F_n,  P_v = vn_meas / F_n
 and, for the set-point excitation r added to f̄n: T = (kfff + C_f) P_f / (1 + L_in), S = 1 − T.
 
@@ -192,6 +199,28 @@ class LoopModel:
         w = max(abs(qd), self._pl(f"j{j + 1}.stick_velocity", 0.0))
         return fv - (fs - fc) * 2 * w / (vs * vs) * math.exp(-(w / vs) ** 2)
 
+    def jdamp(self) -> tuple[np.ndarray, float]:
+        """(d1, d2) [N·m·s/rad] and the low-pass coefficient a of the joint damping, from the
+        parameters jd1, jd2, jd_fc as jdamp_config_init computes them (a = 0: no filter); bad
+        values are refused as the firmware refuses them."""
+        for k in ("jd1", "jd2", "jd_fc"):
+            if k not in self.p:
+                raise KeyError(f"loop model: parameter '{k}' missing (expected the firmware's "
+                               "params.csv defaults under the scenario's overrides)")
+        d = np.array([float(self.p["jd1"]), float(self.p["jd2"])])
+        for j in range(2):
+            if d[j] < 0:
+                raise ValueError(f"loop model: jd{j + 1} = {d[j]:g} N·m·s/rad: expected ≥ 0")
+        fc = float(self.p["jd_fc"])
+        if fc <= 0:
+            return d, 0.0
+        tick_us = float(self.p["tick_us"])
+        if fc < 1.0 or fc * tick_us >= 200000.0:  # fc·T ≥ 1/5, as jdamp_config_init
+            raise ValueError(f"loop model: jd_fc = {fc:g} Hz: expected 0 (no filter) or in "
+                             f"[1 Hz, {0.2e6 / tick_us:g} Hz) (a fifth of the tick rate)")
+        fcdt = math.floor(fc * 65536 * tick_us / 1e6) / 65536  # fc·T in Q16, rounded down
+        return d, math.exp(-2 * math.pi * fcdt)
+
     def response(self, cfg: Config, f_hz: np.ndarray) -> dict:
         """P_f, P_v, C_f, L_in, T, S, S_in at the frequencies f_hz."""
         p = self.p
@@ -221,6 +250,7 @@ class LoopModel:
         kp_f, ki_f = p["kp_f"], p["ki_f"]
         kv = p["kvfb"] * gs_n
         kp_t, ki_t = p["kp_v"] * gs_t, p["ki_v"] * gs_t
+        jd, a_jd = self.jdamp()
         # velocity filter: the firmware's bilinear biquad
         K_ = math.tan(math.pi * p["vel_lp_fc"] * T)
         z_ = p["vel_lp_zeta"]
@@ -233,6 +263,8 @@ class LoopModel:
         out["b_motor"] = [float(bm[0, 0]), float(bm[1, 1])]
         out["gs_n"] = gs_n
         out["gs_t"] = gs_t
+        out["jd"] = jd.tolist()
+        out["jd_a"] = a_jd
         out["m_n"] = GS.apparent_mass(self.arm, abs(cfg.q2), cfg.theta_r if cfg.q2 >= 0 else -cfg.theta_r)
         for i, f in enumerate(np.asarray(f_hz, dtype=float)):
             w = 2 * math.pi * f
@@ -253,6 +285,9 @@ class LoopModel:
             Z[2:, 2:] = s * s * ml + kd + (kc + s * cc) * np.outer(jn, jn)
             # tangential loop: u_t = −c_t · tᵀ J dv qm, applied through G_act to the motors
             Z[:2, :2] += np.outer(g_act * jt, jt) * c_t * dv
+            # joint damping: τ_d = −d H_jd q̇_meas on each motor, through G_act
+            h_jd = (1 - a_jd) / (1 - a_jd * z1)
+            Z[:2, :2] += np.diag(g_act * jd * h_jd * dv)
             B = np.concatenate([g_act * jn, np.zeros(2)])
             q = np.linalg.solve(Z, B)
             pf = h_dsp * (kc + s * cc) * (jn @ q[2:])

@@ -36,6 +36,11 @@ from . import ident, model
 ROOT = model.ROOT
 
 
+# the controller before the joint damping (the defaults up to commit 15450a8) and the shipped one
+PRE_JDAMP = {"jd1": 0.0, "jd2": 0.0, "kp_v": 1200.0}
+SHIPPED_JDAMP = {"jd1": 40.0, "jd2": 40.0, "jd_fc": 0.0, "kp_v": 900.0}
+
+
 class SessionError(Exception):
     pass
 
@@ -72,7 +77,8 @@ def session_params(folder: str) -> tuple[dict, dict]:
         except (TypeError, ValueError):
             raise SessionError(f"{sj}: firmware_params.{k} = {v!r}: expected a number") from None
     missing = [k for k in ("tick_us", "exc_mode", "exc_f0", "exc_f1", "exc_dur", "exc_delay", "kp_f",
-                           "ki_f", "kvfb", "kfff", "kp_v", "ki_v", "vel_lp_fc", "vel_lp_zeta") if k not in p]
+                           "ki_f", "kvfb", "kfff", "kp_v", "ki_v", "vel_lp_fc", "vel_lp_zeta",
+                           "jd1", "jd2", "jd_fc") if k not in p]
     if missing:
         raise SessionError(f"{folder}: parameters {', '.join(missing)} neither in scenario.json nor in the table")
     return p, sc
@@ -199,20 +205,29 @@ def analyse(folder: str, plots: bool = True) -> dict:
     res["model"]["backlash_df"] = mod["nbl"]
     res["model"]["m_n_kg"] = mod["m_n"]
     res["model"]["b_motor"] = mod["b_motor"]
+    res["model"]["jd"] = mod["jd"]
+    res["model"]["kp_v"] = float(p["kp_v"])
     res["config"]["qd"] = list(mcfg.qd)
     res["config"]["qd_std"] = list(mcfg.qd_std)
     # what-if: the model with one ingredient changed (the role of friction, scheduling, delays)
+    # the controller variants: "pre_jdamp" = the controller before the joint damping (jd1 = jd2
+    # = 0, kp_v 1200: the defaults up to 15450a8), "no_jdamp" = the shipped kp_v without it,
+    # "jdamp" = the shipped joint damping (jd 40, jd_fc 0, kp_v 900) whatever the session ran
     var = {}
-    for name, cfg_kw, plant_kw in (
-            ("viscous_only", {"stribeck": False}, {}),
-            ("gs_n_1", {"gs_n": 1.0}, {}),
-            ("kvfb_x2", {"gs_n": 2.0 * res["config"]["gs_n"]}, {}),
-            ("no_cmd_delay", {}, {"sim.cmd_delay_us": 0.0}),
+    for name, cfg_kw, plant_kw, par_kw in (
+            ("viscous_only", {"stribeck": False}, {}, {}),
+            ("gs_n_1", {"gs_n": 1.0}, {}, {}),
+            ("kvfb_x2", {"gs_n": 2.0 * res["config"]["gs_n"]}, {}, {}),
+            ("no_cmd_delay", {}, {"sim.cmd_delay_us": 0.0}, {}),
             ("static_friction_x1.5", {}, {"j1.static_friction": 1.5 * float(plant["j1.static_friction"]),
-                                          "j2.static_friction": 1.5 * float(plant["j2.static_friction"])})):
-        lv = model.LoopModel(p, dict(plant, **plant_kw), lm.arm)
+                                          "j2.static_friction": 1.5 * float(plant["j2.static_friction"])}, {}),
+            ("pre_jdamp", {}, {}, PRE_JDAMP),
+            ("no_jdamp", {}, {}, {"jd1": 0.0, "jd2": 0.0}),
+            ("jdamp", {}, {}, SHIPPED_JDAMP)):
+        lv = model.LoopModel(dict(p, **par_kw), dict(plant, **plant_kw), lm.arm)
         mv = ident.margins(f, lv.response(dataclasses.replace(mcfg, **cfg_kw), f)["L_in"])
-        var[name] = {"ms": mv["ms"], "phase_margin_deg": mv["phase_margin_deg"], "gain_margin_db": mv["gain_margin_db"]}
+        var[name] = {"ms": mv["ms"], "phase_margin_deg": mv["phase_margin_deg"], "gain_margin_db": mv["gain_margin_db"],
+                     "crossover_hz": mv["crossover_hz"]}
     res["model_variants"] = var
     # how well the model predicts: |L| ratio (dB) and phase difference over the band
     d_db = 20 * np.log10(np.abs(mod["L_in"]) / np.abs(meas["L_in"]))

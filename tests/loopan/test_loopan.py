@@ -265,3 +265,82 @@ def test_model_mass_along_the_normal_is_gen_schedules():
     m = 1 / (w @ np.linalg.solve(mm + ml, w))
     assert m == pytest.approx(model.GS.apparent_mass(v, math.radians(90), 0.3), rel=1e-12)
     assert np.all(np.diag(mm) > 0) and np.all(np.linalg.eigvalsh(ml) > 0)
+
+
+# ---- the joint damping (firmware/core/jdamp.c) in the model ----------------------------------------
+
+def _defaults(**kw):
+    from hil.runner import params as rparams
+    p = {k: v.default for k, v in rparams.load_table().items()}
+    p.update(kw)
+    return p
+
+
+def _lm(params, plant=None):
+    return model.LoopModel(params, plant or model.read_plant_cfg(model.PLANT_CFG), model.arm_model())
+
+
+def test_model_reads_the_shipped_joint_damping_and_refuses_bad_values():
+    p = _defaults()
+    d, a = _lm(p).jdamp()
+    assert d.tolist() == [p["jd1"], p["jd2"]] and a == 0.0  # params.csv: 40, 40, no filter
+    assert p["kp_v"] == 900.0
+    # the filter's coefficient as jdamp_config_init: exp(−2π fc·T), fc·T in Q16 rounded down
+    _, a = _lm(_defaults(jd_fc=20.0)).jdamp()
+    assert a == pytest.approx(math.exp(-2 * math.pi * math.floor(20 * 65536 * 1e-3) / 65536), rel=1e-12)
+    for fc in (0.5, 200.0):  # below 1 Hz, at a fifth of the 1 kHz tick
+        with pytest.raises(ValueError, match=f"jd_fc = {fc:g} Hz: expected 0"):
+            _lm(_defaults(jd_fc=fc)).jdamp()
+    with pytest.raises(ValueError, match="jd2 = -1 N·m·s/rad: expected ≥ 0"):
+        _lm(_defaults(jd2=-1.0)).jdamp()
+    p = _defaults()
+    del p["jd1"]
+    with pytest.raises(KeyError, match="'jd1' missing"):
+        _lm(p).jdamp()
+
+
+def test_joint_damping_enters_as_a_joint_velocity_feedback_on_the_right_joint():
+    # with the contact tangent along link 2, Jᵀt = (l1 sin q2, 0): the tangential P loop kp_v
+    # (ki_v = 0, gs_t = 1) is then a joint-1 velocity feedback of gain kp_v (l1 sin q2)², through
+    # the same actuator and velocity estimate as the joint damping: the two loops must be the same
+    q2 = math.radians(90)
+    cfg = model.Config(q2=q2, theta_r=q2 + math.pi / 2, k_contact=150000.0, gs_n=1.0, gs_t=1.0,
+                       stribeck=False)
+    f = np.array([1.0, 5.0, 12.0, 30.0, 60.0, 200.0])
+    l1 = model.arm_model()["l1"]
+    d_eq = 900.0 * (l1 * math.sin(q2)) ** 2
+    tang = _lm(_defaults(kp_v=900.0, ki_v=0.0, jd1=0.0, jd2=0.0)).response(cfg, f)["L_in"]
+    jd = _lm(_defaults(kp_v=0.0, ki_v=0.0, jd1=d_eq, jd2=0.0)).response(cfg, f)["L_in"]
+    assert np.max(np.abs(jd / tang - 1)) < 1e-9
+    wrong = _lm(_defaults(kp_v=0.0, ki_v=0.0, jd1=0.0, jd2=d_eq)).response(cfg, f)["L_in"]
+    assert np.max(np.abs(wrong / tang - 1)) > 0.5  # the test tells the joints apart
+
+
+@pytest.mark.parametrize("jd_fc", [0.0, 20.0])
+def test_joint_damping_changes_the_loop_gain_as_a_delayed_viscous_friction(jd_fc):
+    # at low frequency τ_d = −d H_jd q̇_meas is the joint viscous friction d, delayed by the loop's
+    # pieces: ZOH T/2, the tick T, sim.cmd_delay, the backward difference T/2, the velocity biquad
+    # 2ζ/ω_n, and with jd_fc the low-pass a T/(1 − a). So the change of L_in that d = 40 N·m·s/rad
+    # makes is that of +40 on j1/j2.viscous times e^{−jωτ}: the expected amount, in the model
+    p = _defaults(jd1=0.0, jd2=0.0, jd_fc=jd_fc)
+    plant = model.read_plant_cfg(model.PLANT_CFG)
+    cfg = model.Config(q2=math.radians(90), theta_r=0.5, k_contact=150000.0, gs_n=1.0, gs_t=1.0,
+                       stribeck=False)
+    f = np.array([0.2, 0.5])
+    L0 = _lm(p, plant).response(cfg, f)["L_in"]
+    Lj = _lm(dict(p, jd1=40.0, jd2=40.0), plant).response(cfg, f)["L_in"]
+    pv = dict(plant, **{"j1.viscous": plant["j1.viscous"] + 40.0, "j2.viscous": plant["j2.viscous"] + 40.0})
+    Lv = _lm(p, pv).response(cfg, f)["L_in"]
+    T = p["tick_us"] * 1e-6
+    _, a = _lm(dict(p, jd1=40.0, jd2=40.0)).jdamp()
+    tau = (T / 2 + T + plant["sim.cmd_delay_us"] * 1e-6 + T / 2
+           + 2 * p["vel_lp_zeta"] / (2 * math.pi * p["vel_lp_fc"]) + a * T / (1 - a))
+    ratio = (Lj - L0) / (Lv - L0)
+    want = np.exp(-2j * math.pi * f * tau)
+    assert np.max(np.abs(ratio - want)) < 3e-3, (ratio, want)
+    assert np.min(np.abs(Lj - L0) / np.abs(L0)) > 5e-3  # not a negligible change
+    # and a measurable one at the crossover's decade: |L_in| 5 Hz falls by more than 1 dB
+    f5 = np.array([5.0])
+    drop = 20 * np.log10(abs(_lm(p, plant).response(cfg, f5)["L_in"][0])
+                         / abs(_lm(dict(p, jd1=40.0, jd2=40.0), plant).response(cfg, f5)["L_in"][0]))
+    assert drop > 1.0 if jd_fc == 0.0 else drop > 0.5
