@@ -5,7 +5,7 @@ workpiece.pose; the plant refuses a contour out of reach or over the base, so a 
 normal at θr from link 1 (q1 is chosen so that the tip lies at 20° in the base frame); the
 start pose is 10 mm before the face, the approach along the normal. One repetition, ILC off,
 20 N, 10 mm/s, loopback transport, lockstep; the excitation (exc_*: a 1.5 N RMS multisine,
-2–60 Hz, 4 periods of 1.024 s from 1 s after the start of tracking) on the set-point (exc_mode 1)
+0.98–60 Hz (61 lines: harmonic 1 up, so the 3–5 Hz crossover has lines below it), 4 periods of 1.024 s from 1 s after the start of tracking) on the set-point (exc_mode 1)
 and, with --disturbance, a second session with the force disturbance (exc_mode 2). Each session
 folder gets loop.json and bode.png (hil.loopan.session); the table (measured vs model) is printed
 and written to DIR/sweep.md and DIR/sweep.json.
@@ -38,9 +38,12 @@ X0 = -0.035  # where on the face the probe meets it (local x) [m]
 R_MIN, R_MAX = 0.190, 0.655  # the plant's reach with its joint limits (a little inside)
 
 
+F0 = 0.9  # the excitation's lowest line: harmonic 1 (0.98 Hz); the force loop crosses over at 3-5 Hz
+
+
 def _params(exc_mode, amp, extra) -> str:
     """the [controller] params inline table: the excitation and the --params overrides"""
-    kv = {"exc_mode": exc_mode, "exc_amp": amp, "exc_f0": 2, "exc_f1": 60, "exc_dur": 4, "exc_delay": 1}
+    kv = {"exc_mode": exc_mode, "exc_amp": amp, "exc_f0": F0, "exc_f1": 60, "exc_dur": 4, "exc_delay": 1}
     kv.update(extra or {})
     return "{ " + ", ".join(f"{k} = {v:g}" for k, v in kv.items()) + " }"
 
