@@ -225,16 +225,13 @@ def analyse(folder: str, plots: bool = True) -> dict:
             ("no_jdamp", {}, {}, {"jd1": 0.0, "jd2": 0.0}),
             ("jdamp", {}, {}, SHIPPED_JDAMP)):
         lv = model.LoopModel(dict(p, **par_kw), dict(plant, **plant_kw), lm.arm)
-        mv = ident.margins(f, lv.response(dataclasses.replace(mcfg, **cfg_kw), f)["L_in"])
+        Lv = lv.response(dataclasses.replace(mcfg, **cfg_kw), f)["L_in"]
+        mv = ident.margins(f, Lv)
         var[name] = {"ms": mv["ms"], "phase_margin_deg": mv["phase_margin_deg"], "gain_margin_db": mv["gain_margin_db"],
-                     "crossover_hz": mv["crossover_hz"]}
+                     "crossover_hz": mv["crossover_hz"], **fit(Lv, meas["L_in"])}
     res["model_variants"] = var
     # how well the model predicts: |L| ratio (dB) and phase difference over the band
-    d_db = 20 * np.log10(np.abs(mod["L_in"]) / np.abs(meas["L_in"]))
-    d_ph = np.degrees(np.angle(mod["L_in"] / meas["L_in"]))
-    res["model_vs_measured"] = {"L_db_rms": float(np.sqrt(np.mean(d_db ** 2))),
-                                "L_db_max": float(np.max(np.abs(d_db))),
-                                "L_phase_deg_rms": float(np.sqrt(np.mean(d_ph ** 2)))}
+    res["model_vs_measured"] = fit(mod["L_in"], meas["L_in"])
     res["self_excited"] = residual_peak(fn[sl], k, per, tick_s)
     q2w = tm["q"][sl, 1]
     res["config"]["q2_range_deg"] = [math.degrees(float(np.min(q2w))), math.degrees(float(np.max(q2w)))]
@@ -248,6 +245,15 @@ def analyse(folder: str, plots: bool = True) -> dict:
     if plots:
         bode(os.path.join(folder, "bode.png"), f, meas, mod, res, coh)
     return res
+
+
+def fit(L_model: np.ndarray, L_meas: np.ndarray) -> dict:
+    """how well a model's L_in predicts the measured one over the lines: the RMS and the largest
+    |L| ratio [dB] and the RMS phase difference [deg]"""
+    d_db = 20 * np.log10(np.abs(L_model) / np.abs(L_meas))
+    d_ph = np.degrees(np.angle(L_model / L_meas))
+    return {"L_db_rms": float(np.sqrt(np.mean(d_db ** 2))), "L_db_max": float(np.max(np.abs(d_db))),
+            "L_phase_deg_rms": float(np.sqrt(np.mean(d_ph ** 2)))}
 
 
 def residual_peak(y: np.ndarray, k: np.ndarray, period: int, tick_s: float, fmin: float = 2.5,

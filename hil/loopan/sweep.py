@@ -152,14 +152,23 @@ def run_one(job) -> dict:
     name, folder, toml, build, meta = job
     os.makedirs(folder, exist_ok=True)
     sc = os.path.join(folder, "scenario-in.toml")
-    with open(sc, "w", encoding="utf-8") as fh:
-        fh.write(toml)
+    if meta.get("reanalyse"):
+        with open(sc, encoding="utf-8") as fh:
+            if fh.read() != toml:
+                return dict(meta, name=name, folder=folder, error=f"--reanalyse: {sc} is not the scenario "
+                            "these options generate (other --params, --amp or --plant-config?)")
+    else:
+        with open(sc, "w", encoding="utf-8") as fh:
+            fh.write(toml)
     out = os.path.join(folder, "session")
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    r = subprocess.run([sys.executable, "-m", "hil.runner", sc, "--out", out, "--force", "--quiet",
-                        "--build", build, "--no-build"],
-                       capture_output=True, text=True, env=env, cwd=ROOT)
-    row = dict(meta, name=name, folder=out)
+    if meta.get("reanalyse"):
+        r = subprocess.CompletedProcess([], 0, "", "")  # the session is there: analyse it again
+    else:
+        r = subprocess.run([sys.executable, "-m", "hil.runner", sc, "--out", out, "--force", "--quiet",
+                            "--build", build, "--no-build"],
+                           capture_output=True, text=True, env=env, cwd=ROOT)
+    row = dict({k: v for k, v in meta.items() if k != "reanalyse"}, name=name, folder=out)
     try:
         res = session.analyse(out)
         row.update(config=res["config"], measured=res["measured"], model=res["model"],
@@ -218,6 +227,9 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default="",
                     help="firmware parameter overrides for every session, k=v,k=v (e.g. the controller "
                          "before the joint damping: jd1=0,jd2=0,kp_v=1200)")
+    ap.add_argument("--reanalyse", action="store_true",
+                    help="do not run the sessions: analyse the folders of an earlier sweep with the same "
+                         "options again (after a change of the model) and rewrite sweep.md, sweep.json")
     a = ap.parse_args(argv)
     extra = {}
     for item in [x for x in a.params.split(",") if x.strip()]:
@@ -249,8 +261,9 @@ def main(argv=None) -> int:
         print(f"hil.loopan.sweep: --plant-config {a.plant_config}: no such file", file=sys.stderr)
         return 2
     os.makedirs(a.out, exist_ok=True)
-    b = subprocess.run(["make", "--no-print-directory", "-j2", f"BUILD={a.build}", f"{a.build}/bin/scara-sil"],
-                       cwd=ROOT, capture_output=True, text=True)
+    b = subprocess.CompletedProcess([], 0, "", "") if a.reanalyse else subprocess.run(
+        ["make", "--no-print-directory", "-j2", f"BUILD={a.build}", f"{a.build}/bin/scara-sil"],
+        cwd=ROOT, capture_output=True, text=True)
     if b.returncode:
         print(f"hil.loopan.sweep: build failed:\n{b.stdout[-2000:]}{b.stderr[-2000:]}", file=sys.stderr)
         return 1
@@ -261,7 +274,7 @@ def main(argv=None) -> int:
         if a.circle:
             name = f"C-exc{exc}{a.tag}"
             jobs.append((name, os.path.join(a.out, name), disk_scenario(name, exc, a.amp, pc, extra), build,
-                         {"exc": exc, "material": "iron"}))
+                         {"exc": exc, "material": "iron", "reanalyse": a.reanalyse}))
             continue
         for mat in mats:
             for q2 in q2s:
@@ -273,7 +286,8 @@ def main(argv=None) -> int:
                         print(f"hil.loopan.sweep: {name}: skipped: {e}", file=sys.stderr)
                         continue
                     jobs.append((name, os.path.join(a.out, name), toml, build,
-                                 {"exc": exc, "material": mat, "q2_deg": q2, "rel_deg": rel}))
+                                 {"exc": exc, "material": mat, "q2_deg": q2, "rel_deg": rel,
+                                  "reanalyse": a.reanalyse}))
     rows = []
     with cf.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
         for i, row in enumerate(ex.map(run_one, jobs)):

@@ -1,0 +1,198 @@
+"""python -m hil.loopan.tables AFTER [--before BEFORE] — docs/loop-analysis.md's tables from sweeps.
+
+AFTER and BEFORE are bench-loop folders (make bench-loop LOOP_OUT=DIR): DIR/sweep.json (the walls),
+DIR/disk-C/sweep.json and DIR/disk-C-degraded/sweep.json (disk C, nominal and degraded plant).
+Prints markdown: the measured and modelled margins per configuration for each excitation, the
+model's prediction errors, the summary per material and plant against the targets (PM ≥ 45°,
+GM ≥ 6 dB), and with --before the before/after table of the same configurations.
+
+Conventions: "–" for a gain margin = L_in does not cross the negative real axis inside the
+measured band (0.98–60 Hz) with |L_in| < 1 (no phase crossover to measure there); the guaranteed
+lower bound from the sensitivity peak, GM ≥ 20 log10(Ms / (Ms − 1)) and PM ≥ 2 asin(1 / (2 Ms)),
+is printed beside the worst case.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+PM_MIN, GM_MIN = 45.0, 6.0
+
+
+def load(folder: str) -> list[dict]:
+    rows = []
+    for sub, plant in (("", "nominal"), ("disk-C", "nominal"), ("disk-C-degraded", "degraded")):
+        p = os.path.join(folder, sub, "sweep.json")
+        if not os.path.isfile(p):
+            if sub == "":
+                raise FileNotFoundError(f"{p}: no sweep.json (expected a make bench-loop LOOP_OUT folder)")
+            continue
+        with open(p, encoding="utf-8") as fh:
+            for r in json.load(fh):
+                r["plant"] = plant
+                r["piece"] = "disk C" if sub else "wall"
+                if sub:
+                    r["material"] = "iron"
+                rows.append(r)
+    return rows
+
+
+def f(v, spec=".0f"):
+    return "–" if v is None else format(v, spec)
+
+
+def key(r):
+    return (r["name"].replace("-degraded", ""), r["plant"])
+
+
+def label(r):
+    if r["piece"] == "disk C":
+        return f"disk C ({r['plant']})"
+    return f"{r['material']} q2 {r['q2_deg']:.0f} n {r['rel_deg']:+.0f}"
+
+
+def per_config(rows, exc) -> str:
+    out = ["| configuration | θr [deg] | measured PM [deg] | GM [dB] | Ms | f_c [Hz] | model PM [deg] | GM [dB] | Ms "
+           "| f_c [Hz] | ΔPM model−meas [deg] | Δf_c [%] | ‖L‖ err rms [dB] | ∠L err rms [deg] | coherence | "
+           "unexcited peak [N @ Hz] |\n",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"]
+    for r in rows:
+        if r["exc"] != exc:
+            continue
+        if "error" in r:
+            out.append(f"| {label(r)} | failed: {r['error'][:150]} |||||||||||||||\n")
+            continue
+        c, m, mm, fit = r["config"], r["measured"], r["model"], r["fit"]
+        dpm = (None if m["phase_margin_deg"] is None or mm["phase_margin_deg"] is None
+               else mm["phase_margin_deg"] - m["phase_margin_deg"])
+        dfc = (None if m["crossover_hz"] is None or mm["crossover_hz"] is None
+               else 100 * (mm["crossover_hz"] / m["crossover_hz"] - 1))
+        out.append(f"| {label(r)} | {c['theta_r_deg']:.0f} | {f(m['phase_margin_deg'])} | "
+                   f"{f(m['gain_margin_db'], '.1f')} | {m['ms']:.2f} | {f(m['crossover_hz'], '.1f')} | "
+                   f"{f(mm['phase_margin_deg'])} | {f(mm['gain_margin_db'], '.1f')} | {mm['ms']:.2f} | "
+                   f"{f(mm['crossover_hz'], '.1f')} | {f(dpm, '+.0f')} | {f(dfc, '+.0f')} | "
+                   f"{fit['L_db_rms']:.1f} | {fit['L_phase_deg_rms']:.0f} | {m['coherence_median']:.2f} | "
+                   f"{r['self_excited']['amplitude_n']:.2f} @ {r['self_excited']['hz']:.1f} |\n")
+    return "".join(out)
+
+
+def ok(m) -> bool:
+    pm_ok = m["phase_margin_deg"] is None or m["phase_margin_deg"] >= PM_MIN
+    gm_ok = m["gain_margin_db"] is None or m["gain_margin_db"] >= GM_MIN
+    return pm_ok and gm_ok
+
+
+def worst(rows, which="measured"):
+    good = [r for r in rows if "error" not in r]
+    pms = [(r[which]["phase_margin_deg"], r) for r in good if r[which]["phase_margin_deg"] is not None]
+    gms = [(r[which]["gain_margin_db"], r) for r in good if r[which]["gain_margin_db"] is not None]
+    mss = [(r[which]["ms"], r) for r in good]
+    return (min(pms, key=lambda t: t[0]) if pms else None, min(gms, key=lambda t: t[0]) if gms else None,
+            max(mss, key=lambda t: t[0]) if mss else None, sum(ok(r[which]) for r in good), len(good),
+            len(rows) - len(good))
+
+
+def summary(rows, title="") -> str:
+    out = [f"| {title or 'set'} | excitation | sessions | meet PM ≥ 45° and GM ≥ 6 dB | worst PM [deg] (where) | "
+           "worst GM [dB] (where) | worst Ms (where) | GM, PM bound from worst Ms [dB, deg] | model: worst PM, GM, Ms |\n",
+           "|---|---|---|---|---|---|---|---|---|\n"]
+    groups = []
+    for mat in ("aluminium", "iron", "wood"):
+        groups.append((f"{mat} walls", [r for r in rows if r["piece"] == "wall" and r["material"] == mat]))
+    groups.append(("disk C, nominal plant", [r for r in rows if r["piece"] == "disk C" and r["plant"] == "nominal"]))
+    groups.append(("disk C, degraded plant", [r for r in rows if r["piece"] == "disk C" and r["plant"] == "degraded"]))
+    for name, g in groups:
+        for exc in (1, 2):
+            sel = [r for r in g if r["exc"] == exc]
+            if not sel:
+                continue
+            pm, gm, ms, n_ok, n, n_err = worst(sel)
+            mpm, mgm, mms, _, _, _ = worst(sel, "model")
+            bound = "–"
+            if ms is not None and ms[0] > 1:
+                bound = f"{20 * math.log10(ms[0] / (ms[0] - 1)):.1f}, {math.degrees(2 * math.asin(1 / (2 * ms[0]))):.0f}"
+            where = lambda t, spec: "–" if t is None else f"{format(t[0], spec)} ({label(t[1])})"  # noqa: E731
+            out.append(f"| {name} | {'set-point' if exc == 1 else 'disturbance'} | {n}"
+                       f"{f' (+{n_err} failed)' if n_err else ''} | {n_ok}/{n} | {where(pm, '.0f')} | "
+                       f"{where(gm, '.1f')} | {where(ms, '.2f')} | {bound} | "
+                       f"{f(mpm and mpm[0])}, {f(mgm and mgm[0], '.1f')}, {f(mms and mms[0], '.2f')} |\n")
+    return "".join(out)
+
+
+def before_after(after, before) -> str:
+    b = {(key(r), r["exc"]): r for r in before}
+    out = ["| configuration | excitation | measured PM before → after [deg] | GM [dB] | Ms | f_c [Hz] "
+           "| model PM before → after [deg] | model Ms |\n", "|---|---|---|---|---|---|---|---|\n"]
+    for r in after:
+        o = b.get((key(r), r["exc"]))
+        if o is None or "error" in r or "error" in o:
+            continue
+        m, mo, mm, mmo = r["measured"], o["measured"], r["model"], o["model"]
+        out.append(f"| {label(r)} | {'set-point' if r['exc'] == 1 else 'disturbance'} | "
+                   f"{f(mo['phase_margin_deg'])} → {f(m['phase_margin_deg'])} | "
+                   f"{f(mo['gain_margin_db'], '.1f')} → {f(m['gain_margin_db'], '.1f')} | "
+                   f"{mo['ms']:.2f} → {m['ms']:.2f} | {f(mo['crossover_hz'], '.1f')} → {f(m['crossover_hz'], '.1f')} | "
+                   f"{f(mmo['phase_margin_deg'])} → {f(mm['phase_margin_deg'])} | {mmo['ms']:.2f} → {mm['ms']:.2f} |\n")
+    return "".join(out)
+
+
+def fit_summary(rows) -> str:
+    """how well the model predicts, per excitation: medians and worst of the errors"""
+    out = ["| excitation | sessions | PM error model−meas: median abs, worst [deg] | f_c error: median abs, worst [%] "
+           "| ‖L‖ err rms: median, worst [dB] | ∠L err rms: median, worst [deg] | Ms error: median abs [−] |\n",
+           "|---|---|---|---|---|---|---|\n"]
+    for exc in (1, 2):
+        sel = [r for r in rows if r["exc"] == exc and "error" not in r]
+        dpm = [r["model"]["phase_margin_deg"] - r["measured"]["phase_margin_deg"] for r in sel
+               if r["model"]["phase_margin_deg"] is not None and r["measured"]["phase_margin_deg"] is not None]
+        dfc = [100 * (r["model"]["crossover_hz"] / r["measured"]["crossover_hz"] - 1) for r in sel
+               if r["model"]["crossover_hz"] is not None and r["measured"]["crossover_hz"] is not None]
+        db = [r["fit"]["L_db_rms"] for r in sel]
+        ph = [r["fit"]["L_phase_deg_rms"] for r in sel]
+        dms = [abs(r["model"]["ms"] - r["measured"]["ms"]) for r in sel]
+
+        def med(v):
+            v = sorted(v)
+            return None if not v else (v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2]))
+
+        def wst(v):
+            return None if not v else max(v, key=abs)
+        out.append(f"| {'set-point' if exc == 1 else 'disturbance'} | {len(sel)} | "
+                   f"{f(med([abs(x) for x in dpm]))}, {f(wst(dpm), '+.0f')} ({len(dpm)} with both) | "
+                   f"{f(med([abs(x) for x in dfc]))}, {f(wst(dfc), '+.0f')} | {f(med(db), '.1f')}, {f(wst(db), '.1f')} | "
+                   f"{f(med(ph))}, {f(wst(ph))} | {f(med(dms), '.2f')} |\n")
+    return "".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hil.loopan.tables", description=__doc__.split("\n")[0])
+    ap.add_argument("after", help="bench-loop folder (the controller under test)")
+    ap.add_argument("--before", help="bench-loop folder of the comparison controller")
+    a = ap.parse_args(argv)
+    try:
+        after = load(a.after)
+        before = load(a.before) if a.before else None
+    except (OSError, ValueError) as e:
+        print(f"hil.loopan.tables: {e}", file=sys.stderr)
+        return 2
+    print("### Summary against the targets\n")
+    print(summary(after))
+    if before:
+        print("\n### Summary, comparison controller\n")
+        print(summary(before))
+    print("\n### Model vs measurement\n")
+    print(fit_summary(after))
+    for exc, name in ((1, "set-point excitation (exc_mode 1)"), (2, "force disturbance (exc_mode 2)")):
+        print(f"\n### Per configuration, {name}\n")
+        print(per_config(after, exc))
+    if before:
+        print("\n### Before → after\n")
+        print(before_after(after, before))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
