@@ -236,6 +236,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->sup.q_max[1] = p->q2_max;
     cfg->sup.stale_ticks = (uint32_t)p->sup_stale_ticks;
     cfg->sup.wd_ticks = (uint32_t)p->sup_wd_ticks;
+    cfg->sup.drive_off_ticks = (uint32_t)p->sup_drive_off_ticks;
     /* set-points and phases */
     cfg->vt_set = p->vt_set;
     cfg->vt_step = per_tick(p->vt_acc, cfg->tick_us);
@@ -810,6 +811,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             }
         }
     }
+    /* a drive commanded on must say it is on (lost commands switch it off: docs/bus.md);
+     * the drive's sample arrives with its encoder's (fresh bit j) */
+    sup_check_drive_on(&cfg->sup, &st->sup, in->tick, enabled ? st->drive_cmd_last : 0U,
+                       in->drive_on, in->fresh);
 
     /* 6. control law of the phase */
     q30_t sn;
@@ -928,10 +933,11 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             /* the path learner also skips the force ramp (its error is the ramp, not the part) */
             fn_ilc = ctl_ilc_path_correction(
                 cfg, st, kp.x, kp.y, fn,
-                st->tf.contact && st->vt_ref != 0 && st->fn_ramp == cfg->fn_set);
+                f_fresh && st->tf.contact && st->vt_ref != 0 && st->fn_ramp == cfg->fn_set);
         } else {
-            fn_ilc =
-                ctl_ilc_correction(cfg, st, q[1], theta_r, fn, st->tf.contact && st->vt_ref != 0);
+            /* learn only from a force sample of this tick (a held one is no measurement) */
+            fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn,
+                                        f_fresh && st->tf.contact && st->vt_ref != 0);
         }
         fn_ref = fix_add_sat(st->fn_ramp, fn_ilc);
         if (cfg->exc.target != (uint8_t)EXC_OFF) {
@@ -1086,6 +1092,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             out->duty[j] = fix_sat16(d);
         }
     }
+    st->drive_cmd_last = out->drive_enable;
     if (st->phase_ticks < UINT32_MAX) {
         st->phase_ticks++;
     }

@@ -14,7 +14,8 @@
  *   if (ctl_config_from_params(&p, &cfg, &err) != 0) { report err; refuse to run; }
  *   ctl_state_t st;  ctl_init(&cfg, &st);
  *   every tick (after SYNC, with what the bus delivered for this tick):
- *     ctl_inputs_t in = { .tick, .enc_raw, .force_raw, .fresh, .drive_ready, .cmd, .mode };
+ *     ctl_inputs_t in = { .tick, .enc_raw, .force_raw, .fresh, .drive_ready, .drive_on, .cmd,
+ *                         .mode };
  *     ctl_outputs_t out;
  *     ctl_step(&cfg, &st, &in, &out);
  *     send out.duty[], out.drive_enable; publish out.phase/.fault/.status and out.tm (telemetry)
@@ -73,7 +74,8 @@ extern "C" {
 #define CTL_FRESH_FORCE 0x04U
 #define CTL_FRESH_ALL 0x07U
 
-/* Bits of ctl_inputs_t.drive_ready: drive j reports ready (no drive fault). */
+/* Bits of ctl_inputs_t.drive_ready: drive j reports ready (no drive fault). The same bits in
+ * ctl_inputs_t.drive_on: drive j reports its power stage on (the feedback's Enabled bit). */
 #define CTL_DRIVE1 0x01U
 #define CTL_DRIVE2 0x02U
 
@@ -110,6 +112,8 @@ typedef struct {
     int16_t force_raw[2]; /* raw Fx, Fy counts of the F/T sensor (base frame, belt-held) */
     uint8_t fresh;        /* CTL_FRESH_* bits */
     uint8_t drive_ready;  /* CTL_DRIVE* bits */
+    uint8_t drive_on;     /* CTL_DRIVE* bits: Enabled in this tick's drive feedback (it answers
+                             the previous tick's command; sup_drive_off_ticks of grace) */
     uint8_t cmd;          /* ctl_cmd_t, acted on in this tick (edge, not level) */
     uint8_t mode;         /* ctl_mode_t requested with CTL_CMD_START */
 } ctl_inputs_t;
@@ -286,6 +290,7 @@ typedef struct {
     pid_state_t pid_f; /* normal force PI */
     pid_state_t pid_n; /* normal velocity loop in approach/retract */
     sup_state_t sup;
+    uint8_t drive_cmd_last; /* CTL_DRIVE* bits commanded in the last tick (out.drive_enable) */
     q24_t vt_ref;           /* ramped tangential set-point */
     q16_t fn_ramp;          /* ramped force set-point (without ILC) */
     q16_t u_n_last;         /* last normal command U_n + ff (bumpless transfer) */

@@ -9,6 +9,8 @@ void sup_reset(sup_state_t *st)
     st->stale[0] = 0U;
     st->stale[1] = 0U;
     st->stale[2] = 0U;
+    st->drive_off[0] = 0U;
+    st->drive_off[1] = 0U;
 }
 
 void sup_clear_fault(sup_state_t *st)
@@ -91,6 +93,26 @@ void sup_check_torque(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, c
     for (unsigned j = 0; j < 2U; j++) {
         if (fix_abs_sat(tau[j]) > cfg->tau_max[j]) {
             (void)sup_trip(st, SUP_FAULT_TORQUE, j, tau[j], tick);
+        }
+    }
+}
+
+void sup_check_drive_on(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, uint8_t cmd_prev,
+                        uint8_t reported, uint8_t fresh)
+{
+    for (unsigned j = 0; j < 2U; j++) {
+        const unsigned bit = 1U << j;
+        if ((cmd_prev & bit) == 0U) {
+            st->drive_off[j] = 0U;
+        } else if ((fresh & bit) == 0U) {
+            /* no sample this tick: the count holds */
+        } else if ((reported & bit) != 0U) {
+            st->drive_off[j] = 0U;
+        } else if (st->drive_off[j] < UINT32_MAX) {
+            st->drive_off[j]++;
+        }
+        if (st->drive_off[j] > cfg->drive_off_ticks) {
+            (void)sup_trip(st, SUP_FAULT_DRIVE_OFF, j, sat_u32(st->drive_off[j]), tick);
         }
     }
 }

@@ -28,6 +28,9 @@ typedef enum {
                                      value = the law's MODE_ST_* bits */
     SUP_FAULT_MODE_SAT = 11, /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
                                      τ is not the law's; value = MODE_ST_* bits */
+    SUP_FAULT_DRIVE_OFF = 12, /* a drive commanded on reports Enabled = 0 in more than
+                                 drive_off_ticks consecutive fresh samples (lost commands: the
+                                 drive's own watchdog switched it off); joint j; value = ticks */
 } sup_fault_t;
 
 typedef struct {
@@ -38,6 +41,9 @@ typedef struct {
     int32_t q_max[2];
     uint32_t stale_ticks; /* ≥ 1 */
     uint32_t wd_ticks;    /* ≥ 1 */
+    uint32_t drive_off_ticks; /* ≥ 1: fresh drive samples reporting Enabled = 0 while commanded
+                                 on that are tolerated (the drive's answer lags the command by
+                                 one tick; a late command may cost one more) */
 } sup_config_t;
 
 typedef struct {
@@ -48,6 +54,8 @@ typedef struct {
     uint32_t last_tick;
     bool have_tick;
     uint32_t stale[3]; /* consecutive ticks without a fresh sample: enc1, enc2, force */
+    uint32_t drive_off[2]; /* consecutive fresh samples of drive j reporting Enabled = 0 while
+                              it was commanded on */
 } sup_state_t;
 
 void sup_reset(sup_state_t *st);       /* clears the latch and the counters */
@@ -70,5 +78,15 @@ void sup_check_limits(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, q
 
 /* sup_check_torque: the joint torque commands. Comparisons only. */
 void sup_check_torque(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, const q16_t tau[2]);
+
+/*
+ * sup_check_drive_on: a drive that was commanded on in the previous tick (cmd_prev: bit j) must
+ * report Enabled (reported: bit j) in this tick's feedback (fresh: bit j = its sample arrived;
+ * a missing sample neither counts nor clears: staleness is sup_check_inputs' job). More than
+ * drive_off_ticks consecutive samples reporting off trip SUP_FAULT_DRIVE_OFF (value = that
+ * count). A drive not commanded on clears its count. Comparisons only; counters saturate.
+ */
+void sup_check_drive_on(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, uint8_t cmd_prev,
+                        uint8_t reported, uint8_t fresh);
 
 #endif /* SCARA_SUP_H */

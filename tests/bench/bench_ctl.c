@@ -124,6 +124,7 @@ int main(int argc, char **argv)
         in.force_raw[1] = fcount(-fmag * sin(fdir) - 0.5 + 0.03 * (urand() - 0.5));
         in.fresh = CTL_FRESH_ALL;
         in.drive_ready = CTL_DRIVE1 | CTL_DRIVE2;
+        in.drive_on = CTL_DRIVE1 | CTL_DRIVE2;
         in.cmd = cmd;
         in.mode = CTL_MODE_HYBRID;
         ctl_outputs_t out;

@@ -184,7 +184,7 @@ struct ctl_ref {
     // joint damping about q̇_c = J⁻¹ v̄t t in tracking (jdamp.h): gains, low-pass coefficient, state
     double jd[2] = {0, 0}, jd_a = 0, jd_e[2] = {0, 0};
     double f_max, tau_max[2], qd_max, qmin[2], qmax[2];
-    unsigned stale_max, wd_max;
+    unsigned stale_max, wd_max, drive_off_max;
     double vt_set, vt_step, fn_set, fn_step;
     double app_dir, app_speed, app_max_dist, app_f_contact;
     unsigned app_contact_ticks, trk_lost_ticks, trk_reapproach_max;
@@ -224,6 +224,8 @@ struct ctl_ref {
     bool have_tick = false;
     uint32_t last_tick = 0;
     uint32_t stale[3] = {0, 0, 0};
+    uint32_t drive_off[2] = {0, 0};
+    unsigned drive_cmd_last = 0;
 
     void trip(int code)
     {
@@ -357,6 +359,7 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->qmax[1] = pv(p, PARAM_Q2_MAX);
     r->stale_max = unsigned(p->sup_stale_ticks);
     r->wd_max = unsigned(p->sup_wd_ticks);
+    r->drive_off_max = unsigned(p->sup_drive_off_ticks);
     r->vt_set = pv(p, PARAM_VT_SET);
     // the set-point ramps advance by the configuration's per-tick steps (rounded to Q7.24 and
     // Q15.16 once, like the integer tick counts): vt_acc · dt = 1e-4 m/s is 1677.72 LSB, stored
@@ -607,6 +610,17 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         for (int j = 0; j < 2; j++)
             if (!(in->drive_ready & (1u << j))) r->trip(SUP_FAULT_DRIVE);
     }
+    // a drive commanded on in the last tick reports Enabled (its fresh samples; grace ticks)
+    for (int j = 0; j < 2; j++) {
+        const unsigned b = 1u << j;
+        if (!enabled || !(r->drive_cmd_last & b))
+            r->drive_off[j] = 0;
+        else if ((in->fresh & b) && (in->drive_on & b))
+            r->drive_off[j] = 0;
+        else if (in->fresh & b)
+            r->drive_off[j]++;
+        if (r->drive_off[j] > r->drive_off_max) r->trip(SUP_FAULT_DRIVE_OFF);
+    }
 
     // control law
     const Eigen::Vector2d n(std::cos(r->theta), std::sin(r->theta));
@@ -709,6 +723,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
             out->duty[j] = std::max(-1.0, std::min(32767.0 / 32768.0, d));
         }
     }
+    r->drive_cmd_last = out->drive_enable;
     r->phase_ticks++;
     out->tau[0] = tau[0];
     out->tau[1] = tau[1];

@@ -30,6 +30,7 @@ typedef struct {
     double bias[2];    /* sensor bias [N] (sensor frame: force on the probe) */
     uint8_t fresh;
     uint8_t drive_ready;
+    uint8_t drive_on; /* Enabled bits the drives report */
     uint8_t mode; /* ctl_inputs_t.mode sent every tick */
 } rig_t;
 
@@ -49,6 +50,7 @@ static void rig_init(rig_t *r, const params_t *p)
     r->bias[1] = -0.5;
     r->fresh = CTL_FRESH_ALL;
     r->drive_ready = CTL_DRIVE1 | CTL_DRIVE2;
+    r->drive_on = CTL_DRIVE1 | CTL_DRIVE2;
 }
 
 static void rig_defaults(void)
@@ -76,6 +78,7 @@ static void step(uint8_t cmd)
     }
     in.fresh = R.fresh;
     in.drive_ready = R.drive_ready;
+    in.drive_on = R.drive_on;
     in.cmd = cmd;
     in.mode = R.mode;
     R.prev = R.out;
@@ -674,6 +677,156 @@ static double ilc_two_runs(int enable)
     return second;
 }
 
+/* Lost drive commands (issue 18): a drive commanded on that reports Enabled = 0 is tolerated
+ * for sup_drive_off_ticks fresh samples (2), the next one trips DRIVE_OFF with zero duty and the
+ * drives off in that tick; a missing sample neither counts nor clears; not-enabled reports
+ * while the controller does not command the drive (idle, the START tick's lag) trip nothing. */
+static void drive_off(void **state)
+{
+    (void)state;
+    tracking_rig();
+    R.drive_on = CTL_DRIVE2; /* drive 1 says it is off */
+    steps((int)R.p.sup_drive_off_ticks);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_DRIVE_OFF);
+    assert_int_equal(R.out.tm.fault_joint, 0);
+    assert_int_equal(R.out.tm.fault_value, (int32_t)R.p.sup_drive_off_ticks + 1);
+    /* a stale sample of drive 2 holds its count */
+    tracking_rig();
+    R.drive_on = CTL_DRIVE1;
+    steps(2);
+    R.fresh = CTL_FRESH_ALL & ~CTL_FRESH_ENC2;
+    steps(2); /* 2 stale samples (below sup_stale_ticks): the count stays at 2 */
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    R.fresh = CTL_FRESH_ALL;
+    step(CTL_CMD_NONE);
+    expect_trip(SUP_FAULT_DRIVE_OFF);
+    assert_int_equal(R.out.tm.fault_joint, 1);
+    /* one report of "on" clears the count: off, off, on, off, off never trips */
+    tracking_rig();
+    for (int k = 0; k < 20; k++) {
+        R.drive_on = (k % 3 == 2) ? (CTL_DRIVE1 | CTL_DRIVE2) : 0U;
+        step(CTL_CMD_NONE);
+        assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    }
+    /* idle with the drives reporting off, and the START tick (the drives answer the command
+     * of the tick before): nothing trips; the drives then report on */
+    rig_defaults();
+    R.drive_on = 0U;
+    steps(50);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+    step(CTL_CMD_START);
+    assert_int_equal(R.out.phase, CTL_PHASE_APPROACH);
+    R.drive_on = CTL_DRIVE1 | CTL_DRIVE2;
+    steps(100);
+    assert_int_equal(R.out.fault, SUP_FAULT_NONE);
+}
+
+/* A repetition that ends in DRIVE_OFF teaches the ILC nothing, on both indexes: run 1 tracks
+ * 2 N below the set-point (moving along the contour for the path index) and its drive 1 stops
+ * answering "on" half-way; after the reset run 2 gets no correction and the learner counts one
+ * faulted repetition, none learned. */
+static void ilc_two_runs_drive_off(uint8_t index, double *second, uint32_t *learned,
+                                   uint32_t *faulted)
+{
+    params_t p;
+    params_defaults(&p);
+    p.ilc_enable = 1;
+    p.ilc_index = index;
+    rig_init(&R, &p);
+    const double q0[2] = {R.q[0], R.q[1]};
+    for (int run = 0; run < 2; run++) {
+        R.q[0] = q0[0];
+        R.q[1] = q0[1];
+        set_force_dir(0, 0);
+        steps(100);
+        to_track();
+        set_force_dir(18.0, 0.0);
+        for (int k = 0; k < 1500 && R.out.fault == SUP_FAULT_NONE; k++) {
+            if (run == 0 && k == 1000) {
+                R.drive_on = CTL_DRIVE2; /* the drive's watchdog switched it off */
+            }
+            move_tip(0, -0.00002, 1); /* 20 mm/s along the contour */
+        }
+        if (run == 0) {
+            assert_int_equal(R.out.fault, SUP_FAULT_DRIVE_OFF);
+            R.drive_on = CTL_DRIVE1 | CTL_DRIVE2;
+            set_force_dir(0, 0);
+            step(CTL_CMD_RESET);
+            assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+            steps(50);
+            continue;
+        }
+        assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+        *second = fixconv_from_q16(R.out.tm.fn_ilc);
+    }
+    if (index == CTL_ILC_INDEX_PATH) {
+        *learned = R.st.ilc_path.reps_learned;
+        *faulted = R.st.ilc_path.reps_faulted;
+    } else {
+        *learned = R.st.ilc.reps_learned;
+        *faulted = R.st.ilc.reps_faulted;
+    }
+}
+
+static void ilc_drive_off_teaches_nothing(void **state)
+{
+    (void)state;
+    for (uint8_t index = 0; index < 2U; index++) {
+        double second = -1;
+        uint32_t learned = 99, faulted = 0;
+        ilc_two_runs_drive_off(index, &second, &learned, &faulted);
+        print_message("ilc_index %u: run 2 correction %.4f N, learned %u, faulted %u\n",
+                      (unsigned)index, second, (unsigned)learned, (unsigned)faulted);
+        assert_true(second == 0.0);
+        assert_int_equal(learned, 0);
+        assert_int_equal(faulted, 1);
+    }
+}
+
+/* The ILC learns only from fresh force samples (issue 18): run 1 tracks at a fixed pose with
+ * the force in blocks of three ticks: 16 N fresh, a lost sample (the controller holds 16 N),
+ * 24 N fresh. The fresh samples average 20 N = fn_set (no error: run 2 gets no correction);
+ * learning the held one too would average 18.7 N and add 0.5 · 1.33 = 0.67 N. */
+static void ilc_learns_fresh_samples_only(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    p.ilc_enable = 1;
+    rig_init(&R, &p);
+    const double q0[2] = {R.q[0], R.q[1]};
+    double second = -1;
+    for (int run = 0; run < 2; run++) {
+        R.q[0] = q0[0];
+        R.q[1] = q0[1];
+        set_force_dir(0, 0);
+        steps(100);
+        to_track();
+        for (int k = 0; k < 1500; k++) {
+            const int m = k % 3;
+            R.fresh = (run == 0 && m == 1) ? (CTL_FRESH_ENC1 | CTL_FRESH_ENC2) : CTL_FRESH_ALL;
+            set_force_dir((run == 1) ? 20.0 : (m == 2 ? 24.0 : 16.0), 0.0);
+            step(CTL_CMD_NONE);
+        }
+        R.fresh = CTL_FRESH_ALL;
+        assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+        if (run == 1) {
+            second = fixconv_from_q16(R.out.tm.fn_ilc);
+        }
+        step(CTL_CMD_STOP);
+        set_force_dir(0, 0);
+        retract_until_return();
+        follow_return(100000);
+        assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+        steps(50);
+    }
+    print_message("ILC correction in run 2 after a run with lost force samples: %.4f N\n", second);
+    assert_true(fabs(second) < 0.05);
+    assert_int_equal(R.st.ilc.reps_learned, 2);
+}
+
 static void ilc_wiring(void **state)
 {
     (void)state;
@@ -958,6 +1111,9 @@ int main(void)
         cmocka_unit_test(commands),
         cmocka_unit_test(supervisor_limits),
         cmocka_unit_test(ilc_wiring),
+        cmocka_unit_test(drive_off),
+        cmocka_unit_test(ilc_drive_off_teaches_nothing),
+        cmocka_unit_test(ilc_learns_fresh_samples_only),
         cmocka_unit_test(config_checks),
         cmocka_unit_test(book_modes),
         cmocka_unit_test(retract_return_idle),

@@ -201,6 +201,7 @@ static void run(const params_t *pp, const char *name)
             drop_run = 0;
         }
         in.drive_ready = CTL_DRIVE1 | CTL_DRIVE2;
+        in.drive_on = CTL_DRIVE1 | CTL_DRIVE2;
         in.cmd = cmd;
         in.mode = CTL_MODE_HYBRID;
         /* --- both controllers --- */

@@ -181,6 +181,7 @@ static void rig_step(ctl_rig_t *r, uint32_t k)
     }
     in.fresh = CTL_FRESH_ALL;
     in.drive_ready = CTL_DRIVE1 | CTL_DRIVE2;
+    in.drive_on = CTL_DRIVE1 | CTL_DRIVE2;
     in.cmd = (k == 0U) ? (uint8_t)CTL_CMD_START : (uint8_t)CTL_CMD_NONE;
     ctl_step(&r->cfg, &r->st, &in, &r->out);
 }

@@ -14,7 +14,7 @@ static sup_config_t cfg(void)
 {
     sup_config_t c = {fixconv_q16(60), {fixconv_q16(80), fixconv_q16(36)}, fixconv_q24(3),
                       {(int32_t)fixconv_bang(-2.9), (int32_t)fixconv_bang(0.17)},
-                      {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)}, 3U, 2U};
+                      {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)}, 3U, 2U, 2U};
     return c;
 }
 
@@ -106,11 +106,46 @@ static void inputs(void **state)
     assert_int_equal(st.fault, SUP_FAULT_DRIVE);
 }
 
+/* A drive commanded on (last tick) that reports off: drive_off_ticks (2) samples tolerated, the
+ * third trips with the count; a missing sample holds the count, an "on" or no command clears it. */
+static void drive_on(void **state)
+{
+    (void)state;
+    const sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    sup_check_drive_on(&c, &st, 1, 0x3, 0x1, 0x7); /* drive 2 off: 1 */
+    sup_check_drive_on(&c, &st, 2, 0x3, 0x1, 0x5); /* its sample missing: holds */
+    sup_check_drive_on(&c, &st, 3, 0x3, 0x1, 0x7); /* 2 */
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    assert_int_equal(st.drive_off[1], 2);
+    sup_check_drive_on(&c, &st, 4, 0x3, 0x1, 0x7); /* 3 > 2: trips */
+    assert_int_equal(st.fault, SUP_FAULT_DRIVE_OFF);
+    assert_int_equal(st.joint, 1);
+    assert_int_equal(st.value, 3);
+    assert_int_equal(st.tick_fault, 4);
+    sup_reset(&st);
+    assert_int_equal(st.drive_off[1], 0);
+    for (uint32_t k = 0; k < 10; k++) {
+        sup_check_drive_on(&c, &st, k, 0x0, 0x0, 0x7); /* not commanded: never counts */
+        sup_check_drive_on(&c, &st, k, 0x3, (k % 2U) ? 0x3 : 0x0, 0x7); /* on every other tick */
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    sup_check_drive_on(&c, &st, 20, 0x3, 0x0, 0x7);
+    sup_check_drive_on(&c, &st, 21, 0x3, 0x0, 0x7);
+    sup_check_drive_on(&c, &st, 22, 0x2, 0x0, 0x7); /* drive 1 no longer commanded: cleared */
+    assert_int_equal(st.drive_off[0], 0);
+    assert_int_equal(st.drive_off[1], 3);
+    assert_int_equal(st.fault, SUP_FAULT_DRIVE_OFF);
+    assert_int_equal(st.joint, 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(limits),
         cmocka_unit_test(inputs),
+        cmocka_unit_test(drive_on),
     };
     return cmocka_run_group_tests_name("sup", tests, NULL, NULL);
 }

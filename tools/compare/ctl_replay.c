@@ -84,6 +84,7 @@ int main(int argc, char **argv)
                                  .force_raw = {(int16_t)f1, (int16_t)f2},
                                  .fresh = (uint8_t)fresh,
                                  .drive_ready = (uint8_t)(CTL_DRIVE1 | CTL_DRIVE2),
+                                 .drive_on = (uint8_t)(CTL_DRIVE1 | CTL_DRIVE2),
                                  .cmd = (uint8_t)cmd,
                                  .mode = (uint8_t)mode};
         ctl_outputs_t out;

@@ -90,6 +90,7 @@ typedef struct {
     uint32_t enc[2];
     int16_t force[2];
     uint8_t drive_fault[2];
+    uint8_t drive_on[2]; /* the feedback's Enabled bit */
     uint8_t got;      /* S_* bits fresh in this tick */
     uint8_t answered; /* S_* bits answered in this tick by a rejected frame */
     uint32_t rejected_since_ok[CANMSG_COUNT]; /* rejected frames since the last accepted one */
@@ -493,6 +494,7 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
         }
         n->enc[j] = m.encoder_count;
         n->drive_fault[j] = (uint8_t)(m.fault | m.encoder_error);
+        n->drive_on[j] = (uint8_t)m.enabled;
         n->got |= (uint8_t)(1u << (j == 0 ? S_D1 : S_D2));
         break;
     }
@@ -734,7 +736,8 @@ static const char *fault_name(uint8_t f)
     static const char *const names[] = {"none",        "force",       "torque",
                                         "velocity",    "workspace",   "stale encoder",
                                         "stale force", "watchdog",    "drive",
-                                        "tare",        "mode singular", "mode saturation"};
+                                        "tare",        "mode singular", "mode saturation",
+                                        "drive off"};
     /* the values of sup_fault_t (sup.h) */
     return f < sizeof names / sizeof names[0] ? names[f] : "?";
 }
@@ -1002,6 +1005,8 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
                                               ((n->got & (1u << S_FT)) ? CTL_FRESH_FORCE : 0u)),
                            .drive_ready = (uint8_t)((n->drive_fault[0] ? 0u : CTL_DRIVE1) |
                                                     (n->drive_fault[1] ? 0u : CTL_DRIVE2)),
+                           .drive_on = (uint8_t)((n->drive_on[0] ? CTL_DRIVE1 : 0u) |
+                                                 (n->drive_on[1] ? CTL_DRIVE2 : 0u)),
                            .cmd = CTL_CMD_NONE,
                            .mode = n->mode};
         if (pending_reset) {
