@@ -41,6 +41,9 @@ PRE_JDAMP = {"jd1": 0.0, "jd2": 0.0, "kp_v": 1200.0}
 SHIPPED_JDAMP = {"jd1": 40.0, "jd2": 40.0, "jd_fc": 0.0, "kp_v": 900.0}
 
 
+COH_MIN = 0.5  # coherence of the lines the "coherent" figures use
+
+
 class SessionError(Exception):
     pass
 
@@ -186,6 +189,25 @@ def analyse(folder: str, plots: bool = True) -> dict:
     res["measured"] = ident.margins(f, meas["L_in"])
     res["measured"]["coherence_min"] = float(np.min(coh))
     res["measured"]["coherence_median"] = float(np.median(coh))
+    # the same figures over the lines whose coherence is at least COH_MIN only (a line where the
+    # response is mostly noise or nonlinear distortion can make a crossover or an Ms on its own)
+    good = coh >= COH_MIN
+    if np.count_nonzero(good) >= 3:
+        mg = ident.margins(f[good], meas["L_in"][good])
+        res["measured"]["coherent"] = {k: mg[k] for k in ("phase_margin_deg", "gain_margin_db", "ms", "ms_hz",
+                                                          "crossover_hz")}
+        res["measured"]["coherent"]["lines"] = int(np.count_nonzero(good))
+    else:
+        res["measured"]["coherent"] = None
+    # how far the figures can be trusted: the coherence of the lines around the gain crossover
+    # (where the phase margin is read) and around the phase crossover (the gain margin)
+    for key, fk in (("coherence_at_crossover", "crossover_hz"), ("coherence_at_phase_crossover", "phase_crossover_hz")):
+        fx = res["measured"][fk]
+        if fx is None:
+            res["measured"][key] = None
+            continue
+        j = int(np.searchsorted(f, fx))
+        res["measured"][key] = float(np.min(coh[max(0, j - 1): j + 1]))
     if mode == 1:
         m2 = ident.margins(f, meas["L_TS"])
         res["measured"]["L_TS"] = {"crossover_hz": m2["crossover_hz"], "phase_margin_deg": m2["phase_margin_deg"],

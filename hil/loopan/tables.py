@@ -55,28 +55,60 @@ def label(r):
 
 
 def per_config(rows, exc) -> str:
-    out = ["| configuration | θr [deg] | measured PM [deg] | GM [dB] | Ms | f_c [Hz] | model PM [deg] | GM [dB] | Ms "
-           "| f_c [Hz] | ΔPM model−meas [deg] | Δf_c [%] | ‖L‖ err rms [dB] | ∠L err rms [deg] | coherence | "
-           "unexcited peak [N @ Hz] |\n",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"]
+    """the measured figures per configuration"""
+    out = ["| configuration | θr [deg] | PM [deg] | GM [dB] | Ms | f_c [Hz] | coherence at f_c (median) | "
+           "γ² ≥ 0.5 lines: PM [deg], GM [dB], Ms | near stick | unexcited peak [N @ Hz] |\n",
+           "|---|---|---|---|---|---|---|---|---|---|\n"]
     for r in rows:
         if r["exc"] != exc:
             continue
         if "error" in r:
-            out.append(f"| {label(r)} | failed: {r['error'][:150]} |||||||||||||||\n")
+            out.append(f"| {label(r)} | failed: {r['error'][:150]} |||||||||\n")
             continue
-        c, m, mm, fit = r["config"], r["measured"], r["model"], r["fit"]
+        c, m = r["config"], r["measured"]
+        out.append(f"| {label(r)} | {c['theta_r_deg']:.0f} | {f(m['phase_margin_deg'])} | "
+                   f"{f(m['gain_margin_db'], '.1f')} | {m['ms']:.2f} | {f(m['crossover_hz'], '.1f')} | "
+                   f"{f(m.get('coherence_at_crossover'), '.2f')} ({m['coherence_median']:.2f}) | {coherent(m)} | "
+                   f"{stick(c)} | {r['self_excited']['amplitude_n']:.2f} @ {r['self_excited']['hz']:.1f} |\n")
+    return "".join(out)
+
+
+def model_config(rows, exc) -> str:
+    """the model beside the measurement per configuration, and the viscous-only variant's fit"""
+    out = ["| configuration | measured PM [deg], Ms, f_c [Hz] | model PM [deg] | GM [dB] | Ms | f_c [Hz] "
+           "| ΔPM [deg] | Δf_c [%] | ‖L‖ err rms [dB] | ∠L err rms [deg] | viscous-only model: PM [deg], Ms, "
+           "‖L‖ err [dB], ∠L err [deg] | model b_motor j1, j2 [N·m·s/rad] |\n",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|\n"]
+    for r in rows:
+        if r["exc"] != exc or "error" in r:
+            continue
+        m, mm, fit = r["measured"], r["model"], r["fit"]
         dpm = (None if m["phase_margin_deg"] is None or mm["phase_margin_deg"] is None
                else mm["phase_margin_deg"] - m["phase_margin_deg"])
         dfc = (None if m["crossover_hz"] is None or mm["crossover_hz"] is None
                else 100 * (mm["crossover_hz"] / m["crossover_hz"] - 1))
-        out.append(f"| {label(r)} | {c['theta_r_deg']:.0f} | {f(m['phase_margin_deg'])} | "
-                   f"{f(m['gain_margin_db'], '.1f')} | {m['ms']:.2f} | {f(m['crossover_hz'], '.1f')} | "
+        v = r["variants"]["viscous_only"]
+        vfit = (f"{f(v['phase_margin_deg'])}, {v['ms']:.2f}, {v['L_db_rms']:.1f}, {v['L_phase_deg_rms']:.0f}"
+                if "L_db_rms" in v else "–")
+        bm = r["model"].get("b_motor") or [None, None]
+        out.append(f"| {label(r)} | {f(m['phase_margin_deg'])}, {m['ms']:.2f}, {f(m['crossover_hz'], '.1f')} | "
                    f"{f(mm['phase_margin_deg'])} | {f(mm['gain_margin_db'], '.1f')} | {mm['ms']:.2f} | "
                    f"{f(mm['crossover_hz'], '.1f')} | {f(dpm, '+.0f')} | {f(dfc, '+.0f')} | "
-                   f"{fit['L_db_rms']:.1f} | {fit['L_phase_deg_rms']:.0f} | {m['coherence_median']:.2f} | "
-                   f"{r['self_excited']['amplitude_n']:.2f} @ {r['self_excited']['hz']:.1f} |\n")
+                   f"{fit['L_db_rms']:.1f} | {fit['L_phase_deg_rms']:.0f} | {vfit} | {f(bm[0])}, {f(bm[1])} |\n")
     return "".join(out)
+
+
+def coherent(m) -> str:
+    g = m.get("coherent")
+    if not g:
+        return "–"
+    return (f"{f(g['phase_margin_deg'])}, {f(g['gain_margin_db'], '.1f')}, {g['ms']:.2f} "
+            f"({g['lines']} lines)")
+
+
+def stick(c) -> str:
+    """joints whose velocity reaches zero in the window (|mean| < its spread): stick-slip"""
+    return ",".join(f"j{i + 1}" for i in range(2) if abs(c["qd"][i]) < c["qd_std"][i]) or "–"
 
 
 def ok(m) -> bool:
@@ -97,8 +129,9 @@ def worst(rows, which="measured"):
 
 def summary(rows, title="") -> str:
     out = [f"| {title or 'set'} | excitation | sessions | meet PM ≥ 45° and GM ≥ 6 dB | worst PM [deg] (where) | "
-           "worst GM [dB] (where) | worst Ms (where) | GM, PM bound from worst Ms [dB, deg] | model: worst PM, GM, Ms |\n",
-           "|---|---|---|---|---|---|---|---|---|\n"]
+           "worst GM [dB] (where) | worst Ms (where) | GM, PM bound from worst Ms [dB, deg] | "
+           "γ² ≥ 0.5 lines: worst PM, GM, Ms | model: worst PM, GM, Ms |\n",
+           "|---|---|---|---|---|---|---|---|---|---|\n"]
     groups = []
     for mat in ("aluminium", "iron", "wood"):
         groups.append((f"{mat} walls", [r for r in rows if r["piece"] == "wall" and r["material"] == mat]))
@@ -117,9 +150,18 @@ def summary(rows, title="") -> str:
             where = lambda t, spec: "–" if t is None else f"{format(t[0], spec)} ({label(t[1])})"  # noqa: E731
             out.append(f"| {name} | {'set-point' if exc == 1 else 'disturbance'} | {n}"
                        f"{f' (+{n_err} failed)' if n_err else ''} | {n_ok}/{n} | {where(pm, '.0f')} | "
-                       f"{where(gm, '.1f')} | {where(ms, '.2f')} | {bound} | "
+                       f"{where(gm, '.1f')} | {where(ms, '.2f')} | {bound} | {coh_worst(sel)} | "
                        f"{f(mpm and mpm[0])}, {f(mgm and mgm[0], '.1f')}, {f(mms and mms[0], '.2f')} |\n")
     return "".join(out)
+
+
+def coh_worst(sel) -> str:
+    g = [r["measured"]["coherent"] for r in sel if "error" not in r and r["measured"].get("coherent")]
+    if not g:
+        return "–"
+    pm = [x["phase_margin_deg"] for x in g if x["phase_margin_deg"] is not None]
+    gm = [x["gain_margin_db"] for x in g if x["gain_margin_db"] is not None]
+    return f"{f(min(pm) if pm else None)}, {f(min(gm) if gm else None, '.1f')}, {max(x['ms'] for x in g):.2f}"
 
 
 def before_after(after, before) -> str:
@@ -141,18 +183,21 @@ def before_after(after, before) -> str:
 
 def fit_summary(rows) -> str:
     """how well the model predicts, per excitation: medians and worst of the errors"""
-    out = ["| excitation | sessions | PM error model−meas: median abs, worst [deg] | f_c error: median abs, worst [%] "
+    out = ["| model | excitation | sessions | PM error model−meas: median abs, worst [deg] | f_c error: median abs, worst [%] "
            "| ‖L‖ err rms: median, worst [dB] | ∠L err rms: median, worst [deg] | Ms error: median abs [−] |\n",
-           "|---|---|---|---|---|---|---|\n"]
-    for exc in (1, 2):
-        sel = [r for r in rows if r["exc"] == exc and "error" not in r]
-        dpm = [r["model"]["phase_margin_deg"] - r["measured"]["phase_margin_deg"] for r in sel
-               if r["model"]["phase_margin_deg"] is not None and r["measured"]["phase_margin_deg"] is not None]
-        dfc = [100 * (r["model"]["crossover_hz"] / r["measured"]["crossover_hz"] - 1) for r in sel
-               if r["model"]["crossover_hz"] is not None and r["measured"]["crossover_hz"] is not None]
-        db = [r["fit"]["L_db_rms"] for r in sel]
-        ph = [r["fit"]["L_phase_deg_rms"] for r in sel]
-        dms = [abs(r["model"]["ms"] - r["measured"]["ms"]) for r in sel]
+           "|---|---|---|---|---|---|---|---|\n"]
+    for which, exc in ((w, e) for w in ("model", "viscous_only") for e in (1, 2)):
+        sel = [r for r in rows if r["exc"] == exc and "error" not in r
+               and (which == "model" or "L_db_rms" in r["variants"][which])]
+        mod = {id(r): (r["model"] if which == "model" else r["variants"][which]) for r in sel}
+        fit = {id(r): (r["fit"] if which == "model" else r["variants"][which]) for r in sel}
+        dpm = [mod[id(r)]["phase_margin_deg"] - r["measured"]["phase_margin_deg"] for r in sel
+               if mod[id(r)]["phase_margin_deg"] is not None and r["measured"]["phase_margin_deg"] is not None]
+        dfc = [100 * (mod[id(r)]["crossover_hz"] / r["measured"]["crossover_hz"] - 1) for r in sel
+               if mod[id(r)]["crossover_hz"] is not None and r["measured"]["crossover_hz"] is not None]
+        db = [fit[id(r)]["L_db_rms"] for r in sel]
+        ph = [fit[id(r)]["L_phase_deg_rms"] for r in sel]
+        dms = [abs(mod[id(r)]["ms"] - r["measured"]["ms"]) for r in sel]
 
         def med(v):
             v = sorted(v)
@@ -160,7 +205,8 @@ def fit_summary(rows) -> str:
 
         def wst(v):
             return None if not v else max(v, key=abs)
-        out.append(f"| {'set-point' if exc == 1 else 'disturbance'} | {len(sel)} | "
+        out.append(f"| {'linear (Stribeck slope / Booton gain)' if which == 'model' else 'viscous friction only'} | "
+                   f"{'set-point' if exc == 1 else 'disturbance'} | {len(sel)} | "
                    f"{f(med([abs(x) for x in dpm]))}, {f(wst(dpm), '+.0f')} ({len(dpm)} with both) | "
                    f"{f(med([abs(x) for x in dfc]))}, {f(wst(dfc), '+.0f')} | {f(med(db), '.1f')}, {f(wst(db), '.1f')} | "
                    f"{f(med(ph))}, {f(wst(ph))} | {f(med(dms), '.2f')} |\n")
@@ -186,8 +232,11 @@ def main(argv=None) -> int:
     print("\n### Model vs measurement\n")
     print(fit_summary(after))
     for exc, name in ((1, "set-point excitation (exc_mode 1)"), (2, "force disturbance (exc_mode 2)")):
-        print(f"\n### Per configuration, {name}\n")
+        print(f"\n### Per configuration, {name}: measured\n")
         print(per_config(after, exc))
+    for exc, name in ((1, "set-point excitation (exc_mode 1)"), (2, "force disturbance (exc_mode 2)")):
+        print(f"\n### Per configuration, {name}: model vs measured\n")
+        print(model_config(after, exc))
     if before:
         print("\n### Before → after\n")
         print(before_after(after, before))
