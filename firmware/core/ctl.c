@@ -268,6 +268,34 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
      * angle is 1.875 / (qd_max · tick) = 15 · 2π[Q28] · 1e6 / (128 · qd_max[Q16] · tick_us) in
      * Q40 (≤ 1.2e9 at the table's extremes, so |Δ| · K < 2^62) */
     cfg->home_enable = p->home_enable != 0;
+    /* the retracing return (ret.h) */
+    cfg->ret_retrace = p->ret_retrace != 0;
+    if (p->ret_clear > p->ret_dist) {
+        return cfg_fail(err, PARAM_RET_CLEAR, PARAM_RET_DIST, p->ret_clear,
+                        "must not exceed ret_dist (the retract leaves at least as far as the "
+                        "retraced path's offset)");
+    }
+    if (p->ret_step >= 2 * (int64_t)p->ret_clear) {
+        return cfg_fail(err, PARAM_RET_STEP, PARAM_RET_CLEAR, p->ret_step,
+                        "must be below 2 x ret_clear (a chord shorter than twice the offset "
+                        "cannot cross the part)");
+    }
+    cfg->ret.clear = p->ret_clear;
+    cfg->ret.step = p->ret_step;
+    cfg->ret.vmax = p->ret_vmax;
+    cfg->ret.acc = p->ret_acc;
+    /* m/s² Q16 · tick → m/s per tick Q24 */
+    cfg->ret.dv = fix_sat32(div_round_s64((int64_t)p->ret_acc * 256 * p->tick_us, 1000000));
+    if (cfg->ret.dv < 1) {
+        cfg->ret.dv = 1;
+    }
+    cfg->ret.dt_q32 = cfg->dt_q32;
+    cfg->ret.elbow = p->elbow;
+    cfg->ret.kin = cfg->kin;
+    cfg->ret.q_min[0] = p->q1_min;
+    cfg->ret.q_max[0] = p->q1_max;
+    cfg->ret.q_min[1] = p->q2_min;
+    cfg->ret.q_max[1] = p->q2_max;
     cfg->home_ticks_q40 = (uint64_t)div_round_s64((int64_t)15 * FIX_TWO_PI_Q28 * 1000000,
                                                   (int64_t)128 * p->home_qd_max * p->tick_us);
     cfg->home_kp[0] = p->home_kp1;
@@ -568,10 +596,14 @@ static void return_ref(const ctl_state_t *st, uint32_t k, bang_t q_ref[2], int32
 }
 
 /* The retract has ended: back to the start pose (home_enable), or idle. */
-static void end_retract(const ctl_config_t *cfg, ctl_state_t *st, const bang_t q[2])
+static void end_retract(const ctl_config_t *cfg, ctl_state_t *st, const bang_t q[2],
+                        const kin_pose_t *kp)
 {
     if (cfg->home_enable && st->home_valid) {
         enter_return(cfg, st, q);
+        if (cfg->ret_retrace) {
+            ret_begin(&cfg->ret, &st->ret, q, kp->x, kp->y);
+        }
     } else {
         enter_idle(st);
     }
@@ -659,6 +691,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
                 st->home_q[1] = q[1];
                 st->home_valid = true;
             }
+            ret_path_start(&cfg->ret, &st->ret, st->home_q, kp.x, kp.y); /* waypoint 0 */
             st->mode = in->mode; /* latched until the next START (only while idle) */
             st->mode_done = false;
             st->status_latch = 0U;
@@ -758,10 +791,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         }
         const q24_t d = fix_hypot(fix_sub_sat(kp.x, st->p0[0]), fix_sub_sat(kp.y, st->p0[1]));
         if (d >= cfg->ret_dist) {
-            end_retract(cfg, st, q);
+            end_retract(cfg, st, q, &kp);
         } else if (st->phase_ticks >= cfg->ret_timeout_ticks) {
             st->status_latch |= CTL_ST_RET_TIMEOUT;
-            end_retract(cfg, st, q);
+            end_retract(cfg, st, q, &kp);
         }
         break;
     }
@@ -773,7 +806,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         if (in->cmd != CTL_CMD_NONE) {
             status |= CTL_ST_REFUSED;
         }
-        if (st->phase_ticks >= st->ret_T) {
+        /* the reference has reached the start pose (retrace: ret.h; else the quintic's end) */
+        if (cfg->ret_retrace ? st->ret.done : st->phase_ticks >= st->ret_T) {
             bool at = true;
             for (unsigned j = 0; j < 2U; j++) {
                 if (fix_abs_sat(fix_bang_diff(st->home_q[j], q[j])) > cfg->home_tol ||
@@ -783,7 +817,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
             }
             if (at) {
                 enter_idle(st);
-            } else if (st->phase_ticks - st->ret_T >= cfg->home_settle_ticks) {
+            } else if ((cfg->ret_retrace ? st->ret.done_ticks : st->phase_ticks - st->ret_T) >=
+                       cfg->home_settle_ticks) {
                 st->status_latch |= CTL_ST_RETURN_TIMEOUT;
                 enter_idle(st);
             }
@@ -990,7 +1025,14 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
          * the integral is clipped to ±home_i_max; the blend factor is Q31 (≤ 2^31) so
          * τ_b0 · factor < 2^62. */
         int32_t qd_ref[2];
-        return_ref(st, st->phase_ticks, q_ref, qd_ref);
+        const bool traj_on = cfg->ret_retrace ? !st->ret.done : st->phase_ticks < st->ret_T;
+        if (cfg->ret_retrace) {
+            ret_ref(&cfg->ret, &st->ret, q_ref, qd_ref);
+        } else {
+            return_ref(st, st->phase_ticks, q_ref, qd_ref);
+        }
+        tm->qd_ref[0] = qd_ref[0];
+        tm->qd_ref[1] = qd_ref[1];
         const uint32_t k = st->phase_ticks;
         int64_t blend = 0;
         if (k < cfg->home_blend_ticks) {
@@ -1005,7 +1047,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
              * an LSB (|e| < 1.5e-5 rad at ki = 500) rounded to 0 every tick, a dead band.
              * ki·e < 2^31 · 2^26 exactly in int64; · dt (Q32) with the 96-bit pid_mul_q32 */
             const int64_t inc = pid_mul_q32((int64_t)cfg->home_ki[j] * e, cfg->dt_q32, 40U);
-            if (k < st->ret_T) { /* frozen at the trajectory's end: no stick-slip windup */
+            if (traj_on) { /* frozen at the trajectory's end: no stick-slip windup */
                 const int64_t lim = (int64_t)cfg->home_i_max * 65536;
                 const int64_t i_new = st->ret_i[j] + inc;
                 st->ret_i[j] = (i_new > lim) ? lim : ((i_new < -lim) ? -lim : i_new);
@@ -1068,6 +1110,15 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         sup_check_torque(&cfg->sup, &st->sup, in->tick, tau);
     }
 
+    /* the retracing return's path: the guarded move (past ret_clear from its start, whose
+     * offset would lie behind it) and tracking, offset outward along −n (ret.h) */
+    if (cfg->ret_retrace && st->sup.fault == SUP_FAULT_NONE &&
+        (st->phase == CTL_PHASE_TRACK ||
+         (st->phase == CTL_PHASE_APPROACH && st->sub == 1U &&
+          fix_hypot(fix_sub_sat(kp.x, st->p0[0]), fix_sub_sat(kp.y, st->p0[1])) >=
+              cfg->ret.clear))) {
+        (void)ret_record(&cfg->ret, &st->ret, kp.x, kp.y, cn, sn);
+    }
     if (torque_on) {
         st->tau_last[0] = tau[0]; /* the next phase starts from it (bumpless return) */
         st->tau_last[1] = tau[1];

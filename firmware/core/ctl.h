@@ -60,6 +60,7 @@ extern "C" {
 #include "kin.h"
 #include "params_gen.h"
 #include "pid.h"
+#include "ret.h"
 #include "sup.h"
 #include "tframe.h"
 #include "vel.h"
@@ -126,9 +127,9 @@ typedef enum {
     CTL_PHASE_TRACK = 2,    /* hybrid force/velocity control along the contour */
     CTL_PHASE_RETRACT = 3,  /* move away from the surface along −n by ret_dist */
     CTL_PHASE_FAULT = 4,    /* latched: zero torque, drives off, until CTL_CMD_RESET */
-    /* after the retract (home_enable): unconstrained joint-space move back to the start pose
-     * captured at START, quintic trajectory + joint PID + friction compensation; ends in idle
-     * (at the pose, or by timeout) */
+    /* after the retract (home_enable): back to the start pose captured at START, along the
+     * recorded path offset outward (ret_retrace = 1, ret.h) or by the joint-space quintic (0);
+     * joint PID + friction compensation; ends in idle (at the pose, or by timeout) */
     CTL_PHASE_RETURN = 5,
 } ctl_phase_t;
 
@@ -187,6 +188,7 @@ typedef struct {
     int32_t fault_value; /* value that tripped the fault (format: sup.h) */
     uint32_t fault_tick;
     bang_t q_ref[2];   /* return: joint reference of the trajectory (else 0) */
+    int32_t qd_ref[2]; /* return: its joint velocity [rad/s] Q7.24 (else 0) */
     uint8_t mode;      /* running (latched) ctl_mode_t */
     ctl_modes_tm_t md; /* book modes in TRACK: p_d, ṗ_d, f_d, s and the law's terms (else 0) */
     q16_t exc;         /* loop-analysis excitation this tick [N] (excite.h; 0 when off): r in
@@ -235,6 +237,8 @@ typedef struct {
     q24_t ret_speed, ret_dist;
     uint32_t ret_timeout_ticks;
     bool home_enable;        /* retract → return → idle (else retract → idle) */
+    bool ret_retrace;        /* return: retrace the recorded path (ret.h), else the quintic */
+    ret_config_t ret;        /* the retracing return (firmware/core/ret.h) */
     uint64_t home_ticks_q40; /* return duration [ticks] per signed binary angle, Q40:
                                   1.875 / (home_qd_max · tick) */
     int32_t home_kp[2], home_kd[2], home_ki[2]; /* Q15.16 [N·m/rad], [N·m·s/rad], [N·m/(rad·s)] */
@@ -311,6 +315,7 @@ typedef struct {
     int64_t ret_i[2];       /* return: integral terms [N·m] Q32 (±home_i_max) */
     q16_t ret_tau_b0[2];    /* return: bumpless offset at its first tick [N·m] */
     q16_t tau_last[2];      /* last torque command of a moving phase [N·m] */
+    ret_state_t ret;        /* the retracing return: the path recorded since START (5 KB) */
     bool ilc_run_open;      /* a tracking run (an ILC repetition) is in progress */
     uint8_t mode;           /* mode latched at the last START (ctl_mode_t) */
     q16_t fn_ramp_d;        /* book modes: rate of fn_ramp this tick [N/s] */

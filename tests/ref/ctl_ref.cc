@@ -216,6 +216,9 @@ struct ctl_ref {
     unsigned contact_count = 0, lost_count = 0, reapproaches = 0;
     uint32_t phase_ticks = 0;
     double ilc_dfn = 0;
+    bool retrace = false, ret_done = false;
+    uint32_t ret_done_ticks = 0;
+    double ret_q[2] = {0, 0}, ret_qd[2] = {0, 0};
     bool home_valid = false;
     double home[2] = {0, 0}, rq0[2] = {0, 0}, rdq[2] = {0, 0}, rT = 1, ri[2] = {0, 0};
     double tb0[2] = {0, 0}, tau_last[2] = {0, 0};
@@ -360,6 +363,7 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->stale_max = unsigned(p->sup_stale_ticks);
     r->wd_max = unsigned(p->sup_wd_ticks);
     r->drive_off_max = unsigned(p->sup_drive_off_ticks);
+    r->retrace = p->ret_retrace != 0;
     r->vt_set = pv(p, PARAM_VT_SET);
     // the set-point ramps advance by the configuration's per-tick steps (rounded to Q7.24 and
     // Q15.16 once, like the integer tick counts): vt_acc · dt = 1e-4 m/s is 1677.72 LSB, stored
@@ -409,6 +413,17 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
 extern "C" void ctl_ref_free(ctl_ref_t *r) { delete r; }
 
 extern "C" void ctl_ref_set_ilc(ctl_ref_t *r, double dfn) { r->ilc_dfn = dfn; }
+
+extern "C" void ctl_ref_set_ret(ctl_ref_t *r, int done_before, uint32_t done_ticks_before,
+                                const double q_ref[2], const double qd_ref[2])
+{
+    r->ret_done = done_before != 0;
+    r->ret_done_ticks = done_ticks_before;
+    for (int j = 0; j < 2; j++) {
+        r->ret_q[j] = q_ref[j];
+        r->ret_qd[j] = qd_ref[j];
+    }
+}
 
 extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t *out)
 {
@@ -588,12 +603,13 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
             r->enter_idle();
             break;
         }
-        if (double(r->phase_ticks) >= r->rT) {
+        if (r->retrace ? r->ret_done : double(r->phase_ticks) >= r->rT) {
             bool at = true;
             for (int j = 0; j < 2; j++)
                 if (std::fabs(wrap_pi(r->home[j] - q[j])) > r->home_tol || std::fabs(qd[j]) > r->home_qdtol)
                     at = false;
-            if (at || double(r->phase_ticks) - r->rT >= r->home_settle) r->enter_idle();
+            const double after = r->retrace ? double(r->ret_done_ticks) : double(r->phase_ticks) - r->rT;
+            if (at || after >= r->home_settle) r->enter_idle();
         }
         break;
     default:
@@ -674,11 +690,14 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         const double vel = 30 * s * s * (1 - s) * (1 - s) / (r->rT * r->dt);
         const double blend = k < r->home_blend ? 1 - k / r->home_blend : 0.0;
         for (int j = 0; j < 2; j++) {
-            const double e = wrap_pi(r->rq0[j] + r->rdq[j] * pos - q[j]);
-            const double ev = r->rdq[j] * vel - qd[j];
-            if (k < r->rT)  // frozen at the trajectory's end
+            // the retrace's reference is an input (ctl_ref_set_ret); else the quintic
+            const double qr = r->retrace ? r->ret_q[j] : r->rq0[j] + r->rdq[j] * pos;
+            const double qdr = r->retrace ? r->ret_qd[j] : r->rdq[j] * vel;
+            const double e = wrap_pi(qr - q[j]);
+            const double ev = qdr - qd[j];
+            if (r->retrace ? !r->ret_done : k < r->rT)  // frozen at the trajectory's end
                 r->ri[j] = std::max(-r->home_imax, std::min(r->home_imax, r->ri[j] + r->home_ki[j] * e * r->dt));
-            const double qf = r->fric_src == 1 ? r->rdq[j] * vel : qd[j];
+            const double qf = r->fric_src == 1 ? qdr : qd[j];
             const double ramp = std::max(-1.0, std::min(1.0, qf / r->eps));
             const double base = r->home_kp[j] * e + r->home_kd[j] * ev + r->ri[j] + r->fric_level(j, qf) * ramp + r->fv[j] * qf;
             if (r->phase_ticks == 0) r->tb0[j] = r->tau_last[j] - base;

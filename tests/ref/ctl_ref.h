@@ -44,6 +44,13 @@ void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t *out);
  * its own references, tests/ref/ilc_dense.cc; here it is an input, taken from the fixed-point
  * controller's telemetry). */
 void ctl_ref_set_ilc(ctl_ref_t *r, double dfn);
+/* The retracing return (ret_retrace = 1): its reference of the next step (q_ref [rad], q̇_ref
+ * [rad/s]) and whether it was at the start pose before that step (done, and for how many ticks),
+ * as inputs taken from the fixed-point controller (the path recorder and its reference have
+ * their own double-precision oracle, tests/unit/test_ret.c); the joint law around it, the
+ * integral's freeze and the phase's end are the reference's own. */
+void ctl_ref_set_ret(ctl_ref_t *r, int done_before, uint32_t done_ticks_before,
+                     const double q_ref[2], const double qd_ref[2]);
 
 /* Pieces, for the module tests. */
 void ctl_ref_fk(double l1, double l2, double q1, double q2, double *x, double *y, double j[2][2]);

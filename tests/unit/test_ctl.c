@@ -60,6 +60,15 @@ static void rig_defaults(void)
     rig_init(&R, &p);
 }
 
+/* The defaults with the joint-space quintic return (ret_retrace = 0) instead of the retrace. */
+static void rig_quintic(void)
+{
+    params_t p;
+    params_defaults(&p);
+    p.ret_retrace = 0;
+    rig_init(&R, &p);
+}
+
 static int16_t fcount(double f)
 {
     const double c = round(f / 65.0 * 32768.0);
@@ -212,12 +221,13 @@ static void to_return(void)
     assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
 }
 
-/* The return from the retract's end to the start pose: bumpless first tick, a quintic whose
+/* The quintic return (ret_retrace = 0) from the retract's end to the start pose: bumpless first
+ * tick, a quintic whose
  * peak joint speed is home_qd_max, idle once at the pose; the next START keeps the pose. */
 static void retract_return_idle(void **state)
 {
     (void)state;
-    rig_defaults();
+    rig_quintic();
     const double q0[2] = {R.q[0], R.q[1]}; /* the start pose (the pose at START) */
     to_return();
     /* bumpless: the first return tick commands the retract's last torque */
@@ -286,12 +296,13 @@ static void return_disabled(void **state)
     assert_int_equal(R.out.drive_enable, 0);
 }
 
-/* The arm does not move: the return ends by its timeout (trajectory + home_settle) in idle
+/* The arm does not move (quintic return): the return ends by its timeout (trajectory +
+ * home_settle) in idle
  * with CTL_ST_RETURN_TIMEOUT latched until the next START. */
 static void return_timeout(void **state)
 {
     (void)state;
-    rig_defaults();
+    rig_quintic();
     to_return();
     const int limit = (int)R.st.ret_T + (int)R.cfg.home_settle_ticks;
     assert_true(R.cfg.home_settle_ticks == 2000U); /* 2 s at 1 kHz */

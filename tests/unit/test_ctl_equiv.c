@@ -205,7 +205,15 @@ static void run(const params_t *pp, const char *name)
         in.cmd = cmd;
         in.mode = CTL_MODE_HYBRID;
         /* --- both controllers --- */
+        const int ret_done = st.ret.done;
+        const uint32_t ret_done_ticks = st.ret.done_ticks;
         ctl_step(&cfg, &st, &in, &out);
+        /* the retrace's reference is an input of the reference (test_ret has its oracle) */
+        const double rq[2] = {fixconv_rad_s32((int32_t)out.tm.q_ref[0]),
+                              fixconv_rad_s32((int32_t)out.tm.q_ref[1])};
+        const double rqd[2] = {fixconv_from_q24(out.tm.qd_ref[0]),
+                               fixconv_from_q24(out.tm.qd_ref[1])};
+        ctl_ref_set_ret(ref, ret_done, ret_done_ticks, rq, rqd);
         /* the ILC correction is an input of the reference (the ILC has its own references) */
         ctl_ref_set_ilc(ref, fixconv_from_q16(out.tm.fn_ilc));
         ctl_ref_step(ref, &in, &ro);
@@ -333,6 +341,17 @@ static void equivalence_no_friction(void **state)
     run(&p, "no friction compensation");
 }
 
+/* The defaults with the joint-space quintic return instead of the retrace (ret_retrace = 0):
+ * the reference's own trajectory, not an input. */
+static void equivalence_quintic_return(void **state)
+{
+    (void)state;
+    params_t p;
+    params_defaults(&p);
+    p.ret_retrace = 0;
+    run(&p, "quintic return");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -340,6 +359,7 @@ int main(void)
         cmocka_unit_test(equivalence_friction),
         cmocka_unit_test(equivalence_stribeck),
         cmocka_unit_test(equivalence_no_friction),
+        cmocka_unit_test(equivalence_quintic_return),
     };
     const int rc = cmocka_run_group_tests_name("ctl_equiv", tests, NULL, NULL);
     print_message("ctl_equiv hash 0x%016llx\n", (unsigned long long)hash);
