@@ -15,7 +15,9 @@ and written to DIR/sweep.md and DIR/sweep.json.
   degraded plant of issue 14)   --circle (instead of the walls: disk C, the paper's piece)
   --jobs N (sessions at once; default 1: the machine's 2 cores are shared)
   --params k=v,... (firmware parameter overrides in every session's scenario, e.g. the controller
-  before the joint damping: --params jd1=0,jd2=0,kp_v=1200; the model follows them)
+  before the joint damping: --params jd1=0,jd2=0,kp_v=1200; the model follows them; the band too:
+  --params exc_f0=60,exc_f1=250 --tag=-hf is the high band whose lines hil.loopan.tables joins to
+  the default band's: the phase crossover of the loop lies above 60 Hz)
 """
 from __future__ import annotations
 
@@ -241,9 +243,9 @@ def main(argv=None) -> int:
         except ValueError:
             print(f"hil.loopan.sweep: --params: {item!r}: expected NAME=NUMBER", file=sys.stderr)
             return 2
-        if k.strip().startswith("exc_"):
-            print(f"hil.loopan.sweep: --params: {k.strip()}: the excitation is the sweep's own (--amp)",
-                  file=sys.stderr)
+        if k.strip().startswith("exc_") and k.strip() not in ("exc_f0", "exc_f1"):
+            print(f"hil.loopan.sweep: --params: {k.strip()}: the excitation is the sweep's own (--amp, "
+                  "--disturbance; only its band exc_f0, exc_f1 can be set)", file=sys.stderr)
             return 2
     try:
         mats = [m for m in a.materials.split(",") if m]

@@ -19,6 +19,10 @@ import math
 import os
 import sys
 
+import numpy as np
+
+from . import ident, session
+
 PM_MIN, GM_MIN = 45.0, 6.0
 
 
@@ -36,8 +40,38 @@ def load(folder: str) -> list[dict]:
                 r["piece"] = "disk C" if sub else "wall"
                 if sub:
                     r["material"] = "iron"
+                if r["exc"] == 1 and "error" not in r:
+                    r["wide"] = wide(r["folder"], os.path.join(folder, "hf", sub, r["name"] + "-hf", "session"))
                 rows.append(r)
     return rows
+
+
+def _frf(folder):
+    with open(os.path.join(folder, "loop.json"), encoding="utf-8") as fh:
+        fr = json.load(fh)["frf"]
+    c = lambda k: np.array([complex(*v) for v in fr[k]])  # noqa: E731
+    return np.array(fr["f_hz"]), c("L_in"), c("model_L_in"), np.array(fr["coherence"])
+
+
+def wide(low: str, high: str):
+    """the set-point session's lines joined with those of its high-band session (--params
+    exc_f0=60,exc_f1=250 --tag=-hf) above the low band's last line: margins over 0.98-250 Hz,
+    measured (all lines and those of coherence >= COH_MIN) and modelled; None without the latter"""
+    if not os.path.isfile(os.path.join(high, "loop.json")):
+        return None
+    f1, L1, M1, c1 = _frf(low)
+    f2, L2, M2, c2 = _frf(high)
+    k = f2 > f1[-1]
+    f, L, M, c = (np.concatenate([a, b[k]]) for a, b in ((f1, f2), (L1, L2), (M1, M2), (c1, c2)))
+    out = {"measured": ident.margins(f, L), "model": ident.margins(f, M), "f_max": float(f[-1]),
+           "lines": int(len(f))}
+    g = c >= session.COH_MIN
+    out["coherent"] = ident.margins(f[g], L[g]) if np.count_nonzero(g) >= 3 else None
+    fp = out["measured"]["phase_crossover_hz"]
+    out["coherence_at_phase_crossover"] = (None if fp is None else
+                                          float(np.min(c[max(0, int(np.searchsorted(f, fp)) - 1):
+                                                         int(np.searchsorted(f, fp)) + 1])))
+    return out
 
 
 def f(v, spec=".0f"):
@@ -70,6 +104,25 @@ def per_config(rows, exc) -> str:
                    f"{f(m['gain_margin_db'], '.1f')} | {m['ms']:.2f} | {f(m['crossover_hz'], '.1f')} | "
                    f"{f(m.get('coherence_at_crossover'), '.2f')} ({m['coherence_median']:.2f}) | {coherent(m)} | "
                    f"{stick(c)} | {r['self_excited']['amplitude_n']:.2f} @ {r['self_excited']['hz']:.1f} |\n")
+    return "".join(out)
+
+
+def wide_config(rows) -> str:
+    """set-point excitation, the two bands joined (0.98-250 Hz)"""
+    out = ["| configuration | PM [deg] | f_c [Hz] | GM [dB] | phase crossover [Hz] (coherence) | Ms | at [Hz] | "
+           "γ² ≥ 0.5 lines: PM [deg], GM [dB], Ms | model PM [deg] | GM [dB] | phase crossover [Hz] | Ms |\n",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|\n"]
+    for r in rows:
+        w = r.get("wide")
+        if r["exc"] != 1 or not w:
+            continue
+        m, mm, g = w["measured"], w["model"], w["coherent"]
+        gs = "–" if not g else f"{f(g['phase_margin_deg'])}, {f(g['gain_margin_db'], '.1f')}, {g['ms']:.2f}"
+        out.append(f"| {label(r)} | {f(m['phase_margin_deg'])} | {f(m['crossover_hz'], '.1f')} | "
+                   f"{f(m['gain_margin_db'], '.1f')} | {f(m['phase_crossover_hz'], '.0f')} "
+                   f"({f(w['coherence_at_phase_crossover'], '.2f')}) | {m['ms']:.2f} | {m['ms_hz']:.0f} | {gs} | "
+                   f"{f(mm['phase_margin_deg'])} | {f(mm['gain_margin_db'], '.1f')} | "
+                   f"{f(mm['phase_crossover_hz'], '.0f')} | {mm['ms']:.2f} |\n")
     return "".join(out)
 
 
@@ -138,8 +191,12 @@ def summary(rows, title="") -> str:
     groups.append(("disk C, nominal plant", [r for r in rows if r["piece"] == "disk C" and r["plant"] == "nominal"]))
     groups.append(("disk C, degraded plant", [r for r in rows if r["piece"] == "disk C" and r["plant"] == "degraded"]))
     for name, g in groups:
-        for exc in (1, 2):
-            sel = [r for r in g if r["exc"] == exc]
+        for exc in (1, 3, 2):
+            if exc == 3:  # the set-point sessions with their high band joined
+                sel = [dict(r, measured=dict(r["wide"]["measured"], coherent=r["wide"]["coherent"]),
+                            model=r["wide"]["model"]) for r in g if r["exc"] == 1 and r.get("wide")]
+            else:
+                sel = [r for r in g if r["exc"] == exc]
             if not sel:
                 continue
             pm, gm, ms, n_ok, n, n_err = worst(sel)
@@ -148,7 +205,8 @@ def summary(rows, title="") -> str:
             if ms is not None and ms[0] > 1:
                 bound = f"{20 * math.log10(ms[0] / (ms[0] - 1)):.1f}, {math.degrees(2 * math.asin(1 / (2 * ms[0]))):.0f}"
             where = lambda t, spec: "–" if t is None else f"{format(t[0], spec)} ({label(t[1])})"  # noqa: E731
-            out.append(f"| {name} | {'set-point' if exc == 1 else 'disturbance'} | {n}"
+            exc_name = {1: "set-point, 1–60 Hz", 3: "set-point, 1–250 Hz", 2: "disturbance, 1–60 Hz"}[exc]
+            out.append(f"| {name} | {exc_name} | {n}"
                        f"{f' (+{n_err} failed)' if n_err else ''} | {n_ok}/{n} | {where(pm, '.0f')} | "
                        f"{where(gm, '.1f')} | {where(ms, '.2f')} | {bound} | {coh_worst(sel)} | "
                        f"{f(mpm and mpm[0])}, {f(mgm and mgm[0], '.1f')}, {f(mms and mms[0], '.2f')} |\n")
@@ -229,6 +287,8 @@ def main(argv=None) -> int:
     if before:
         print("\n### Summary, comparison controller\n")
         print(summary(before))
+    print("\n### Per configuration, set-point excitation, 0.98–250 Hz (the high band's session joined)\n")
+    print(wide_config(after))
     print("\n### Model vs measurement\n")
     print(fit_summary(after))
     for exc, name in ((1, "set-point excitation (exc_mode 1)"), (2, "force disturbance (exc_mode 2)")):
