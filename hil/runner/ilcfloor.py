@@ -1,6 +1,7 @@
 """What any ILC could remove at best: the learnable floor of a session (issue 6, docs/ilc.md §9).
 
 usage: python -m hil.runner.ilcfloor SESSION [SESSION ...] [--grid N1xN2 ...] [--path-mm H ...]
+                                    [--no-path-index]
 
 SESSION is a session folder of the ILC **off** (e.g. the `paper-noilc` suite of `make bench-hil`)
 with at least 2 complete repetitions. Its repetitions are the same task run again with nothing
@@ -16,6 +17,11 @@ learnt, so they show what a learner is up against:
   correction stored on that grid can cancel, even with a perfect inverse of the force loop in
   one step (the noise left in the mean, σ_nr²/n, is taken out of RMS(r)²). The same with a 1-D table over the path length (linear interpolation, cells of H mm)
   shows what another index would allow.
+- **the path index** (ilc_index = 1, firmware/core/ilc_path.h; on by default, --no-path-index
+  leaves it out): the same fit on the contour-position learner's table as it reads it: cells of
+  the session's ilc_cell along the path from the contact start, linear interpolation, the
+  correction passed through its zero-phase triangular Q filter (M from ilc_qcut), fitted only
+  where that learner learns (after the force ramp, fn ≥ ilc_fn_min).
 - **floor** = √(σ_nr² + RMS(r)²) / RMS(e_1): an estimate of the smallest ratio rep k / rep 1 any
   learner on that index could reach. It is an estimate, not a strict bound: it takes the ILC-off
   error as a fixed disturbance, while the correction changes the contact itself (a learner can
@@ -100,6 +106,24 @@ def path_basis(x: np.ndarray, y: np.ndarray, cell_m: float) -> tuple[np.ndarray,
     return np.c_[k0, k0 + 1], np.c_[1.0 - fr, fr]
 
 
+def path_q_m(qcut_per_mm: float, cell_m: float) -> int:
+    """The path learner's Q filter length M (ilc_path_qf_m_from_cut): round(0.44295 / (fc·Δ[mm])), 1..32."""
+    if qcut_per_mm <= 0 or cell_m <= 0:
+        return 1
+    return int(min(32, max(1, round(0.44295 / (qcut_per_mm * cell_m * 1000.0)))))
+
+
+def path_q_basis(x: np.ndarray, y: np.ndarray, cell_m: float, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The path learner's read-back: a = H·c (triangular h_k = M − |k|, Σh = M²), read by linear
+    interpolation at the path length: n × 2(2M − 1) cells and weights (cells clipped at 0)."""
+    c0, w0 = path_basis(x, y, cell_m)
+    ks = np.arange(1 - m, m)
+    h = (m - np.abs(ks)) / float(m * m)
+    cells = np.clip(c0[:, :, None] + ks[None, None, :], 0, None).reshape(len(x), -1)
+    w = (w0[:, :, None] * h[None, None, :]).reshape(len(x), -1)
+    return cells, w
+
+
 def ls_residual(cells: np.ndarray, w: np.ndarray, y: np.ndarray, fit_mask: np.ndarray,
                 iters: int = 3000, tol: float = 1e-12) -> tuple[np.ndarray, int]:
     """Residual y − W·c of the least-squares c over the samples in fit_mask (W applied to all
@@ -168,7 +192,8 @@ def load_session(folder: str) -> tuple[Trace, dict[int, np.ndarray], dict[str, f
             reps[int(r)] = idx
     table = params.load_table() or {}
     vals = {k: (table[k].default if k in table else None)
-            for k in ("q2_min", "q2_max", "ilc_n1", "ilc_n2", "ilc_fn_min", "ilc_enable")}
+            for k in ("q2_min", "q2_max", "ilc_n1", "ilc_n2", "ilc_fn_min", "ilc_enable", "ilc_cell",
+                      "ilc_qcut", "fn_set")}
     sfile = os.path.join(folder, "scenario.json")
     try:
         with open(sfile, encoding="utf-8") as fh:
@@ -183,7 +208,7 @@ def load_session(folder: str) -> tuple[Trace, dict[int, np.ndarray], dict[str, f
 
 
 def floor(folder: str, grids: list[tuple[int, int]] | None = None,
-          path_mm: list[float] | None = None) -> Floor:
+          path_mm: list[float] | None = None, path_index: bool = False) -> Floor:
     a, reps, p = load_session(folder)
     if p["ilc_enable"]:
         raise FloorError(f"{folder}: ilc_enable = {p['ilc_enable']:g}, expected 0: the floor is computed "
@@ -218,6 +243,12 @@ def floor(folder: str, grids: list[tuple[int, int]] | None = None,
         cells, w = path_basis(a["x"][i1], a["y"][i1], h / 1000.0)
         r, n = ls_residual(cells, w, m, ok)
         rows.append((f"path length, {h:g} mm cells", n, unrepresentable(r)))
+    if path_index:
+        qm = path_q_m(p["ilc_qcut"], p["ilc_cell"])
+        cells, w = path_q_basis(a["x"][i1], a["y"][i1], p["ilc_cell"], qm)
+        learns = ok & (a["fn_ref"][i1] >= p["fn_set"] - 1e-3)  # not in the force ramp
+        r, n = ls_residual(cells, w, m, learns)
+        rows.append((f"path index, {p['ilc_cell'] * 1000:g} mm cells, Q filter M = {qm}", n, unrepresentable(r)))
     return Floor(folder, len(keys), rms1, rep, snr, rows)
 
 
@@ -246,11 +277,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("sessions", nargs="+")
     ap.add_argument("--grid", type=_grid, action="append", help="N1xN2 (default: the session's ilc_n1 × ilc_n2)")
     ap.add_argument("--path-mm", type=_mm, action="append", help="also a path-length table of this cell [mm]")
+    ap.add_argument("--no-path-index", action="store_true",
+                    help="leave out the path index's floor (ilc_index = 1: ilc_cell, its Q filter, no ramp)")
     a = ap.parse_args(argv)
     rc = 0
     for s in a.sessions:
         try:
-            f = floor(s, a.grid, a.path_mm)
+            f = floor(s, a.grid, a.path_mm, not a.no_path_index)
         except FloorError as e:
             print(f"ilcfloor: {e}", file=sys.stderr)
             rc = 1

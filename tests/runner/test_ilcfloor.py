@@ -20,7 +20,8 @@ def _ik(x, y):
     return np.arctan2(y, x) - np.arctan2(L2 * np.sin(q2), L1 + L2 * np.cos(q2)), q2
 
 
-def write_session(folder, disturbance, reps=4, noise=0.05, ilc_enable=0, seed=3, n=20000):
+def write_session(folder, disturbance, reps=4, noise=0.05, ilc_enable=0, seed=3, n=20000, fparams=None,
+                  ramp=0):
     """n tracking ticks per repetition around the circle; fn = 20 − d(s) − noise."""
     rng = np.random.default_rng(seed)
     t = telemetry._type("telemetry_t")
@@ -36,7 +37,8 @@ def write_session(folder, disturbance, reps=4, noise=0.05, ilc_enable=0, seed=3,
         r["q"][:, 0], r["q"][:, 1] = q1, q2
         r["theta"] = ang  # the contact normal's direction; θr = θ − q1
         r["fn_ref"] = 20.0
-        r["fn"] = 20.0 - disturbance(s) - noise * rng.standard_normal(n)
+        r["fn_ref"][:ramp] = np.linspace(5.0, 19.9, ramp)  # the force ramp: set-point below fn_set
+        r["fn"] = r["fn_ref"] - disturbance(s) - noise * rng.standard_normal(n)
         rows.append(r)
     os.makedirs(folder, exist_ok=True)
     w = lcmlog.Writer(os.path.join(folder, "telemetry.lcmlog"))
@@ -44,7 +46,7 @@ def write_session(folder, disturbance, reps=4, noise=0.05, ilc_enable=0, seed=3,
         w.write(telemetry.TELEMETRY_CHANNEL, p, i * 1000)
     w.close()
     with open(os.path.join(folder, "scenario.json"), "w", encoding="utf-8") as fh:
-        json.dump({"firmware_params": {"ilc_enable": ilc_enable}}, fh)
+        json.dump({"firmware_params": {"ilc_enable": ilc_enable, **(fparams or {})}}, fh)
     return folder
 
 
@@ -68,6 +70,28 @@ def test_fine_structure_is_not_representable_on_the_grid_but_on_a_fine_path_tabl
     assert grid[2] > 0.8 * 0.5 / math.sqrt(2), grid
     assert path[2] < 0.1 * 0.5 / math.sqrt(2), path
     assert f.ratio(grid[2]) > 0.8
+
+
+def test_path_index_floor_holds_what_its_q_filter_passes_and_not_the_ramp(tmp_path):
+    # the path index (ilc_index = 1): 0.25 mm cells; a smooth error (3 cycles a lap, 0.1 cycles/mm)
+    # passes its Q filter, a 2 mm wavelength (0.5 cycles/mm) does not pass the 0.05 cycles/mm filter
+    smooth = lambda s: 1.0 * np.sin(3 * s / R)  # noqa: E731
+    fine = lambda s: 0.5 * np.sin(2 * math.pi * s / 2e-3)  # noqa: E731
+    fp = {"ilc_cell": 0.00025, "ilc_qcut": 0.05, "fn_set": 20.0}
+    f = ilcfloor.floor(write_session(str(tmp_path / "a"), smooth, noise=0.01, fparams=fp), path_index=True)
+    assert "path index, 0.25 mm cells, Q filter M = 32" in f.rows[-1][0]
+    assert f.rows[-1][2] < 0.02, f.rows
+    f = ilcfloor.floor(write_session(str(tmp_path / "b"), fine, noise=0.01, fparams=fp), path_index=True)
+    assert f.rows[-1][2] > 0.8 * 0.5 / math.sqrt(2), f.rows  # filtered out: not representable
+    fp["ilc_qcut"] = 2.0  # M = 1: no filter, the 2 mm wave is held by 8 cells a period
+    f = ilcfloor.floor(write_session(str(tmp_path / "c"), fine, noise=0.01, fparams=fp), path_index=True)
+    assert f.rows[-1][2] < 0.05, f.rows
+    # nothing is learnt in the force ramp: its error (here the first 5 % of the lap) stays
+    f = ilcfloor.floor(write_session(str(tmp_path / "d"), smooth, noise=0.01, fparams=fp, ramp=1000),
+                       path_index=True)
+    ramp_part = math.sqrt(np.mean(np.sin(3 * np.linspace(0, 2 * math.pi, 20000)[:1000]) ** 2) * 1000 / 20000)
+    assert f.rows[-1][2] == pytest.approx(ramp_part, rel=0.25), (f.rows, ramp_part)
+    assert f.rows[0][2] < 0.1 * ramp_part  # the grid floor is not ramp-gated
 
 
 def test_refuses_an_ilc_session(tmp_path):
