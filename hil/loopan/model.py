@@ -18,8 +18,12 @@ arm as two-mass system per joint, linearised about the tracking state:
        adds no linear damping; the commanded-velocity friction compensation is a feed-forward,
        outside the loop;
   k_c, c_c = contact.k_<material>, contact.damping (sim/models/plant.cfg);
-  G_act = ZOH(s) · exp(−s (T + sim.cmd_delay_us)) / (1 + s jN.current_tau): the command of tick k
-       acts from SYNC k+1 + cmd_delay (one tick of controller delay) and is held for one tick.
+  G_act = ZOH(s) · exp(−s sim.cmd_delay_us) / (1 + s jN.current_tau): the command of tick k,
+       computed from the samples latched at SYNC k, acts from SYNC k + cmd_delay and is held for
+       one tick (docs/bus.md: the frames of tick k show the command of tick k − 1). Until the
+       loop analysis of docs/loop-analysis.md this had one more tick, exp(−s (T + cmd_delay)):
+       the measured L_in refuted it (phase error 50–60° rms over 60–250 Hz with it, 6–10°
+       without it, at the configurations where no joint sticks).
 
 Measured signals (what the controller sees):
   fn_meas = H_dsp(s) exp(−s / (2 dsp.rate_hz)) (k_c + s c_c) nᵀ J ql   (Butterworth 2nd order at
@@ -271,7 +275,7 @@ class LoopModel:
             s = 1j * w
             z1 = np.exp(-s * T)  # z^-1
             zoh = (1 - z1) / (s * T)
-            g_act = zoh * np.exp(-s * (T + cmd_delay)) / (1 + s * tau_i)  # per joint
+            g_act = zoh * np.exp(-s * cmd_delay) / (1 + s * tau_i)  # per joint
             h_vel = (b[0] + b[1] * z1 + b[2] * z1 * z1) / (a[0] + a[1] * z1 + a[2] * z1 * z1)
             dv = (1 - z1) / T * h_vel  # velocity estimate per unit joint angle
             h_dsp = wc * wc / (s * s + math.sqrt(2) * wc * s + wc * wc) * np.exp(-s * 0.5 / rate_dsp)

@@ -319,8 +319,8 @@ def test_joint_damping_enters_as_a_joint_velocity_feedback_on_the_right_joint():
 @pytest.mark.parametrize("jd_fc", [0.0, 20.0])
 def test_joint_damping_changes_the_loop_gain_as_a_delayed_viscous_friction(jd_fc):
     # at low frequency τ_d = −d H_jd q̇_meas is the joint viscous friction d, delayed by the loop's
-    # pieces: ZOH T/2, the tick T, sim.cmd_delay, the backward difference T/2, the velocity biquad
-    # 2ζ/ω_n, and with jd_fc the low-pass a T/(1 − a). So the change of L_in that d = 40 N·m·s/rad
+    # pieces: ZOH T/2, sim.cmd_delay, the backward difference T/2, the velocity biquad 2ζ/ω_n, and
+    # with jd_fc the low-pass a T/(1 − a). So the change of L_in that d = 40 N·m·s/rad
     # makes is that of +40 on j1/j2.viscous times e^{−jωτ}: the expected amount, in the model
     p = _defaults(jd1=0.0, jd2=0.0, jd_fc=jd_fc)
     plant = model.read_plant_cfg(model.PLANT_CFG)
@@ -333,11 +333,14 @@ def test_joint_damping_changes_the_loop_gain_as_a_delayed_viscous_friction(jd_fc
     Lv = _lm(p, pv).response(cfg, f)["L_in"]
     T = p["tick_us"] * 1e-6
     _, a = _lm(dict(p, jd1=40.0, jd2=40.0)).jdamp()
-    tau = (T / 2 + T + plant["sim.cmd_delay_us"] * 1e-6 + T / 2
+    tau = (T / 2 + plant["sim.cmd_delay_us"] * 1e-6 + T / 2
            + 2 * p["vel_lp_zeta"] / (2 * math.pi * p["vel_lp_fc"]) + a * T / (1 - a))
     ratio = (Lj - L0) / (Lv - L0)
     want = np.exp(-2j * math.pi * f * tau)
     assert np.max(np.abs(ratio - want)) < 3e-3, (ratio, want)
+    # the delay itself within 10 % (one tick more or less is 35 % of it)
+    delay = -np.angle(ratio) / (2 * math.pi * f)
+    assert np.max(np.abs(delay / tau - 1)) < 0.1, (delay, tau)
     assert np.min(np.abs(Lj - L0) / np.abs(L0)) > 5e-3  # not a negligible change
     # and a measurable one at the crossover's decade: |L_in| 5 Hz falls by more than 1 dB
     f5 = np.array([5.0])
