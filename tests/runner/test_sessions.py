@@ -112,3 +112,48 @@ def test_realtime_session_runs_at_wall_clock_rate(tmp_path):
     assert doc["passed"] == (not faults and doc["failure"] is None and tel["gaps"] == 0
                              and all(x["complete"] for x in doc["repetitions"]))
     assert (r.returncode == 0) == doc["passed"]
+
+
+def _return_truth(out):
+    """Peak true contact force [N] during the RETURN phases and the trace of a session folder."""
+    import numpy as np
+
+    from hil.runner import telemetry, trace
+    tr = telemetry.read_trace([str(out / "telemetry.lcmlog"), str(out / "truth.lcmlog")])
+    assert tr.has_truth
+    ret = tr["phase"] == trace.PHASE_RETURN
+    return (float(np.nanmax(np.where(ret, tr["fn_true"], 0.0))) if ret.any() else None), tr
+
+
+@pytest.mark.parametrize("name,reps", [("partial-return", 3), ("partial-return-concave", 2)])
+def test_return_after_a_partial_contour_never_presses_into_the_part(tmp_path, name, reps):
+    # the retracing return (firmware/core/ret.h): the plant's true contact force stays below the
+    # supervisor's limit during every return (in fact the probe does not touch), every
+    # repetition runs and the next one starts from the start pose
+    r, doc = session(tmp_path, name)
+    assert doc is not None, r.stderr[-3000:]
+    assert r.returncode == 0 and doc["passed"], r.stdout[-3000:]
+    assert [x["index"] for x in doc["repetitions"]] == list(range(1, reps + 1))
+    assert all(x["complete"] for x in doc["repetitions"]) and not any(x["faults"] for x in doc["repetitions"])
+    peak, tr = _return_truth(tmp_path / name)
+    f_max = 60.0  # sup_f_max (firmware/params/params.csv)
+    assert peak is not None and peak < f_max, peak
+    assert peak < 1.0, peak  # the retrace keeps off the part altogether
+    # every return ended at the start pose (idle), the last one too
+    assert (tr["phase"] == 0).any() and tr["phase"][-1] == 0
+
+
+def test_the_joint_space_return_after_a_partial_contour_presses_into_the_part(tmp_path):
+    # the same partial contour with the old return (ret_retrace = 0): the check above can fail
+    src = open(os.path.join(SCEN, "partial-return.toml")).read()
+    scen = tmp_path / "partial-return-quintic.toml"
+    scen.write_text(src.replace('name = "test-partial-return"', 'name = "test-partial-return-quintic"')
+                    .replace("[ilc]", "[controller]\nparams = { ret_retrace = 0 }\n[limits]\nfaults_allowed = true\n[ilc]"))
+    out = tmp_path / "q"
+    require("plant", "firmware")
+    r = subprocess.run([os.path.join(ROOT, "hil", "run"), str(scen), "--out", str(out), "--build", BUILD],
+                       capture_output=True, text=True, timeout=900,
+                       env=dict(os.environ, HIL_PYTHON=os.path.join(ROOT, ".venv", "bin", "python")))
+    assert (out / "report.json").is_file(), r.stderr[-3000:]
+    peak, _ = _return_truth(out)
+    assert peak is not None and peak > 60.0, peak
