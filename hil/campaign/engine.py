@@ -19,6 +19,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 
 from hil.runner.params import ROOT
@@ -52,10 +53,25 @@ def _pool_init(counter, driver: int) -> None:
     except (OSError, AttributeError):
         pass
     signal.signal(signal.SIGTERM, _on_term)
+    threading.Thread(target=_orphan_watch, args=(driver,), daemon=True).start()
+
+
+def _orphan_watch(driver: int) -> None:
+    """An idle worker whose driver is gone leaves: it would otherwise wait on the pool's task pipe
+    forever (it holds that pipe's write end too, so the read never ends), e.g. when the driver is
+    killed just as a row ends and the death signal lands while the session's own handler is in
+    place.  A busy worker is left to finish its clean-up (_pool_task exits after the row)."""
+    while True:
+        time.sleep(0.25)
+        if os.getppid() != driver and not _slot.get("busy"):
+            os._exit(128 + signal.SIGTERM)
 
 
 def _on_term(signum, _frame):
-    raise SystemExit(128 + signum)
+    _slot["term"] = signum
+    if not _slot.get("busy"):
+        os._exit(128 + signum)  # idle: nothing to clean up
+    raise SystemExit(128 + signum)  # in a row: its session's processes are stopped on the way out
 
 
 def _pool_task(row_dir: str, build: str, keep_logs: bool) -> dict:
@@ -64,7 +80,19 @@ def _pool_task(row_dir: str, build: str, keep_logs: bool) -> dict:
         return {"row_id": os.path.basename(row_dir), "status": "interrupted", "error": "driver gone"}
     cpus = _cpus()
     slot = _slot.get("slot", 0)
-    return W.run_row(row_dir, build, cpus[slot % len(cpus)], keep_logs, f"local-{slot}")
+    _slot["busy"] = True
+    try:
+        return W.run_row(row_dir, build, cpus[slot % len(cpus)], keep_logs, f"local-{slot}")
+    finally:
+        _slot["busy"] = False
+        # (the session's runner handles SIGTERM itself: a driver that died shows as a new parent)
+        if _slot.get("term") or os.getppid() != _slot.get("driver", os.getppid()):
+            # stopped (SIGTERM from the driver, or PR_SET_PDEATHSIG when it died): the row's
+            # session was ended by run_row's clean-up; leave now.  Returning would put this worker
+            # back on the pool's task pipe, and a read there never ends once the driver is gone
+            # (the worker holds the pipe's write end too): orphaned workers, seen in the
+            # resume-after-SIGKILL test.  os._exit also skips the exit's join of the queues.
+            os._exit(128 + _slot["term"])
 
 
 def run_local(row_dirs: list[str], build: str, keep_logs: bool, workers: int, on_result, on_start=lambda: None) -> int:

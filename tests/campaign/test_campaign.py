@@ -102,6 +102,24 @@ def _mtimes(out, ids):
     return {i: os.stat(os.path.join(out, "sessions", i, "result.json")).st_mtime_ns for i in ids}
 
 
+def _procs_with(text: str) -> list[int]:
+    """pids of live (not zombie) processes whose command line contains `text`"""
+    found = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit() or int(d) == os.getpid():
+            continue
+        try:
+            with open(f"/proc/{d}/cmdline", "rb") as fh:
+                cmd = fh.read().replace(b"\0", b" ").decode(errors="replace")
+            with open(f"/proc/{d}/stat", encoding="ascii", errors="replace") as fh:
+                state = fh.read().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if text in cmd and state != "Z":
+            found.append(int(d))
+    return found
+
+
 def test_resume_after_max_rows_and_after_sigkill(tmp_path):
     out = tmp_path / "c"
     r = run(out, "--workers", "1", "--max-rows", "2")
@@ -120,6 +138,11 @@ def test_resume_after_max_rows_and_after_sigkill(tmp_path):
     p.wait()
     time.sleep(1.0)  # the pool worker follows its driver (PR_SET_PDEATHSIG) and ends its session
     assert not (out / "sessions" / "r0002" / "result.json").exists()
+    # and nothing of the killed run is left behind (a worker once hung in its exit, orphaned)
+    t0 = time.monotonic()
+    while _procs_with(str(out)) and time.monotonic() - t0 < 60:  # it may end its analysis first
+        time.sleep(0.1)
+    assert _procs_with(str(out)) == []
     r = run(out, "--workers", "2")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "2 complete, 2 to run" in r.stdout
