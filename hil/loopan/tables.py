@@ -91,7 +91,7 @@ def label(r):
 def per_config(rows, exc) -> str:
     """the measured figures per configuration"""
     out = ["| configuration | θr [deg] | PM [deg] | GM [dB] | Ms | f_c [Hz] | coherence at f_c (median) | "
-           "γ² ≥ 0.5 lines: PM [deg], GM [dB], Ms | near stick | unexcited peak [N @ Hz] |\n",
+           "γ² ≥ 0.5 lines: PM [deg], GM [dB], Ms | joint near q̇ = 0 | unexcited peak [N @ Hz] |\n",
            "|---|---|---|---|---|---|---|---|---|---|\n"]
     for r in rows:
         if r["exc"] != exc:
@@ -160,8 +160,9 @@ def coherent(m) -> str:
 
 
 def stick(c) -> str:
-    """joints whose velocity reaches zero in the window (|mean| < its spread): stick-slip"""
-    return ",".join(f"j{i + 1}" for i in range(2) if abs(c["qd"][i]) < c["qd_std"][i]) or "–"
+    """joints whose velocity comes near zero in the window (|mean| < 2 × its spread): stick-slip
+    and the Coulomb step, where the friction's linear gain (model.friction_slope) does not hold"""
+    return ",".join(f"j{i + 1}" for i in range(2) if abs(c["qd"][i]) < 2 * c["qd_std"][i]) or "–"
 
 
 def ok(m) -> bool:
@@ -241,12 +242,13 @@ def before_after(after, before) -> str:
 
 def fit_summary(rows) -> str:
     """how well the model predicts, per excitation: medians and worst of the errors"""
-    out = ["| model | excitation | sessions | PM error model−meas: median abs, worst [deg] | f_c error: median abs, worst [%] "
+    out = ["| model | joints | excitation | sessions | PM error model−meas: median abs, worst [deg] | f_c error: median abs, worst [%] "
            "| ‖L‖ err rms: median, worst [dB] | ∠L err rms: median, worst [deg] | Ms error: median abs [−] |\n",
-           "|---|---|---|---|---|---|---|---|\n"]
-    for which, exc in ((w, e) for w in ("model", "viscous_only") for e in (1, 2)):
+           "|---|---|---|---|---|---|---|---|---|\n"]
+    for which, st, exc in ((w, t, e) for w in ("model", "viscous_only") for t in (False, True) for e in (1, 2)):
         sel = [r for r in rows if r["exc"] == exc and "error" not in r
-               and (which == "model" or "L_db_rms" in r["variants"][which])]
+               and (which == "model" or "L_db_rms" in r["variants"][which])
+               and (stick(r["config"]) != "–") == st]
         mod = {id(r): (r["model"] if which == "model" else r["variants"][which]) for r in sel}
         fit = {id(r): (r["fit"] if which == "model" else r["variants"][which]) for r in sel}
         dpm = [mod[id(r)]["phase_margin_deg"] - r["measured"]["phase_margin_deg"] for r in sel
@@ -264,6 +266,7 @@ def fit_summary(rows) -> str:
         def wst(v):
             return None if not v else max(v, key=abs)
         out.append(f"| {'linear (Stribeck slope / Booton gain)' if which == 'model' else 'viscous friction only'} | "
+                   f"{'a joint near zero velocity' if st else 'all moving'} | "
                    f"{'set-point' if exc == 1 else 'disturbance'} | {len(sel)} | "
                    f"{f(med([abs(x) for x in dpm]))}, {f(wst(dpm), '+.0f')} ({len(dpm)} with both) | "
                    f"{f(med([abs(x) for x in dfc]))}, {f(wst(dfc), '+.0f')} | {f(med(db), '.1f')}, {f(wst(db), '.1f')} | "
