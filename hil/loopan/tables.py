@@ -223,10 +223,19 @@ def coh_worst(sel) -> str:
     return f"{f(min(pm) if pm else None)}, {f(min(gm) if gm else None, '.1f')}, {max(x['ms'] for x in g):.2f}"
 
 
+def wide_pair(o, r) -> str:
+    if not (o.get("wide") and r.get("wide")):
+        return "–"
+    a, b = o["wide"]["measured"], r["wide"]["measured"]
+    return (f"{f(a['phase_margin_deg'])}, {f(a['gain_margin_db'], '.1f')}, {a['ms']:.2f} → "
+            f"{f(b['phase_margin_deg'])}, {f(b['gain_margin_db'], '.1f')}, {b['ms']:.2f}")
+
+
 def before_after(after, before) -> str:
     b = {(key(r), r["exc"]): r for r in before}
     out = ["| configuration | excitation | measured PM before → after [deg] | GM [dB] | Ms | f_c [Hz] "
-           "| model PM before → after [deg] | model Ms |\n", "|---|---|---|---|---|---|---|---|\n"]
+           "| model PM before → after [deg] | model Ms | 1–250 Hz: PM, GM [dB], Ms before → after |\n",
+           "|---|---|---|---|---|---|---|---|---|\n"]
     for r in after:
         o = b.get((key(r), r["exc"]))
         if o is None or "error" in r or "error" in o:
@@ -236,7 +245,8 @@ def before_after(after, before) -> str:
                    f"{f(mo['phase_margin_deg'])} → {f(m['phase_margin_deg'])} | "
                    f"{f(mo['gain_margin_db'], '.1f')} → {f(m['gain_margin_db'], '.1f')} | "
                    f"{mo['ms']:.2f} → {m['ms']:.2f} | {f(mo['crossover_hz'], '.1f')} → {f(m['crossover_hz'], '.1f')} | "
-                   f"{f(mmo['phase_margin_deg'])} → {f(mm['phase_margin_deg'])} | {mmo['ms']:.2f} → {mm['ms']:.2f} |\n")
+                   f"{f(mmo['phase_margin_deg'])} → {f(mm['phase_margin_deg'])} | {mmo['ms']:.2f} → {mm['ms']:.2f} | "
+                   f"{wide_pair(o, r)} |\n")
     return "".join(out)
 
 
