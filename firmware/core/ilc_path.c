@@ -214,6 +214,20 @@ ilc_path_where_t ilc_path_locate(const ilc_path_config_t *cfg, ilc_path_state_t 
         }
     }
     const int64_t tol2 = (int64_t)cfg->tol_m * cfg->tol_m;
+    /* the nearest point at an edge of the window that is not an end of the path: the probe is
+     * farther along than the window reaches (a start a few mm late). Within tol_m: move the
+     * window there, off path this tick; farther: lost (the full re-search below) */
+    if ((best == lo && lo > 0u) || (best == hi && hi < n - 1u)) {
+        if (best_d2 <= tol2) {
+            st->cur = best;
+            return ILC_PATH_SEEKING;
+        }
+        st->scanning = true;
+        st->scan_pos = 0u;
+        st->scan_best = 0u;
+        st->scan_best_d2 = INT64_MAX;
+        return ILC_PATH_LOST;
+    }
     /* past the stored end: extend the path (laying), or the rest is uncorrected */
     if (best == n - 1u &&
         (n == 1u || dot_seg(&st->cell[n - 2u], &st->cell[n - 1u], x, y) -
@@ -280,7 +294,13 @@ q16_t ilc_path_cell_mean(const ilc_path_cell_t *c)
     if (c->cnt == 0u) {
         return 0;
     }
-    return fix_sat32(div_round((int64_t)c->esum * 16, (int64_t)c->cnt));
+    /* round(16·esum / cnt) in 32 bits (no 64-bit division: a library call on the M4):
+     * esum = q·cnt + r, |r| < cnt ≤ 4095, so 16·q + round(16·r / cnt) is exactly the same */
+    const int32_t d = (int32_t)c->cnt;
+    const int32_t q = c->esum / d;
+    const int32_t r = c->esum % d;
+    const int32_t f = (r >= 0) ? (16 * r + d / 2) / d : -((-16 * r + d / 2) / d);
+    return fix_add_sat(fix_sat32((int64_t)q * 16), f);
 }
 
 ilc_status_t ilc_path_step(const ilc_path_config_t *cfg, ilc_path_state_t *st, q24_t x, q24_t y,

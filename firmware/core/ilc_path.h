@@ -12,7 +12,9 @@
  *   - locating (each tick): the nearest stored point within ±ILC_PATH_WINDOW cells of the last
  *     index, then the projection on the segment that holds the probe gives s = i + frac
  *     (cells, Q16). So a repetition that starts 5 mm early or late reads the same cells at the
- *     same places. Before the first point (an early start), farther than tol_m from the path,
+ *     same places (the nearest point at the window's edge, not an end of the path: the window
+ *     moves there and the tick is off path, "seeking"; farther than tol_m there: lost). Before
+ *     the first point (an early start), farther than tol_m from the path,
  *     beyond the stored end with the store full, or while re-searching: "off path", no
  *     correction and nothing learned there. Lost in the middle (nearest point farther than
  *     tol_m), the whole path is searched again, ILC_PATH_SCAN cells per tick.
@@ -58,8 +60,8 @@ extern "C" {
 #endif
 
 #define ILC_PATH_CELLS 3072u  /* cells; 20 bytes each */
-#define ILC_PATH_WINDOW 64u   /* ± cells searched around the last index each tick */
-#define ILC_PATH_SCAN 128u    /* cells per tick of the full re-search when lost */
+#define ILC_PATH_WINDOW 16u /* ± cells searched around the last index each tick (4 mm at 0.25 mm) */
+#define ILC_PATH_SCAN 64u   /* cells per tick of the full re-search when lost */
 #define ILC_PATH_QF_MAX 32u   /* Q filter: M ≤ this (2M − 1 ≤ 63 taps) */
 #define ILC_PATH_LEAD_MAX 64u /* lead ≤ this many cells */
 #define ILC_PATH_D_NONE INT16_MIN
@@ -98,6 +100,8 @@ typedef enum {
     ILC_PATH_LOST,     /* farther than tol_m from the nearest point (re-search started) */
     ILC_PATH_BEYOND,   /* past the stored end with the store full (uncorrected) */
     ILC_PATH_SCANNING, /* the full re-search is in progress */
+    ILC_PATH_SEEKING,  /* the nearest point at the window's edge, within tol_m: the window moves
+                          there (off path this tick) */
 } ilc_path_where_t;
 
 typedef struct {
@@ -166,7 +170,8 @@ void ilc_path_run_start(ilc_path_state_t *st);
  * Scaling and overflow: offsets in Q24 m (|Δ| < 2^31), squares and dot products in int64
  * (≤ 2^63 for |Δ| ≤ 2^31 per axis... |Δ| is limited to 2^30 = 64 m by saturation); frac =
  * dot·2^16/|seg|² (64-bit division), clamped to [0, 65535]. Cost: ≤ 2·ILC_PATH_WINDOW + 1
- * squared distances, or ILC_PATH_SCAN while re-searching.
+ * squared distances, or ILC_PATH_SCAN while re-searching (the worst tick's Cortex-M4
+ * instructions: `make bench-ctl-m4`, docs/ilc-path.md).
  */
 ilc_path_where_t ilc_path_locate(const ilc_path_config_t *cfg, ilc_path_state_t *st, q24_t x,
                                  q24_t y, int32_t *s_q16);

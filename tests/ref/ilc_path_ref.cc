@@ -73,6 +73,14 @@ static double locate(ilcp_ref *r, double px, double py)
             best = i;
         }
     }
+    // the nearest point at the window's edge (not an end of the path): the window moves there,
+    // off path this tick; farther than tol there: lost (the tests do not get lost)
+    if ((best == lo && lo > 0) || (best == hi && hi < n - 1)) {
+        if (bd <= c.tol) {
+            r->cur = best;
+        }
+        return -1.0;
+    }
     auto dot = [&](int i, int j) {
         return (px - r->x[i]) * (r->x[j] - r->x[i]) + (py - r->y[i]) * (r->y[j] - r->y[i]);
     };

@@ -2,7 +2,8 @@
  * test_ilc_path.c — the contour-position ILC (firmware/core/ilc_path.h):
  *  - re-synchronisation: a repetition that starts 5 mm early or 5 mm late (and 20 µm beside the
  *    first one's path) reads the same cells at the same places; early, the ticks before the
- *    stored start are off path; 30 mm late the full re-search finds the place;
+ *    stored start are off path; 4.5 mm late one tick "seeking" moves the ±16-cell window; 5 mm
+ *    and 30 mm late (beyond the window) the full re-search finds the place within 10 ticks;
  *  - no learning in the force ramp (learn = false) and a faulted repetition changes nothing;
  *  - the Q filter's frequency response against the double reference's |H(f)|;
  *  - fixed point against the double-precision reference (tests/ref/ilc_path_ref.cc) over 6
@@ -199,11 +200,13 @@ static void test_resync_early_late(void **unused)
         trace_s(&c, st, starts[e], 20e-6, 14000, s1, u1, w1, SLOTS);
         int compared = 0;
         int before = 0;
+        int off_start = 0; /* ticks off path in the first mm of a late start */
         for (int k = 0; k < SLOTS; ++k) {
             const double sigma = (k - SLOTS / 2) * 1e-5;
             if (sigma < starts[e] || sigma > starts[e] + 0.139) {
                 continue;
             }
+            off_start += (sigma < starts[e] + 1e-3 && w1[k] != ILC_PATH_ON);
             if (sigma < -2e-4) {
                 before += (w1[k] == ILC_PATH_BEFORE); /* early: off path before the start */
                 assert_int_not_equal(w1[k], ILC_PATH_ON);
@@ -223,9 +226,22 @@ static void test_resync_early_late(void **unused)
         assert_true(compared > 10000);
         if (e == 0) {
             assert_true(before > 400);
+        } else {
+            /* 5 mm = 20 cells late, beyond the ±16-cell window and farther than tol_m from its
+             * edge: lost, the full re-search (600 cells, 64 a tick) finds the place in 10 ticks */
+            assert_true(off_start >= 1 && off_start <= 12);
         }
     }
-    /* 30 mm late: beyond the ±64-cell window; the full re-search finds the place */
+    /* 4.5 mm late: the nearest point is the window's edge (4 mm), 0.5 mm away (≤ tol_m): one
+     * tick "seeking" moves the window there, then the probe is on the path at the right cell */
+    trace_s(&c, st, 0.0045, 0.0, 200, s1, u1, w1, SLOTS);
+    {
+        const int k0 = 450 + SLOTS / 2; /* the slot of the first tick */
+        assert_int_equal(w1[k0], ILC_PATH_SEEKING);
+        assert_int_equal(w1[k0 + 1], ILC_PATH_ON);
+        assert_true(fabs(s1[k0 + 1] / 65536.0 - 0.00451 / kCell) < 0.1);
+    }
+    /* 30 mm late: beyond the ±16-cell window; the full re-search finds the place */
     trace_s(&c, st, 0.030, 0.0, 3000, s1, u1, w1, SLOTS);
     int lost = 0;
     for (int k = 0; k < SLOTS; ++k) {
@@ -239,7 +255,7 @@ static void test_resync_early_late(void **unused)
         }
         assert_true(fabs(s1[k] / 65536.0 - sigma / kCell) < 0.1);
     }
-    assert_true(lost > 0 && lost < 40); /* a few ticks of re-search (5 × 128 cells) */
+    assert_true(lost > 0 && lost < 40); /* a few ticks of re-search (10 × 64 cells) */
     free(s0);
     free(s1);
     free(u0);
