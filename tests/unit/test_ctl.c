@@ -221,6 +221,76 @@ static void to_return(void)
     assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
 }
 
+/* The retrace wired into the phases: tracking runs 40 mm along −y against a wall along +x (the
+ * contact normal), STOP, retract 11 mm along −x, return. The return's reference (forward
+ * kinematics of tm.q_ref) comes back to the offset path x = x_wall − ret_clear and runs along
+ * it to the start: while it is more than 1 mm from the start's y it never comes closer to the
+ * wall than ret_clear (− 0.1 mm), and its distance to the start only shrinks after the first
+ * segment; the return ends in idle at the start pose. The quintic (ret_retrace = 0) on the
+ * same run cuts the corner towards the wall: the check fails for it. Returns the number of
+ * return ticks that came closer to the wall than ret_clear − 0.1 mm away from the start. */
+static int retrace_run(int retrace)
+{
+    params_t p;
+    params_defaults(&p);
+    p.ret_retrace = retrace;
+    rig_init(&R, &p);
+    double xw, yw, jj[2][2];
+    ctl_ref_fk(0.33, 0.33, R.q[0], R.q[1], &xw, &yw, jj); /* the start = the contact point */
+    to_track();
+    set_force_dir(20.0, 0.0);
+    move_tip(0, -0.040, 2000);
+    assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+    step(CTL_CMD_STOP);
+    set_force_dir(0, 0);
+    retract_until_return();
+    assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+    const double clear = fixconv_from_q24(p.ret_clear);
+    int close = 0;
+    int first_seg = 1;
+    double last_dy = 1e9;
+    for (int n = 0; n < 100000 && R.out.phase == CTL_PHASE_RETURN; n++) {
+        double x, y;
+        ctl_ref_fk(0.33, 0.33, fixconv_rad_s32((int32_t)R.out.tm.q_ref[0]),
+                   fixconv_rad_s32((int32_t)R.out.tm.q_ref[1]), &x, &y, jj);
+        const double dy = fabs(y - yw);
+        if (dy > 0.001 && x > xw - clear + 1e-4) {
+            close++;
+        }
+        if (retrace) {
+            if (first_seg && x > xw - clear - 1e-4) {
+                first_seg = 0; /* at the offset path */
+            }
+            if (!first_seg) {
+                assert_true(dy <= last_dy + 1e-6);
+                last_dy = dy;
+            }
+        }
+        for (int j = 0; j < 2; j++) {
+            const double d = fixconv_rad_s32((int32_t)(R.out.tm.q_ref[j] - fixconv_bang(R.q[j])));
+            R.q[j] += fmax(-1e-3, fmin(1e-3, d));
+        }
+        step(CTL_CMD_NONE);
+    }
+    assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+    assert_false(R.out.status & CTL_ST_RETURN_TIMEOUT);
+    if (retrace) {
+        assert_true(R.st.ret.n > 30U); /* a waypoint per mm of the 40 mm */
+    }
+    return close;
+}
+
+static void retrace_wiring(void **state)
+{
+    (void)state;
+    const int close_retrace = retrace_run(1);
+    const int close_quintic = retrace_run(0);
+    print_message("return ticks closer to the wall than ret_clear away from the start: retrace "
+                  "%d, quintic %d\n", close_retrace, close_quintic);
+    assert_int_equal(close_retrace, 0);
+    assert_true(close_quintic > 0);
+}
+
 /* The quintic return (ret_retrace = 0) from the retract's end to the start pose: bumpless first
  * tick, a quintic whose
  * peak joint speed is home_qd_max, idle once at the pose; the next START keeps the pose. */
@@ -1122,6 +1192,7 @@ int main(void)
         cmocka_unit_test(commands),
         cmocka_unit_test(supervisor_limits),
         cmocka_unit_test(ilc_wiring),
+        cmocka_unit_test(retrace_wiring),
         cmocka_unit_test(drive_off),
         cmocka_unit_test(ilc_drive_off_teaches_nothing),
         cmocka_unit_test(ilc_learns_fresh_samples_only),
