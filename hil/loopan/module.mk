@@ -5,7 +5,7 @@
 #                      (0.98-60 Hz), plus disk C on the nominal and the degraded plant; then the
 #                      set-point sessions again in the high band (60-250 Hz, DIR/hf) and the
 #                      tables of docs/loop-analysis.md (python -m hil.loopan.tables; figures, not
-#                      a test). 116 sessions, about 15 min on a free core. LOOP_OUT=DIR sets the
+#                      a test). 87 sessions, about 11 min on the shared machine. LOOP_OUT=DIR sets the
 #                      folder; LOOP_PARAMS=k=v,... overrides firmware parameters in every session,
 #                      e.g. the controller before the joint damping: LOOP_PARAMS=jd1=0,jd2=0,kp_v=1200
 #   make test-loopan   hil.loopan's tests on synthetic signals (pytest; part of make test)
