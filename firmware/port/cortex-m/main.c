@@ -14,8 +14,10 @@
 #endif
 
 port_state_t port_state;
-/* the controller's state: CPU-only, so in the core-coupled RAM (cleared by Reset_Handler) */
-static ctl_state_t ctl_state __attribute__((section(".ccmram")));
+/* the controller's state (cleared by Reset_Handler with .bss): in the 128 KiB SRAM. It was in
+ * the 64 KiB CCM RAM until the retracing return's path (ret.h, 5.2 KB) took it past 64 KiB
+ * (the ILC union alone is 61.5 KB); .ccmram stays available for other CPU-only data */
+static ctl_state_t ctl_state;
 
 void port_systick_start(void)
 {
