@@ -269,6 +269,47 @@ def analyse(folder: str, plots: bool = True) -> dict:
     return res
 
 
+def oscillation(folder: str, skip_s: float = 0.5, window_s: float = 1.0, fmin: float = 20.0) -> dict:
+    """The issue's self-excitation figures of a session without excitation (exc_mode 0), over the
+    first tracking phase: the largest 1-s sliding RMS of the force error fn − fn_ref after skip_s
+    of tracking (target ≤ 5 % of the set-point), the peak force, and the largest sinusoid of fn
+    above fmin [Hz] (amplitude [N], RMS over whole 1024-tick periods from 2 s into tracking)."""
+    tm = read_telemetry(folder)
+    p, _ = session_params(folder)
+    if int(p["exc_mode"]) != 0:
+        raise SessionError(f"{folder}: exc_mode = {int(p['exc_mode'])}: the excitation would count as "
+                           "oscillation (expected 0)")
+    track = tm["phase"] == PHASE_TRACK
+    if not np.any(track):
+        raise SessionError(f"{folder}: no tracking phase in the telemetry")
+    tr = np.flatnonzero(track & (tm["rep"] == tm["rep"][track][0]))
+    tick_s = p["tick_us"] * 1e-6
+    skip, win = int(round(skip_s / tick_s)), int(round(window_s / tick_s))
+    e = (tm["fn"] - tm["fn_ref"])[tr[0] + skip: tr[-1] + 1]
+    if len(e) < win:
+        raise SessionError(f"{folder}: {len(e)} ticks of tracking after {skip_s} s: less than the "
+                           f"{window_s} s window")
+    c = np.cumsum(np.concatenate([[0.0], e.astype(float) ** 2]))
+    srms = np.sqrt((c[win:] - c[:-win]) / win)
+    per = ident.PERIOD
+    i0 = tr[0] + int(round(2.0 / tick_s))
+    nper = (tr[-1] + 1 - i0) // per
+    out = {"max_sliding_rms_n": float(srms.max()), "at_s": float((int(np.argmax(srms)) + skip) * tick_s),
+           "fn_max": float(np.max(tm["fn"][tr])), "fn_ref_mean": float(np.mean(tm["fn_ref"][tr])),
+           "q2_deg": float(np.degrees(np.mean(tm["q"][tr, 1]))),
+           "theta_r_deg": float(np.degrees(np.angle(np.mean(np.exp(1j * tm["theta_r"][tr])))))}
+    if nper >= 1:
+        x = tm["fn"][i0: i0 + nper * per]
+        X = ident.spectra(x - np.mean(x), per)
+        amp = 2 * np.sqrt(np.mean(np.abs(X) ** 2, axis=0)) / per
+        f = np.arange(X.shape[1]) / (per * tick_s)
+        j = int(np.argmax(np.where(f >= fmin, amp, 0.0)))
+        out.update(peak_hz=float(f[j]), peak_n=float(amp[j]), periods=int(nper))
+    else:
+        out.update(peak_hz=None, peak_n=None, periods=0)
+    return out
+
+
 def fit(L_model: np.ndarray, L_meas: np.ndarray) -> dict:
     """how well a model's L_in predicts the measured one over the lines: the RMS and the largest
     |L| ratio [dB] and the RMS phase difference [deg]"""

@@ -171,6 +171,13 @@ def run_one(job) -> dict:
                             "--build", build, "--no-build"],
                            capture_output=True, text=True, env=env, cwd=ROOT)
     row = dict({k: v for k, v in meta.items() if k != "reanalyse"}, name=name, folder=out)
+    if meta["exc"] == 0:
+        try:
+            row["oscillation"] = session.oscillation(out)
+        except Exception as e:  # noqa: BLE001 - the row records why
+            row["error"] = f"{type(e).__name__}: {e}" + (f" (runner rc {r.returncode}: {r.stderr.strip()[-300:]})"
+                                                        if r.returncode else "")
+        return row
     try:
         res = session.analyse(out)
         row.update(config=res["config"], measured=res["measured"], model=res["model"],
@@ -191,6 +198,21 @@ def stick(c) -> str:
     the linear model's friction gain does not hold."""
     j = [f"j{i + 1}" for i in range(2) if abs(c["qd"][i]) < c["qd_std"][i]]
     return ",".join(j) or "-"
+
+
+def osc_table(rows) -> str:
+    """the sessions without excitation: the issue's self-excitation figures"""
+    out = ["| config | q2 [deg] | θr [deg] | material | max 1-s RMS of fn − fn_ref [N] (at [s]) | peak fn [N] "
+           "| largest sinusoid above 20 Hz [N @ Hz] |\n", "|---|---|---|---|---|---|---|\n"]
+    for r in rows:
+        if "error" in r:
+            out.append(f"| {r['name']} | failed: {r['error'][:120]} ||||||\n")
+            continue
+        o = r["oscillation"]
+        pk = "-" if o["peak_n"] is None else f"{o['peak_n']:.2f} @ {o['peak_hz']:.1f}"
+        out.append(f"| {r['name']} | {o['q2_deg']:.0f} | {o['theta_r_deg']:.0f} | {r['material']} | "
+                   f"{o['max_sliding_rms_n']:.2f} ({o['at_s']:.1f}) | {o['fn_max']:.1f} | {pk} |\n")
+    return "".join(out)
 
 
 def table(rows) -> str:
@@ -229,6 +251,9 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default="",
                     help="firmware parameter overrides for every session, k=v,k=v (e.g. the controller "
                          "before the joint damping: jd1=0,jd2=0,kp_v=1200)")
+    ap.add_argument("--no-excitation", action="store_true",
+                    help="sessions without excitation (exc_mode 0): the 1-s sliding RMS of the force error, "
+                         "the peak force and the largest sinusoid above 20 Hz (self-excited oscillation)")
     ap.add_argument("--reanalyse", action="store_true",
                     help="do not run the sessions: analyse the folders of an earlier sweep with the same "
                          "options again (after a change of the model) and rewrite sweep.md, sweep.json")
@@ -270,7 +295,7 @@ def main(argv=None) -> int:
         print(f"hil.loopan.sweep: build failed:\n{b.stdout[-2000:]}{b.stderr[-2000:]}", file=sys.stderr)
         return 1
     build = a.build if os.path.isabs(a.build) else os.path.join(ROOT, a.build)
-    excs = [1, 2] if a.disturbance else [1]
+    excs = [0] if a.no_excitation else ([1, 2] if a.disturbance else [1])
     jobs = []
     for exc in excs:
         if a.circle:
@@ -294,12 +319,14 @@ def main(argv=None) -> int:
     with cf.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
         for i, row in enumerate(ex.map(run_one, jobs)):
             rows.append(row)
-            status = row.get("error") or (f"PM {fmt(row['measured']['phase_margin_deg'], '.0f')} deg, "
+            status = row.get("error") or (f"max 1-s RMS {row['oscillation']['max_sliding_rms_n']:.2f} N, "
+                                          f"peak {row['oscillation']['peak_n'] or 0:.2f} N @ "
+                                          f"{row['oscillation']['peak_hz'] or 0:.1f} Hz" if "oscillation" in row else None) or (f"PM {fmt(row['measured']['phase_margin_deg'], '.0f')} deg, "
                                           f"Ms {row['measured']['ms']:.2f}; model PM "
                                           f"{fmt(row['model']['phase_margin_deg'], '.0f')} deg, "
                                           f"Ms {row['model']['ms']:.2f}")
             print(f"[{i + 1}/{len(jobs)}] {row['name']}: {status}", flush=True)
-    md = table(rows)
+    md = osc_table(rows) if a.no_excitation else table(rows)
     print(md)
     with open(os.path.join(a.out, "sweep.md"), "w", encoding="utf-8") as fh:
         fh.write(md)
