@@ -1,5 +1,9 @@
 """python -m hil.loopan.tables AFTER [--before BEFORE] — docs/loop-analysis.md's tables from sweeps.
 
+The configurations are labelled by the sweep's nominal q2 (where the contact starts) and the
+normal's angle from radial (n); the probe slides about 40 mm during the excitation, so q2 moves:
+its mean and range over the window are given beside.
+
 AFTER and BEFORE are bench-loop folders (make bench-loop LOOP_OUT=DIR): DIR/sweep.json (the walls),
 DIR/disk-C/sweep.json and DIR/disk-C-degraded/sweep.json (disk C, nominal and degraded plant).
 Prints markdown: the measured and modelled margins per configuration for each excitation, the
@@ -82,6 +86,12 @@ def key(r):
     return (r["name"].replace("-degraded", ""), r["plant"])
 
 
+def q2w(c) -> str:
+    """q2's mean and range over the excitation window [deg]"""
+    lo, hi = c.get("q2_range_deg") or (c["q2_deg"], c["q2_deg"])
+    return f"{c['q2_deg']:.0f} ({lo:.0f}–{hi:.0f})"
+
+
 def label(r):
     if r["piece"] == "disk C":
         return f"disk C ({r['plant']})"
@@ -90,17 +100,17 @@ def label(r):
 
 def per_config(rows, exc) -> str:
     """the measured figures per configuration"""
-    out = ["| configuration | θr [deg] | PM [deg] | GM [dB] | Ms | f_c [Hz] | coherence at f_c (median) | "
+    out = ["| configuration | q2 in the window [deg] | θr [deg] | PM [deg] | GM [dB] | Ms | f_c [Hz] | coherence at f_c (median) | "
            "γ² ≥ 0.5 lines: PM [deg], GM [dB], Ms | joint near q̇ = 0 | unexcited peak [N @ Hz] |\n",
-           "|---|---|---|---|---|---|---|---|---|---|\n"]
+           "|---|---|---|---|---|---|---|---|---|---|---|\n"]
     for r in rows:
         if r["exc"] != exc:
             continue
         if "error" in r:
-            out.append(f"| {label(r)} | failed: {r['error'][:150]} |||||||||\n")
+            out.append(f"| {label(r)} | failed: {r['error'][:150]} ||||||||||\n")
             continue
         c, m = r["config"], r["measured"]
-        out.append(f"| {label(r)} | {c['theta_r_deg']:.0f} | {f(m['phase_margin_deg'])} | "
+        out.append(f"| {label(r)} | {q2w(c)} | {c['theta_r_deg']:.0f} | {f(m['phase_margin_deg'])} | "
                    f"{f(m['gain_margin_db'], '.1f')} | {m['ms']:.2f} | {f(m['crossover_hz'], '.1f')} | "
                    f"{f(m.get('coherence_at_crossover'), '.2f')} ({m['coherence_median']:.2f}) | {coherent(m)} | "
                    f"{stick(c)} | {r['self_excited']['amplitude_n']:.2f} @ {r['self_excited']['hz']:.1f} |\n")
@@ -109,16 +119,16 @@ def per_config(rows, exc) -> str:
 
 def wide_config(rows) -> str:
     """set-point excitation, the two bands joined (0.98-250 Hz)"""
-    out = ["| configuration | PM [deg] | f_c [Hz] | GM [dB] | phase crossover [Hz] (coherence) | Ms | at [Hz] | "
+    out = ["| configuration | q2 in the window [deg] | PM [deg] | f_c [Hz] | GM [dB] | phase crossover [Hz] (coherence) | Ms | at [Hz] | "
            "γ² ≥ 0.5 lines: PM [deg], GM [dB], Ms | model PM [deg] | GM [dB] | phase crossover [Hz] | Ms |\n",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|\n"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"]
     for r in rows:
         w = r.get("wide")
         if r["exc"] != 1 or not w:
             continue
         m, mm, g = w["measured"], w["model"], w["coherent"]
         gs = "–" if not g else f"{f(g['phase_margin_deg'])}, {f(g['gain_margin_db'], '.1f')}, {g['ms']:.2f}"
-        out.append(f"| {label(r)} | {f(m['phase_margin_deg'])} | {f(m['crossover_hz'], '.1f')} | "
+        out.append(f"| {label(r)} | {q2w(r['config'])} | {f(m['phase_margin_deg'])} | {f(m['crossover_hz'], '.1f')} | "
                    f"{f(m['gain_margin_db'], '.1f')} | {f(m['phase_crossover_hz'], '.0f')} "
                    f"({f(w['coherence_at_phase_crossover'], '.2f')}) | {m['ms']:.2f} | {m['ms_hz']:.0f} | {gs} | "
                    f"{f(mm['phase_margin_deg'])} | {f(mm['gain_margin_db'], '.1f')} | "
