@@ -294,6 +294,40 @@ def fit_summary(rows) -> str:
     return "".join(out)
 
 
+def quiet(after_dir: str, before_dir: str | None) -> str:
+    """the sessions without excitation (sweep --no-excitation --out DIR/quiet), before → after:
+    the issue's self-excitation figures (1-s RMS of the force error ≤ 1 N at 20 N, peak ≤ 30 N)"""
+    def rows(d):
+        p = os.path.join(d, "quiet", "sweep.json") if d else None
+        if not p or not os.path.isfile(p):
+            return None
+        with open(p, encoding="utf-8") as fh:
+            return {r["name"]: r for r in json.load(fh)}
+    a, b = rows(after_dir), rows(before_dir)
+    if a is None:
+        return ""
+    two = b is not None
+    arrow = " before → after" if two else ""
+    out = [f"| configuration | q2 over the run [deg] | max 1-s RMS of fn − fn_ref [N]{arrow} | peak fn [N]{arrow} "
+           f"| largest sinusoid above 20 Hz [N @ Hz]{arrow} |\n", "|---|---|---|---|---|\n"]
+
+    def one(r):
+        if r is None or "error" in r:
+            return ("failed",) * 3
+        o = r["oscillation"]
+        pk = "–" if o["peak_n"] is None else f"{o['peak_n']:.2f} @ {o['peak_hz']:.0f}"
+        return f"{o['max_sliding_rms_n']:.2f}", f"{o['fn_max']:.1f}", pk
+    for name, r in a.items():
+        lab = f"{r['material']} q2 {r['q2_deg']:.0f} n {r['rel_deg']:+.0f}"
+        q2 = "–" if "error" in r else f"{r['oscillation']['q2_deg']:.0f} (mean)"
+        x = one(r)
+        if two:
+            y = one(b.get(name))
+            x = tuple(f"{u} → {v}" for u, v in zip(y, x))
+        out.append(f"| {lab} | {q2} | {x[0]} | {x[1]} | {x[2]} |\n")
+    return "".join(out)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hil.loopan.tables", description=__doc__.split("\n")[0])
     ap.add_argument("after", help="bench-loop folder (the controller under test)")
@@ -323,6 +357,10 @@ def main(argv=None) -> int:
     if before:
         print("\n### Before → after\n")
         print(before_after(after, before))
+    q = quiet(a.after, a.before)
+    if q:
+        print("\n### Without excitation\n")
+        print(q)
     return 0
 
 
