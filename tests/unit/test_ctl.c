@@ -866,16 +866,17 @@ static void ilc_drive_off_teaches_nothing(void **state)
     }
 }
 
-/* The ILC learns only from fresh force samples (issue 18): run 1 tracks at a fixed pose with
- * the force in blocks of three ticks: 16 N fresh, a lost sample (the controller holds 16 N),
+/* The ILC learns only from fresh force samples (issue 18), on both indexes (the path index
+ * moving along the contour at 20 mm/s, the paper's at a fixed pose): run 1 tracks with the force
+ * in blocks of three ticks: 16 N fresh, a lost sample (the controller holds 16 N),
  * 24 N fresh. The fresh samples average 20 N = fn_set (no error: run 2 gets no correction);
  * learning the held one too would average 18.7 N and add 0.5 · 1.33 = 0.67 N. */
-static void ilc_learns_fresh_samples_only(void **state)
+static double ilc_fresh_run(uint8_t index, int lose)
 {
-    (void)state;
     params_t p;
     params_defaults(&p);
     p.ilc_enable = 1;
+    p.ilc_index = index;
     rig_init(&R, &p);
     const double q0[2] = {R.q[0], R.q[1]};
     double second = -1;
@@ -887,15 +888,20 @@ static void ilc_learns_fresh_samples_only(void **state)
         to_track();
         for (int k = 0; k < 1500; k++) {
             const int m = k % 3;
-            R.fresh = (run == 0 && m == 1) ? (CTL_FRESH_ENC1 | CTL_FRESH_ENC2) : CTL_FRESH_ALL;
+            R.fresh = (lose && run == 0 && m == 1) ? (CTL_FRESH_ENC1 | CTL_FRESH_ENC2)
+                                                   : CTL_FRESH_ALL;
             set_force_dir((run == 1) ? 20.0 : (m == 2 ? 24.0 : 16.0), 0.0);
-            step(CTL_CMD_NONE);
+            if (index == CTL_ILC_INDEX_PATH) {
+                move_tip(0, -0.00002, 1); /* the path learner needs a path: 20 mm/s */
+            } else {
+                step(CTL_CMD_NONE);
+            }
+            if (run == 1 && k == 1000) {
+                second = fixconv_from_q16(R.out.tm.fn_ilc); /* 20 mm into the path */
+            }
         }
         R.fresh = CTL_FRESH_ALL;
         assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
-        if (run == 1) {
-            second = fixconv_from_q16(R.out.tm.fn_ilc);
-        }
         step(CTL_CMD_STOP);
         set_force_dir(0, 0);
         retract_until_return();
@@ -903,9 +909,24 @@ static void ilc_learns_fresh_samples_only(void **state)
         assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
         steps(50);
     }
-    print_message("ILC correction in run 2 after a run with lost force samples: %.4f N\n", second);
-    assert_true(fabs(second) < 0.05);
-    assert_int_equal(R.st.ilc.reps_learned, 2);
+    return second;
+}
+
+static void ilc_learns_fresh_samples_only(void **state)
+{
+    (void)state;
+    for (uint8_t index = 0; index < 2U; index++) {
+        const double lost = ilc_fresh_run(index, 1);
+        const uint32_t learned = (index == CTL_ILC_INDEX_PATH) ? R.st.ilc_path.reps_learned
+                                                              : R.st.ilc.reps_learned;
+        /* the same pattern with the middle sample fresh (a real 16 N): the learner must see it */
+        const double all = ilc_fresh_run(index, 0);
+        print_message("ilc_index %u: ILC correction in run 2 after a run with lost force samples "
+                      "%.4f N (the same samples all fresh: %.4f N)\n", (unsigned)index, lost, all);
+        assert_true(fabs(lost) < 0.05);
+        assert_true(fabs(all - 0.5 * 4.0 / 3.0) < 0.1);
+        assert_int_equal(learned, 2);
+    }
 }
 
 static void ilc_wiring(void **state)
