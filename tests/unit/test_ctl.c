@@ -923,8 +923,10 @@ static void ilc_learns_fresh_samples_only(void **state)
         const double all = ilc_fresh_run(index, 0);
         print_message("ilc_index %u: ILC correction in run 2 after a run with lost force samples "
                       "%.4f N (the same samples all fresh: %.4f N)\n", (unsigned)index, lost, all);
-        assert_true(fabs(lost) < 0.05);
-        assert_true(fabs(all - 0.5 * 4.0 / 3.0) < 0.1);
+        /* ±0.15 N: on the path index a cell (0.25 mm = 12.5 ticks) holds a non-integer number of
+         * the 3-tick blocks, so a cell's mean may differ from 20 N by up to (8/3)/12.5 N */
+        assert_true(fabs(lost) < 0.15);
+        assert_true(fabs(all - 0.5 * 4.0 / 3.0) < 0.15);
         assert_int_equal(learned, 2);
     }
 }
@@ -957,6 +959,8 @@ static void friction_source(void **state)
         p.fc2 = fixconv_q16(1.0);
         p.fv1 = 0;
         p.fv2 = 0;
+        p.fh1 = 0; /* no Stribeck hump: the bounds below are the Coulomb level (the retrace's */
+        p.fh2 = 0; /* slow joint speeds sit in the hump) */
         p.fric_src = src;
         rig_init(&R, &p);
         const double eps = fixconv_from_q16(p.fric_eps);
