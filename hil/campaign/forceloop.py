@@ -4,7 +4,7 @@ usage: python -m hil.campaign.forceloop [--build B] [--out DIR] [--resume] [--wo
 
 Runs hil/campaigns/force-loop.toml (nominal plant) and force-loop-degraded.toml (2x backlash and
 1.5x breakaway friction on both joints) on the local pool: the 12 workpieces of the robustness
-campaign x the shipped controller and the session-4 baseline (no joint damping, kp_v 1200), one
+campaign x the shipped controller and the session-4 baseline (no joint damping, kp_v 1200, no Stribeck hump), one
 repetition, ILC off.  Prints one table per plant and the issue-14 targets, each as met / not met
 with the measured figure:
   - no self-excited oscillation: max 1-s sliding RMS of the normal-force error after the first
