@@ -15,18 +15,12 @@ CAMPAIGN_ARGS ?=
 CAMPAIGN_BINS := $(BUILD)/bin/scara-sil $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-fc $(BUILD)/sim/plant_info
 
 .PHONY: test-campaign bench-campaign bench-force-loop campaign
-test-bench-force-loop: $(CAMPAIGN_BINS) | deps
-	PYTHONPATH=$(CURDIR) $(PY) -m hil.campaign.forceloop --build $(BUILD)
-
-campaign: $(CAMPAIGN_BINS) | deps
+test-campaign: $(CAMPAIGN_BINS) | deps
 	@mkdir -p $(BUILD)/junit
 	BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/campaign \
 	  --junitxml=$(BUILD)/junit/campaign.xml
 
-bench-bench-force-loop: $(CAMPAIGN_BINS) | deps
-	PYTHONPATH=$(CURDIR) $(PY) -m hil.campaign.forceloop --build $(BUILD)
-
-campaign: $(CAMPAIGN_BINS) | deps
+bench-campaign: $(CAMPAIGN_BINS) | deps
 	PYTHONPATH=$(CURDIR) $(PY) -m hil.campaign.bench --build $(BUILD)
 
 bench-force-loop: $(CAMPAIGN_BINS) | deps
