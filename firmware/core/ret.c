@@ -1,6 +1,8 @@
 /* ret.c — the retracing return (see ret.h). */
 #include "ret.h"
 
+#include <stddef.h>
+
 static int64_t sq64(int32_t a)
 {
     return (int64_t)a * a;
@@ -36,8 +38,8 @@ static void halve(ret_state_t *st)
 {
     const uint32_t half = RET_PATH_MAX / 2U;
     const ret_point_t newest = st->pt[RET_PATH_MAX - 1U];
-    for (uint32_t k = 1U; k < half; k++) {
-        st->pt[k] = st->pt[2U * k];
+    for (size_t k = 1U; k < half; k++) {
+        st->pt[k] = st->pt[(size_t)2U * k];
     }
     st->pt[half] = newest;
     st->n = half + 1U;
@@ -94,8 +96,8 @@ static void seg_set(ret_state_t *st, const bang_t from[2], uint32_t to, q24_t le
     for (unsigned j = 0; j < 2U; j++) {
         st->from_q[j] = from[j];
         st->seg_dq[j] = fix_bang_diff(st->pt[to].q[j], from[j]);
-        st->seg_g[j] = fix_sat32(
-            div_round((int64_t)fix_s32_to_rad_q24(st->seg_dq[j]) * ((int64_t)1 << 24), st->seg_len));
+        st->seg_g[j] = fix_sat32(div_round(
+            (int64_t)fix_s32_to_rad_q24(st->seg_dq[j]) * ((int64_t)1 << 24), st->seg_len));
     }
 }
 
@@ -178,7 +180,8 @@ void ret_ref(const ret_config_t *cfg, ret_state_t *st, bang_t q_ref[2], int32_t 
             }
             const bool first = (at == st->n - 1U);
             const uint32_t next = first ? st->shortcut : at - 1U;
-            const q24_t len = first ? st->shortcut_len : fix_sub_sat(st->pt[at].s, st->pt[at - 1U].s);
+            const q24_t len =
+                first ? st->shortcut_len : fix_sub_sat(st->pt[at].s, st->pt[at - 1U].s);
             seg_set(st, st->pt[at].q, next, len);
         }
     } else if (st->done_ticks < UINT32_MAX) {

@@ -48,15 +48,15 @@
 #define RET_PATH_MAX 256u /* waypoints (20 bytes each) */
 
 typedef struct {
-    q24_t clear;         /* offset outward from the traced path [m] */
-    q24_t step;          /* arc length between waypoints at the start [m] (< 2 · clear) */
-    q24_t vmax;          /* speed along the path [m/s] */
-    q24_t dv;            /* speed change per tick [m/s] = ret_acc · dt */
-    q16_t acc;           /* [m/s²] */
-    uint32_t dt_q32;     /* tick [s] Q0.32 */
-    int32_t elbow;       /* ±1 (kin_ik) */
-    kin_config_t kin;    /* link lengths, singularity margin */
-    int32_t q_min[2];    /* workspace, signed binary angles (the supervisor's) */
+    q24_t clear;      /* offset outward from the traced path [m] */
+    q24_t step;       /* arc length between waypoints at the start [m] (< 2 · clear) */
+    q24_t vmax;       /* speed along the path [m/s] */
+    q24_t dv;         /* speed change per tick [m/s] = ret_acc · dt */
+    q16_t acc;        /* [m/s²] */
+    uint32_t dt_q32;  /* tick [s] Q0.32 */
+    int32_t elbow;    /* ±1 (kin_ik) */
+    kin_config_t kin; /* link lengths, singularity margin */
+    int32_t q_min[2]; /* workspace, signed binary angles (the supervisor's) */
     int32_t q_max[2];
 } ret_config_t;
 
@@ -73,18 +73,18 @@ typedef struct {
     uint32_t skipped;             /* offset points out of reach / the workspace, not laid */
     uint32_t halvings;            /* times the buffer was thinned */
     /* the return */
-    bang_t from_q[2];      /* start of the current segment */
-    int32_t seg_dq[2];     /* its joint travel, signed binary angle */
-    q24_t seg_g[2];        /* its joint slope [rad/m] Q7.24 */
-    q24_t seg_len;         /* its length [m] (≥ 1 LSB) */
-    int64_t seg_inv;       /* round(2^54 / seg_len) */
-    q24_t u;               /* distance into the segment [m] */
-    uint32_t target;       /* waypoint index the segment ends at */
-    uint32_t shortcut;     /* after the newest waypoint, go on from this one (= n − 2: none) */
-    q24_t shortcut_len;    /* chord newest → shortcut [m] */
-    q24_t v;               /* speed along the path [m/s] */
-    bool done;             /* the reference is at the start pose */
-    uint32_t done_ticks;   /* ticks of ret_ref since done */
+    bang_t from_q[2];    /* start of the current segment */
+    int32_t seg_dq[2];   /* its joint travel, signed binary angle */
+    q24_t seg_g[2];      /* its joint slope [rad/m] Q7.24 */
+    q24_t seg_len;       /* its length [m] (≥ 1 LSB) */
+    int64_t seg_inv;     /* round(2^54 / seg_len) */
+    q24_t u;             /* distance into the segment [m] */
+    uint32_t target;     /* waypoint index the segment ends at */
+    uint32_t shortcut;   /* after the newest waypoint, go on from this one (= n − 2: none) */
+    q24_t shortcut_len;  /* chord newest → shortcut [m] */
+    q24_t v;             /* speed along the path [m/s] */
+    bool done;           /* the reference is at the start pose */
+    uint32_t done_ticks; /* ticks of ret_ref since done */
 } ret_state_t;
 
 /* The start pose (joint angles q, tip x, y) as waypoint 0; clears the path. */

@@ -26,7 +26,7 @@ typedef enum {
     SUP_FAULT_MODE_SINGULAR =
         10, /* book mode: J⁻¹ damped / |sin q2| < kin_sing_s2 (MODE_ST_SINGULAR);
                                      value = the law's MODE_ST_* bits */
-    SUP_FAULT_MODE_SAT = 11, /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
+    SUP_FAULT_MODE_SAT = 11,  /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
                                      τ is not the law's; value = MODE_ST_* bits */
     SUP_FAULT_DRIVE_OFF = 12, /* a drive commanded on reports Enabled = 0 in more than
                                  drive_off_ticks consecutive fresh samples (lost commands: the
@@ -39,8 +39,8 @@ typedef struct {
     int32_t qd_max;   /* [rad/s] Q7.24 */
     int32_t q_min[2]; /* signed binary angles (2^31 = π) */
     int32_t q_max[2];
-    uint32_t stale_ticks; /* ≥ 1 */
-    uint32_t wd_ticks;    /* ≥ 1 */
+    uint32_t stale_ticks;     /* ≥ 1 */
+    uint32_t wd_ticks;        /* ≥ 1 */
     uint32_t drive_off_ticks; /* ≥ 1: fresh drive samples reporting Enabled = 0 while commanded
                                  on that are tolerated (the drive's answer lags the command by
                                  one tick; a late command may cost one more) */
@@ -53,7 +53,7 @@ typedef struct {
     uint32_t tick_fault; /* tick of the trip */
     uint32_t last_tick;
     bool have_tick;
-    uint32_t stale[3]; /* consecutive ticks without a fresh sample: enc1, enc2, force */
+    uint32_t stale[3];     /* consecutive ticks without a fresh sample: enc1, enc2, force */
     uint32_t drive_off[2]; /* consecutive fresh samples of drive j reporting Enabled = 0 while
                               it was commanded on */
 } sup_state_t;
