@@ -132,6 +132,7 @@ void ret_begin(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2], q24_
         }
     }
     seg_set(st, q, last, fix_hypot(fix_sub_sat(nw->x, x), fix_sub_sat(nw->y, y)));
+    st->first = true;
 }
 
 /* Path length from waypoint `target` to the start pose, along the plan. */
@@ -156,7 +157,7 @@ void ret_ref(const ret_config_t *cfg, ret_state_t *st, bang_t q_ref[2], int32_t 
     if (!st->done && st->n > 0U) {
         /* speed: up to vmax, down when the stopping distance v²/(2a) reaches what is left.
          * v² Q48 against 2·a[Q16]·rem[Q24] << 8: both < 2^60 for v ≤ 0.1 m/s, a ≤ 10, rem < 128 m */
-        const q24_t rem = ret_remaining(st);
+        const q24_t rem = st->first ? fix_sub_sat(st->seg_len, st->u) : ret_remaining(st);
         const int64_t stop = ((int64_t)cfg->acc * rem * 2) << 8;
         if (sq64(st->v) >= stop) {
             st->v = (st->v - cfg->dv < cfg->dv) ? cfg->dv : st->v - cfg->dv;
@@ -179,6 +180,7 @@ void ret_ref(const ret_config_t *cfg, ret_state_t *st, bang_t q_ref[2], int32_t 
                 break;
             }
             const bool first = (at == st->n - 1U);
+            st->first = false;
             const uint32_t next = first ? st->shortcut : at - 1U;
             const q24_t len =
                 first ? st->shortcut_len : fix_sub_sat(st->pt[at].s, st->pt[at - 1U].s);

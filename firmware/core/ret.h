@@ -16,8 +16,10 @@
  *
  * The return (ret_begin at the RETURN phase's first tick, then ret_ref each tick): after the
  * retract (which leaves along −n by ret_dist ≥ clear) the reference runs from the arm's pose to
- * the newest waypoint, then back through the waypoints to the start pose; at an even speed
- * (ramp ret_acc up to ret_vmax, down so as to stop at the start pose). Between waypoints the
+ * the newest waypoint, stopping there (that leg runs towards the part: turning into the path at
+ * speed let the arm overshoot towards it by 0.7 mm on the plant), then back through the
+ * waypoints to the start pose; at an even speed (ramp ret_acc up to ret_vmax, down so as to stop
+ * at the start pose). Between waypoints the
  * joint angles are interpolated linearly (waypoints 1–2 mm apart: the deviation from the
  * Cartesian chord is far below a micrometre). One shortcut: if an earlier waypoint lies within
  * `clear` of the newest one (a full lap ends where it started), the reference goes straight to
@@ -82,6 +84,7 @@ typedef struct {
     uint32_t target;     /* waypoint index the segment ends at */
     uint32_t shortcut;   /* after the newest waypoint, go on from this one (= n − 2: none) */
     q24_t shortcut_len;  /* chord newest → shortcut [m] */
+    bool first;          /* in the first segment (retract's end → newest waypoint) */
     q24_t v;             /* speed along the path [m/s] */
     bool done;           /* the reference is at the start pose */
     uint32_t done_ticks; /* ticks of ret_ref since done */
