@@ -81,7 +81,7 @@ def main(argv):
             out.append(row(name, xs))
     text = "\n".join(out)
     print(f"instructions per ctl_step (valgrind callgrind, x86-64, {os.path.basename(a.bin)}, "
-          f"{len(counts)} steps{', ILC off' if a.no_ilc else (', ILC on, path index' if a.ilc_path else ', ILC on')}):")
+          f"{len(counts)} steps{', ILC off' if a.no_ilc else (', ILC on, path index' if a.ilc_path else ', ILC on, paper index')}):")
     print(text)
     with open(os.path.join(a.out_dir, "bench_ctl" + ("_noilc" if a.no_ilc else "") + ".md"), "w",
               encoding="utf-8") as f:

@@ -247,6 +247,12 @@ def floor(folder: str, grids: list[tuple[int, int]] | None = None,
         qm = path_q_m(p["ilc_qcut"], p["ilc_cell"])
         cells, w = path_q_basis(a["x"][i1], a["y"][i1], p["ilc_cell"], qm)
         learns = ok & (a["fn_ref"][i1] >= p["fn_set"] - 1e-3)  # not in the force ramp
+        # only the cells the learner holds data for are free (the others keep a = 0: a cell of
+        # the ramp reads only the filter's spill from its learnt neighbours)
+        k0 = cells[:, qm - 1]  # the tap k = 0 of the first interpolation cell
+        free = np.zeros(int(cells.max()) + 2, dtype=bool)
+        free[k0[learns]] = True
+        w = np.where(free[cells], w, 0.0)
         r, n = ls_residual(cells, w, m, learns)
         rows.append((f"path index, {p['ilc_cell'] * 1000:g} mm cells, Q filter M = {qm}", n, unrepresentable(r)))
     return Floor(folder, len(keys), rms1, rep, snr, rows)

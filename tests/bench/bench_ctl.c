@@ -51,6 +51,8 @@ int main(int argc, char **argv)
     } else if (argc > 2) {
         fprintf(stderr, "bench_ctl: unknown mode '%s' (expected noilc or ilcpath)\n", argv[2]);
         return 2;
+    } else {
+        p.ilc_index = 0; /* "ILC on": the paper's table (whatever the default index is) */
     }
     static ctl_config_t cfg;
     ctl_cfg_error_t e;

@@ -729,6 +729,7 @@ static double ilc_two_runs(int enable)
     params_t p;
     params_defaults(&p);
     p.ilc_enable = enable;
+    p.ilc_index = 0; /* the paper's table at a fixed pose (the path index: ilc_fresh_run) */
     rig_init(&R, &p);
     const double q0[2] = {R.q[0], R.q[1]};
     double second = 0;

@@ -72,6 +72,11 @@ static uint64_t hash = 0xCBF29CE484222325ULL;
 static void run(const params_t *pp, const char *name)
 {
     params_t p = *pp;
+    /* The ILC correction is an input of the reference (either index). This script's runs do not
+     * retrace one contour, so on the path index (the default ilc_index = 1) it never corrects
+     * (measured: largest correction 0 N): the paper's index is pinned so that a correction
+     * enters the force loop (worst_ilc > 0.1 below). */
+    p.ilc_index = 0;
     rng_s = 0x243F6A8885A308D3ULL; /* the same script for every parameter set */
     ctl_config_t cfg;
     ctl_cfg_error_t e;
