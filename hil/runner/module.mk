@@ -25,8 +25,10 @@ test-runner: deps
 
 TEST_TARGETS += test-runner
 
-# the paper's suite with and without ILC and the session speed, recorded in docs/hil-results.md
+# the paper's suite and the user outlines with the ILC off, the paper's literal ILC and the path
+# index (repetitions 1, 10, 50), the learnable floor and the session speed, recorded in
+# docs/hil-results.md (BENCH_HIL_ARGS: e.g. --reps 10 --long-reps 0 for a shorter run)
 .PHONY: bench-hil
 bench-hil: deps
-	PYTHONPATH=$(CURDIR) BUILD=$(BUILD) $(PY) -m hil.runner.bench --build $(BUILD)
+	PYTHONPATH=$(CURDIR) BUILD=$(BUILD) $(PY) -m hil.runner.bench --build $(BUILD) $(BENCH_HIL_ARGS)
 BENCH_TARGETS += bench-hil
