@@ -233,7 +233,8 @@ ilc_path_where_t ilc_path_locate(const ilc_path_config_t *cfg, ilc_path_state_t 
         (n == 1u || dot_seg(&st->cell[n - 2u], &st->cell[n - 1u], x, y) -
                             dist2(&st->cell[n - 1u], st->cell[n - 2u].x, st->cell[n - 2u].y) >=
                         0)) {
-        for (uint32_t k = 0u; k < 2u; ++k) {
+        /* one cell a tick (vt_set ≤ 0.2 m/s moves less than a 0.25 mm cell a tick) */
+        for (uint32_t k = 0u; k < 1u; ++k) {
             const ilc_path_cell_t *last = &st->cell[st->n_cells - 1u];
             const int32_t dx = (int32_t)delta(x, last->x);
             const int32_t dy = (int32_t)delta(y, last->y);

@@ -61,7 +61,7 @@ extern "C" {
 
 #define ILC_PATH_CELLS 3072u  /* cells; 20 bytes each */
 #define ILC_PATH_WINDOW 16u /* ± cells searched around the last index each tick (4 mm at 0.25 mm) */
-#define ILC_PATH_SCAN 64u   /* cells per tick of the full re-search when lost */
+#define ILC_PATH_SCAN 32u   /* cells per tick of the full re-search when lost */
 #define ILC_PATH_QF_MAX 32u   /* Q filter: M ≤ this (2M − 1 ≤ 63 taps) */
 #define ILC_PATH_LEAD_MAX 64u /* lead ≤ this many cells */
 #define ILC_PATH_D_NONE INT16_MIN
@@ -166,7 +166,9 @@ void ilc_path_run_start(ilc_path_state_t *st);
 
 /*
  * ilc_path_locate: where (x, y) [m] Q7.24 falls on the stored path; lays new cells past the end
- * (at most 2 per tick, exactly cell_m apart). *s_q16 = i + frac [cells] Q16 when ON.
+ * (at most 1 per tick, exactly cell_m apart: vt_set ≤ 0.2 m/s moves less than the default
+ * 0.25 mm cell a tick; a probe that runs ahead is caught up on the next ticks).
+ * *s_q16 = i + frac [cells] Q16 when ON.
  * Scaling and overflow: offsets in Q24 m (|Δ| < 2^31), squares and dot products in int64
  * (≤ 2^63 for |Δ| ≤ 2^31 per axis... |Δ| is limited to 2^30 = 64 m by saturation); frac =
  * dot·2^16/|seg|² (64-bit division), clamped to [0, 65535]. Cost: ≤ 2·ILC_PATH_WINDOW + 1

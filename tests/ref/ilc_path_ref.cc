@@ -85,7 +85,7 @@ static double locate(ilcp_ref *r, double px, double py)
         return (px - r->x[i]) * (r->x[j] - r->x[i]) + (py - r->y[i]) * (r->y[j] - r->y[i]);
     };
     if (best == n - 1 && (n == 1 || dot(n - 1, n - 2) <= 0.0)) {
-        for (int k = 0; k < 2; ++k) {
+        for (int k = 0; k < 1; ++k) { // one cell a tick, as the firmware
             const double dx = px - r->x[r->n - 1];
             const double dy = py - r->y[r->n - 1];
             const double d = std::hypot(dx, dy);

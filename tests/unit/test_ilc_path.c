@@ -3,7 +3,7 @@
  *  - re-synchronisation: a repetition that starts 5 mm early or 5 mm late (and 20 µm beside the
  *    first one's path) reads the same cells at the same places; early, the ticks before the
  *    stored start are off path; 4.5 mm late one tick "seeking" moves the ±16-cell window; 5 mm
- *    and 30 mm late (beyond the window) the full re-search finds the place within 10 ticks;
+ *    and 30 mm late (beyond the window) the full re-search finds the place within 19 ticks;
  *  - no learning in the force ramp (learn = false) and a faulted repetition changes nothing;
  *  - the Q filter's frequency response against the double reference's |H(f)|;
  *  - fixed point against the double-precision reference (tests/ref/ilc_path_ref.cc) over 6
@@ -228,8 +228,8 @@ static void test_resync_early_late(void **unused)
             assert_true(before > 400);
         } else {
             /* 5 mm = 20 cells late, beyond the ±16-cell window and farther than tol_m from its
-             * edge: lost, the full re-search (600 cells, 64 a tick) finds the place in 10 ticks */
-            assert_true(off_start >= 1 && off_start <= 12);
+             * edge: lost, the full re-search (600 cells, 32 a tick) finds the place in 19 ticks */
+            assert_true(off_start >= 1 && off_start <= 21);
         }
     }
     /* 4.5 mm late: the nearest point is the window's edge (4 mm), 0.5 mm away (≤ tol_m): one
@@ -255,7 +255,7 @@ static void test_resync_early_late(void **unused)
         }
         assert_true(fabs(s1[k] / 65536.0 - sigma / kCell) < 0.1);
     }
-    assert_true(lost > 0 && lost < 40); /* a few ticks of re-search (10 × 64 cells) */
+    assert_true(lost > 0 && lost < 40); /* a few ticks of re-search (19 × 32 cells) */
     free(s0);
     free(s1);
     free(u0);
