@@ -1,10 +1,12 @@
 // Plant parameter table: defaults, ranges, sources, the key = value loader and the docs table.
 // One table (kParams) defines every parameter once; see docs/plant.md for the reasoning.
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 
 #include "plant.h"
@@ -156,6 +158,25 @@ std::string param_value(const PlantConfig& cfg, const std::string& name) {
   return fmt_num(*e->num(c));
 }
 
+// [+-] digits [. digits] [e [+-] digits]: strtod alone also reads hexadecimal ("0x14" = 20)
+static bool is_decimal(const std::string& t) {
+  size_t i = 0, digits = 0;
+  if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+  while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++digits;
+  if (i < t.size() && t[i] == '.') {
+    ++i;
+    while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    if (i >= t.size() || !std::isdigit(static_cast<unsigned char>(t[i]))) return false;
+    while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
+  }
+  return i == t.size();
+}
+
 void param_set(PlantConfig& cfg, const std::string& name, const std::string& value,
                const std::string& where) {
   const std::string head = where + ": key '" + name + "' = '" + value + "': ";
@@ -166,6 +187,9 @@ void param_set(PlantConfig& cfg, const std::string& name, const std::string& val
     *e->str(cfg) = value;
     return;
   }
+  if (!is_decimal(value))
+    throw PlantError(head + "not a number (decimal only: digits, an optional point and exponent; "
+                            "no hexadecimal, inf or nan)");
   errno = 0;
   char* end = nullptr;
   double v = std::strtod(value.c_str(), &end);
@@ -186,6 +210,7 @@ PlantConfig load_config_file(const std::string& path, const PlantConfig& base) {
   PlantConfig c = base;  // work on a copy: all or nothing
   std::string line;
   int n = 0;
+  std::map<std::string, int> line_of;  // a key given twice is refused, naming both lines
   while (std::getline(in, line)) {
     ++n;
     size_t hash = line.find('#');
@@ -197,6 +222,11 @@ PlantConfig load_config_file(const std::string& path, const PlantConfig& base) {
     if (eq == std::string::npos)
       throw PlantError(where + ": '" + line + "': expected 'key = value'");
     std::string key = trim(line.substr(0, eq)), val = trim(line.substr(eq + 1));
+    auto seen = line_of.find(key);
+    if (seen != line_of.end())
+      throw PlantError(where + ": key '" + key + "' given twice (first on line " +
+                       std::to_string(seen->second) + ", again on line " + std::to_string(n) + ")");
+    line_of[key] = n;
     const Entry* e = find_entry(key);
     // a relative path in a parameter file is relative to that file
     if (e && e->str && !val.empty() && val[0] != '/') {

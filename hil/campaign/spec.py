@@ -10,7 +10,10 @@ session whenever and wherever it runs.
 
 A bad file is refused with a CampaignError naming the file, the key, the value and what was
 expected; every generated scenario is validated by the runner's own scenario loader and every
-plant parameter file by the plant's loader (`plant_info --check-config`) before anything runs.
+plant parameter file by the plant's loader (`plant_info --check-config`) before anything runs;
+then each row's inputs as `hil/run --check` checks them (hil/runner/inputs.py): the firmware's
+parameter file by the firmware's own cross-checks (`scara-fc --check-params`), a user workpiece
+by the plant's loader.
 """
 from __future__ import annotations
 
@@ -29,6 +32,7 @@ import tomllib
 import tomli_w
 
 from hil.runner import cli as runner_cli
+from hil.runner import inputs as runner_inputs
 from hil.runner import params as fw_params
 from hil.runner import scenario as S
 
@@ -503,6 +507,7 @@ def validate(c: Campaign, rows: list[Row], build: str) -> None:
     frames = S.dbc_frame_names(runner_cli.DBC_PATH)
     table = fw_params.load_table()
     seen_cfg: dict[str, str | None] = {}
+    checked: dict = {}  # runner_inputs.problems' cache: files with the same contents once
     with tempfile.TemporaryDirectory(prefix="campaign-check-") as tmp:
         for r in rows:
             rd = os.path.join(tmp, r.row_id)
@@ -520,10 +525,18 @@ def validate(c: Campaign, rows: list[Row], build: str) -> None:
                     raise CampaignError(f"{where}: the plant refuses its parameter file: {seen_cfg[key]}")
             sp = os.path.join(rd, "scenario.toml")
             try:
-                S.parse(text, sp, frames=frames, param_table=table)
+                sc = S.parse(text, sp, frames=frames, param_table=table)
             except S.ScenarioError as e:
                 msg = str(e).replace(f"{sp}: ", "")
                 raise CampaignError(f"{where}: the generated scenario is refused by the runner: {msg}") from None
+            # what only the processes know: the firmware's own cross-checks of its parameters
+            # (ctl_config_from_params), the plant's of a user workpiece (as hil/run --check)
+            try:
+                bad = runner_inputs.problems(sc, build, checked)
+            except runner_inputs.ToolMissing as e:
+                raise CampaignError(f"{where}: cannot check the row's inputs: {e}") from None
+            if bad:
+                raise CampaignError(f"{where}: " + "; ".join(bad))
 
 
 def load(path: str, build: str, out_dir: str | None = None, text: str | None = None,

@@ -17,11 +17,12 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-from . import analyze, lcmlog, lcmtype, metrics, params, procs, report, scenario, telemetry
+from . import analyze, inputs, lcmlog, lcmtype, metrics, params, procs, report, scenario, telemetry
 from .params import ROOT
 from .supervise import Proc, Supervisor
 from .trace import PHASE_NAMES, PHASE_TRACK
@@ -257,15 +258,39 @@ def gain_check(sc, out: str, say) -> None:
         print(f"  warning: {ln}", file=sys.stderr, flush=True)
 
 
+def check_inputs(scs, build_dir: str, no_build: bool, quiet: bool, log: str | None = None) -> None:
+    """The plant's and the firmware's own checks of each scenario's input files (inputs.py),
+    building the checking programs first unless no_build.  ScenarioError on a refusal."""
+    targets = sorted({t for sc in scs for _, t in inputs.tools(sc, build_dir) if t})
+    if not no_build and targets:
+        if log is None:
+            with tempfile.NamedTemporaryFile(prefix="hil-check-build-", suffix=".log", delete=False) as fh:
+                log = fh.name
+            try:
+                build(targets, build_dir, log, True)
+            finally:
+                os.unlink(log)
+        else:
+            build(targets, build_dir, log, quiet)
+    for sc in scs:
+        try:
+            inputs.check(sc, build_dir)
+        except inputs.ToolMissing as e:
+            raise SetupError(f"cannot check {sc.path}: {e}") from None
+
+
 def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet: bool) -> dict:
     prepare(sc, out, force)
     say = (lambda m: None) if quiet else (lambda m: print(m, flush=True))
     gain_check(sc, out, say)
     roles = ["sil"] if sc.transport_kind == "loopback" else ["plant", "firmware"]
     cmds = {r: procs.command(r, build_dir) for r in roles}
-    targets = [t for _, t in cmds.values() if t]
+    targets = sorted({t for _, t in cmds.values() if t} | {t for _, t in inputs.tools(sc, build_dir) if t})
     if not no_build:
         build(targets, build_dir, os.path.join(out, "build.log"), quiet)
+    # the plant's and the firmware's own checks of the input files, before any process starts:
+    # a refused file is a bad input (exit 2), not a failed session
+    check_inputs([sc], build_dir, True, quiet)
     for r, (argv, _) in cmds.items():
         if not (os.path.isfile(argv[0]) and os.access(argv[0], os.X_OK)) and shutil.which(argv[0]) is None:
             raise SetupError(f"{r} binary {argv[0]} does not exist" +
@@ -347,7 +372,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quiet", action="store_true", help="print only the result")
     ap.add_argument("--seed", type=int, help="override the scenario's seed (0 .. 2^31-1)")
     ap.add_argument("--transport", help="override the scenario's transport (same values as its `transport` key)")
-    ap.add_argument("--check", action="store_true", help="validate the scenario file(s) and exit")
+    ap.add_argument("--check", action="store_true", help="validate the scenario file(s) and their input files "
+                    "(by the plant's and the firmware's own checks) and exit")
     ap.add_argument("--analyze", metavar="DIR", help="recompute report and plots of a session folder")
     a = ap.parse_args(argv)
     try:
@@ -379,6 +405,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         scs = [load_scenario(p, a.transport) for p in a.scenario]
         if a.check:
+            check_inputs(scs, a.build, a.no_build, a.quiet)
             for sc in scs:
                 print(f"{sc.path}: ok ({sc.name}: {sc.task['repetitions']} repetition(s), {sc.transport}, "
                       f"{sc.timing['mode']})")

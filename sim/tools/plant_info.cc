@@ -13,7 +13,9 @@ static void usage(FILE* f) {
                "usage: plant_info --params-md            parameter table (markdown)\n"
                "       plant_info --params-cfg           all defaults as a parameter file\n"
                "       plant_info --check-config FILE    load a key = value parameter file\n"
-               "       plant_info --check-workpiece FILE check a workpiece file against the arm\n"
+               "       plant_info --check-workpiece FILE [--plant-config CFG]\n"
+               "                                         check a workpiece file against the arm (as the\n"
+               "                                         plant does, with CFG's geometry and ball)\n"
                "       plant_info --paper                the paper's pieces A-F\n"
                "       plant_info --scene A..F|FILE      MJCF scene (arm + workpiece) for mujoco-simulate\n");
 }
@@ -61,7 +63,9 @@ int main(int argc, char** argv) {
     } else if (cmd == "--check-config" && argc == 3) {
       scara::load_config_file(argv[2], cfg);
       std::printf("%s: ok\n", argv[2]);
-    } else if (cmd == "--check-workpiece" && argc == 3) {
+    } else if (cmd == "--check-workpiece" &&
+               (argc == 3 || (argc == 5 && std::strcmp(argv[3], "--plant-config") == 0))) {
+      if (argc == 5) cfg = scara::load_config_file(argv[4], cfg);
       scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
       describe(scara::Workpiece::load(argv[2]), g, cfg);
     } else if (cmd == "--scene" && argc == 3) {
@@ -78,7 +82,7 @@ int main(int argc, char** argv) {
     }
   } catch (const scara::PlantError& e) {
     std::fprintf(stderr, "plant_info: %s\n", e.what());
-    return 1;
+    return 1;  // a refused file (hil/campaign and hil/run --check tell it from a usage error, 2)
   }
   return 0;
 }

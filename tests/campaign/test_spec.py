@@ -41,6 +41,9 @@ def check(tmp_path, body: str):
     ('colour = "red"\n', ["colour", "unknown key"]),
     # accepted key by key, refused by the plant's own loader (static friction < Coulomb)
     ('[grid]\n"plant_scale.j1.static_friction" = [0.5]\n', ["row r0000", "j1.static_friction", "j1.coulomb"]),
+    # inside params.csv's range, refused by the firmware's own cross-checks (issue 18)
+    ('[grid]\n"controller.params.vel_lp_fc" = [100.0, 400.0]\n',
+     ["row r0001", "vel_lp_fc", "400", "at most 0.3 x the sample rate"]),
     # accepted key by key, refused by the runner's scenario loader (a user outline needs a pose)
     ('[grid]\n"workpiece.outline" = [{kind = "circle", radius_mm = 40.0}]\n', ["row r0000", "workpiece.x_mm"]),
 ])

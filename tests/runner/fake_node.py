@@ -10,6 +10,8 @@ in the RUNNER_TEST format; the plant writes its truth log and exits when the fir
 FAKE_<ROLE>_MODE (ROLE = FIRMWARE or PLANT): ok | crash@T (exit 3 at simulated T s) |
 segv@T (SIGSEGV) | hang@T (stops making progress) | linger (does not exit at the end) |
 child (starts a grandchild `sleep 300` first, prints its pid)
+`fake_node.py firmware --check-params FILE --timing MODE` answers the runner's input check (ok,
+or FAKE_FIRMWARE_REFUSE's message with exit 2).
 """
 import argparse
 import os
@@ -35,6 +37,21 @@ def stop_seen(fw_log):
 
 def main():
     role = sys.argv[1]
+    if role == "firmware" and "--check-params" in sys.argv:
+        # the firmware's own check of the session's parameter file (hil/runner/inputs.py):
+        # FAKE_FIRMWARE_REFUSE = a message to refuse it with (exit 2)
+        ck = argparse.ArgumentParser(prog="fake-firmware")
+        ck.add_argument("--check-params", required=True)
+        ck.add_argument("--timing", required=True, choices=("lockstep", "realtime"))
+        c = ck.parse_args(sys.argv[2:])
+        if not os.path.isfile(c.check_params):
+            print(f"fake firmware: {c.check_params}: no such file", file=sys.stderr)
+            return 2
+        if os.environ.get("FAKE_FIRMWARE_REFUSE"):
+            print(f"scara-fc: {c.check_params}: {os.environ['FAKE_FIRMWARE_REFUSE']}", file=sys.stderr)
+            return 2
+        print(f"{c.check_params}: ok")
+        return 0
     ap = argparse.ArgumentParser(prog=f"fake-{role}")
     ap.add_argument("--transport", required=True)
     ap.add_argument("--timing", required=True, choices=("lockstep", "realtime"))

@@ -49,7 +49,16 @@ TEST(params_bad_inputs_refused) {
   std::string f6 = write_tmp("fric.cfg", "j1.static_friction = 1\n");
   CHECK_THROWS_WITH(scara::load_config_file(f6, d), "j1.static_friction", ">= j1.coulomb");
   CHECK_THROWS_WITH(scara::load_config_file("/nonexistent/plant.cfg", d), "/nonexistent/plant.cfg", "cannot open");
-  for (auto& f : {f1, f2, f3, f4, f5, f6}) std::remove(f.c_str());
+  // issue 18: a key given twice names both lines; only decimal numbers (0x14 is not 20)
+  std::string f7 = write_tmp("dup.cfg", "j1.coulomb = 2\n# x\nsim.substeps = 20\nj1.coulomb = 3\n");
+  CHECK_THROWS_WITH(scara::load_config_file(f7, d), f7.c_str(), ":4:", "'j1.coulomb' given twice",
+                    "first on line 1", "again on line 4");
+  std::string f8 = write_tmp("hex.cfg", "sim.substeps = 0x14\n");
+  CHECK_THROWS_WITH(scara::load_config_file(f8, d), ":1:", "sim.substeps", "0x14", "decimal only");
+  std::string f9 = write_tmp("dec.cfg", "j1.coulomb = +2.5e0\nj2.coulomb = .5\n");
+  scara::PlantConfig c9 = scara::load_config_file(f9, d);
+  CHECK(c9.drive[0].coulomb == 2.5 && c9.drive[1].coulomb == 0.5);
+  for (auto& f : {f1, f2, f3, f4, f5, f6, f7, f8, f9}) std::remove(f.c_str());
   // programmatic config
   d.dsp_cutoff_hz = -3;
   CHECK_THROWS_WITH(scara::Plant(d, nullptr), "dsp.cutoff_hz", "-3", "allowed");

@@ -34,7 +34,9 @@ static void good_file(void **state)
                "  vt_set=-0.01\n"
                "app_dir = -90\n"
                "gs_enable = false\n"
-               "enc_ppr = 1000\n");
+               "enc_ppr = 1000\n"
+               "tf_f_on = +2.5e0\n"
+               "tf_f_off = .5\n");
     params_t p;
     params_defaults(&p);
     char err[512] = "";
@@ -44,6 +46,8 @@ static void good_file(void **state)
     assert_int_equal(p.app_dir, (int32_t)fixconv_bang(-FIXCONV_PI / 2));
     assert_int_equal(p.gs_enable, 0);
     assert_int_equal(p.enc_ppr, 1000);
+    assert_int_equal(p.tf_f_on, fixconv_q16(2.5)); /* decimal forms: sign, exponent, no leading 0 */
+    assert_int_equal(p.tf_f_off, fixconv_q16(0.5));
     params_t d;
     params_defaults(&d);
     assert_int_equal(p.kp_v, d.kp_v); /* untouched parameters keep their values */
@@ -103,7 +107,17 @@ static void bad_files(void **state)
                    (const char *const[]){":1:", "'fn_set'", "'twenty'", "not a number", NULL});
     expect_refused("gs_enable = maybe\n",
                    (const char *const[]){":1:", "'gs_enable'", "not 0, 1, true or false", NULL});
-    expect_refused("fn_set = nan\n", (const char *const[]){":1:", "'fn_set'", "not a finite", NULL});
+    expect_refused("fn_set = nan\n", (const char *const[]){":1:", "'fn_set'", "decimal only", NULL});
+    /* only decimal numbers: strtod alone reads 0x14 as 20 (issue 18), inf and nan */
+    expect_refused("fn_set = 0x14\n",
+                   (const char *const[]){":1:", "'fn_set'", "'0x14'", "not a number (decimal only",
+                                         "no hexadecimal", NULL});
+    expect_refused("enc_ppr = 0X3E8\n",
+                   (const char *const[]){":1:", "'enc_ppr'", "decimal only", NULL});
+    expect_refused("fn_set = -inf\n", (const char *const[]){":1:", "'fn_set'", "decimal only", NULL});
+    expect_refused("fn_set = 0x1p4\n", (const char *const[]){":1:", "decimal only", NULL});
+    expect_refused("fn_set = 1e\n", (const char *const[]){":1:", "decimal only", NULL});
+    expect_refused("fn_set = .\n", (const char *const[]){":1:", "decimal only", NULL});
     expect_refused("fn_set = 1e999\n", (const char *const[]){":1:", "'fn_set'", NULL});
     expect_refused("# ok\nfn_set 20\n", (const char *const[]){":2:", "expected 'name = value'", NULL});
     expect_refused("fn_set =\n", (const char *const[]){":1:", "expected 'name = value'", NULL});

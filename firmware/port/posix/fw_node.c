@@ -70,6 +70,7 @@ typedef struct {
     double rep_timeout_s;
     uint64_t max_ticks;
     int lockstep;
+    int check_params; /* --check-params: validate the parameter file and exit */
     hil_fault_t faults[HIL_MAX_FAULTS];
     int n_faults;
 } opts_t;
@@ -121,6 +122,9 @@ static void usage(FILE *f, const char *prog)
             "  --timing MODE         lockstep (default: SYNC k+1 as soon as tick k is done) or\n"
             "                        realtime (1 kHz wall clock, deadline misses counted)\n"
             "  --params FILE         parameter file (name = value; docs/parameters.md)\n"
+            "  --check-params FILE   load FILE as --params does (ranges, the controller's own\n"
+            "                        cross-checks, the mode, tick_us for --timing), print\n"
+            "                        'FILE: ok' and exit 0, or the error and exit 2; no bus\n"
             "  --repetitions N       tracking runs (approach, track, retract) before the end (1)\n"
             "  --ilc-table FILE      ILC table file: loaded at start if it exists (a refused file\n"
             "                        is moved aside, learning starts from zero), saved after\n"
@@ -213,6 +217,9 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
                 return 2;
             }
             o->timing = v;
+        } else if (strcmp(a, "--check-params") == 0) {
+            o->params = v;
+            o->check_params = 1;
         } else if (strcmp(a, "--params") == 0) {
             o->params = v;
         } else if (strcmp(a, "--ilc-table") == 0) {
@@ -313,7 +320,7 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
             return 2;
         }
     }
-    if (o->transport == NULL) {
+    if (o->transport == NULL && !o->check_params) {
         fprintf(stderr, "%s: --transport is required (see --help)\n", prog);
         return 2;
     }
@@ -1236,6 +1243,11 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
         fprintf(stderr, "scara-fc: parameter 'tick_us' = %" PRIu32 ": lockstep needs 1000 (the "
                         "plant advances 1 ms per SYNC)\n", cfg.tick_us);
         return 2;
+    }
+    if (n->o.check_params) {
+        printf("%s: ok (mode %s, tick_us %" PRIu32 ")\n", n->o.params, k_mode_names[n->mode],
+               cfg.tick_us);
+        return 0;
     }
     if (n->o.rt_priority > 0) {
         if (n->o.lockstep) {

@@ -67,6 +67,44 @@ static char *trim(char *s)
     return s;
 }
 
+/* A decimal number: [+-] digits [. digits] [e|E [+-] digits], at least one digit before the
+ * exponent. strtod alone would also read hexadecimal ("0x14" = 20), "inf" and "nan". */
+static int is_decimal(const char *t)
+{
+    size_t i = 0U;
+    size_t digits = 0U;
+    if (t[i] == '+' || t[i] == '-') {
+        i++;
+    }
+    while (isdigit((unsigned char)t[i])) {
+        i++;
+        digits++;
+    }
+    if (t[i] == '.') {
+        i++;
+        while (isdigit((unsigned char)t[i])) {
+            i++;
+            digits++;
+        }
+    }
+    if (digits == 0U) {
+        return 0;
+    }
+    if (t[i] == 'e' || t[i] == 'E') {
+        i++;
+        if (t[i] == '+' || t[i] == '-') {
+            i++;
+        }
+        if (!isdigit((unsigned char)t[i])) {
+            return 0;
+        }
+        while (isdigit((unsigned char)t[i])) {
+            i++;
+        }
+    }
+    return t[i] == '\0';
+}
+
 /* Text → stored value; returns NULL on success or a static reason. */
 static const char *convert(const param_meta_t *m, const char *text, int32_t *out)
 {
@@ -79,6 +117,11 @@ static const char *convert(const param_meta_t *m, const char *text, int32_t *out
             *out = 0;
             return NULL;
         }
+    }
+    if (!is_decimal(text)) {
+        return (m->kind == PARAM_KIND_BOOL) ? "is not 0, 1, true or false"
+                                            : "is not a number (decimal only: digits, an optional "
+                                              "point and exponent; no hexadecimal, inf or nan)";
     }
     errno = 0;
     char *end = NULL;
