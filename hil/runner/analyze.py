@@ -83,6 +83,12 @@ def checks(rows: list[dict], limits: dict, failure: dict | None, totals: dict,
         out.append({"name": name, "value": value, "limit": limit, "passed": bool(passed), "what": what})
 
     s = summary(rows)
+    ilc = totals.get("ilc_table") or {}
+    if ilc.get("refused"):
+        # the scenario asked to start from a table; the firmware refused it and learned from
+        # zero: not the session that was asked for, whatever else it shows
+        add("ilc_table", "; ".join(ilc["refused"]), "loaded", False,
+            "the requested starting ILC table was loaded")
     expect = limits.get("expect_failure")
     if expect is not None:
         got = failure["process"] if failure else None

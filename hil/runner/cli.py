@@ -13,6 +13,7 @@ import argparse
 import datetime
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -141,12 +142,35 @@ class Progress:
         self._finish_rep()
 
 
+def session_file(name: str) -> bool:
+    """A file a session writes (a refused ILC table is kept as ilc_table.bin.rejected.N)."""
+    return name in SESSION_FILES or re.fullmatch(re.escape(procs.F_ILC) + r"\.rejected\.\d+", name) is not None
+
+
+ILC_REFUSED = re.compile(r"^scara-fc: (ILC table .* refused: .*)$", re.M)
+
+
+def ilc_table_status(sc, out: str) -> dict:
+    """The requested starting ILC table and the firmware's refusal of it, from its log (the
+    firmware moves a refused table aside and learns from zero: the session must say so)."""
+    refused = []
+    for role in ("firmware", "sil"):
+        try:
+            with open(os.path.join(out, f"{role}.log"), encoding="utf-8", errors="replace") as fh:
+                refused += ILC_REFUSED.findall(fh.read())
+        except OSError:
+            pass
+    kept = sorted(f for f in os.listdir(out) if session_file(f) and f not in SESSION_FILES) if os.path.isdir(out) else []
+    return {"requested": sc.ilc.get("table"), "refused": [r.replace(out + os.sep, "") for r in refused],
+            "kept_as": kept}
+
+
 def prepare(sc, out: str, force: bool) -> None:
     if os.path.exists(out) and not os.path.isdir(out):
         raise SetupError(f"--out {out}: exists and is not a folder")
     if os.path.isdir(out) and os.listdir(out):
-        known = [f for f in os.listdir(out) if f in SESSION_FILES]
-        other = [f for f in os.listdir(out) if f not in SESSION_FILES]
+        known = [f for f in os.listdir(out) if session_file(f)]
+        other = [f for f in os.listdir(out) if not session_file(f)]
         if not force or other:
             raise SetupError(f"--out {out}: folder is not empty ({', '.join(sorted(os.listdir(out))[:5])}"
                              f"{' ...' if len(os.listdir(out)) > 5 else ''}); "
@@ -201,6 +225,7 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     except (lcmlog.LogError, lcmtype.LcmTypeError):
         tot["content_hash"] = None
     tot["truncated_logs"] = truncated
+    tot["ilc_table"] = ilc_table_status(sc, out)
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
     for k, f in (("truth_log", procs.F_TRUTH), ("candump", procs.F_CANDUMP), ("params", procs.F_PARAMS),
@@ -341,6 +366,9 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
     prog.done()
     if failure:
         say(f"session ended: FAILURE of {failure['process']}: {failure['reason']}")
+    for msg in ilc_table_status(sc, out)["refused"]:
+        print(f"hil/run: the requested starting ILC table was refused (the session learned from zero "
+              f"and fails): {msg}", file=sys.stderr, flush=True)
     doc = analyse_folder(sc, out, failure, {p.name: p.to_report() for p in plist}, wall, quiet)
     return doc
 

@@ -98,6 +98,7 @@ def build(*, scenario, rows, summary, checks, failure, totals, sim_time_s, wall_
                       "deadline_misses": totals["deadline_misses"],
                       "content_hash": totals.get("content_hash"),
                       "truncated_logs": totals.get("truncated_logs", [])},
+        "ilc_table": totals.get("ilc_table"),
         "processes": processes,
         "files": files,
         "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -147,6 +148,8 @@ def markdown(doc: dict) -> str:
         f"| git commit | `{doc['git_commit']}` |", ""]
     if doc["failure"]:
         lines += [f"**Session failed** ({doc['failure']['process'] or 'runner'}): {doc['failure']['reason']}", ""]
+    for msg in (doc.get("ilc_table") or {}).get("refused", []):
+        lines += [f"**The requested starting ILC table was refused** (learning started from zero): {msg}", ""]
     lines += ["## Repetitions", "",
               "RMS of the normal-force error over the tracking phase, raw and after 2nd-order "
               "Butterworth low-/high-pass filters at 0.25 Hz (causal; see docs/report.md).", "",

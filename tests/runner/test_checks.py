@@ -113,3 +113,39 @@ def test_session_with_a_bad_firmware_parameter_exits_2(tmp_path):
     r = hil_run(s, "--out", str(out), "--quiet")
     refused(r, "vel_lp_fc", "at most 0.3 x the sample rate")
     assert not (out / "report.json").exists()
+
+
+ILC_SESSION = ('[workpiece]\nname = "C"\n[task]\nvelocity_mm_s = 30.0\nlength_mm = 60\nrepetitions = 1\n'
+               '[timing]\nhang_timeout_s = 20\nmax_wall_s = 300\n[ilc]\nenabled = true\n')
+
+
+def test_refused_starting_ilc_table_fails_the_session_loudly(tmp_path):
+    # a table the firmware accepts: the one a first session saved; the second starts from it
+    first = tmp_path / "first"
+    r = hil_run(scen(tmp_path, ILC_SESSION, "first"), "--out", str(first), "--quiet")
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    good = tmp_path / "good.ilc"
+    shutil.copyfile(first / "ilc_table.bin", good)
+    ok = tmp_path / "ok"
+    r = hil_run(scen(tmp_path, ILC_SESSION + f'table = "{good}"\n', "ok"), "--out", str(ok), "--quiet")
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    doc = json.loads((ok / "report.json").read_text())
+    assert doc["ilc_table"]["requested"] == str(good) and doc["ilc_table"]["refused"] == []
+    assert "ilc_table" not in [c["name"] for c in doc["checks"]]
+    # a corrupt one: refused by the firmware (moved aside, learning from zero) -> the session fails
+    bad = tmp_path / "bad.ilc"
+    bad.write_bytes(bytes(range(256)) * 4)
+    out = tmp_path / "out"
+    r = hil_run(scen(tmp_path, ILC_SESSION + f'table = "{bad}"\n', "bad"), "--out", str(out))
+    assert r.returncode == 1, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "the requested starting ILC table was refused" in r.stderr and "bad magic" in r.stderr
+    assert "check failed: the requested starting ILC table was loaded" in r.stdout and "FAILED" in r.stdout
+    doc = json.loads((out / "report.json").read_text())
+    assert not doc["passed"]
+    assert [c["passed"] for c in doc["checks"] if c["name"] == "ilc_table"] == [False]
+    assert "bad magic" in doc["ilc_table"]["refused"][0] and doc["ilc_table"]["kept_as"] == ["ilc_table.bin.rejected.1"]
+    md = (out / "report.md").read_text()
+    assert "**The requested starting ILC table was refused**" in md and "FAILED" in md.splitlines()[0]
+    # the folder (with the table kept aside) can be replaced with --force
+    r = hil_run(scen(tmp_path, ILC_SESSION + f'table = "{bad}"\n', "bad"), "--out", str(out), "--force", "--quiet")
+    assert r.returncode == 1 and "--force" not in r.stderr, r.stderr
