@@ -198,8 +198,47 @@ def build(targets: list[str], build_dir: str, log: str, quiet: bool) -> None:
         raise SetupError(f"build failed (make exit {r.returncode}); last lines of {log}:\n  " + "\n  ".join(lines))
 
 
-def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, quiet: bool) -> dict:
-    """Read the logs of a session folder, write report.json/report.md/junit.xml/plots."""
+class AnalyzeError(RuntimeError):
+    """--analyze cannot recompute the report from the folder's files (hil/run exit 2; the
+    previous report is left as it was)."""
+
+
+def _leftover(path: str) -> int:
+    """Bytes after the last complete event of an LCM log."""
+    with open(path, "rb") as fh:
+        buf = fh.read()
+    return len(buf) - lcmlog.parse(buf, path)[1]
+
+
+def _check_recorded(out: str, logs: list[str], truncated: list[str], ticks: int, recorded: dict) -> None:
+    """--analyze: the logs must be the ones the session wrote: none cut shorter than the session
+    left them (its report.json's telemetry.ticks and telemetry.log_bytes), no last event cut
+    short that the session did not already record (a process killed mid-write)."""
+    rt = recorded.get("telemetry") if isinstance(recorded.get("telemetry"), dict) else {}
+    was_cut = set(rt.get("truncated_logs") or [])
+    for name in truncated:
+        if name not in was_cut:
+            p = os.path.join(out, name)
+            raise AnalyzeError(f"{p}: truncated: its last event is cut short ({_leftover(p)} bytes after the "
+                               f"last complete event, {os.path.getsize(p)} bytes in all)")
+    sizes = rt.get("log_bytes") if isinstance(rt.get("log_bytes"), dict) else {}
+    for p in logs:
+        want, got = sizes.get(os.path.basename(p)), os.path.getsize(p)
+        if isinstance(want, int) and got < want:
+            raise AnalyzeError(f"{p}: truncated: {got} bytes, the session wrote {want} (report.json "
+                               f"telemetry.log_bytes); {ticks} ticks read"
+                               + (f", {rt['ticks']} recorded" if isinstance(rt.get("ticks"), int) else ""))
+    if isinstance(rt.get("ticks"), int) and ticks < rt["ticks"]:
+        p = os.path.join(out, procs.F_TELEMETRY)
+        raise AnalyzeError(f"{p}: truncated: {ticks} ticks ({os.path.getsize(p)} bytes), the session "
+                           f"recorded {rt['ticks']} ticks (report.json telemetry.ticks)")
+
+
+def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, quiet: bool,
+                   recorded: dict | None = None) -> dict:
+    """Read the logs of a session folder, write report.json/report.md/junit.xml/plots.
+    recorded (--analyze): the folder's previous report.json ({} when there is none); then an
+    unreadable, missing or cut log raises AnalyzeError before anything is written."""
     tel = os.path.join(out, procs.F_TELEMETRY)
     truth = os.path.join(out, procs.F_TRUTH)
     logs = [p for p in (tel, truth) if os.path.isfile(p)]
@@ -210,8 +249,20 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
             # a process killed mid-write leaves its last event cut short: drop it, say so
             tr = telemetry.read_trace(logs, truncated=truncated)
     except lcmlog.LogError as e:
+        if recorded is not None:
+            raise AnalyzeError(f"cannot read the telemetry: {e}") from None
         if failure is None:
             failure = {"process": "runner", "reason": f"cannot read the telemetry: {e}"}
+    if recorded is not None:
+        if tr is None:
+            raise AnalyzeError(f"{tel}: no such file (the folder has no telemetry to analyze)")
+        _check_recorded(out, logs, truncated, len(tr), recorded)
+    elif truncated and failure is None:
+        # every process exited normally, yet a log ends mid-event: the session's figures would
+        # rest on a cut log
+        failure = {"process": "runner", "reason": "; ".join(
+            f"{f}: truncated: its last event is cut short ({_leftover(os.path.join(out, f))} bytes) although "
+            "every process exited normally" for f in truncated)}
     n = sc.task["repetitions"]
     if tr is None:
         from .trace import COLUMNS, Trace
@@ -225,6 +276,7 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     except (lcmlog.LogError, lcmtype.LcmTypeError):
         tot["content_hash"] = None
     tot["truncated_logs"] = truncated
+    tot["log_bytes"] = {os.path.basename(p): os.path.getsize(p) for p in logs}
     tot["ilc_table"] = ilc_table_status(sc, out)
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
@@ -239,11 +291,22 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     doc = report.build(scenario=sc, rows=rows, summary=analyze.summary(rows), checks=chk, failure=failure,
                        totals=tot, sim_time_s=tr.sim_time_s(), wall_time_s=wall_s, processes=procs_report,
                        files=files, git_commit=git_commit())
-    report.write_json(doc, os.path.join(out, "report.json"))
-    with open(os.path.join(out, "report.md"), "w", encoding="utf-8") as fh:
-        fh.write(report.markdown(doc))
-    with open(os.path.join(out, "junit.xml"), "wb") as fh:
-        fh.write(report.junit(doc))
+    # all three to temporary files first, renamed only once every one is written: a failure
+    # half-way leaves the previous report whole
+    names = ("report.json", "report.md", "junit.xml")
+    tmps = [os.path.join(out, f".{f}.tmp") for f in names]
+    try:
+        report.write_json(doc, tmps[0])
+        with open(tmps[1], "w", encoding="utf-8") as fh:
+            fh.write(report.markdown(doc))
+        with open(tmps[2], "wb") as fh:
+            fh.write(report.junit(doc))
+        for t, f in zip(tmps, names):
+            os.replace(t, os.path.join(out, f))
+    finally:
+        for t in tmps:
+            if os.path.exists(t):
+                os.remove(t)
     return doc
 
 
@@ -389,6 +452,55 @@ def print_result(doc: dict, out: str) -> None:
           f"(and report.json, plots, junit.xml in {out})")
 
 
+def analyze_cmd(folder: str, quiet: bool) -> int:
+    """hil/run --analyze: recompute the report of a session folder from its logs."""
+    if not os.path.isdir(folder):
+        raise AnalyzeError("not a folder")
+    # the original file if it is still there (relative paths in it resolve from its folder),
+    # else the session's copy.  scenario.json names it: a corrupt one is an error, not a reason
+    # to guess; a folder without one (written before it existed) uses the copy, and says so.
+    src = os.path.join(folder, procs.F_SCENARIO)
+    sj = os.path.join(folder, "scenario.json")
+    try:
+        with open(sj, "rb") as fh:
+            meta = json.loads(fh.read().decode("utf-8"))
+    except FileNotFoundError:
+        print(f"hil/run: note: {sj}: no such file; analyzing with the session's copy {src}", file=sys.stderr)
+        meta = None
+    except OSError as e:
+        raise AnalyzeError(f"{sj}: cannot read it: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise AnalyzeError(f"{sj}: corrupt: not UTF-8 text (byte {e.start})") from None
+    except ValueError as e:
+        raise AnalyzeError(f"{sj}: corrupt: not JSON ({e})") from None
+    if meta is not None:
+        if not isinstance(meta, dict) or not isinstance(meta.get("path"), str) or not meta["path"]:
+            got = type(meta).__name__ if not isinstance(meta, dict) else repr(meta.get("path"))
+            raise AnalyzeError(f"{sj}: corrupt: expected an object whose 'path' is the scenario file, got {got}")
+        if os.path.isfile(meta["path"]):
+            src = meta["path"]
+    if not os.path.isfile(src):
+        raise AnalyzeError(f"{src}: no such file (the session's scenario)")
+    sc = load_scenario(src)
+    old: dict = {}
+    rj = os.path.join(folder, "report.json")
+    try:
+        with open(rj, encoding="utf-8") as fh:
+            old = json.load(fh)
+        if not isinstance(old, dict):
+            raise ValueError("not an object")
+    except FileNotFoundError:
+        old = {}
+    except (OSError, ValueError) as e:
+        print(f"hil/run: note: {rj}: unreadable ({e}); the session's failure, processes and wall time "
+              "are lost, its logs cannot be checked against it", file=sys.stderr)
+        old = {}
+    doc = analyse_folder(sc, folder, old.get("failure"), old.get("processes", {}), old.get("wall_time_s", 0.0),
+                         quiet, recorded=old)
+    print_result(doc, folder)
+    return 0 if doc["passed"] else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="hil/run", description="Run a scara-fc HIL session from a scenario "
                                  "file (docs/scenarios.md) and write its folder (docs/report.md).")
@@ -406,27 +518,11 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         if a.analyze:
-            # the original file if it is still there (relative paths in it resolve from its
-            # folder), else the session's copy
-            src = os.path.join(a.analyze, procs.F_SCENARIO)
             try:
-                with open(os.path.join(a.analyze, "scenario.json"), encoding="utf-8") as fh:
-                    orig = json.load(fh).get("path")
-                if orig and os.path.isfile(orig):
-                    src = orig
-            except (OSError, ValueError):
-                pass
-            sc = load_scenario(src)
-            old = {}
-            try:
-                with open(os.path.join(a.analyze, "report.json"), encoding="utf-8") as fh:
-                    old = json.load(fh)
-            except (OSError, ValueError):
-                pass
-            doc = analyse_folder(sc, a.analyze, old.get("failure"), old.get("processes", {}),
-                                 old.get("wall_time_s", 0.0), a.quiet)
-            print_result(doc, a.analyze)
-            return 0 if doc["passed"] else 1
+                return analyze_cmd(a.analyze, a.quiet)
+            except AnalyzeError as e:
+                print(f"hil/run: --analyze {a.analyze}: {e}; the previous report is kept", file=sys.stderr)
+                return 2
         if not a.scenario:
             ap.print_usage(sys.stderr)
             print("hil/run: error: a scenario file is required", file=sys.stderr)

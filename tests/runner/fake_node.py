@@ -7,7 +7,8 @@ anything else with exit 2).  The firmware writes a synthetic telemetry log (test
 in the RUNNER_TEST format; the plant writes its truth log and exits when the firmware is done
 (the firmware's last log line "NMT stop" stands for the bus's NMT stop command).
 
-FAKE_<ROLE>_MODE (ROLE = FIRMWARE or PLANT): ok | crash@T (exit 3 at simulated T s) |
+FAKE_<ROLE>_MODE (ROLE = FIRMWARE or PLANT): ok | crash@T (exit 3 at simulated T s) | cutlog
+(the firmware's telemetry log ends in a cut event, exit 0) |
 segv@T (SIGSEGV) | hang@T (stops making progress) | linger (does not exit at the end) |
 child (starts a grandchild `sleep 300` first, prints its pid)
 `fake_node.py firmware --check-params FILE --timing MODE` answers the runner's input check (ok,
@@ -107,6 +108,10 @@ def main():
                 w.flush()
                 time.sleep(0.01)
         w.close()
+        if kind == "cutlog":  # a last event cut short, yet exit 0
+            import struct
+            with open(a.telemetry_log, "ab") as fh:
+                fh.write(struct.pack(">I", lcmlog.SYNC) + b"\0" * 9)
         with open(os.path.join(session, "ilc_table.bin"), "wb") as fh:
             fh.write(b"fake")
         print(f"fake firmware: {a.repetitions} repetitions done, NMT stop", flush=True)

@@ -149,3 +149,126 @@ def test_refused_starting_ilc_table_fails_the_session_loudly(tmp_path):
     # the folder (with the table kept aside) can be replaced with --force
     r = hil_run(scen(tmp_path, ILC_SESSION + f'table = "{bad}"\n', "bad"), "--out", str(out), "--force", "--quiet")
     assert r.returncode == 1 and "--force" not in r.stderr, r.stderr
+
+
+@pytest.fixture(scope="module")
+def good_session(tmp_path_factory):
+    """A short real session (2 repetitions, loopback) that passed; each test copies it."""
+    d = tmp_path_factory.mktemp("good") / "s"
+    r = hil_run(SHORT, "--out", str(d), "--quiet")
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return d
+
+
+def copy_of(good, tmp_path):
+    d = tmp_path / "s"
+    shutil.copytree(good, d)
+    return d
+
+
+def reports(d):
+    return {f: (d / f).read_bytes() for f in ("report.json", "report.md", "junit.xml")}
+
+
+def analyze(d):
+    return subprocess.run([RUN, "--analyze", str(d), "--quiet"], env=ENV, capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+
+
+def cut(path, size):
+    with open(path, "r+b") as fh:
+        fh.truncate(size)
+
+
+def test_analyze_of_the_intact_folder_passes_and_records_the_log_sizes(good_session, tmp_path):
+    d = copy_of(good_session, tmp_path)
+    r = analyze(d)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((d / "report.json").read_text())
+    assert doc["telemetry"]["log_bytes"] == {"telemetry.lcmlog": os.path.getsize(d / "telemetry.lcmlog"),
+                                             "truth.lcmlog": os.path.getsize(d / "truth.lcmlog")}
+    assert not [f for f in os.listdir(d) if f.endswith(".tmp")]
+
+
+def test_analyze_refuses_a_log_cut_in_half_and_keeps_the_good_report(good_session, tmp_path):
+    d = copy_of(good_session, tmp_path)
+    before = reports(d)
+    tel = d / "telemetry.lcmlog"
+    n = os.path.getsize(tel)
+    ticks = json.loads((d / "report.json").read_text())["telemetry"]["ticks"]
+    # the events have a fixed size: half the file is a clean event boundary, half the ticks
+    cut(tel, n // 2)
+    r = analyze(d)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"{tel}: truncated: {n // 2} bytes, the session wrote {n}" in r.stderr
+    assert f"{ticks} recorded" in r.stderr and "the previous report is kept" in r.stderr
+    assert reports(d) == before  # the good report is not overwritten by the failed analyze
+    # the same without log_bytes (a report of before it existed): the tick count tells
+    doc = json.loads(before["report.json"])
+    del doc["telemetry"]["log_bytes"]
+    (d / "report.json").write_text(json.dumps(doc))
+    r = analyze(d)
+    assert r.returncode == 2 and f"recorded {ticks} ticks" in r.stderr, r.stderr
+    # cut inside an event: named with the bytes left over
+    shutil.copyfile(good_session / "telemetry.lcmlog", tel)
+    cut(tel, n // 2 + 100)
+    r = analyze(d)
+    assert r.returncode == 2 and f"{tel}: truncated: its last event is cut short (100 bytes" in r.stderr, r.stderr
+    # the truth log too
+    shutil.copyfile(good_session / "telemetry.lcmlog", tel)
+    tr = d / "truth.lcmlog"
+    cut(tr, os.path.getsize(tr) - 7)
+    r = analyze(d)
+    assert r.returncode == 2 and f"{tr}: truncated" in r.stderr, r.stderr
+
+
+def test_analyze_refuses_a_corrupt_scenario_json(good_session, tmp_path):
+    d = copy_of(good_session, tmp_path)
+    before = reports(d)
+    for text, words in (('{"path": ', "not JSON"), ("[1, 2]", "expected an object whose 'path'"),
+                        ('{"path": 3}', "got 3"), (b"\xff\xfe{}", "not UTF-8")):
+        (d / "scenario.json").write_bytes(text if isinstance(text, bytes) else text.encode())
+        r = analyze(d)
+        assert r.returncode == 2, r.stdout + r.stderr
+        assert f"{d / 'scenario.json'}: corrupt" in r.stderr and words in r.stderr, r.stderr
+        assert reports(d) == before
+    # none at all (a folder of before it existed): the session's copy, said so
+    os.remove(d / "scenario.json")
+    r = analyze(d)
+    assert r.returncode == 0 and "analyzing with the session's copy" in r.stderr, r.stderr
+
+
+def test_analyze_without_telemetry_keeps_the_report(good_session, tmp_path):
+    d = copy_of(good_session, tmp_path)
+    before = reports(d)
+    os.remove(d / "telemetry.lcmlog")
+    r = analyze(d)
+    assert r.returncode == 2 and "telemetry.lcmlog: no such file" in r.stderr, r.stderr
+    assert reports(d) == before
+
+
+def test_session_whose_log_ends_mid_event_fails(tmp_path):
+    """Every process exited 0 but the telemetry log ends in a cut event: the session fails and
+    says which log (was: dropped silently, passed).  With the stand-in processes of test_cli."""
+    import sys
+    fake = os.path.join(ROOT, "tests", "runner", "fake_node.py")
+    t = tmp_path / "params.csv"
+    rows = ["name,unit,ctype,format,min,max,default,description"]
+    for name, lo, hi in (("fn_set", 0, 60), ("vt_set", -0.2, 0.2), ("trk_len", 0, 100), ("start_x", -0.66, 0.66),
+                         ("start_y", -0.66, 0.66), ("elbow", -1, 1), ("app_dir", -180, 180),
+                         ("app_speed", 0.001, 0.1), ("ilc_enable", 0, 1), ("ilc_gain", 0, 2), ("ilc_lambda", 0, 1)):
+        rows.append(f"{name},-,int32,Q15.16,{lo},{hi},0,test")
+    t.write_text("\n".join(rows) + "\n")
+    env = dict(ENV, HIL_PYTHON=sys.executable, HIL_PARAM_TABLE=str(t), FAKE_TRACK_S="0.3",
+               FAKE_FIRMWARE_MODE="cutlog", SCARA_PLANT=f"{sys.executable} {fake} plant",
+               SCARA_FIRMWARE=f"{sys.executable} {fake} firmware")
+    s = tmp_path / "s.toml"
+    s.write_text('transport = "lcm"\n[workpiece]\nname = "C"\n[task]\nrepetitions = 1\n[timing]\nhang_timeout_s = 3\n')
+    out = tmp_path / "out"
+    r = subprocess.run([RUN, str(s), "--out", str(out), "--no-build"], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "telemetry.lcmlog: truncated: its last event is cut short (13 bytes)" in r.stdout, r.stdout
+    doc = json.loads((out / "report.json").read_text())
+    assert not doc["passed"] and doc["failure"]["process"] == "runner"
+    assert doc["telemetry"]["truncated_logs"] == ["telemetry.lcmlog"]
