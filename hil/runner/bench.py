@@ -4,6 +4,7 @@ contour-position ILC, repetitions 1, 10 and 50; the session speed; records the f
 usage: python -m hil.runner.bench [--build B] [--out DIR] [--doc docs/hil-results.md]
                                   [--transport T] [--suites paper-noilc,paper,paper-path,...]
                                   [--reps N] [--long-reps M --long-suites S,...] [--jobs J]
+                                  [--resume] [--no-speed]
                                   [--speed-scenario hil/scenarios/test/short-lcm.toml]
 
 Suites: a folder hil/scenarios/<suite>/ (paper-noilc: ILC off; paper: the paper's literal law,
@@ -107,9 +108,10 @@ def _session(args: list[str]) -> int:
 
 
 def run_suites(plan: list[tuple[str, int | None]], out: str, build: str, transport: str | None,
-               jobs: int) -> dict[str, tuple[list[dict], str | None]]:
+               jobs: int, resume: bool = False) -> dict[str, tuple[list[dict], str | None]]:
     """plan: (suite, repetitions or None). Validates every copy first, builds once, then runs the
-    sessions jobs at a time into out/<suite>/<piece>/."""
+    sessions jobs at a time into out/<suite>/<piece>/ (resume: not those that have a report.json
+    of a session of the same scenario copy and repetitions)."""
     results: dict[str, tuple[list[dict], str | None]] = {}
     todo = []
     for name, reps in plan:
@@ -126,6 +128,8 @@ def run_suites(plan: list[tuple[str, int | None]], out: str, build: str, transpo
         results[name] = ([], None)
         for f in files:
             stem = os.path.splitext(os.path.basename(f))[0]
+            if resume and _done(os.path.join(out, name, stem), f):
+                continue
             a = [f, "--out", os.path.join(out, name, stem), "--build", build, "--force", "--quiet", "--no-build"]
             todo.append(a + (["--transport", transport] if transport else []))
     if todo:
@@ -138,6 +142,18 @@ def run_suites(plan: list[tuple[str, int | None]], out: str, build: str, transpo
             rows, _ = suite.summarize(os.path.join(out, name))
             results[name] = (rows, None)
     return results
+
+
+def _done(folder: str, gen: str) -> bool:
+    """A finished session of this scenario copy (its repetitions) in folder."""
+    try:
+        with open(os.path.join(folder, "report.json"), encoding="utf-8") as fh:
+            doc = json.load(fh)
+        with open(gen, "rb") as fh:
+            want = tomllib.load(fh).get("task", {}).get("repetitions")
+    except (OSError, ValueError):
+        return False
+    return want is None or doc["scenario"]["task"].get("repetitions") == want
 
 
 def _rep_rows(folder: str) -> dict[str, dict]:
@@ -326,6 +342,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="sessions at a time (default 2)")
     ap.add_argument("--speed-scenario", default=os.path.join(ROOT, "hil", "scenarios", "test", "short-lcm.toml"))
     ap.add_argument("--no-speed", action="store_true", help="skip the speed sessions")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the sessions already in --out (a report.json with the same repetitions): "
+                         "run only the missing ones, then write the doc from all")
     a = ap.parse_args(argv)
     for k in ("reps", "long_reps"):
         v = getattr(a, k)
@@ -341,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()
     plan = [(n, (a.long_reps or a.reps or None) if n in longs else (a.reps or None)) for n in names]
     print("bench-hil: " + ", ".join(f"{n} ({r or 'file'} reps)" for n, r in plan), flush=True)
-    results = run_suites(plan, a.out, a.build, a.transport, a.jobs)
+    results = run_suites(plan, a.out, a.build, a.transport, a.jobs, a.resume)
     sp = []
     if not a.no_speed:
         print("bench-hil: speed", flush=True)
