@@ -373,6 +373,7 @@ def run(a) -> int:
                                       "min_gm": min((y for _, y in m.values() if y is not None), default=None),
                                       "worst_pm_config": wp, "worst_gm_config": wg, "pm_violation": vp, "gm_violation": vg})
         is_default = gains == defaults
+        trial.set_user_attr("is_default", is_default)
         t0 = time.time()
         if (vp > 0 or vg > 0) and not is_default:
             trial.set_user_attr("sessions_run", False)
@@ -443,7 +444,7 @@ def _fg(g: dict) -> str:
 def default_sessions(study) -> dict:
     from optuna.trial import TrialState
     for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
-        if t.number == 0 or t.user_attrs.get("is_default"):
+        if t.user_attrs.get("is_default") or (t.number == 0 and t.user_attrs.get("sessions")):
             return t.user_attrs.get("sessions") or {}
     raise TuneError("the defaults' trial (trial 0) has no figures; it must finish first")
 
@@ -455,13 +456,15 @@ def feasible(t) -> bool:
 def write_outputs(out, study, space, defaults, m0, req, meta) -> None:
     from optuna.trial import TrialState
     trials = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
-    t0 = next((t for t in trials if t.number == 0), None)
+    # the defaults' trial: trial 0, or the first complete one with the defaults (trial 0 interrupted)
+    t0 = next((t for t in trials if t.number == 0), None) or next(
+        (t for t in trials if t.user_attrs.get("is_default")), None)
     feas = [t for t in trials if feasible(t)]
     best = min(feas, key=lambda t: t.value) if feas else None
     ran = [t for t in trials if t.user_attrs.get("sessions_run")]
     viol = lambda t: sum(max(c, 0.0) for c in t.user_attrs.get("constraints", [math.inf]))  # noqa: E731
     # the trial compared per session: the best feasible, else the run trial that breaks the constraints least
-    cmp_ = best or (min((t for t in ran if t.number != 0), key=lambda t: (viol(t), t.value), default=None))
+    cmp_ = best or (min((t for t in ran if t is not t0), key=lambda t: (viol(t), t.value), default=None))
     keys = list(space)
     # trials.csv
     with open(os.path.join(out, "trials.csv"), "w", newline="", encoding="utf-8") as fh:
