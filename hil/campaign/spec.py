@@ -532,7 +532,7 @@ def validate(c: Campaign, rows: list[Row], build: str) -> None:
             # what only the processes know: the firmware's own cross-checks of its parameters
             # (ctl_config_from_params), the plant's of a user workpiece (as hil/run --check)
             try:
-                bad = runner_inputs.problems(sc, build, checked)
+                bad = runner_inputs.problems(sc, build, checked, config_checked=True)
             except runner_inputs.ToolMissing as e:
                 raise CampaignError(f"{where}: cannot check the row's inputs: {e}") from None
             if bad:

@@ -97,16 +97,21 @@ def _read(path: str | None) -> str | None:
         return None
 
 
-def problems(sc, build_dir: str, cache: dict | None = None) -> list[str]:
+def problems(sc, build_dir: str, cache: dict | None = None, config_checked: bool = False) -> list[str]:
     """Every refusal of sc's input files by the plant and the firmware, [] when all are
     accepted.  cache (a dict kept across calls) skips files already checked with the same
-    contents (a campaign's rows share most of them)."""
+    contents (a campaign's rows share most of them); config_checked: the caller has had the
+    plant config checked already (then only a user workpiece is left to the plant)."""
     cache = {} if cache is None else cache
-    k_plant = ("plant", _read(sc.plant.get("config")), procs.workpiece_file(sc))
+    wpf = procs.workpiece_file(sc)
+    k_plant = ("plant", _read(sc.plant.get("config")), wpf)
     k_fw = ("firmware", tuple(sorted(sc.firmware_params.items())), sc.timing["mode"])
+    todo = [(k_fw, firmware_problems)]
+    if not (config_checked and wpf is None):
+        todo.insert(0, (k_plant, plant_problems))
     out = []
     with tempfile.TemporaryDirectory(prefix="hil-check-") as tmp:
-        for k, fn in ((k_plant, plant_problems), (k_fw, firmware_problems)):
+        for k, fn in todo:
             if k not in cache:
                 cache[k] = fn(sc, build_dir, tmp)
             out += cache[k]
