@@ -464,7 +464,11 @@ def write_outputs(out, study, space, defaults, m0, req, meta) -> None:
     ran = [t for t in trials if t.user_attrs.get("sessions_run")]
     viol = lambda t: sum(max(c, 0.0) for c in t.user_attrs.get("constraints", [math.inf]))  # noqa: E731
     # the trial compared per session: the best feasible, else the run trial that breaks the constraints least
-    cmp_ = best or (min((t for t in ran if t is not t0), key=lambda t: (viol(t), t.value), default=None))
+    # (when the best is the defaults: the best other feasible trial, else the least-violating other one)
+    others = [t for t in ran if t is not t0]
+    cmp_ = best if best is not None and best is not t0 else (
+        min((t for t in others if feasible(t)), key=lambda t: t.value, default=None)
+        or min(others, key=lambda t: (viol(t), t.value), default=None))
     keys = list(space)
     # trials.csv
     with open(os.path.join(out, "trials.csv"), "w", newline="", encoding="utf-8") as fh:
@@ -519,22 +523,24 @@ def write_outputs(out, study, space, defaults, m0, req, meta) -> None:
                  f" | {fm(t.value) if run_ else 'not run'} | {fm(t.user_attrs.get('rms1s_max'))} | "
                  f"{fm(t.user_attrs.get('peak_ratio_max') if run_ else None, '.2f')} | {fm(c[2] + VT_TOL if run_ else None, '.2f')} | "
                  f"{fm(md.get('min_pm'), '.1f')} | {fm(md.get('min_gm'), '.1f')} | {'yes' if feasible(t) else 'no'} |")
-    if cmp_ is not None and not best:
-        L += ["", f"No feasible trial: the least-violating trial run is {cmp_.number} (sum of violations "
-              f"{viol(cmp_):.3f}; the defaults' {viol(t0) if t0 else math.nan:.3f})."]
+    if cmp_ is not None and cmp_ is not best:
+        what = "feasible" if feasible(cmp_) else "least-violating"
+        L += ["", f"{'No feasible trial' if not best else 'The defaults are the best feasible trial'}: "
+              f"compared below with the best {what} other trial, {cmp_.number} (objective {cmp_.value:.3f} N, "
+              f"sum of constraint violations {viol(cmp_):.3f})."]
     if cmp_ and t0 is not None:
         best_ = cmp_
         s0, s1 = t0.user_attrs.get("sessions", {}), best_.user_attrs.get("sessions", {})
-        L += ["", f"## Per session: defaults (trial 0) vs {'best' if best else 'least-violating'} (trial {best_.number})", "",
+        L += ["", f"## Per session: defaults (trial {t0.number}) vs trial {best_.number}", "",
               "| session | rms_fn rep 1 [N] | max 1-s RMS [N] | peak [N] | rms vt [mm/s] |", "|---|---|---|---|---|"]
         for k in s0:
             a0, a1 = s0[k], s1.get(k, {})
             L.append(f"| {k} | {fm(a0['rms_fn'])} → {fm(a1.get('rms_fn'))} | {fm(a0['rms1s'])} → {fm(a1.get('rms1s'))} | "
                      f"{fm(a0['peak'], '.1f')} → {fm(a1.get('peak'), '.1f')} | {fm(a0['vt'], '.2f')} → {fm(a1.get('vt'), '.2f')} |")
-        L += ["", "## Model margins, defaults vs best (worst configurations)", ""]
+        L += ["", "## Model margins (the worst of the 27 configurations)", ""]
         md0, md1 = t0.user_attrs.get("model", {}), best_.user_attrs.get("model", {})
         L.append(f"defaults: min PM {fm(md0.get('min_pm'), '.1f')} deg ({md0.get('worst_pm_config')}), min GM "
-                 f"{fm(md0.get('min_gm'), '.1f')} dB ({md0.get('worst_gm_config')}); best: min PM "
+                 f"{fm(md0.get('min_gm'), '.1f')} dB ({md0.get('worst_gm_config')}); trial {best_.number}: min PM "
                  f"{fm(md1.get('min_pm'), '.1f')} deg ({md1.get('worst_pm_config')}), min GM {fm(md1.get('min_gm'), '.1f')} dB "
                  f"({md1.get('worst_gm_config')}).")
     with open(os.path.join(out, "report.md"), "w", encoding="utf-8") as fh:
