@@ -547,6 +547,14 @@ def main(argv: list[str] | None = None) -> int:
                                     f"{sc.name}-{datetime.datetime.now(datetime.timezone.utc):%Y%m%d-%H%M%S}")
         doc = run_session(sc, os.path.abspath(out), a.build, a.no_build, a.force, a.quiet)
         print_result(doc, out)
+        fail = doc.get("failure") or {}
+        if fail.get("process") in doc["processes"] and doc["processes"][fail["process"]].get("exit") == 2:
+            # the process that ended the session exited 2: by the process contract, a bad
+            # command line or configuration, refused at start-up: a bad input, as the checks
+            # before the session would have said had they known it
+            print(f"hil/run: bad input: the {fail['process']} process refused its input at start-up (exit 2; "
+                  f"{os.path.join(out, fail['process'] + '.log')})", file=sys.stderr)
+            return 2
         return 0 if doc["passed"] else 1
     except scenario.ScenarioError as e:
         print(f"hil/run: bad scenario: {e}", file=sys.stderr)

@@ -5,7 +5,8 @@ The scenario loader (scenario.py) checks each key against its own table and the 
 parameter ranges (params.csv).  What only the processes know is asked of them, with the files
 the session would give them:
   the plant's parameter file        $(BUILD)/sim/plant_info --check-config CFG
-  a user workpiece (outline, MJCF)  $(BUILD)/sim/plant_info --check-workpiece WP [--plant-config CFG]
+  a workpiece (outline, MJCF; a paper piece moved)
+                                    $(BUILD)/sim/plant_info --check-workpiece WP|A..F [--pose ..] [--plant-config CFG]
   the firmware's parameter file     $(BUILD)/bin/scara-fc --check-params FILE --timing MODE
                                     (the controller's own cross-checks, ctl_config_from_params)
 A refusal is a bad input: scenario.ScenarioError with the program's message (hil/run exit 2).
@@ -31,7 +32,7 @@ class ToolMissing(RuntimeError):
 def tools(sc, build_dir: str) -> list[tuple[str, str | None]]:
     """(path, make target or None) of the programs that check this scenario's inputs."""
     out = []
-    if sc.plant.get("config") or sc.workpiece["name"] is None:
+    if sc.plant.get("config") or sc.workpiece["name"] is None or sc.workpiece.get("x_mm") is not None:
         out.append((os.path.join(ROOT, build_dir, PLANT_INFO), os.path.join(build_dir, PLANT_INFO)))
     argv, target = procs.command("firmware", build_dir)
     out.append((argv[0], target))
@@ -62,13 +63,22 @@ def plant_problems(sc, build_dir: str, tmp: str) -> list[str]:
             out.append(f"plant.config: the plant refuses its parameter file: {_strip(msg, 'plant_info: ')}")
             return out  # the workpiece check would load the same file again
     wpf = procs.workpiece_file(sc)
+    wp = sc.workpiece
+    path = os.path.join(tmp, procs.F_WORKPIECE)
+    argv = None
     if wpf is not None:
-        path = os.path.join(tmp, procs.F_WORKPIECE)
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(wpf)
-        rc, msg = _run([exe, "--check-workpiece", path] + (["--plant-config", cfg] if cfg else []))
+        argv = [exe, "--check-workpiece", path]
+    elif cfg or wp.get("x_mm") is not None:  # a paper piece moved, or another arm / ball
+        argv = [exe, "--check-workpiece", wp["name"]]
+        if wp.get("x_mm") is not None:
+            argv += ["--pose", f"{wp['x_mm']:g},{wp['y_mm']:g},{wp['phi_deg']:g}"]
+    if argv is not None:
+        rc, msg = _run(argv + (["--plant-config", cfg] if cfg else []))
         if rc != 0:
-            key = "workpiece.outline" if sc.workpiece.get("outline") else "workpiece"
+            key = ("workpiece.outline" if wp.get("outline") else "workpiece" if wpf is not None
+                   else "workpiece.x_mm/y_mm/phi_deg")
             out.append(f"{key}: the plant refuses the workpiece: "
                        + _strip(msg, "plant_info: ", path + ": ").replace(path, procs.F_WORKPIECE))
     return out

@@ -13,9 +13,10 @@ static void usage(FILE* f) {
                "usage: plant_info --params-md            parameter table (markdown)\n"
                "       plant_info --params-cfg           all defaults as a parameter file\n"
                "       plant_info --check-config FILE    load a key = value parameter file\n"
-               "       plant_info --check-workpiece FILE [--plant-config CFG]\n"
-               "                                         check a workpiece file against the arm (as the\n"
-               "                                         plant does, with CFG's geometry and ball)\n"
+               "       plant_info --check-workpiece FILE|A..F [--pose X_MM,Y_MM,YAW_DEG] [--plant-config CFG]\n"
+               "                                         check a workpiece (a file, or a paper piece at\n"
+               "                                         its pose) against the arm as the plant does, with\n"
+               "                                         CFG's geometry and ball\n"
                "       plant_info --paper                the paper's pieces A-F\n"
                "       plant_info --scene A..F|FILE      MJCF scene (arm + workpiece) for mujoco-simulate\n");
 }
@@ -63,11 +64,37 @@ int main(int argc, char** argv) {
     } else if (cmd == "--check-config" && argc == 3) {
       scara::load_config_file(argv[2], cfg);
       std::printf("%s: ok\n", argv[2]);
-    } else if (cmd == "--check-workpiece" &&
-               (argc == 3 || (argc == 5 && std::strcmp(argv[3], "--plant-config") == 0))) {
-      if (argc == 5) cfg = scara::load_config_file(argv[4], cfg);
+    } else if (cmd == "--check-workpiece" && argc >= 3 && argc % 2 == 1) {
+      const char* pose = nullptr;
+      for (int i = 3; i + 1 < argc; i += 2) {
+        if (std::strcmp(argv[i], "--plant-config") == 0) {
+          cfg = scara::load_config_file(argv[i + 1], cfg);
+        } else if (std::strcmp(argv[i], "--pose") == 0) {
+          pose = argv[i + 1];
+        } else {
+          usage(stderr);
+          return 2;
+        }
+      }
       scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
-      describe(scara::Workpiece::load(argv[2]), g, cfg);
+      const std::string w = argv[2];
+      if (w.size() == 1 && w[0] >= 'A' && w[0] <= 'F') {  // a paper piece, as the plant places it
+        double p[3];
+        char tail = 0;
+        if (pose && std::sscanf(pose, "%lf,%lf,%lf%c", &p[0], &p[1], &p[2], &tail) != 3) {
+          std::fprintf(stderr, "plant_info: --pose '%s': expected X_MM,Y_MM,YAW_DEG\n", pose);
+          return 2;
+        }
+        describe(pose ? scara::Workpiece::paper(w, scara::Workpiece::Pose{p[0] / 1000.0, p[1] / 1000.0, p[2]})
+                      : scara::Workpiece::paper(w),
+                 g, cfg);
+      } else {
+        if (pose) {
+          std::fprintf(stderr, "plant_info: --pose applies to the paper pieces A..F\n");
+          return 2;
+        }
+        describe(scara::Workpiece::load(w), g, cfg);
+      }
     } else if (cmd == "--scene" && argc == 3) {
       std::string w = argv[2];
       scara::Workpiece wp = w.size() == 1 ? scara::Workpiece::paper(w) : scara::Workpiece::load(w);

@@ -8,7 +8,7 @@ in the RUNNER_TEST format; the plant writes its truth log and exits when the fir
 (the firmware's last log line "NMT stop" stands for the bus's NMT stop command).
 
 FAKE_<ROLE>_MODE (ROLE = FIRMWARE or PLANT): ok | crash@T (exit 3 at simulated T s) | cutlog
-(the firmware's telemetry log ends in a cut event, exit 0) |
+(the firmware's telemetry log ends in a cut event, exit 0) | refuse (exit 2 at start-up) |
 segv@T (SIGSEGV) | hang@T (stops making progress) | linger (does not exit at the end) |
 child (starts a grandchild `sleep 300` first, prints its pid)
 `fake_node.py firmware --check-params FILE --timing MODE` answers the runner's input check (ok,
@@ -74,6 +74,9 @@ def main():
         ap.add_argument("--elbow")
     a = ap.parse_args(sys.argv[2:])
     mode = os.environ.get(f"FAKE_{role.upper()}_MODE", "ok")
+    if mode == "refuse":  # a bad configuration, refused at start-up
+        print(f"fake {role}: refused: bad configuration", file=sys.stderr, flush=True)
+        return 2
     kind, _, at = mode.partition("@")
     at = float(at) if at else 0.0
     track_s = float(os.environ.get("FAKE_TRACK_S", "1.0"))

@@ -247,9 +247,8 @@ def test_analyze_without_telemetry_keeps_the_report(good_session, tmp_path):
     assert reports(d) == before
 
 
-def test_session_whose_log_ends_mid_event_fails(tmp_path):
-    """Every process exited 0 but the telemetry log ends in a cut event: the session fails and
-    says which log (was: dropped silently, passed).  With the stand-in processes of test_cli."""
+def fake_env(tmp_path, **modes):
+    """The stand-in processes of test_cli (tests/runner/fake_node.py) with their own table."""
     import sys
     fake = os.path.join(ROOT, "tests", "runner", "fake_node.py")
     t = tmp_path / "params.csv"
@@ -259,9 +258,15 @@ def test_session_whose_log_ends_mid_event_fails(tmp_path):
                          ("app_speed", 0.001, 0.1), ("ilc_enable", 0, 1), ("ilc_gain", 0, 2), ("ilc_lambda", 0, 1)):
         rows.append(f"{name},-,int32,Q15.16,{lo},{hi},0,test")
     t.write_text("\n".join(rows) + "\n")
-    env = dict(ENV, HIL_PYTHON=sys.executable, HIL_PARAM_TABLE=str(t), FAKE_TRACK_S="0.3",
-               FAKE_FIRMWARE_MODE="cutlog", SCARA_PLANT=f"{sys.executable} {fake} plant",
-               SCARA_FIRMWARE=f"{sys.executable} {fake} firmware")
+    return dict(ENV, HIL_PYTHON=sys.executable, HIL_PARAM_TABLE=str(t), FAKE_TRACK_S="0.3",
+                SCARA_PLANT=f"{sys.executable} {fake} plant", SCARA_FIRMWARE=f"{sys.executable} {fake} firmware",
+                **modes)
+
+
+def test_session_whose_log_ends_mid_event_fails(tmp_path):
+    """Every process exited 0 but the telemetry log ends in a cut event: the session fails and
+    says which log (was: dropped silently, passed)."""
+    env = fake_env(tmp_path, FAKE_FIRMWARE_MODE="cutlog")
     s = tmp_path / "s.toml"
     s.write_text('transport = "lcm"\n[workpiece]\nname = "C"\n[task]\nrepetitions = 1\n[timing]\nhang_timeout_s = 3\n')
     out = tmp_path / "out"
@@ -272,3 +277,27 @@ def test_session_whose_log_ends_mid_event_fails(tmp_path):
     doc = json.loads((out / "report.json").read_text())
     assert not doc["passed"] and doc["failure"]["process"] == "runner"
     assert doc["telemetry"]["truncated_logs"] == ["telemetry.lcmlog"]
+
+
+@pytest.mark.parametrize("role", ["plant", "firmware"])
+def test_a_process_refusing_its_input_at_start_up_is_exit_2(tmp_path, role):
+    env = fake_env(tmp_path, **{f"FAKE_{role.upper()}_MODE": "refuse"})
+    s = tmp_path / "s.toml"
+    s.write_text('transport = "lcm"\n[workpiece]\nname = "C"\n[task]\nrepetitions = 1\n[timing]\nhang_timeout_s = 3\n')
+    out = tmp_path / "out"
+    r = subprocess.run([RUN, str(s), "--out", str(out), "--no-build"], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"the {role} process refused its input at start-up (exit 2" in r.stderr
+    assert "refused: bad configuration" in r.stdout  # its last output, in the report's reason
+    assert not json.loads((out / "report.json").read_text())["passed"]
+
+
+def test_paper_piece_moved_out_of_reach_is_refused_by_check(tmp_path):
+    s = scen(tmp_path, '[workpiece]\nname = "C"\nx_mm = 690\ny_mm = 0\nphi_deg = 0\n[start]\nx_mm = 600\n'
+                       'y_mm = 50\n[task]\nrepetitions = 1\nlength_mm = 50\n')
+    refused(hil_run("--check", s), s, "workpiece.x_mm/y_mm/phi_deg", "the plant refuses", "out of the arm's reach")
+    # moved within reach: accepted
+    ok = scen(tmp_path, '[workpiece]\nname = "C"\nx_mm = 400\ny_mm = 0\nphi_deg = 30\n', "ok")
+    r = hil_run("--check", ok)
+    assert r.returncode == 0, r.stderr
