@@ -517,7 +517,7 @@ JOINT_FRICTION_KEYS = ("j1.coulomb", "j1.static_friction", "j2.coulomb", "j2.sta
 def stiction_variant(scenario: str, out: str) -> str:
     """The scenario with the plant's default joint friction (Coulomb 3 / 1.5 N·m, static 4.5 /
     2.25 N·m, Stribeck) instead of the book's viscous-only joints, and ctl's friction
-    compensation at the firmware's defaults (the scenario's fc1 = fc2 = 0 removed), as a user of
+    compensation at the firmware's defaults (the scenario's fc1 = fc2 = fh1 = fh2 = 0 removed), as a user of
     the real arm would run it: written to out/, path returned."""
     src = os.path.join(SCEN, scenario + ".toml")
     text = open(src, encoding="utf-8").read()
@@ -538,7 +538,7 @@ def stiction_variant(scenario: str, out: str) -> str:
         f.write("# " + cfg_in + " with the plant's default joint friction (book_hil.py --stiction)\n")
         f.write("\n".join(lines) + "\n")
     text = text.replace(f'config = "{sc["plant"]["config"]}"', f'config = "{cfg_out}"')
-    text = text.replace(", fc1 = 0, fc2 = 0 }", " }")
+    text = text.replace(", fc1 = 0, fc2 = 0, fh1 = 0, fh2 = 0 }", " }")
     scen_out = os.path.join(out, scenario + "-stiction.toml")
     with open(scen_out, "w", encoding="utf-8") as f:
         f.write(text)
