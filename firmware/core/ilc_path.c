@@ -19,9 +19,12 @@ static int64_t abs64(int64_t v)
     return (v < 0) ? -v : v;
 }
 
-/* round(n / d) for d > 0 */
+/* round(n / d) for d > 0 (0 for d ≤ 0: no caller passes it) */
 static int64_t div_round(int64_t n, int64_t d)
 {
+    if (d <= 0) {
+        return 0;
+    }
     return (n >= 0) ? (n + d / 2) / d : -((-n + d / 2) / d);
 }
 
@@ -84,7 +87,7 @@ ilc_status_t ilc_path_config_check(const ilc_path_config_t *cfg, ilc_path_cfg_er
         return fail(err, "tol_m", cfg->tol_m, cfg->cell_m, 838861);
     }
     if (cfg->lead_q8 > ILC_PATH_LEAD_MAX * 256u) {
-        return fail(err, "lead_q8", cfg->lead_q8, 0, ILC_PATH_LEAD_MAX * 256u);
+        return fail(err, "lead_q8", cfg->lead_q8, 0, (int64_t)ILC_PATH_LEAD_MAX * 256);
     }
     if (cfg->qf_m < 1u || cfg->qf_m > ILC_PATH_QF_MAX) {
         return fail(err, "qf_m", cfg->qf_m, 1, ILC_PATH_QF_MAX);

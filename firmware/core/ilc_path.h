@@ -59,7 +59,7 @@
 extern "C" {
 #endif
 
-#define ILC_PATH_CELLS 3072u  /* cells; 20 bytes each */
+#define ILC_PATH_CELLS 3072u /* cells; 20 bytes each */
 #define ILC_PATH_WINDOW 16u /* ± cells searched around the last index each tick (4 mm at 0.25 mm) */
 #define ILC_PATH_SCAN 32u   /* cells per tick of the full re-search when lost */
 #define ILC_PATH_QF_MAX 32u   /* Q filter: M ≤ this (2M − 1 ≤ 63 taps) */

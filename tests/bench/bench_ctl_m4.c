@@ -136,9 +136,7 @@ int main(void)
             fmag = fmax(fmag - 0.5, 0);
             q[0] -= 3e-5;
             break;
-        case CTL_PHASE_RETURN:
-            fmag = 0;
-            break;
+        case CTL_PHASE_RETURN: fmag = 0; break;
         default:
             fmag = 0;
             cmd = CTL_CMD_RESET;
