@@ -456,7 +456,7 @@ q16_t ctl_ilc_path_correction(const ctl_config_t *cfg, ctl_state_t *st, q24_t x,
 bool ctl_ilc_committing(const ctl_config_t *cfg, const ctl_state_t *st)
 {
     return (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) ? ilc_path_committing(&st->ilc_path)
-                                                            : ilc_committing(&st->ilc);
+                                                           : ilc_committing(&st->ilc);
 }
 
 /* End of a tracking run: start merging it into the tables (spread over the next ticks). */
@@ -966,9 +966,9 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         }
         if (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
             /* the path learner also skips the force ramp (its error is the ramp, not the part) */
-            fn_ilc = ctl_ilc_path_correction(
-                cfg, st, kp.x, kp.y, fn,
-                f_fresh && st->tf.contact && st->vt_ref != 0 && st->fn_ramp == cfg->fn_set);
+            fn_ilc = ctl_ilc_path_correction(cfg, st, kp.x, kp.y, fn,
+                                             f_fresh && st->tf.contact && st->vt_ref != 0 &&
+                                                 st->fn_ramp == cfg->fn_set);
         } else {
             /* learn only from a force sample of this tick (a held one is no measurement) */
             fn_ilc = ctl_ilc_correction(cfg, st, q[1], theta_r, fn,

@@ -251,15 +251,15 @@ typedef struct {
     int32_t dir[2];              /* joint directions ±1 */
     int32_t duty_per_nm_q30[2];  /* duty (Q0.15 full scale = 1) per N·m of joint torque, Q30 */
     bool ilc_enable;
-    ilc_config_t ilc;          /* ILC of the normal-force set-point (firmware/core/ilc.h) */
-    uint32_t ilc_commit_slots; /* end of repetition: slots merged per tick */
-    uint8_t ilc_index;         /* ctl_ilc_index_t: which learner (ilc_index) */
+    ilc_config_t ilc;           /* ILC of the normal-force set-point (firmware/core/ilc.h) */
+    uint32_t ilc_commit_slots;  /* end of repetition: slots merged per tick */
+    uint8_t ilc_index;          /* ctl_ilc_index_t: which learner (ilc_index) */
     ilc_path_config_t ilc_path; /* the contour-position learner (firmware/core/ilc_path.h) */
     uint32_t ilc_path_commit;   /* its end of repetition: cells per tick */
-    uint8_t mode;              /* parameter `mode`: the mode START selects by default (the port
+    uint8_t mode;               /* parameter `mode`: the mode START selects by default (the port
                                   passes it as ctl_inputs_t.mode) */
-    ctl_modes_config_t modes;  /* every wired book mode (ctl_modes.h), all checked */
-    exc_config_t exc;          /* loop-analysis excitation (excite.h; off by default) */
+    ctl_modes_config_t modes;   /* every wired book mode (ctl_modes.h), all checked */
+    exc_config_t exc;           /* loop-analysis excitation (excite.h; off by default) */
 } ctl_config_t;
 
 /* What ctl_config_from_params refused. */
@@ -289,10 +289,10 @@ typedef struct {
     fsens_state_t fs;
     int16_t force_raw_last[2];
     tframe_state_t tf;
-    pid_state_t pid_t; /* tangential velocity PID */
+    pid_state_t pid_t;   /* tangential velocity PID */
     jdamp_state_t jdamp; /* joint damping (hybrid tracking) */
-    pid_state_t pid_f; /* normal force PI */
-    pid_state_t pid_n; /* normal velocity loop in approach/retract */
+    pid_state_t pid_f;   /* normal force PI */
+    pid_state_t pid_n;   /* normal velocity loop in approach/retract */
     sup_state_t sup;
     uint8_t drive_cmd_last; /* CTL_DRIVE* bits commanded in the last tick (out.drive_enable) */
     q24_t vt_ref;           /* ramped tangential set-point */
@@ -321,8 +321,8 @@ typedef struct {
     q16_t fn_ramp_d;        /* book modes: rate of fn_ramp this tick [N/s] */
     bool mode_done;         /* book modes: the tracking phase reached its end (hold or slide) */
     ctl_modes_state_t ms;   /* book modes: trajectory and law state */
-    union {                  /* one memory budget: the learner of cfg->ilc_index */
-        ilc_state_t ilc;     /* the paper's tables (58 KB): the port may persist them
+    union {                 /* one memory budget: the learner of cfg->ilc_index */
+        ilc_state_t ilc;    /* the paper's tables (58 KB): the port may persist them
                                 (ilc_persist.h) between runs, never while ilc_committing() */
         ilc_path_state_t ilc_path; /* the contour-position table (61.5 KB) */
     };

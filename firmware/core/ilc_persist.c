@@ -312,7 +312,10 @@ ilc_persist_result_t ilc_path_persist_save(const ilc_path_config_t *cfg, const i
     put32(buf + 40, from_s32(cfg->tol_m));
     put32(buf + 44, from_s32(cfg->rep_floor));
     uint8_t *p = buf + ILC_PATH_PERSIST_HEADER;
-    for (uint32_t i = 0; i < n; ++i) {
+    for (uint32_t i = 0; i < ILC_PATH_CELLS; ++i) { /* bounded by the table; n ≤ it (above) */
+        if (i == n) {
+            break;
+        }
         const ilc_path_cell_t *c = &st->cell[i];
         put32(p, from_s32(c->x));
         put32(p + 4, from_s32(c->y));
@@ -414,7 +417,11 @@ ilc_persist_result_t ilc_path_persist_load(const ilc_path_config_t *cfg, ilc_pat
         c->y = to_s32(get32(p + 4));
         c->a = to_s32(get32(p + 8));
         const uint32_t d = get16(p + 12);
-        c->dprev = (d >= 32768u) ? (int16_t)((int32_t)d - 65536) : (int16_t)d;
+        if (d >= 32768u) {
+            c->dprev = (int16_t)((int32_t)d - 65536); /* two's complement, without ?: promotion */
+        } else {
+            c->dprev = (int16_t)d;
+        }
     }
     st->n_cells = n;
     st->n_committed = n;

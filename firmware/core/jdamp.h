@@ -21,9 +21,9 @@
 #include "fix.h"
 
 typedef struct {
-    q16_t d[2];     /* damping per joint [N·m·s/rad] Q15.16, ≥ 0 (0 = off) */
-    q30_t lp_a;     /* low-pass coefficient a = exp(−2π fc dt) in Q1.30; 0 = no filter */
-    q16_t tau_max;  /* |τ_d,j| clamp [N·m] Q15.16 */
+    q16_t d[2];    /* damping per joint [N·m·s/rad] Q15.16, ≥ 0 (0 = off) */
+    q30_t lp_a;    /* low-pass coefficient a = exp(−2π fc dt) in Q1.30; 0 = no filter */
+    q16_t tau_max; /* |τ_d,j| clamp [N·m] Q15.16 */
 } jdamp_config_t;
 
 typedef struct {
