@@ -159,7 +159,7 @@ std::string param_value(const PlantConfig& cfg, const std::string& name) {
 }
 
 // [+-] digits [. digits] [e [+-] digits]: strtod alone also reads hexadecimal ("0x14" = 20)
-static bool is_decimal(const std::string& t) {
+bool is_decimal(const std::string& t) {
   size_t i = 0, digits = 0;
   if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
   while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++digits;

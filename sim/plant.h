@@ -114,6 +114,10 @@ const std::vector<ParamInfo>& param_table();
 // Value of a parameter as text (for the docs/dump); throws on an unknown name.
 std::string param_value(const PlantConfig& cfg, const std::string& name);
 // Set one parameter from text; throws PlantError("<where>: key 'name' = 'value': reason").
+// true when t is a plain decimal number: [+-] digits [. digits] [e [+-] digits] (no hexadecimal,
+// inf or nan, which strtod alone would read): the plant's files accept only these
+bool is_decimal(const std::string& t);
+
 void param_set(PlantConfig& cfg, const std::string& name, const std::string& value,
                const std::string& where);
 // Every value within its table range, static friction >= Coulomb; throws naming the field.

@@ -302,9 +302,10 @@ std::vector<double> parse_numbers(const std::string& s, const std::string& where
   std::string tok;
   while (is >> tok) {
     char* end = nullptr;
-    double x = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0' || !std::isfinite(x))
-      throw PlantError(where + ": key '" + key + "' = '" + s + "': '" + tok + "' is not a number");
+    double x = is_decimal(tok) ? std::strtod(tok.c_str(), &end) : 0.0;
+    if (!is_decimal(tok) || end == tok.c_str() || *end != '\0' || !std::isfinite(x))
+      throw PlantError(where + ": key '" + key + "' = '" + s + "': '" + tok +
+                       "' is not a number (decimal only: no hexadecimal, inf or nan)");
     v.push_back(x);
   }
   return v;

@@ -177,6 +177,10 @@ TEST(workpiece_bad_inputs_refused) {
   CHECK_THROWS_WITH(scara::Workpiece::load(f), ":3:", "unknown key 'colour'");
   f = wp("badnum.wp", "shape = circle\nradius_mm = ten\n");
   CHECK_THROWS_WITH(scara::Workpiece::load(f), ":2:", "radius_mm", "'ten' is not a number");
+  f = wp("hexnum.wp", "shape = circle\nradius_mm = 0x14\n");  // strtod alone reads 20
+  CHECK_THROWS_WITH(scara::Workpiece::load(f), ":2:", "radius_mm", "'0x14' is not a number", "decimal only");
+  f = wp("infnum.wp", "shape = circle\nmaterial = iron\npose = 400 inf 0\n");
+  CHECK_THROWS_WITH(scara::Workpiece::load(f), ":3:", "pose", "'inf' is not a number");
   f = wp("badmat.wp", "shape = circle\nmaterial = glass\n");
   CHECK_THROWS_WITH(scara::Workpiece::load(f), ":2:", "material", "glass", "aluminium, iron or wood");
   f = wp("badpose.wp", "shape = circle\nmaterial = iron\nradius_mm = 10\npose = 400 0\n");
