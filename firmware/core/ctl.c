@@ -30,14 +30,6 @@ static int32_t ramp_to(int32_t x, int32_t target, int32_t step)
     return x;
 }
 
-/* round(num / den) for den > 0, on magnitudes (configuration time only). */
-static int64_t div_round_s64(int64_t num, int64_t den)
-{
-    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
-    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
-    return (num < 0) ? -(int64_t)q : (int64_t)q;
-}
-
 /* Gain-schedule scaling of a velocity-loop gain: Q15.16 gain · Q15.16 factor → Q17.14 gain.
  * Scaling and overflow: the schedule's factors reach 4 (gsched_table.h clamps them to [1/4, 4])
  * and the table's gains 30000 (ki_v), so k · s reaches 120000, beyond Q15.16's 32768: in Q17.14
@@ -72,7 +64,7 @@ static int cfg_fail(ctl_cfg_error_t *err, int param, int param2, int32_t value, 
 /* Per tick: x [unit/s] Q(f) · tick_us / 1e6, rounded (same Q format). */
 static int32_t per_tick(int32_t x, uint32_t tick_us)
 {
-    return fix_sat32(div_round_s64((int64_t)x * (int64_t)tick_us, 1000000));
+    return fix_sat32(fix_div_round64((int64_t)x * (int64_t)tick_us, 1000000));
 }
 
 int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t *err)
@@ -184,13 +176,13 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         const int64_t qa = a / 1000000;
         const int64_t ra = a % 1000000;
         const int64_t b = fix_rshift_round64(
-            qa * FIX_BANG_PER_RAD + div_round_s64(ra * FIX_BANG_PER_RAD, 1000000), 16U);
+            qa * FIX_BANG_PER_RAD + fix_div_round64(ra * FIX_BANG_PER_RAD, 1000000), 16U);
         cfg->tf.rate_max_bang =
             (b >= INT32_MAX || b <= 0) ? ((b <= 0) ? 1 : INT32_MAX) : (int32_t)b;
     }
     /* PID configurations */
-    cfg->dt_q32 = (uint32_t)div_round_s64((int64_t)p->tick_us << 32, 1000000);
-    const uint32_t fs_hz = (uint32_t)div_round_s64(1000000, p->tick_us);
+    cfg->dt_q32 = (uint32_t)fix_div_round64((int64_t)p->tick_us << 32, 1000000);
+    const uint32_t fs_hz = (uint32_t)fix_div_round64(1000000, p->tick_us);
     cfg->pid_v.dt_q32 = cfg->dt_q32;
     cfg->pid_v.fs_hz = fs_hz;
     /* the velocity PID's gains are scheduled into Q17.14 (gain_scale): its shift is
@@ -260,8 +252,8 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->ret_dist = p->ret_dist;
     {
         /* 3 × the nominal retract time + 1 s */
-        const int64_t t_us = div_round_s64((int64_t)p->ret_dist * 3000000, p->ret_speed);
-        const int64_t ticks = t_us / p->tick_us + div_round_s64(1000000, p->tick_us);
+        const int64_t t_us = fix_div_round64((int64_t)p->ret_dist * 3000000, p->ret_speed);
+        const int64_t ticks = t_us / p->tick_us + fix_div_round64(1000000, p->tick_us);
         cfg->ret_timeout_ticks = (ticks > (int64_t)UINT32_MAX) ? UINT32_MAX : (uint32_t)ticks;
     }
     /* return to the start pose (docs/controller.md "Return"): the duration per signed binary
@@ -285,7 +277,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->ret.vmax = p->ret_vmax;
     cfg->ret.acc = p->ret_acc;
     /* m/s² Q16 · tick → m/s per tick Q24 */
-    cfg->ret.dv = fix_sat32(div_round_s64((int64_t)p->ret_acc * 256 * p->tick_us, 1000000));
+    cfg->ret.dv = fix_sat32(fix_div_round64((int64_t)p->ret_acc * 256 * p->tick_us, 1000000));
     if (cfg->ret.dv < 1) {
         cfg->ret.dv = 1;
     }
@@ -296,8 +288,8 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->ret.q_max[0] = p->q1_max;
     cfg->ret.q_min[1] = p->q2_min;
     cfg->ret.q_max[1] = p->q2_max;
-    cfg->home_ticks_q40 = (uint64_t)div_round_s64((int64_t)15 * FIX_TWO_PI_Q28 * 1000000,
-                                                  (int64_t)128 * p->home_qd_max * p->tick_us);
+    cfg->home_ticks_q40 = (uint64_t)fix_div_round64((int64_t)15 * FIX_TWO_PI_Q28 * 1000000,
+                                                    (int64_t)128 * p->home_qd_max * p->tick_us);
     cfg->home_kp[0] = p->home_kp1;
     cfg->home_kp[1] = p->home_kp2;
     cfg->home_kd[0] = p->home_kd1;
@@ -306,16 +298,16 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->home_ki[1] = p->home_ki2;
     cfg->home_i_max = p->home_i_max;
     /* rad Q16 → signed binary angle: · 2^31/π = · 2^44 / 2π[Q28] */
-    cfg->home_tol = fix_sat32(div_round_s64((int64_t)p->home_tol << 44, FIX_TWO_PI_Q28));
+    cfg->home_tol = fix_sat32(fix_div_round64((int64_t)p->home_tol << 44, FIX_TWO_PI_Q28));
     cfg->home_qd_tol = fix_shift_sat(p->home_qd_tol, 8); /* Q16 → Q24 */
     cfg->home_settle_ticks =
-        (uint32_t)div_round_s64((int64_t)p->home_settle * 1000000, (int64_t)65536 * p->tick_us);
+        (uint32_t)fix_div_round64((int64_t)p->home_settle * 1000000, (int64_t)65536 * p->tick_us);
     cfg->home_blend_ticks =
-        (uint32_t)div_round_s64((int64_t)p->home_blend * 1000000, (int64_t)65536 * p->tick_us);
+        (uint32_t)fix_div_round64((int64_t)p->home_blend * 1000000, (int64_t)65536 * p->tick_us);
     cfg->home_blend_inv_q32 =
         (cfg->home_blend_ticks == 0U)
             ? 0U
-            : (uint64_t)div_round_s64((int64_t)1 << 32, (int64_t)cfg->home_blend_ticks);
+            : (uint64_t)fix_div_round64((int64_t)1 << 32, (int64_t)cfg->home_blend_ticks);
     /* actuation: duty = τ / (gear · kt · i_max), per joint */
     {
         const int32_t kt[2] = {p->mot1_kt, p->mot2_kt};
@@ -328,7 +320,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
                                 "gear_ratio * kt * i_max (joint torque at full duty) must be in "
                                 "0.5 .. 32767 N.m");
             }
-            const int32_t dpn = (int32_t)div_round_s64((int64_t)1 << 62, tau_fs_q32); /* Q30 */
+            const int32_t dpn = (int32_t)fix_div_round64((int64_t)1 << 62, tau_fs_q32); /* Q30 */
             cfg->duty_per_nm_q30[j] = dpn * cfg->dir[j];
         }
     }
@@ -559,9 +551,9 @@ static void enter_return(const ctl_config_t *cfg, ctl_state_t *st, const bang_t 
     }
     const uint64_t t = ((uint64_t)amax * cfg->home_ticks_q40 + (((uint64_t)1 << 40) - 1U)) >> 40;
     st->ret_T = (t < 1U) ? 1U : ((t > UINT32_MAX) ? UINT32_MAX : (uint32_t)t);
-    st->ret_inv_T_q32 = (uint64_t)div_round_s64((int64_t)1 << 32, (int64_t)st->ret_T);
+    st->ret_inv_T_q32 = (uint64_t)fix_div_round64((int64_t)1 << 32, (int64_t)st->ret_T);
     for (unsigned j = 0; j < 2U; j++) {
-        st->ret_w[j] = fix_sat32(div_round_s64(
+        st->ret_w[j] = fix_sat32(fix_div_round64(
             (int64_t)fix_s32_to_rad_q24(st->ret_dq[j]) * cfg->pid_v.fs_hz, (int64_t)st->ret_T));
     }
 }

@@ -171,6 +171,21 @@ static inline int64_t fix_rshift_round64(int64_t x, unsigned shift)
 }
 
 /*
+ * fix_div_round64: num / den rounded to nearest, ties away from zero (f(−a) = −f(a)), for
+ * den > 0; returns 0 for den ≤ 0 (a caller's guard, never a value). Works on |num| as uint64,
+ * so INT64_MIN is exact. For configuration-time scaling and per-segment set-up, not per tick.
+ */
+static inline int64_t fix_div_round64(int64_t num, int64_t den)
+{
+    if (den <= 0) {
+        return 0;
+    }
+    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
+    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
+    return (num < 0) ? -(int64_t)q : (int64_t)q;
+}
+
+/*
  * fix_mul: (a · b) / 2^shift, rounded, saturating. The result format is
  * Q(fa + fb − shift) for inputs with fa and fb fractional bits; e.g. q24 × q30 with shift 30
  * gives q24, q16 × q16 with shift 16 gives q16.

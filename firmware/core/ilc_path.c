@@ -19,15 +19,6 @@ static int64_t abs64(int64_t v)
     return (v < 0) ? -v : v;
 }
 
-/* round(n / d) for d > 0 (0 for d ≤ 0: no caller passes it) */
-static int64_t div_round(int64_t n, int64_t d)
-{
-    if (d <= 0) {
-        return 0;
-    }
-    return (n >= 0) ? (n + d / 2) / d : -((-n + d / 2) / d);
-}
-
 /* p − q per axis, saturated to ±2^30 so that squares and dot products fit int64 */
 static int64_t delta(q24_t p, q24_t q)
 {
@@ -114,7 +105,7 @@ uint16_t ilc_path_qf_m_from_cut(q16_t fc_per_mm, q24_t cell_m)
         return 1u;
     }
     const int64_t den = (int64_t)fc_per_mm * cell_m * 1000;
-    const int64_t m = div_round(ILC_PATH_HALF_GAIN_Q40, den);
+    const int64_t m = fix_div_round64(ILC_PATH_HALF_GAIN_Q40, den);
     if (m < 1) {
         return 1u;
     }
@@ -127,7 +118,7 @@ uint32_t ilc_path_lead_q8(uint32_t delay_ms, q24_t speed, q24_t cell_m)
         return 0u;
     }
     const int64_t v = abs64(speed);
-    const int64_t l = div_round((int64_t)delay_ms * v * 256, (int64_t)1000 * cell_m);
+    const int64_t l = fix_div_round64((int64_t)delay_ms * v * 256, (int64_t)1000 * cell_m);
     return (l > (int64_t)ILC_PATH_LEAD_MAX * 256) ? ILC_PATH_LEAD_MAX * 256u : (uint32_t)l;
 }
 
@@ -249,8 +240,10 @@ ilc_path_where_t ilc_path_locate(const ilc_path_config_t *cfg, ilc_path_state_t 
                 st->cur = st->n_cells - 1u;
                 return ILC_PATH_BEYOND;
             }
-            const q24_t nx = fix_sat32((int64_t)last->x + div_round((int64_t)dx * cfg->cell_m, d));
-            const q24_t ny = fix_sat32((int64_t)last->y + div_round((int64_t)dy * cfg->cell_m, d));
+            const q24_t nx =
+                fix_sat32((int64_t)last->x + fix_div_round64((int64_t)dx * cfg->cell_m, d));
+            const q24_t ny =
+                fix_sat32((int64_t)last->y + fix_div_round64((int64_t)dy * cfg->cell_m, d));
             lay_cell(st, nx, ny);
         }
         n = st->n_cells;
@@ -398,7 +391,7 @@ static bool mean_at_lead(const ilc_path_config_t *cfg, const ilc_path_state_t *s
     if (wsum == 0) {
         return false;
     }
-    *out = fix_sat32(div_round(acc, wsum));
+    *out = fix_sat32(fix_div_round64(acc, wsum));
     return true;
 }
 
@@ -443,7 +436,7 @@ static void commit_filter(const ilc_path_config_t *cfg, ilc_path_state_t *st, ui
         acc += h * st->cell[idx].esum;
         hs += h;
     }
-    st->cell[i].a = clamp32(fix_sat32(div_round(acc, hs)), -cfg->corr_limit, cfg->corr_limit);
+    st->cell[i].a = clamp32(fix_sat32(fix_div_round64(acc, hs)), -cfg->corr_limit, cfg->corr_limit);
 }
 
 bool ilc_path_commit_step(const ilc_path_config_t *cfg, ilc_path_state_t *st, uint32_t max_cells)

@@ -8,15 +8,8 @@ static int64_t sq64(int32_t a)
     return (int64_t)a * a;
 }
 
-/* round(num / den), num ≥ 0 or < 0, den > 0 (one per segment, not per tick) */
-static int64_t div_round(int64_t num, int64_t den)
-{
-    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
-    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
-    return (num < 0) ? -(int64_t)q : (int64_t)q;
-}
-
-void ret_path_start(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2], q24_t x, q24_t y)
+/* the path holds only its origin: waypoint 0 at the pose (q, x, y), arc length 0 */
+static void set_origin(ret_state_t *st, const bang_t q[2], q24_t x, q24_t y)
 {
     st->pt[0].q[0] = q[0];
     st->pt[0].q[1] = q[1];
@@ -24,6 +17,11 @@ void ret_path_start(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2],
     st->pt[0].y = y;
     st->pt[0].s = 0;
     st->n = 1U;
+}
+
+void ret_path_start(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2], q24_t x, q24_t y)
+{
+    set_origin(st, q, x, y);
     st->step = cfg->step;
     st->skipped = 0U;
     st->halvings = 0U;
@@ -92,11 +90,11 @@ static void seg_set(ret_state_t *st, const bang_t from[2], uint32_t to, q24_t le
 {
     st->target = to;
     st->seg_len = (len < 1) ? 1 : len;
-    st->seg_inv = div_round((int64_t)1 << 54, st->seg_len);
+    st->seg_inv = fix_div_round64((int64_t)1 << 54, st->seg_len);
     for (unsigned j = 0; j < 2U; j++) {
         st->from_q[j] = from[j];
         st->seg_dq[j] = fix_bang_diff(st->pt[to].q[j], from[j]);
-        st->seg_g[j] = fix_sat32(div_round(
+        st->seg_g[j] = fix_sat32(fix_div_round64(
             (int64_t)fix_s32_to_rad_q24(st->seg_dq[j]) * ((int64_t)1 << 24), st->seg_len));
     }
 }
@@ -109,12 +107,7 @@ void ret_begin(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2], q24_
     st->u = 0;
     if (st->n == 0U) {
         /* never started: hold the pose */
-        st->pt[0].q[0] = q[0];
-        st->pt[0].q[1] = q[1];
-        st->pt[0].x = x;
-        st->pt[0].y = y;
-        st->pt[0].s = 0;
-        st->n = 1U;
+        set_origin(st, q, x, y);
     }
     const uint32_t last = st->n - 1U;
     const ret_point_t *nw = &st->pt[last];
