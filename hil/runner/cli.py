@@ -3,9 +3,11 @@
 usage: hil/run SCENARIO.toml [--out DIR] [--build BUILD] [--no-build] [--force] [--quiet]
        hil/run --check SCENARIO.toml ...     validate scenario files only
        hil/run --analyze DIR                 recompute report and plots of a session folder
+       hil/run --export csv|parquet|npz DIR  write the session folder's table (docs/export.md)
 
-Exit status: 0 the session passed its checks; 1 it failed (the reason is printed and in
-report.json); 2 usage error or bad scenario file; 3 the build or the session set-up failed.
+Exit status (EXIT_CODES, also in --help): 0 the session passed its checks; 1 it failed (the
+reason is printed and in report.json); 2 usage error, bad scenario file or a folder that
+--analyze/--export cannot read; 3 the build or the session set-up failed; 130 interrupted.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 
 import numpy as np
@@ -29,8 +32,9 @@ from .supervise import Proc, Supervisor
 from .trace import PHASE_NAMES, PHASE_TRACK
 
 DBC_PATH = os.path.join(ROOT, "hil", "scara.dbc")
-SESSION_FILES = ("report.json", "report.md", "junit.xml", "force_first_last.png", "rms_vs_repetition.png",
-                 "path.png", "ilc_table.png", procs.F_SCENARIO, procs.F_PARAMS, procs.F_ILC,
+SESSION_FILES = ("report.json", "report.md", "report.html", "junit.xml", "force_first_last.png",
+                 "force_error.png", "velocity.png", "rms_vs_repetition.png", "path.png", "ilc_table.png",
+                 "session.csv", "session.parquet", "session.npz", procs.F_SCENARIO, procs.F_PARAMS, procs.F_ILC,
                  procs.F_TELEMETRY, procs.F_TRUTH, procs.F_CANDUMP, procs.F_WORKPIECE,
                  "plant.log", "firmware.log", "sil.log", "build.log", "scenario.json")
 
@@ -184,6 +188,15 @@ class SetupError(RuntimeError):
     pass
 
 
+# hil/run's exit status (main() returns these; --help lists them)
+EXIT_CODES = {0: "the session passed its checks (--check: the files are valid; --analyze: the report passes)",
+              1: "the session failed a check or a process failed (the reason is printed and in report.json)",
+              2: "usage error, bad scenario or input file, a process refused its input at start-up, or a "
+                 "folder --analyze/--export cannot read (the previous report is kept)",
+              3: "the build or the session set-up failed (make, binaries, ports)",
+              130: "interrupted (Ctrl-C)"}
+
+
 def build(targets: list[str], build_dir: str, log: str, quiet: bool) -> None:
     if not targets:
         return
@@ -287,19 +300,22 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     if not os.path.isfile(tel):
         del files["telemetry_log"]
     files.update(plots_safe(tr, rows, sc, out))
-    files.update({"report_json": "report.json", "report_md": "report.md", "junit": "junit.xml"})
+    files.update({"report_json": "report.json", "report_md": "report.md", "report_html": "report.html",
+                  "junit": "junit.xml"})
     doc = report.build(scenario=sc, rows=rows, summary=analyze.summary(rows), checks=chk, failure=failure,
                        totals=tot, sim_time_s=tr.sim_time_s(), wall_time_s=wall_s, processes=procs_report,
                        files=files, git_commit=git_commit())
     # all three to temporary files first, renamed only once every one is written: a failure
     # half-way leaves the previous report whole
-    names = ("report.json", "report.md", "junit.xml")
+    names = ("report.json", "report.md", "report.html", "junit.xml")
     tmps = [os.path.join(out, f".{f}.tmp") for f in names]
     try:
         report.write_json(doc, tmps[0])
         with open(tmps[1], "w", encoding="utf-8") as fh:
             fh.write(report.markdown(doc))
-        with open(tmps[2], "wb") as fh:
+        with open(tmps[2], "w", encoding="utf-8") as fh:
+            fh.write(report.html(doc))
+        with open(tmps[3], "wb") as fh:
             fh.write(report.junit(doc))
         for t, f in zip(tmps, names):
             os.replace(t, os.path.join(out, f))
@@ -449,13 +465,15 @@ def print_result(doc: dict, out: str) -> None:
     print(f"  simulated {doc['sim_time_s']:.2f} s in {doc['wall_time_s']:.2f} s wall"
           + (f" ({spd:.1f}x real time)" if spd else ""))
     print(f"{'PASSED' if doc['passed'] else 'FAILED'}: report {os.path.join(out, 'report.md')} "
-          f"(and report.json, plots, junit.xml in {out})")
+          f"(and report.html, report.json, plots, junit.xml in {out})")
 
 
 def analyze_cmd(folder: str, quiet: bool) -> int:
     """hil/run --analyze: recompute the report of a session folder from its logs."""
     if not os.path.isdir(folder):
-        raise AnalyzeError("not a folder")
+        raise AnalyzeError(("exists but is not a folder" if os.path.exists(folder) else "no such folder")
+                           + "; expected a session folder written by hil/run (report.json, scenario.toml, "
+                           "telemetry.lcmlog)")
     # the original file if it is still there (relative paths in it resolve from its folder),
     # else the session's copy.  scenario.json names it: a corrupt one is an error, not a reason
     # to guess; a folder without one (written before it existed) uses the copy, and says so.
@@ -495,6 +513,10 @@ def analyze_cmd(folder: str, quiet: bool) -> int:
         print(f"hil/run: note: {rj}: unreadable ({e}); the session's failure, processes and wall time "
               "are lost, its logs cannot be checked against it", file=sys.stderr)
         old = {}
+    if isinstance(old.get("transport"), str) and old["transport"]:
+        # the transport the session ran on (`lcm` gets a free port at session start): re-reading
+        # the scenario would give a new port, or the scenario's `lcm`, not the session's
+        sc.transport = old["transport"]
     doc = analyse_folder(sc, folder, old.get("failure"), old.get("processes", {}), old.get("wall_time_s", 0.0),
                          quiet, recorded=old)
     print_result(doc, folder)
@@ -503,7 +525,11 @@ def analyze_cmd(folder: str, quiet: bool) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="hil/run", description="Run a scara-fc HIL session from a scenario "
-                                 "file (docs/scenarios.md) and write its folder (docs/report.md).")
+                                 "file (docs/scenarios.md) and write its folder (docs/report.md).",
+                                 epilog="exit status:\n" + "\n".join(
+                                     textwrap.fill(v, 96, initial_indent=f"  {k:<4}", subsequent_indent=" " * 6)
+                                     for k, v in EXIT_CODES.items()),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", nargs="*", help="scenario file (TOML)")
     ap.add_argument("--out", help="session folder (default: sessions/<name>-<UTC time>)")
     ap.add_argument("--build", default=os.environ.get("BUILD", "build"), help="make BUILD folder (default build)")
@@ -515,13 +541,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="validate the scenario file(s) and their input files "
                     "(by the plant's and the firmware's own checks) and exit")
     ap.add_argument("--analyze", metavar="DIR", help="recompute report and plots of a session folder")
+    ap.add_argument("--export", nargs=2, metavar=("FORMAT", "DIR"),
+                    help="write the session folder DIR's telemetry and ground truth as one table, DIR/session.FORMAT "
+                    "(FORMAT csv, parquet or npz; docs/export.md) and exit")
     a = ap.parse_args(argv)
     try:
+        if a.export:
+            from . import export
+            try:
+                print(export.export(a.export[1], a.export[0]))
+                return 0
+            except export.ExportError as e:
+                print(f"hil/run: --export {a.export[0]} {a.export[1]}: {e}", file=sys.stderr)
+                return 2
         if a.analyze:
             try:
                 return analyze_cmd(a.analyze, a.quiet)
             except AnalyzeError as e:
-                print(f"hil/run: --analyze {a.analyze}: {e}; the previous report is kept", file=sys.stderr)
+                kept = os.path.isfile(os.path.join(a.analyze, "report.json"))
+                print(f"hil/run: --analyze {a.analyze}: {e}" + ("; the previous report is kept" if kept else ""),
+                      file=sys.stderr)
                 return 2
         if not a.scenario:
             ap.print_usage(sys.stderr)

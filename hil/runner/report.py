@@ -191,3 +191,98 @@ def junit(doc: dict) -> bytes:
     root = ET.Element("testsuites")
     root.append(suite)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+# ---- report.html: report.md's tables with the plots, for a browser --------------------------
+# Made from report.md itself (its headings, tables, paragraphs and lists), so the two cannot
+# disagree; the plots (report.json files.plot_*) go in a "Plots" section after the settings.
+
+PLOT_CAPTIONS = {
+    "plot_force": "Measured normal force over the set-point (dashed), first and last repetition; the plant's "
+                  "true force thin and behind, the ILC's commanded set-point when it differs.",
+    "plot_error": "The normal-force error (nominal set-point − measured), raw and low-passed at 0.25 Hz, on a "
+                  "zoomed symmetric axis; transients beyond it are clipped and counted.",
+    "plot_velocity": "Tangential velocity vs its set-point.",
+    "plot_path": "The probe path on the part, its outline drawn; the last repetition coloured by its force error.",
+    "plot_rms": "RMS normal-force error per repetition: raw, low-pass and high-pass at 0.25 Hz, with the sensor "
+                "noise floor.",
+    "plot_ilc": "The ILC correction the table returned along the path in the last repetition, on the paper's "
+                "(q2, θr) grid; colour scale ±98th percentile.",
+}
+PLOT_ORDER = ("plot_force", "plot_error", "plot_velocity", "plot_path", "plot_rms", "plot_ilc")
+
+_CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:1.5em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.6em 0;font-size:.85em}th,td{border:1px solid #ccc;padding:2px 6px}
+th{background:#f2f2f2}td.r{text-align:right}code{background:#f4f4f4;padding:0 2px}
+h1.pass{color:#176b2c}h1.fail{color:#a11}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.85em;color:#444}.plots{display:grid;grid-template-columns:1fr;gap:.5em}"""
+
+
+def _inline(text: str) -> str:
+    import html as _h
+    out = _h.escape(text, quote=False)
+    out = re.sub(r"`([^`]*)`", r"<code>\1</code>", out)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<strong>\1</strong>", out)
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def markdown_to_html(md: str) -> str:
+    """The subset of Markdown report.md uses: # / ## headings, pipe tables, - lists, paragraphs."""
+    out: list[str] = []
+    lines = md.splitlines()
+    i = 0
+    while i < len(lines):
+        ln = lines[i]
+        if ln.startswith("## "):
+            out.append(f"<h2>{_inline(ln[3:])}</h2>")
+        elif ln.startswith("# "):
+            cls = "pass" if ln.rstrip().endswith("PASSED") else "fail"
+            out.append(f'<h1 class="{cls}">{_inline(ln[2:])}</h1>')
+        elif ln.startswith("|"):
+            block = []
+            while i < len(lines) and lines[i].startswith("|"):
+                block.append(lines[i])
+                i += 1
+            head, align = _cells(block[0]), _cells(block[1]) if len(block) > 1 else []
+            right = [a.endswith(":") for a in align]
+            rows = ["<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in head) + "</tr>"]
+            for b in block[2:]:
+                rows.append("<tr>" + "".join(
+                    f'<td{" class=r" if k < len(right) and right[k] else ""}>{_inline(c)}</td>'
+                    for k, c in enumerate(_cells(b))) + "</tr>")
+            out.append("<table>" + "".join(rows) + "</table>")
+            continue
+        elif ln.startswith("- "):
+            items = []
+            while i < len(lines) and lines[i].startswith("- "):
+                items.append(f"<li>{_inline(lines[i][2:])}</li>")
+                i += 1
+            out.append("<ul>" + "".join(items) + "</ul>")
+            continue
+        elif ln.strip():
+            out.append(f"<p>{_inline(ln)}</p>")
+        i += 1
+    return "\n".join(out)
+
+
+def html(doc: dict) -> str:
+    """report.html: report.md's content, the plots (doc['files'] plot_*) after the settings table,
+    and links to the session's files.  Images by relative name: the page works in its folder."""
+    import html as _h
+    body = markdown_to_html(markdown(doc))
+    plots = [k for k in PLOT_ORDER if k in doc["files"]]
+    figs = "".join(
+        f'<figure id="{k}"><img src="{_h.escape(doc["files"][k])}" alt="{_h.escape(PLOT_CAPTIONS[k])}">'
+        f"<figcaption>{_h.escape(PLOT_CAPTIONS[k])}</figcaption></figure>" for k in plots)
+    section = ('<h2>Plots</h2><div class="plots">' + figs + "</div>") if plots else \
+        "<h2>Plots</h2><p>No plots: the session has no complete repetition.</p>"
+    body = body.replace("<h2>Repetitions</h2>", section + "\n<h2>Repetitions</h2>", 1)
+    # the Files list: each name a link
+    body = re.sub(r"<li>([\w ]+): <code>([^<]+)</code></li>",
+                  lambda m: f'<li>{m.group(1)}: <a href="{m.group(2)}"><code>{m.group(2)}</code></a></li>', body)
+    title = _h.escape(f"HIL session {doc['scenario']['name']} — {'PASSED' if doc['passed'] else 'FAILED'}")
+    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{title}</title>'
+            f"<style>{_CSS}</style></head>\n<body>\n{body}\n</body></html>\n")

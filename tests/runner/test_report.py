@@ -107,7 +107,7 @@ def test_markdown_and_junit(tmp_path):
 def test_plots_from_a_synthetic_session(tmp_path):
     sc, tr, rows, _ = make_doc(reps=3)
     files = plots.all_plots(tr, rows, sc.workpiece, str(tmp_path), "synth")
-    assert set(files) == {"plot_force", "plot_rms", "plot_path", "plot_ilc"}
+    assert set(files) == {"plot_force", "plot_error", "plot_velocity", "plot_path", "plot_rms", "plot_ilc"}
     for name in files.values():
         p = tmp_path / name
         with open(p, "rb") as fh:
