@@ -49,6 +49,8 @@ struct Opts {
   const char* workpiece = nullptr;
   const char* workpiece_pose = nullptr;
   const char* truth_log = nullptr;
+  const char* publish_truth = nullptr;  // --publish-truth: live LCM URL, or null
+  unsigned long publish_every = 1;      // --publish-every: every N-th tick published
   const char* plant_config = nullptr;
   const char* start = nullptr;
   int elbow = 1;
@@ -73,6 +75,8 @@ void usage(FILE* f) {
       "  --elbow 1|-1              elbow for the start pose (1)\n"
       "  --plant-config FILE       plant parameters (key = value; docs/plant.md)\n"
       "  --truth-log FILE          LCM log of the ground truth (channel SCARA_TRUTH)\n"
+      "  --publish-truth URL       also publish the ground truth live on this LCM URL\n"
+      "  --publish-every N         publish only the ticks that are multiples of N (1)\n"
       "  --seed N                  noise seed (1)\n"
       "  --fault SPEC              inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
       "  --sync-timeout-ms MS      end with an error when no SYNC arrives for MS ms (5000)\n"
@@ -157,6 +161,17 @@ int parse_args(int argc, char** argv, const char* const* foreign, Opts* o) {
       o->plant_config = v;
     } else if (!std::strcmp(a, "--truth-log")) {
       o->truth_log = v;
+    } else if (!std::strcmp(a, "--publish-truth")) {
+      o->publish_truth = v;
+    } else if (!std::strcmp(a, "--publish-every")) {
+      char* end = nullptr;
+      errno = 0;
+      const unsigned long n = std::strtoul(v, &end, 10);
+      if (errno || *end || v[0] == '-' || n < 1 || n > 1000000) {
+        std::fprintf(stderr, "scara-plant: --publish-every '%s': expected an integer 1..1000000\n", v);
+        return 2;
+      }
+      o->publish_every = n;
     } else if (!std::strcmp(a, "--seed")) {
       char* end = nullptr;
       errno = 0;
@@ -223,8 +238,8 @@ int64_t now_mono_us() {
 
 class Node {
  public:
-  Node(const Opts& o, scara::Plant& plant, hil_transport_t* bus, hil_lcmlog_t* truth)
-      : o_(o), plant_(plant), bus_(bus), truth_(truth) {
+  Node(const Opts& o, scara::Plant& plant, hil_transport_t* bus, hil_lcmlog_t* truth, lcm_t* pub)
+      : o_(o), plant_(plant), bus_(bus), truth_(truth), pub_(pub) {
     for (auto& s : e2e_) can_e2e_init(&s);
     std::memcpy(faults_, o.faults, sizeof faults_);
   }
@@ -433,7 +448,7 @@ class Node {
       return -1;
     if (tick % 100u == 0 && send_heartbeats(5) != 0) return -1;
     if (flush_batch() != 0) return -1;
-    if (truth_ && write_truth(tick, g) != 0) return -1;
+    if ((truth_ || pub_) && write_truth(tick, g) != 0) return -1;
     return 0;
   }
 
@@ -479,11 +494,13 @@ class Node {
       std::fprintf(stderr, "scara-plant: truth encoding failed\n");
       return -1;
     }
-    if (hil_lcmlog_write(truth_, kTruthChannel, buf, len, (int64_t)tick * 1000) != 0) {
+    if (truth_ && hil_lcmlog_write(truth_, kTruthChannel, buf, len, (int64_t)tick * 1000) != 0) {
       std::fprintf(stderr, "scara-plant: %s: write failed: %s\n", o_.truth_log, std::strerror(errno));
       return -1;
     }
-    if (tick % 200u == 0) hil_lcmlog_flush(truth_);
+    if (truth_ && tick % 200u == 0) hil_lcmlog_flush(truth_);
+    // live view (docs/live-view.md): a lost datagram is no error, the log has every tick
+    if (pub_ && tick % o_.publish_every == 0) (void)lcm_publish(pub_, kTruthChannel, buf, (unsigned)len);
     return 0;
   }
 
@@ -491,6 +508,7 @@ class Node {
   scara::Plant& plant_;
   hil_transport_t* bus_;
   hil_lcmlog_t* truth_;
+  lcm_t* pub_;
   hil_fault_t faults_[HIL_MAX_FAULTS];
   can_e2e_state_t e2e_[CANMSG_COUNT];
   bool operational_ = false;
@@ -579,15 +597,23 @@ extern "C" int plant_node_main(int argc, char** argv, const char* const* foreign
       hil_transport_close(bus);
       return 2;
     }
+    lcm_t* pub = nullptr;
+    if (o.publish_truth && !(pub = lcm_create(o.publish_truth))) {
+      std::fprintf(stderr, "scara-plant: --publish-truth %s: lcm_create failed\n", o.publish_truth);
+      hil_lcmlog_close(truth);
+      hil_transport_close(bus);
+      return 2;
+    }
     std::printf("scara-plant: transport %s, timing %s, workpiece %s, start q = (%.4f, %.4f) rad, "
                 "seed %" PRIu64 "\n",
                 hil_transport_name(bus), o.timing, wp.name().c_str(), q0[0], q0[1], o.seed);
     std::fflush(stdout);
     int rc;
     {
-      Node node(o, plant, bus, truth);
+      Node node(o, plant, bus, truth, pub);
       rc = node.run();
     }
+    if (pub) lcm_destroy(pub);
     hil_lcmlog_close(truth);
     hil_transport_close(bus);
     return rc;

@@ -383,7 +383,8 @@ def check_inputs(scs, build_dir: str, no_build: bool, quiet: bool, log: str | No
             raise SetupError(f"cannot check {sc.path}: {e}") from None
 
 
-def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet: bool) -> dict:
+def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet: bool,
+                live: str | None = None, live_every: int | None = None) -> dict:
     prepare(sc, out, force)
     say = (lambda m: None) if quiet else (lambda m: print(m, flush=True))
     gain_check(sc, out, say)
@@ -424,6 +425,7 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
         if r in ("firmware", "sil"):
             argv += procs.firmware_args(sc, out)
         argv += procs.fault_args(sc, frame_senders(), r)
+        argv += procs.live_args(sc, r, live, live_every)
         progress_files = {"plant": [os.path.join(out, procs.F_TRUTH)],
                           "firmware": [os.path.join(out, procs.F_TELEMETRY)],
                           "sil": [os.path.join(out, procs.F_TELEMETRY), os.path.join(out, procs.F_TRUTH)]}[r]
@@ -432,6 +434,10 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
         f"timing {sc.timing['mode']}, seed {sc.seed}"
         + (f", both processes on CPU {cpu}" if cpu is not None else ""))
     say(f"  folder {out}")
+    if live:
+        say(f"  live view on {live} (channels {telemetry.TELEMETRY_CHANNEL}, {telemetry.TRUTH_CHANNEL}; "
+            f"{' '.join(procs.live_args(sc, 'sil', live, live_every)[:2])}): make spy, or "
+            f"python -m tools.liveview.liveplot --url '{live}'")
     prog = Progress(sc, telemetry.Follower(os.path.join(out, procs.F_TELEMETRY)), quiet)
     sup = Supervisor(plist, hang_timeout_s=sc.timing["hang_timeout_s"], max_wall_s=sc.timing["max_wall_s"],
                      on_poll=prog)
@@ -544,6 +550,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--export", nargs=2, metavar=("FORMAT", "DIR"),
                     help="write the session folder DIR's telemetry and ground truth as one table, DIR/session.FORMAT "
                     "(FORMAT csv, parquet or npz; docs/export.md) and exit")
+    ap.add_argument("--live", nargs="?", const=procs.LIVE_URL, metavar="URL",
+                    help="publish the telemetry and the ground truth on LCM while the session runs "
+                    f"(default URL {procs.LIVE_URL}; docs/live-view.md)")
+    ap.add_argument("--live-every", type=int, metavar="N", help="with --live: publish every N-th tick "
+                    f"(default 1 in real time, {procs.LIVE_EVERY_LOCKSTEP} in lockstep)")
+    ap.add_argument("--video", nargs="?", const="video.mp4", metavar="FILE",
+                    help="after the session, render its ground truth in the MuJoCo scene to FILE in the "
+                    "session folder (default video.mp4; .gif also; python -m tools.liveview.replay)")
     a = ap.parse_args(argv)
     try:
         if a.export:
@@ -577,6 +591,12 @@ def main(argv: list[str] | None = None) -> int:
             print("hil/run: error: one scenario per session (use --check to validate several)", file=sys.stderr)
             return 2
         sc = scs[0]
+        if a.live is not None and procs.check_live_url(a.live):
+            print(f"hil/run: error: --live: {procs.check_live_url(a.live)}", file=sys.stderr)
+            return 2
+        if a.live_every is not None and not 1 <= a.live_every <= 1000000:
+            print(f"hil/run: error: --live-every {a.live_every}: expected 1 .. 1000000", file=sys.stderr)
+            return 2
         if a.seed is not None:
             if not 0 <= a.seed <= 2**31 - 1:
                 print(f"hil/run: error: --seed {a.seed}: expected 0 .. {2**31 - 1}", file=sys.stderr)
@@ -584,8 +604,16 @@ def main(argv: list[str] | None = None) -> int:
             sc.seed = a.seed
         out = a.out or os.path.join(ROOT, "sessions",
                                     f"{sc.name}-{datetime.datetime.now(datetime.timezone.utc):%Y%m%d-%H%M%S}")
-        doc = run_session(sc, os.path.abspath(out), a.build, a.no_build, a.force, a.quiet)
+        doc = run_session(sc, os.path.abspath(out), a.build, a.no_build, a.force, a.quiet,
+                          live=a.live, live_every=a.live_every)
         print_result(doc, out)
+        if a.video:
+            from tools.liveview import replay  # the MuJoCo bindings are needed only here
+            try:
+                path = replay.render_session(out, os.path.join(out, a.video), build_dir=a.build)
+            except replay.ReplayError as e:
+                raise SetupError(f"--video: {e}") from None
+            print(f"video: {path}")
         fail = doc.get("failure") or {}
         if fail.get("process") in doc["processes"] and doc["processes"][fail["process"]].get("exit") == 2:
             # the process that ended the session exited 2: by the process contract, a bad

@@ -165,3 +165,32 @@ def plant_args(sc, session: str) -> list[str]:
     if st["elbow"] is not None:
         a += ["--elbow", "1" if st["elbow"] == "up" else "-1"]
     return a
+
+
+# live view (docs/live-view.md): `hil/run --live [URL]` publishes the controller's telemetry and
+# the plant's ground truth on LCM while the session runs (opt-in); the logs keep every tick
+LIVE_URL = "udpm://239.255.76.67:7667?ttl=0"  # LCM's default group and port, TTL 0: this host only
+LIVE_EVERY_LOCKSTEP = 10  # lockstep runs ~20x faster than real time: every 10th tick (100 Hz sim.)
+
+
+def live_args(sc, role: str, url: str | None, every: int | None) -> list[str]:
+    """--publish / --publish-truth / --publish-every for a live session (url None: no live view).
+    `every` None: every tick in real time, every LIVE_EVERY_LOCKSTEP-th in lockstep."""
+    if url is None:
+        return []
+    n = every if every is not None else (1 if sc.timing["mode"] == "realtime" else LIVE_EVERY_LOCKSTEP)
+    a = ["--publish-every", str(n)]
+    if role in ("plant", "sil"):
+        a += ["--publish-truth", url]
+    if role in ("firmware", "sil"):
+        a += ["--publish", url]
+    return a
+
+
+def check_live_url(url: str) -> str | None:
+    """None when `url` is a UDP multicast LCM URL with an explicit TTL, else the reason."""
+    import re
+    if not re.fullmatch(r"udpm://[0-9.]+:[0-9]{1,5}\?(.*&)?ttl=[0-9]+(&.*)?", url):
+        return (f"value '{url}' is not allowed; expected an LCM multicast URL with its TTL, e.g. "
+                f"'{LIVE_URL}' (ttl=0: this host only)")
+    return None

@@ -20,7 +20,7 @@ void plant_node_request_stop(void);
 
 /* options with a value, by owner ("both" = common) */
 static const char *const plant_only[] = {"--workpiece", "--workpiece-pose", "--start", "--elbow", "--sync-timeout-ms",
-                                         "--plant-config", "--truth-log", NULL};
+                                         "--plant-config", "--truth-log", "--publish-truth", NULL};
 static const char *const fw_only[] = {"--params", "--repetitions", "--ilc-table",
                                       "--telemetry-log", "--publish", "--candump",
                                       "--rt-deadline-us", "--rep-timeout-s", "--max-ticks", "--wait-ms",

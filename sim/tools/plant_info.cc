@@ -18,7 +18,9 @@ static void usage(FILE* f) {
                "                                         its pose) against the arm as the plant does, with\n"
                "                                         CFG's geometry and ball\n"
                "       plant_info --paper                the paper's pieces A-F\n"
-               "       plant_info --scene A..F|FILE      MJCF scene (arm + workpiece) for mujoco-simulate\n");
+               "       plant_info --scene A..F|FILE [--pose X_MM,Y_MM,YAW_DEG] [--plant-config CFG]\n"
+               "                                         MJCF scene (arm + workpiece) for mujoco-simulate\n"
+               "                                         and the session video (docs/live-view.md)\n");
 }
 
 static void describe(const scara::Workpiece& wp, const scara::ArmGeometry& g,
@@ -95,9 +97,29 @@ int main(int argc, char** argv) {
         }
         describe(scara::Workpiece::load(w), g, cfg);
       }
-    } else if (cmd == "--scene" && argc == 3) {
+    } else if (cmd == "--scene" && argc >= 3 && argc % 2 == 1) {
+      const char* pose = nullptr;
+      for (int i = 3; i + 1 < argc; i += 2) {
+        if (std::strcmp(argv[i], "--plant-config") == 0) {
+          cfg = scara::load_config_file(argv[i + 1], cfg);
+        } else if (std::strcmp(argv[i], "--pose") == 0) {
+          pose = argv[i + 1];
+        } else {
+          usage(stderr);
+          return 2;
+        }
+      }
       std::string w = argv[2];
-      scara::Workpiece wp = w.size() == 1 ? scara::Workpiece::paper(w) : scara::Workpiece::load(w);
+      double p[3];
+      char tail = 0;
+      if (pose && (w.size() != 1 || std::sscanf(pose, "%lf,%lf,%lf%c", &p[0], &p[1], &p[2], &tail) != 3)) {
+        std::fprintf(stderr, "plant_info: --scene %s --pose '%s': expected a paper piece A..F and "
+                     "X_MM,Y_MM,YAW_DEG\n", w.c_str(), pose);
+        return 2;
+      }
+      scara::Workpiece wp = w.size() != 1 ? scara::Workpiece::load(w)
+                            : pose ? scara::Workpiece::paper(w, scara::Workpiece::Pose{p[0] / 1000.0, p[1] / 1000.0, p[2]})
+                                   : scara::Workpiece::paper(w);
       std::fputs(scara::scene_mjcf(cfg, wp).c_str(), stdout);
     } else if (cmd == "--paper") {
       scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);

@@ -69,6 +69,7 @@ typedef struct {
     int cpu; /* --cpu: the CPU to run on, or -1 (any) */
     double rep_timeout_s;
     uint64_t max_ticks;
+    uint64_t publish_every; /* --publish-every: publish every N-th tick's telemetry (1) */
     int lockstep;
     int check_params; /* --check-params: validate the parameter file and exit */
     hil_fault_t faults[HIL_MAX_FAULTS];
@@ -136,7 +137,10 @@ static void usage(FILE *f, const char *prog)
             "                        its index 0..10; latched at each start\n"
             "                        (idle), refused by the controller if it lacks the mode\n"
             "  --telemetry-log FILE  LCM log of the per-tick telemetry (channel " CH_TELEMETRY ")\n"
-            "  --publish URL         also publish the telemetry live on this LCM URL\n"
+            "  --publish URL         also publish the telemetry live on this LCM URL (channel\n"
+            "                        " CH_TELEMETRY "; the log keeps every tick)\n"
+            "  --publish-every N     publish only the ticks that are multiples of N (1; lockstep\n"
+            "                        runs faster than real time: docs/live-view.md)\n"
             "  --candump FILE        candump -L log of every frame sent and received\n"
             "  --fault SPEC          inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
             "  --seed N              accepted for the common command line (the firmware is\n"
@@ -189,6 +193,7 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
     o->reps = 1;
     o->wait_ms = 2000;
     o->cpu = -1;
+    o->publish_every = 1;
     o->rt_deadline_us = 600;
     o->rep_timeout_s = 600.0;
     o->mode = -1;
@@ -245,6 +250,11 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
             o->telemetry_log = v;
         } else if (strcmp(a, "--publish") == 0) {
             o->publish = v;
+        } else if (strcmp(a, "--publish-every") == 0) {
+            if (parse_u64(v, 1000000, &o->publish_every) != 0 || o->publish_every == 0) {
+                fprintf(stderr, "%s: --publish-every '%s': expected an integer 1..1000000\n", prog, v);
+                return 2;
+            }
         } else if (strcmp(a, "--candump") == 0) {
             o->candump = v;
         } else if (strcmp(a, "--fault") == 0) {
@@ -723,8 +733,9 @@ static int write_telemetry(node_t *n, const scara_telemetry_t *t)
         fprintf(stderr, "scara-fc: %s: write failed: %s\n", n->o.telemetry_log, strerror(errno));
         return -1;
     }
-    if (n->pub != NULL) {
-        scara_telemetry_t_publish((lcm_t *)n->pub, CH_TELEMETRY, t);
+    /* live view: the bytes just encoded, every publish_every-th tick */
+    if (n->pub != NULL && n->tick % n->o.publish_every == 0U) {
+        (void)lcm_publish((lcm_t *)n->pub, CH_TELEMETRY, buf, (unsigned)len);
     }
     return 0;
 }
