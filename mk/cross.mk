@@ -85,7 +85,7 @@ CHECK_IMAGE = $(PY) tools/cross/check_image.py --elf $(CROSS_IMAGE) --map $(CROS
 .PHONY: cross cross-image
 # deps first (the toolchain and the venv), then the image in a sub-make, then the checks
 cross: deps
-	@$(MAKE) --no-print-directory cross-image
+	@$(MAKE) --no-print-directory cross-image cross-g4-image
 
 cross-image: $(CROSS_IMAGE)
 	@echo "cross: $(CROSS_IMAGE) (Cortex-M4F, STM32F4-class: 1 MiB flash, 128 KiB RAM + 64 KiB CCM)"
@@ -99,3 +99,6 @@ LINT_SRCS += $(PORT_LINT_SRCS)
 $(patsubst %,$(BUILD)/lint/%.tidy,$(PORT_LINT_SRCS)): LINT_CPPFLAGS += -I$(PORT_DIR) \
   --target=arm-none-eabi -mcpu=cortex-m4 -mthumb -DPORT_QEMU_TICKS=10
 $(patsubst %,$(BUILD)/lint/%.cppcheck,$(PORT_LINT_SRCS)): CPPCHECK_FLAGS += -I$(PORT_DIR)
+
+# the STM32G474 reference target (issue 17): cross-g4, flash
+include firmware/port/stm32g4/g4.mk
