@@ -4,7 +4,7 @@
 # ASan+UBSan. Part of `make test`.
 G4T_DRV := g4_clock g4_fdcan g4_tim g4_iwdg g4_flash g4_ilcstore g4_node g4_fault
 G4T_MODEL := g4_model g4_model_fdcan
-G4T_NAMES := test_g4_fdcan test_g4_tim test_g4_iwdg
+G4T_NAMES := test_g4_fdcan test_g4_tim test_g4_iwdg test_g4_flash test_g4_clock test_g4_node
 G4T_DEFS := -DG4_REG_MODEL -DG4_WAIT_READS=2000U
 G4T_INC := -Ifirmware/port/stm32g4 -Itests/g4
 

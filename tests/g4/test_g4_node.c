@@ -1,0 +1,162 @@
+/*
+ * test_g4_node.c — the minimal bus node and the fault path on the FDCAN register model: a tick
+ * sends SYNC, decodes the sensors' frames of that tick (E2E-checked), runs ctl_step and sends
+ * Drive_Command; the fault path drives the enable pin low first, cancels pending frames and
+ * queues a torque-off command.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "canmsg.h"
+#include "ctl.h"
+#include "g4_fault.h"
+#include "g4_model.h"
+#include "g4_model_fdcan.h"
+#include "g4_node.h"
+
+#define FOFF(f) ((uint32_t)offsetof(fdcan_regs_t, f))
+
+static mfd_t M;
+static gpio_regs_t G;
+static g4_periph_t GP;
+static g4_node_t N;
+static ctl_state_t S;
+static ctl_config_t CFG;
+static params_t P;
+static const uint16_t k_ids[] = {0x182, 0x183, 0x184, 0x702, 0x703, 0x704};
+
+static int setup(void **state)
+{
+    (void)state;
+    g4_model_reset();
+    mfd_init(&M);
+    memset(&G, 0, sizeof G);
+    GP = (g4_periph_t){"GPIOB", &G, sizeof G, NULL, NULL, NULL};
+    g4_model_add(&GP);
+    const fdcan_config_t c = {170000000U, CANMSG_BITRATE, CANMSG_DATA_BITRATE, 800, 750, k_ids, 6};
+    assert_int_equal(fdcan_init(&M.regs, M.mram, &c, NULL, NULL), FDCAN_OK);
+    g4_node_init(&N, &M.regs, M.mram);
+    params_defaults(&P);
+    ctl_cfg_error_t err;
+    assert_int_equal(ctl_config_from_params(&P, &CFG, &err), 0);
+    ctl_init(&CFG, &S);
+    return 0;
+}
+
+static void push_sensors(uint8_t alive, uint32_t enc1, int bad_crc)
+{
+    uint8_t b[8];
+    canmsg_drive1_feedback_t d1 = {.alive = alive, .enabled = 0, .encoder_count = enc1};
+    assert_int_equal(canmsg_drive1_feedback_encode(b, sizeof b, &d1), CANMSG_OK);
+    if (bad_crc) {
+        b[0] ^= 0x5A;
+    }
+    mfd_push_rx(&M, CANMSG_DRIVE1_FEEDBACK_ID, b, 8);
+    canmsg_drive2_feedback_t d2 = {.alive = alive, .encoder_count = 7};
+    assert_int_equal(canmsg_drive2_feedback_encode(b, sizeof b, &d2), CANMSG_OK);
+    mfd_push_rx(&M, CANMSG_DRIVE2_FEEDBACK_ID, b, 8);
+    canmsg_ft_data_t ft = {.alive = alive, .valid = 1, .fx = 100, .fy = -50};
+    assert_int_equal(canmsg_ft_data_encode(b, sizeof b, &ft), CANMSG_OK);
+    mfd_push_rx(&M, CANMSG_FT_DATA_ID, b, 8);
+}
+
+static const mfd_tx_t *last_sent(uint32_t id)
+{
+    for (int i = M.n_sent - 1; i >= 0; --i) {
+        if (((M.sent[i].e[0] >> 18) & 0x7FF) == id) {
+            return &M.sent[i];
+        }
+    }
+    return NULL;
+}
+
+static void test_one_tick(void **state)
+{
+    (void)state;
+    ctl_outputs_t out;
+    g4_node_tick_start(&N);
+    assert_non_null(last_sent(CANMSG_SYNC_ID));
+    assert_non_null(last_sent(CANMSG_NMT_ID)); /* tick 0: NMT start, nobody answered yet */
+    push_sensors(0, 12345, 0);
+    g4_node_tick_step(&N, &CFG, &S, &out);
+    assert_int_equal(N.got, CTL_FRESH_ALL);
+    assert_int_equal(N.stale, 0);
+    assert_int_equal(N.enc[0], 12345);
+    assert_int_equal(N.force[0], 100);
+    assert_int_equal(N.force[1], -50);
+    assert_int_equal(N.crc_errors + N.alive_errors + N.malformed, 0);
+    /* the command of tick 0: decodes with the E2E check, drives off while idle */
+    const mfd_tx_t *c = last_sent(CANMSG_DRIVE_COMMAND_ID);
+    assert_non_null(c);
+    uint8_t b[8];
+    memcpy(b, &c->e[2], 8);
+    canmsg_drive_command_t cmd;
+    can_e2e_state_t e2e;
+    can_e2e_init(&e2e);
+    can_e2e_status_t es;
+    assert_int_equal(canmsg_drive_command_decode(&cmd, b, CANMSG_DRIVE_COMMAND_LEN, &e2e, &es),
+                     CANMSG_OK);
+    assert_int_equal(cmd.alive, 0);
+    assert_int_equal(cmd.enable1 | cmd.enable2, 0);
+    assert_int_equal(N.tick, 1);
+}
+
+static void test_bad_and_late_frames(void **state)
+{
+    (void)state;
+    ctl_outputs_t out;
+    g4_node_tick_start(&N);
+    push_sensors(5, 1, 1); /* another tick's samples, drive 1 with a bad CRC */
+    g4_node_tick_step(&N, &CFG, &S, &out);
+    assert_int_equal(N.got, 0);
+    assert_int_equal(N.crc_errors, 1);
+    assert_int_equal(N.alive_errors, 2);
+    assert_int_equal(N.stale, 3);
+}
+
+static void test_fault_torque_off(void **state)
+{
+    (void)state;
+    G.ODR = 1U << G4_DRV_EN_PIN;
+    M.stall_tx = 1;
+    const uint8_t d[1] = {0};
+    assert_int_equal(fdcan_send(&M.regs, M.mram, CANMSG_DRIVE_COMMAND_ID, d, 1), FDCAN_OK);
+    const g4_fault_ctx_t fc = {&G, G4_DRV_EN_PIN, &M.regs, M.mram, 3};
+    const int from = g4_log_n;
+    M.n_sent = 0;
+    M.stall_tx = 0;
+    assert_int_equal(g4_fault_torque_off(&fc), FDCAN_OK);
+    /* first the pin (BSRR reset half), then the pending frame cancelled, then the command */
+    assert_string_equal(g4_log[from].periph, "GPIOB");
+    assert_int_equal(g4_log[from].val, 1U << (G4_DRV_EN_PIN + 16));
+    const int i_cancel = g4_log_find("FDCAN", FOFF(TXBCR), 1, 1, from);
+    const int i_bar = g4_log_find("FDCAN", FOFF(TXBAR), 0, 0, from);
+    assert_true(i_cancel > from && i_bar > i_cancel);
+    const mfd_tx_t *c = last_sent(CANMSG_DRIVE_COMMAND_ID);
+    assert_non_null(c);
+    uint8_t b[8];
+    memcpy(b, &c->e[2], 8);
+    canmsg_drive_command_t cmd;
+    assert_int_equal(canmsg_drive_command_unpack(&cmd, b, CANMSG_DRIVE_COMMAND_LEN), CANMSG_OK);
+    assert_int_equal(cmd.alive, 4); /* the next counter: the drives accept it */
+    assert_int_equal(cmd.enable1 | cmd.enable2, 0);
+    assert_int_equal(cmd.duty1 | cmd.duty2, 0);
+    /* without a running FDCAN only the pin */
+    const g4_fault_ctx_t pin_only = {&G, G4_DRV_EN_PIN, NULL, NULL, 0};
+    assert_int_equal(g4_fault_torque_off(&pin_only), FDCAN_ERR_NULL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_one_tick, setup),
+        cmocka_unit_test_setup(test_bad_and_late_frames, setup),
+        cmocka_unit_test_setup(test_fault_torque_off, setup),
+    };
+    return cmocka_run_group_tests_name("g4_node", tests, NULL, NULL);
+}
