@@ -30,6 +30,6 @@ test-g4: $(G4T_BINS_host) $(G4T_BINS_asan)
 	  echo "== $$n"; $$t || fail=1; rm -f $(BUILD)/junit/g4-$$n*.xml; \
 	  CMOCKA_MESSAGE_OUTPUT=xml CMOCKA_XML_FILE=$(BUILD)/junit/g4-$$n-%g.xml $$t >/dev/null 2>&1; \
 	done; for t in $(G4T_BINS_asan); do echo "== asan $$(basename $$t)"; $$t >/dev/null 2>&1 || \
-	  { $$t; fail=1; }; done; exit $$fail
+	  { $$t; fail=1; }; done; $(PY) tests/g4/test_flash_g4.py || fail=1; exit $$fail
 TEST_TARGETS += test-g4
 ALL_TARGETS += $(G4T_BINS_host)
