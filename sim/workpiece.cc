@@ -696,6 +696,20 @@ void Workpiece::offset_point(double s_in, double offset, Vec2* p, Vec2* n) const
 }
 
 void Workpiece::sample_boundary(double spacing, std::vector<Vec2>* pts, std::vector<Vec2>* normals) const {
+  // The count first, in double: an outline of 1e9 mm would overflow the int counts below
+  // (undefined behaviour) or ask for billions of samples (found by tests/fuzz/fuzz_workpiece).
+  const double kMaxSamples = 2e6;  // 2 km of outline at 1 mm; the arm's workspace needs < 1e4
+  double total = 0;
+  for (const Shape& s : shapes_) {
+    if (s.ellipse) total += std::max(16.0, std::ceil(2 * kPi * std::max(s.ea, s.eb) / spacing));
+    else
+      for (const Prim& q : s.prims)
+        if (!(q.arc && q.r == 0)) total += std::max(1.0, std::ceil(q.len / spacing));
+  }
+  if (!(total <= kMaxSamples))
+    throw PlantError("workpiece '" + name_ + "' (" + source_ + "): outline too long for the arm's " +
+                     "workspace: " + std::to_string(total) + " boundary samples at " +
+                     std::to_string(spacing * 1e3) + " mm spacing, at most 2000000");
   for (const Shape& s : shapes_) {
     if (s.ellipse) {
       double per = 2 * kPi * std::max(s.ea, s.eb);

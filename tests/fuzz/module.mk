@@ -1,0 +1,96 @@
+# tests/fuzz: libFuzzer harnesses (clang-14, -fsanitize=fuzzer,address,undefined) for every parser
+# that reads outside data; docs/fuzzing.md has the contracts, the corpora and the measured runs.
+#
+#   make fuzz                  every harness for FUZZ_SECONDS (60) each, one after the other;
+#                              prints execs and libFuzzer's coverage (cov, ft) per harness.
+#                              FUZZ_TARGETS=can ilc ... runs only those; FUZZ_ARGS adds libFuzzer
+#                              options (e.g. -runs=10000000).  New inputs go to
+#                              $(BUILD)/fuzz/corpus/<name>/ (the committed seeds are read, not
+#                              written); a crash leaves $(BUILD)/fuzz/crash-<name>-*.
+#   make test-fuzz-replay      (in `make test`) every harness once over its committed corpus
+#                              (tests/fuzz/corpus/<name>/, -runs=0) and the scenario loader under
+#                              Hypothesis (tests/fuzz/test_scenario_fuzz.py), JUnit in
+#                              $(BUILD)/junit/fuzz.xml
+#   $(BUILD)/fuzz/fuzz_<name>  a harness: run it as any libFuzzer binary
+FUZZ_CC := clang-14
+FUZZ_CXX := clang++-14
+FUZZ_SECONDS ?= 60
+FUZZ_ARGS ?=
+FUZZ_NAMES := can params ilc burst plantcfg workpiece
+FUZZ_TARGETS ?= $(FUZZ_NAMES)
+FUZZ_DIR := $(BUILD)/fuzz
+# coverage instrumentation on the code under test (-fsanitize=fuzzer-no-link), the libFuzzer
+# driver only on the harness link; no -Werror: these are clang's warnings, not the project's gcc
+FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_COV := -fsanitize=fuzzer-no-link $(FUZZ_SAN)
+FUZZ_CFLAGS := -std=gnu11 -O1 -g $(FUZZ_COV) -Ifirmware/core -Ifirmware/port/posix \
+               -Ihil/transport -I$(BUILD)/gen -I$(BUILD)/gen/lcm -MMD -MP
+FUZZ_CXXFLAGS := $(CXX_STD) -O1 -g $(FUZZ_COV) -Isim -Itests/fuzz -I/usr/include/eigen3 \
+                 -DPLANT_MODEL_DIR='"$(CURDIR)/sim/models"' -MMD -MP
+FUZZ_GEN_DEPS := $(CORE_GEN_HDRS) $(HIL_LCM_H) $(HIL_GEN_CODEC)
+
+# the code under test, instrumented: the firmware core (with the generated codec and
+# parameter table), the posix port's file layers, the transports (but transport_lcm.c, which
+# fuzz_burst.c includes), the LCM types, the plant library
+# (mk/core.mk, read after the fragments, sets CORE_SRCS: the same wildcard here; the generated
+# headers are made first by `make gen`, as `make all` does, since fragments read after this one
+# may still add to CORE_GEN_HDRS)
+FUZZ_CORE_C := $(sort $(wildcard firmware/core/*.c)) $(CORE_GEN_SRCS) $(BUILD)/gen/canmsg_dispatch.c \
+               firmware/port/posix/params_file.c firmware/port/posix/ilc_file.c
+FUZZ_HIL_C := $(filter-out hil/transport/transport_lcm.c,$(HIL_SRCS)) $(HIL_LCM_C)
+fuzz_obj = $(patsubst %,$(FUZZ_DIR)/obj/%.o,$(subst $(BUILD)/,,$(1)))
+FUZZ_CORE_OBJS := $(call fuzz_obj,$(FUZZ_CORE_C))
+FUZZ_HIL_OBJS := $(call fuzz_obj,$(FUZZ_HIL_C))
+FUZZ_PLANT_OBJS := $(call fuzz_obj,$(PLANT_SRCS) tests/fuzz/fuzz_util.cc)
+
+$(FUZZ_DIR)/obj/gen/%.c.o: $(BUILD)/gen/%.c $(FUZZ_GEN_DEPS) | deps deps-fuzz
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -w -c $< -o $@
+$(FUZZ_DIR)/obj/%.c.o: %.c $(FUZZ_GEN_DEPS) | deps deps-fuzz
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -c $< -o $@
+$(FUZZ_DIR)/obj/%.cc.o: %.cc | deps deps-fuzz
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(FUZZ_CXXFLAGS) -c $< -o $@
+
+FUZZ_LINK := -fsanitize=fuzzer $(FUZZ_SAN)
+$(FUZZ_DIR)/fuzz_can: $(call fuzz_obj,tests/fuzz/fuzz_can.c) $(FUZZ_CORE_OBJS)
+	$(FUZZ_CC) $(FUZZ_LINK) -o $@ $^ -lm
+$(FUZZ_DIR)/fuzz_params: $(call fuzz_obj,tests/fuzz/fuzz_params.c) $(FUZZ_CORE_OBJS)
+	$(FUZZ_CC) $(FUZZ_LINK) -o $@ $^ -lm
+$(FUZZ_DIR)/fuzz_ilc: $(call fuzz_obj,tests/fuzz/fuzz_ilc.c) $(FUZZ_CORE_OBJS)
+	$(FUZZ_CC) $(FUZZ_LINK) -o $@ $^ -lm
+$(FUZZ_DIR)/fuzz_burst: $(call fuzz_obj,tests/fuzz/fuzz_burst.c) $(FUZZ_HIL_OBJS) $(FUZZ_CORE_OBJS)
+	$(FUZZ_CC) $(FUZZ_LINK) -o $@ $^ -llcm -lpthread -lm
+$(FUZZ_DIR)/fuzz_plantcfg: $(call fuzz_obj,tests/fuzz/fuzz_plantcfg.cc) $(FUZZ_PLANT_OBJS)
+	$(FUZZ_CXX) $(FUZZ_LINK) -o $@ $^ $(PLANT_LDLIBS)
+$(FUZZ_DIR)/fuzz_workpiece: $(call fuzz_obj,tests/fuzz/fuzz_workpiece.cc) $(FUZZ_PLANT_OBJS)
+	$(FUZZ_CXX) $(FUZZ_LINK) -o $@ $^ $(PLANT_LDLIBS)
+FUZZ_BINS := $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_NAMES))
+-include $(patsubst %.o,%.d,$(FUZZ_CORE_OBJS) $(FUZZ_HIL_OBJS) $(FUZZ_PLANT_OBJS)) \
+         $(patsubst %,$(FUZZ_DIR)/obj/tests/fuzz/fuzz_%.c.d,can params ilc burst) \
+         $(patsubst %,$(FUZZ_DIR)/obj/tests/fuzz/fuzz_%.cc.d,plantcfg workpiece)
+
+# clang and its libFuzzer runtime: tools/deps/debian-fuzz.txt, a step of its own (as deps-vcan),
+# which only the fuzz targets need
+.PHONY: fuzz fuzz-build test-fuzz-replay deps-fuzz
+deps-fuzz: $(VENV)/.deps-fuzz-stamp
+$(VENV)/.deps-fuzz-stamp: tools/deps/debian-fuzz.txt tools/deps/install.sh | $(DEPS_STAMP)
+	bash tools/deps/install.sh --no-venv tools/deps/debian-fuzz.txt
+	@for p in $$(sed -e 's/#.*//' tools/deps/debian-fuzz.txt); do \
+	  dpkg-query -W -f='$${db:Status-Status}' $$p 2>/dev/null | grep -qx installed || \
+	  { echo "deps-fuzz: Debian package $$p is not installed (tools/deps/debian-fuzz.txt)" >&2; \
+	    exit 1; }; done
+	touch $@
+fuzz-build: deps deps-fuzz
+	@$(MAKE) --no-print-directory gen && $(MAKE) --no-print-directory $(FUZZ_BINS)
+fuzz: deps deps-fuzz
+	@$(MAKE) --no-print-directory gen && \
+	  $(MAKE) --no-print-directory $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_TARGETS))
+	@bash tests/fuzz/run_fuzz.sh --build $(BUILD) --seconds $(FUZZ_SECONDS) \
+	  $(if $(FUZZ_ARGS),--args "$(FUZZ_ARGS)") $(FUZZ_TARGETS)
+test-fuzz-replay: fuzz-build
+	@mkdir -p $(BUILD)/junit
+	FUZZ_BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/fuzz \
+	  --junitxml=$(BUILD)/junit/fuzz.xml
+TEST_TARGETS += test-fuzz-replay
