@@ -18,6 +18,8 @@ include $(MODULE_MKS)
 include mk/core.mk
 include mk/unit.mk
 include mk/cross.mk
+# the live view and the session video (docs/live-view.md)
+include mk/live.mk
 # last: it lints every file the fragments and mk/*.mk added to LINT_SRCS
 include mk/lint.mk
 

@@ -153,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
             lc.handle_timeout(50)
     th = threading.Thread(target=reader, daemon=True)
     th.start()
+    print(f"liveplot: listening on {a.url}, channel {a.channel}", flush=True)
     fig, axes, lines, title = make_figure(plt)
     if not a.headless:
         plt.show(block=False)

@@ -241,6 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--build", default=os.environ.get("BUILD", "build"), help="make BUILD folder with sim/plant_info (build)")
     ap.add_argument("--no-label", action="store_true", help="no time / force text on the frames")
     ap.add_argument("--window", action="store_true", help="play in MuJoCo's viewer window instead (needs a display)")
+    ap.add_argument("--print-scene", action="store_true", help="print the session's MJCF scene and exit (make viewer)")
     a = ap.parse_args(argv)
     try:
         w, h = (int(v) for v in a.size.lower().split("x"))
@@ -251,6 +252,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"replay: {a.session}: no such session folder", file=sys.stderr)
         return 2
     try:
+        if a.print_scene:
+            sys.stdout.write(scene_xml(a.session, a.build))
+            return 0
         if a.window:
             window(a.session, a.speed, a.build)
             return 0
