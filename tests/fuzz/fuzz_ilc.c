@@ -47,6 +47,7 @@ static ilc_state_t g_st, g_st2;
 static ilc_path_state_t g_pst, g_pst2;
 static uint8_t g_img[IMG_MAX + 64], g_s1[IMG_MAX], g_s2[IMG_MAX], g_rd[IMG_MAX + 64];
 static char g_dir[64], g_path[128];
+static int g_verbose; /* FUZZ_VERBOSE=1: the verdict of each input on stderr (seed triage) */
 
 static void put16(uint8_t *p, uint32_t v)
 {
@@ -75,6 +76,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
         fprintf(stderr, "fuzz_ilc: the default parameters are refused: %s\n", ce.reason);
         abort();
     }
+    g_verbose = getenv("FUZZ_VERBOSE") != NULL;
     const char *tmp = getenv("TMPDIR");
     (void)snprintf(g_dir, sizeof g_dir, "%s/fuzz_ilc.XXXXXX", tmp != NULL && strlen(tmp) < 40 ? tmp : "/tmp");
     if (mkdtemp(g_dir) == NULL) {
@@ -149,6 +151,9 @@ static void paper(const uint8_t *img, size_t len, int file)
                    rl.code == ILC_PERSIST_DOES_NOT_FIT);
     }
     FUZZ_CHECK(ilc_persist_code_str(rl.code) != NULL);
+    if (g_verbose) {
+        fprintf(stderr, "fuzz_ilc: paper table of %zu bytes: %s\n", len, ilc_persist_code_str(rl.code));
+    }
     if (rl.code != ILC_PERSIST_OK) {
         FUZZ_CHECK(g_st.cells_used == 0u && g_st.reps_learned == 0u && g_st.reps_faulted == 0u);
         if (file) {
@@ -186,6 +191,9 @@ static void path(const uint8_t *img, size_t len, int file)
     const ilc_persist_result_t rc = ilc_path_persist_check(cfg, img, len);
     const ilc_persist_result_t rl = ilc_path_persist_load(cfg, &g_pst, img, len);
     FUZZ_CHECK(rl.code == rc.code);
+    if (g_verbose) {
+        fprintf(stderr, "fuzz_ilc: path table of %zu bytes: %s\n", len, ilc_persist_code_str(rl.code));
+    }
     if (rl.code != ILC_PERSIST_OK) {
         FUZZ_CHECK(g_pst.n_committed == 0u && g_pst.n_cells == 0u && g_pst.reps_learned == 0u);
         if (file) {

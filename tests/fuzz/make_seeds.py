@@ -117,11 +117,14 @@ def ilc_seeds(tables):
         path = img[:4] == b"ILCP"
         put("ilc", bytes([int(path)]) + img, f"table-{'path' if path else 'paper'}")
         put("ilc", bytes([int(path) | 8]) + img, f"file-{'path' if path else 'paper'}")
+        # its cells under this config's header (a session's table may be of other parameters)
+        put("ilc", bytes([int(path) | 6]) + img, f"table-hdr-{'path' if path else 'paper'}")
     hdr = bytearray(48)
     hdr[0:4] = b"ILCT"
     struct.pack_into("<HH", hdr, 4, 2, 48)
     one = struct.pack("<IiiI", 5, 1 << 20, -(1 << 18), 65536)
-    for cells, n in ((b"", 0), (one, 1), (one + one, 2)):
+    two = struct.pack("<IiiI", 6, -(1 << 20), 1 << 18, 1)
+    for cells, n in ((b"", 0), (one, 1), (one + one, 2), (one + two, 2)):
         h = bytearray(hdr)
         struct.pack_into("<III", h, 28, n, 3, 1)
         body = bytes(h) + cells
