@@ -28,6 +28,7 @@ extern "C" {
 #include "buslog.h"
 #include "canmsg.h"
 #include "fault_inject.h"
+#include "rtsched.h"
 #include "scara_plant_truth_t.h"
 #include "transport.h"
 }
@@ -57,6 +58,7 @@ struct Opts {
   uint64_t seed = 1;
   long wait_ms = 5000;
   int cpu = -1;  // --cpu: the CPU to run on, or -1 (any)
+  int rt_priority = 0;  // --rt-priority: SCHED_FIFO priority in real time, 0 = none
   hil_fault_t faults[HIL_MAX_FAULTS];
   int n_faults = 0;
 };
@@ -82,6 +84,9 @@ void usage(FILE* f) {
       "  --sync-timeout-ms MS      end with an error when no SYNC arrives for MS ms (5000)\n"
       "  --cpu N                   run on CPU N only (as taskset -c N); in lockstep the same\n"
       "                            CPU as the firmware's --cpu (docs/bus.md)\n"
+      "  --rt-priority P           realtime: SCHED_FIFO priority P (1..99) where granted; real\n"
+      "                            time always locks memory; prints what was requested and\n"
+      "                            granted and, at the end, the SYNC latency (docs/realtime.md)\n"
       "  --help                    this text\n"
       "Exit status: 0 after NMT stop, 1 failure, 2 bad command line or configuration.\n",
       hil_transport_usage());
@@ -189,6 +194,15 @@ int parse_args(int argc, char** argv, const char* const* foreign, Opts* o) {
         return 2;
       }
       o->wait_ms = w;
+    } else if (!std::strcmp(a, "--rt-priority")) {
+      char* end = nullptr;
+      errno = 0;
+      const long p = std::strtol(v, &end, 10);
+      if (errno || *end || end == v || p < 1 || p > 99) {
+        std::fprintf(stderr, "scara-plant: --rt-priority '%s': expected an integer 1..99\n", v);
+        return 2;
+      }
+      o->rt_priority = (int)p;
     } else if (!std::strcmp(a, "--cpu")) {
       char msg[128];
       if (hil_parse_cpu(v, &o->cpu, msg, sizeof msg) != 0) {
@@ -301,6 +315,7 @@ class Node {
           std::printf("scara-plant: NMT stop after %" PRIu64 " SYNCs (%.3f s simulated); "
                       "frames rejected %" PRIu64 ", commands missing %" PRIu64 "\n",
                       syncs_, plant_.truth().t, bad_, cmd_missing_);
+          if (realtime_) hil_lat_print(stdout, "scara-plant", "SYNC latency", &lat_);
           return 0;
         }
       } else if (idx == CANMSG_IDX_SYNC) {
@@ -337,6 +352,20 @@ class Node {
   }
 
  private:
+  // Real time: the SYNC's arrival against its ideal instant.  The firmware starts its 1 kHz
+  // grid on a whole millisecond of CLOCK_MONOTONIC (shared by the processes of one machine), so
+  // SYNC k is due at E + k ms with E a whole millisecond: E is the earliest arrival seen
+  // (t - k ms) rounded down to the millisecond (docs/realtime.md).
+  void note_sync(int64_t t_us, uint32_t tick) {
+    const int64_t x = t_us - (int64_t)tick * 1000;
+    if (!have_anchor_ || x < anchor_) {
+      anchor_ = x;
+      have_anchor_ = true;
+    }
+    const int64_t e = anchor_ - (((anchor_ % 1000) + 1000) % 1000);
+    hil_lat_add(&lat_, x - e, 1000);
+  }
+
   int send(uint32_t id, const uint8_t* data, uint8_t len) {
     hil_can_frame_t f;
     std::memset(&f, 0, sizeof f);
@@ -404,6 +433,7 @@ class Node {
   }
 
   int on_sync(uint32_t tick) {
+    if (realtime_) note_sync(now_mono_us(), tick);
     const uint8_t want = (uint8_t)((tick - 1u) & 15u);
     if (syncs_ > 0 && !advanced_) {
       advance(have_cmd_ && cmd_.alive == want);
@@ -523,6 +553,10 @@ class Node {
   scara::DriveCommand applied_[2] = {{0, false}, {0, false}};
   uint64_t tick_ = 0, syncs_ = 0, bad_ = 0, cmd_missing_ = 0;
   uint8_t hb_alive_ = 0;
+  const bool realtime_ = std::strcmp(o_.timing, "realtime") == 0;
+  bool have_anchor_ = false;
+  int64_t anchor_ = 0;
+  hil_lat_t lat_{};  // real time: SYNC latency (note_sync)
 };
 
 }  // namespace
@@ -581,8 +615,16 @@ extern "C" int plant_node_main(int argc, char** argv, const char* const* foreign
     }
     plant.reset(o.seed, q0);
     char err[1024];
-    // before the transport: its threads (liblcm's receive thread) inherit the CPU
-    if (o.cpu >= 0 && hil_pin_cpu(o.cpu, err, sizeof err) != 0) {
+    // before the transport: its threads (liblcm's receive thread) inherit policy and CPU; real
+    // time: memory locked, SCHED_FIFO and the CPU where granted, and a line saying so
+    if (std::strcmp(o.timing, "realtime") == 0) {
+      hil_rt_grant_t g;
+      (void)hil_rt_setup(o.rt_priority, 1, o.cpu, &g);
+      hil_rt_print(stdout, "scara-plant", &g);
+    } else if (o.rt_priority > 0) {
+      std::fprintf(stderr, "scara-plant: --rt-priority applies to --timing realtime only\n");
+      return 2;
+    } else if (o.cpu >= 0 && hil_pin_cpu(o.cpu, err, sizeof err) != 0) {
       std::fprintf(stderr, "scara-plant: %s\n", err);
       return 2;
     }

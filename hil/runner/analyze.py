@@ -124,6 +124,12 @@ def checks(rows: list[dict], limits: dict, failure: dict | None, totals: dict,
         lim = limits.get(key)
         if lim is not None:
             add(key, totals[col], lim, totals[col] <= lim, what)
+    rt = totals.get("realtime") or {}
+    if rt.get("deadline_misses_log") is not None:
+        # the telemetry's count and the firmware's own must be the same number (issue 18)
+        add("deadline_misses_log", totals["deadline_misses"], rt["deadline_misses_log"],
+            totals["deadline_misses"] == rt["deadline_misses_log"],
+            "deadline misses in the telemetry = in the firmware's log")
     for key, col, what in (("min_crc_errors", "crc_errors", "bad-CRC frames detected"),
                            ("min_stale_frames", "stale_frames", "sensor samples missing at their deadline"),
                            ("min_alive_errors", "alive_errors", "frames with a repeated alive counter detected")):

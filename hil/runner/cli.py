@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from . import analyze, inputs, lcmlog, lcmtype, metrics, params, procs, report, scenario, telemetry
+from . import analyze, inputs, lcmlog, lcmtype, metrics, params, procs, realtime, report, scenario, telemetry
 from .params import ROOT
 from .supervise import Proc, Supervisor
 from .trace import PHASE_NAMES, PHASE_TRACK
@@ -291,6 +291,7 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     tot["truncated_logs"] = truncated
     tot["log_bytes"] = {os.path.basename(p): os.path.getsize(p) for p in logs}
     tot["ilc_table"] = ilc_table_status(sc, out)
+    tot["realtime"] = realtime.summary(sc, out, tr, tot["deadline_misses"])
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
     for k, f in (("truth_log", procs.F_TRUTH), ("candump", procs.F_CANDUMP), ("params", procs.F_PARAMS),
@@ -467,6 +468,8 @@ def print_result(doc: dict, out: str) -> None:
         print(f"  rms fn first/last {s['rms_fn_first']:.3f}/{s['rms_fn_last']:.3f} N "
               f"(ratio {s['rms_fn_ratio'] if s['rms_fn_ratio'] is not None else float('nan'):.3f}), "
               f"LP ratio {s['rms_fn_lp_ratio'] if s['rms_fn_lp_ratio'] is not None else float('nan'):.3f}")
+    for ln in realtime.console(doc.get("realtime")):
+        print(ln)
     spd = doc["speed"]
     print(f"  simulated {doc['sim_time_s']:.2f} s in {doc['wall_time_s']:.2f} s wall"
           + (f" ({spd:.1f}x real time)" if spd else ""))

@@ -143,6 +143,8 @@ def common_args(sc) -> list[str]:
     cpu = session_cpu(sc)
     if cpu is not None:
         a += ["--cpu", str(cpu)]
+    if sc.timing["mode"] == "realtime" and sc.timing.get("rt_priority", 0) > 0:
+        a += ["--rt-priority", str(sc.timing["rt_priority"])]  # docs/realtime.md
     return a
 
 

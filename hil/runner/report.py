@@ -100,6 +100,7 @@ def build(*, scenario, rows, summary, checks, failure, totals, sim_time_s, wall_
                       "truncated_logs": totals.get("truncated_logs", []),
                       "log_bytes": totals.get("log_bytes", {})},
         "ilc_table": totals.get("ilc_table"),
+        "realtime": totals.get("realtime"),  # None in lockstep (hil/runner/realtime.py)
         "processes": processes,
         "files": files,
         "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -166,6 +167,8 @@ def markdown(doc: dict) -> str:
     if s.get("repetitions_complete"):
         lines += ["", f"Last / first repetition: raw {_f(s['rms_fn_ratio'])}, LP {_f(s['rms_fn_lp_ratio'])}, "
                       f"HP {_f(s['rms_fn_hp_ratio'])}, tangential velocity {_f(s['rms_vt_ratio'])}."]
+    from . import realtime
+    lines += realtime.markdown(doc.get("realtime"))
     lines += ["", "## Checks", "", "| check | value | limit | result |", "|---|---|---|---|"]
     for c in doc["checks"]:
         v = c["value"]

@@ -159,6 +159,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
                                 doc="a process that makes no progress this long is declared hung"),
         "max_wall_s": Field("float", 3600.0, lo=1, hi=86400, unit="s",
                             doc="the whole session is stopped (failed) after this wall time"),
+        "rt_priority": Field("int", 80, lo=0, hi=99,
+                             doc="real time: the SCHED_FIFO priority the firmware and the plant ask for "
+                                 "(`--rt-priority`; 0 = none, SCHED_OTHER); where the system refuses it the "
+                                 "session runs without and says so (report.json `realtime`, docs/realtime.md)"),
         "cpu": Field("str", "auto",
                      doc="CPU the firmware and plant processes are pinned to (`--cpu`): `auto` = in "
                          "lockstep, both processes (lcm, socketcan) or both threads of `scara-sil` "

@@ -8,11 +8,20 @@
 #include <lcm/eventlog.h>
 
 #include "buslog.h"
+#include "logwriter.h"
 
 /* Logs are written per frame / per tick and flushed by the caller every few hundred ticks
  * (docs/scenarios.md): a large stdio buffer makes that one write(2) per flush instead of one
  * per 4 KiB. */
 #define LOG_BUF_SIZE (1u << 20)
+
+/* real time (hil_logwriter_enable): the file written by a thread of its own (logwriter.h); if
+ * that cannot be set up, directly */
+static FILE *async_file(FILE *f)
+{
+    FILE *w = hil_logwriter_ring() > 0 ? hil_logwriter_wrap(f, hil_logwriter_ring()) : NULL;
+    return w != NULL ? w : f;
+}
 
 struct hil_candump {
     FILE *f;
@@ -37,6 +46,7 @@ hil_candump_t *hil_candump_open(const char *path, const char *iface, char *err, 
         free(c);
         return NULL;
     }
+    c->f = async_file(c->f);
     (void)setvbuf(c->f, NULL, _IOFBF, LOG_BUF_SIZE);
     snprintf(c->iface, sizeof c->iface, "%s", iface);
     return c;
@@ -83,6 +93,7 @@ hil_lcmlog_t *hil_lcmlog_open(const char *path, char *err, size_t errlen)
         free(l);
         return NULL;
     }
+    l->log->f = async_file(l->log->f);
     (void)setvbuf(l->log->f, NULL, _IOFBF, LOG_BUF_SIZE); /* nothing written yet */
     return l;
 }

@@ -59,6 +59,7 @@ def main():
     ap.add_argument("--seed", required=True, type=int)
     ap.add_argument("--fault", action="append", default=[])
     ap.add_argument("--cpu", type=int)  # the real nodes pin their threads; the fake only checks the form
+    ap.add_argument("--rt-priority", type=int)  # real time: the real nodes ask for SCHED_FIFO
     if role == "firmware":
         ap.add_argument("--params", required=True)
         ap.add_argument("--repetitions", required=True, type=int)

@@ -33,6 +33,7 @@
 #include "ilc_file.h"
 #include "params_file.h"
 #include "params_gen.h"
+#include "rtsched.h"
 #include "scara_telemetry_t.h"
 #include "transport.h"
 
@@ -110,6 +111,7 @@ typedef struct {
     int64_t rx, tx, crc_errors, alive_errors, stale, lost, malformed, deadline_misses;
     double exec_us, jitter_us, exec_max_us, jitter_max_us;
     double exec_sum_us;
+    hil_lat_t wake; /* real time: wake-up latency of each tick against its ideal instant */
 } node_t;
 
 /* ---- command line ---------------------------------------------------------------------------- */
@@ -148,8 +150,10 @@ static void usage(FILE *f, const char *prog)
             "  --wait-ms MS          lockstep: wait this long for a tick's sensor frames (2000)\n"
             "  --rt-deadline-us US   realtime: sensor frames later than this after SYNC are stale\n"
             "                        (600)\n"
-            "  --rt-priority P       realtime: run under SCHED_FIFO priority P (1..99) with memory\n"
-            "                        locked (needs root or CAP_SYS_NICE; refused otherwise)\n"
+            "  --rt-priority P       realtime: run under SCHED_FIFO priority P (1..99) where the\n"
+            "                        system grants it (root or CAP_SYS_NICE); real time always\n"
+            "                        locks memory and pins --cpu where granted, and prints what\n"
+            "                        was requested and granted (docs/realtime.md)\n"
             "  --cpu N               run on CPU N only (as taskset -c N); give the plant the\n"
             "                        same one in lockstep: the hand-over of each tick is then a\n"
             "                        context switch, not a wake-up on another CPU (docs/bus.md)\n"
@@ -927,6 +931,11 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
     n->rx = n->tx = 0;
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
+    if (!n->o.lockstep) {
+        /* the 1 kHz grid on whole milliseconds of CLOCK_MONOTONIC: the plant, on the same
+         * machine, measures each SYNC's arrival against the same ideal instants */
+        next.tv_nsec = (next.tv_nsec / 1000000L) * 1000000L;
+    }
     const long period_us = (long)cfg->tick_us;
     int rc = 0;
     for (n->tick = 0;; n->tick++) {
@@ -947,6 +956,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
             t_sync = now_mono_us();
             n->jitter_us = (double)(t_sync - ts_us(&next));
+            hil_lat_add(&n->wake, t_sync - ts_us(&next), period_us);
             if (n->jitter_us > n->jitter_max_us) {
                 n->jitter_max_us = n->jitter_us;
             }
@@ -1141,18 +1151,21 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             rc = 1;
             break;
         }
+        /* real time: a deadline miss = this tick's Drive_Command handed to the transport after
+         * the ideal instant of SYNC k+1 (the drives apply it at SYNC k+1: a later one acts a
+         * tick late); counted in this tick's own telemetry, so the log's last record and the
+         * console agree (docs/realtime.md) */
+        if (!n->o.lockstep) {
+            struct timespec next_start = next;
+            timespec_add_us(&next_start, period_us);
+            if (now_mono_us() > ts_us(&next_start)) {
+                n->deadline_misses++;
+            }
+            tm.deadline_misses = n->deadline_misses;
+        }
         if (write_telemetry(n, &tm) != 0) {
             rc = 1;
             break;
-        }
-        if (!n->o.lockstep) {
-            struct timespec end_ts;
-            clock_gettime(CLOCK_MONOTONIC, &end_ts);
-            struct timespec next_start = next;
-            timespec_add_us(&next_start, period_us);
-            if (ts_us(&end_ts) > ts_us(&next_start)) {
-                n->deadline_misses++;
-            }
         }
         if (n->tick % 200 == 0) {
             hil_candump_flush(n->candump);
@@ -1260,20 +1273,18 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
                cfg.tick_us);
         return 0;
     }
-    if (n->o.rt_priority > 0) {
-        if (n->o.lockstep) {
-            fprintf(stderr, "scara-fc: --rt-priority applies to --timing realtime only\n");
-            return 2;
-        }
-        const struct sched_param sp = {.sched_priority = (int)n->o.rt_priority};
-        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0 || mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-            fprintf(stderr, "scara-fc: --rt-priority %ld: %s (needs root or CAP_SYS_NICE and "
-                            "CAP_IPC_LOCK)\n", n->o.rt_priority, strerror(errno));
-            return 2;
-        }
+    if (n->o.rt_priority > 0 && n->o.lockstep) {
+        fprintf(stderr, "scara-fc: --rt-priority applies to --timing realtime only\n");
+        return 2;
     }
-    /* before the transport: its threads (liblcm's receive thread) inherit the CPU */
-    if (n->o.cpu >= 0 && hil_pin_cpu(n->o.cpu, err, sizeof err) != 0) {
+    /* real time: memory locked, SCHED_FIFO (--rt-priority) and the CPU (--cpu) where the system
+     * grants them, and a line saying what was requested and granted (docs/realtime.md); before
+     * the transport: its threads (liblcm's receive thread) inherit policy and CPU */
+    if (!n->o.lockstep) {
+        hil_rt_grant_t g;
+        (void)hil_rt_setup((int)n->o.rt_priority, 1, n->o.cpu, &g);
+        hil_rt_print(stdout, "scara-fc", &g);
+    } else if (n->o.cpu >= 0 && hil_pin_cpu(n->o.cpu, err, sizeof err) != 0) {
         fprintf(stderr, "scara-fc: %s\n", err);
         return 2;
     }
@@ -1329,6 +1340,9 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
                n->jitter_max_us);
     }
     printf("\n");
+    if (!n->o.lockstep) {
+        hil_lat_print(stdout, "scara-fc", "wake-up latency", &n->wake);
+    }
     hil_candump_close(n->candump);
     hil_lcmlog_close(n->tlog);
     if (n->pub != NULL) {

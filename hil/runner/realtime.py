@@ -1,0 +1,145 @@
+"""The real-time part of a session's report (docs/realtime.md): what each process asked the
+system for (SCHED_FIFO and its priority, locked memory, the CPU) and what it was granted, and
+why not; the wake-up latency of every firmware tick against its ideal instant (from the
+telemetry's jitter_us) and of every SYNC's arrival at the plant (the plant's log); the deadline
+misses, from the telemetry and from the firmware's own log (they must agree).
+
+The processes print (hil/transport/rtsched.h):
+  <prog>: realtime: requested policy=P priority=N mlock=0|1 cpu=C; granted policy=... [; not granted: WHY]
+  <prog>: wake-up latency: n=N p50_us=A p99_us=B max_us=C late=L      (scara-fc)
+  <prog>: SYNC latency: n=N p50_us=A p99_us=B max_us=C late=L         (scara-plant)
+and scara-fc's last line "...; deadline misses N, max jitter X us".
+"""
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+
+MISS_DEFINITION = ("a tick misses its deadline when its Drive_Command is handed to the transport after "
+                   "the ideal instant of the next SYNC (t0 + (k+1) x tick_us): the drives then apply it a "
+                   "tick late; counted in that tick's own telemetry record")
+LATENCY_DEFINITION = ("firmware: wake-up of tick k minus its ideal instant t0 + k x tick_us "
+                      "(clock_nanosleep TIMER_ABSTIME on CLOCK_MONOTONIC); plant: arrival of SYNC k minus "
+                      "the same ideal instant (t0 on a whole millisecond of CLOCK_MONOTONIC), i.e. the "
+                      "firmware's wake-up latency plus the transport")
+
+_GRANT = re.compile(r"^(scara-fc|scara-plant): realtime: requested (?P<req>[^;]*); granted (?P<got>[^;]*)"
+                    r"(?:; not granted: (?P<why>.*))?$", re.M)
+_LAT = re.compile(r"^(scara-fc|scara-plant): (wake-up latency|SYNC latency): (?P<kv>n=.*)$", re.M)
+_MISSES = re.compile(r"^scara-fc: .*; deadline misses (\d+), max jitter", re.M)
+_ROLE = {"scara-fc": "firmware", "scara-plant": "plant"}
+
+
+def _kv(text: str) -> dict:
+    out = {}
+    for k, v in re.findall(r"(\w+)=(\S+)", text):
+        try:
+            out[k] = int(v)
+        except ValueError:
+            out[k] = v
+    return out
+
+
+def _sched(kv: dict) -> dict:
+    return {"policy": kv.get("policy"), "priority": kv.get("priority"),
+            "mlock": bool(kv.get("mlock")), "cpu": None if kv.get("cpu", -1) < 0 else kv.get("cpu")}
+
+
+def _logs(out: str) -> str:
+    text = ""
+    for role in ("firmware", "plant", "sil"):
+        try:
+            with open(os.path.join(out, f"{role}.log"), encoding="utf-8", errors="replace") as fh:
+                text += fh.read()
+        except OSError:
+            pass
+    return text
+
+
+def stats(values) -> dict:
+    """n, p50, p99, max [µs] of latency samples (NaN dropped); the quantile is the smallest sample
+    with at least q·n samples at or below it (as hil_lat_quantile)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {"n": 0, "p50_us": None, "p99_us": None, "max_us": None}
+    return {"n": int(v.size), "p50_us": float(np.quantile(v, 0.5, method="inverted_cdf")),
+            "p99_us": float(np.quantile(v, 0.99, method="inverted_cdf")), "max_us": float(v.max())}
+
+
+def summary(sc, out: str, tr, misses: int) -> dict | None:
+    """report.json's `realtime` object of a session folder (None in lockstep)."""
+    if sc.timing["mode"] != "realtime":
+        return None
+    text = _logs(out)
+    procs = {}
+    for m in _GRANT.finditer(text):
+        procs[_ROLE[m.group(1)]] = {"requested": _sched(_kv(m.group("req"))), "granted": _sched(_kv(m.group("got"))),
+                                    "not_granted": m.group("why")}
+    for m in _LAT.finditer(text):
+        kv = _kv(m.group("kv"))
+        procs.setdefault(_ROLE[m.group(1)], {})["log_latency_us"] = {
+            "n": kv.get("n"), "p50_us": kv.get("p50_us"), "p99_us": kv.get("p99_us"), "max_us": kv.get("max_us"),
+            "late": kv.get("late")}
+    fw = procs.setdefault("firmware", {})
+    fw["latency_us"] = stats(tr["jitter_us"]) if len(tr) else stats([])
+    pl = procs.get("plant", {})
+    if "log_latency_us" in pl:
+        pl["latency_us"] = {k: pl["log_latency_us"][k] for k in ("n", "p50_us", "p99_us", "max_us")}
+    logged = [int(x) for x in _MISSES.findall(text)]
+    return {"tick_us": int(sc.firmware_params.get("tick_us", 1000)),
+            "deadline_misses": misses, "deadline_misses_log": logged[-1] if logged else None,
+            "miss_definition": MISS_DEFINITION, "latency_definition": LATENCY_DEFINITION,
+            "processes": procs}
+
+
+def _fmt(v) -> str:
+    return "—" if v is None else (f"{v:.0f}" if isinstance(v, float) else str(v))
+
+
+def _sched_text(s: dict | None) -> str:
+    if not s:
+        return "—"
+    t = s["policy"] + (f" {s['priority']}" if s.get("priority") else "")
+    t += ", memory locked" if s.get("mlock") else ", memory not locked"
+    t += f", CPU {s['cpu']}" if s.get("cpu") is not None else ", any CPU"
+    return t
+
+
+def markdown(rt: dict | None) -> list[str]:
+    """The report.md section (empty in lockstep)."""
+    if not rt:
+        return []
+    lines = ["", "## Real time", "",
+             "| process | requested | granted | not granted (why) | latency p50 [µs] | p99 [µs] | max [µs] | samples |",
+             "|---|---|---|---|---:|---:|---:|---:|"]
+    for role in ("firmware", "plant"):
+        p = rt["processes"].get(role)
+        if not p:
+            continue
+        lat = p.get("latency_us") or {}
+        lines.append(f"| {role} | {_sched_text(p.get('requested'))} | {_sched_text(p.get('granted'))} | "
+                     f"{p.get('not_granted') or '—'} | {_fmt(lat.get('p50_us'))} | {_fmt(lat.get('p99_us'))} | "
+                     f"{_fmt(lat.get('max_us'))} | {_fmt(lat.get('n'))} |")
+    lines += ["", f"Deadline misses: **{rt['deadline_misses']}** (firmware log: {_fmt(rt['deadline_misses_log'])}). "
+              f"A miss: {rt['miss_definition']}. Latency: {rt['latency_definition']}."]
+    return lines
+
+
+def console(rt: dict | None) -> list[str]:
+    """Lines for hil/run's result."""
+    if not rt:
+        return []
+    out = []
+    for role in ("firmware", "plant"):
+        p = rt["processes"].get(role)
+        if not p:
+            continue
+        lat = p.get("latency_us") or {}
+        out.append(f"  real time, {role}: requested {_sched_text(p.get('requested'))}; granted "
+                   f"{_sched_text(p.get('granted'))}" + (f"; NOT granted: {p['not_granted']}" if p.get("not_granted") else "")
+                   + f"; latency p50/p99/max {_fmt(lat.get('p50_us'))}/{_fmt(lat.get('p99_us'))}/{_fmt(lat.get('max_us'))} µs")
+    out.append(f"  real time: deadline misses {rt['deadline_misses']} (firmware log: {_fmt(rt['deadline_misses_log'])})")
+    return out
