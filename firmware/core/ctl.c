@@ -932,7 +932,10 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
                                    .vt_step = cfg->vt_step,
                                    .dt_q32 = cfg->dt_q32,
                                    .ticks = st->phase_ticks,
-                                   .trk_len = cfg->trk_len};
+                                   .trk_len = cfg->trk_len,
+                                   .contact = st->tf.contact,
+                                   .fn = fn,
+                                   .pe = {kp.x, kp.y}};
         bool done = false;
         const uint32_t mst = ctl_modes_step(&cfg->modes, &st->ms, &mi, tau_mode, &tm->md, &done);
         if ((mst & MODE_ST_SINGULAR) != 0U) {

@@ -5,6 +5,9 @@
 
 #include "dyn_model_gen.h"
 
+/* the contour's inward offset at most the straight press's range (bk_press ≤ 0.05 m, Q7.24) */
+#define CTL_MODES_CT_DEPTH_MAX ((q24_t)838861)
+
 /* round(num / den), den > 0 (configuration time only). */
 static int64_t cm_div_round(int64_t num, int64_t den)
 {
@@ -213,6 +216,16 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
     }
     mc->acc_t = fix_shift_sat(p->vt_acc, -8);
     mc->legs = (uint32_t)p->bk_legs;
+    /* contour reference (mode_contour.h) */
+    if (p->mode_ref != 0 && p->mode_ref != 1) {
+        return cm_fail(err, PARAM_MODE_REF, p->mode_ref, "must be 0 (straight) or 1 (contour)");
+    }
+    mc->contour = p->mode_ref == 1;
+    if (mode_contour_config(&mc->ct, p->ct_k, p->ct_lead) != 0) {
+        return cm_fail(err, PARAM_CT_K, p->ct_k,
+                       "contour reference refused (ct_k >= 513 N/m, ct_lead > 0)");
+    }
+    mc->fn_set = p->fn_set;
     return 0;
 }
 
@@ -238,7 +251,12 @@ void ctl_modes_start(const ctl_modes_config_t *mc, ctl_modes_state_t *ms, uint8_
     } else if (mode == CTL_MODES_IMPEDANCE && mc->imp.variant != (int32_t)MODE_IMP_S1) {
         kstat = mc->imp.kp[0][0];
     }
-    if (kstat > 0 && fn > 0) {
+    if (mc->contour) {
+        /* the depth of the contact force and of fn_set, both at 1/k + 1/K (mode_contour.h) */
+        ms->d = mode_contour_depth(&mc->ct, fn, kstat, CTL_MODES_CT_DEPTH_MAX);
+        ms->dmax = mode_contour_depth(&mc->ct, mc->fn_set, kstat, CTL_MODES_CT_DEPTH_MAX);
+        mode_contour_reset(&mc->ct, &ms->ct, pe, fn, cn, sn);
+    } else if (kstat > 0 && fn > 0) {
         const int64_t d0 = (((int64_t)fn << 20) + kstat / 2) / kstat; /* Q16·2^20 / Q12 → Q24 */
         ms->d = (d0 > (int64_t)mc->press) ? mc->press : (q24_t)d0;
     }
@@ -272,6 +290,8 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
 {
     const bool position_law = ms->mode == CTL_MODES_COMPLIANCE || ms->mode == CTL_MODES_IMPEDANCE;
     const bool no_slide = ms->mode == CTL_MODES_FORCEREG;
+    const bool contour = mc->contour && !no_slide; /* S14/S15 hold p_c0 (book Ch.4 §1) */
+    q24_t ds = 0;                                  /* contour: the advance asked this tick */
     /* trajectory: press along n0, then a trapezoidal slide along t0. p_d of this tick is taken
      * from the state before it advances, so the first tracking tick has p_d = p_e (bumpless) */
     q24_t dd = 0;  /* ḋ [m/s] */
@@ -281,7 +301,14 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
     const q24_t s = mode_acc_to(ms->s, 24U);
     const q24_t sd = ms->sd;
     if (in->ticks < mc->press_ticks || no_slide) {
-        if (position_law && ms->d < mc->press) {
+        if (contour && ms->d != ms->dmax) {
+            /* from the contact force's depth to fn_set's, at app_speed, either way */
+            const bool up = ms->d < ms->dmax;
+            const q24_t n =
+                up ? fix_add_sat(ms->d, mc->press_step) : fix_sub_sat(ms->d, mc->press_step);
+            ms->d = (up ? n > ms->dmax : n < ms->dmax) ? ms->dmax : n;
+            dd = up ? mc->press_speed : fix_neg_sat(mc->press_speed);
+        } else if (!contour && position_law && ms->d < mc->press) {
             const q24_t n = fix_add_sat(ms->d, mc->press_step);
             ms->d = (n > mc->press) ? mc->press : n;
             dd = mc->press_speed;
@@ -290,7 +317,9 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
             *done = true;
         }
     } else {
-        if (position_law) {
+        if (mc->contour) { /* = contour: no_slide is false here */
+            ms->d = ms->dmax;
+        } else if (position_law) {
             ms->d = mc->press;
         }
         /* trapezoidal speed: accelerate to vt_set, decelerate at vt_acc so as to stop at
@@ -329,17 +358,52 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
             ms->sd = (n < target) ? target : n;
             sdd = fix_neg_sat(mc->acc_t);
         }
-        (void)mode_integ(&ms->s, ms->sd, 24U, in->dt_q32, MODE_ACC_LIM);
+        if (contour) {
+            const q24_t s_old = mode_acc_to(ms->sref, 24U);
+            (void)mode_integ(&ms->sref, ms->sd, 24U, in->dt_q32, MODE_ACC_LIM);
+            ds = fix_sub_sat(mode_acc_to(ms->sref, 24U), s_old);
+        } else {
+            (void)mode_integ(&ms->s, ms->sd, 24U, in->dt_q32, MODE_ACC_LIM);
+        }
     }
     mode_in_t mi;
     memset(&mi, 0, sizeof mi);
+    q24_t pd_ct[2] = {0, 0};
+    q24_t s_tm = s;
+    q24_t sd_ct = sd;
+    const q30_t n_now[2] = {in->cn, in->sn};
+    const q30_t t_now[2] = {in->sn, fix_neg_sat(in->cn)};
+    if (contour) {
+        /* the reference on the surface under the probe (mode_contour.h) */
+        const mode_contour_in_t ci = {.pe = {in->pe[0], in->pe[1]},
+                                      .fn = in->fn,
+                                      .cn = in->cn,
+                                      .sn = in->sn,
+                                      .contact = in->contact,
+                                      .ds = ds,
+                                      .depth = d};
+        (void)mode_contour_step(&mc->ct, &ms->ct, &ci, pd_ct);
+        ms->s = ms->ct.path;
+        s_tm = mode_acc_to(ms->s, 24U);
+        if ((ms->ct.st & MODE_CT_LOST) != 0U) {
+            sd_ct = 0; /* c is held */
+            sdd = 0;
+        }
+    }
     for (unsigned i = 0; i < 2U; i++) {
         mi.q[i] = in->q[i];
         mi.qd[i] = fix_shift_sat(in->qd[i], -8); /* Q24 → Q16 */
         mi.f[i] = in->f[i];
-        mi.pd[i] = fix_add_sat(fix_add_sat(ms->p0[i], along(d, ms->n0[i])), along(s, ms->t0[i]));
-        mi.pd_d[i] = fix_add_sat(along(dd, ms->n0[i]), along(sd, ms->t0[i]));
-        mi.pd_dd[i] = fix_mul(sdd, ms->t0[i], 30U);
+        if (contour) {
+            mi.pd[i] = pd_ct[i];
+            mi.pd_d[i] = fix_add_sat(along(dd, n_now[i]), along(sd_ct, t_now[i]));
+            mi.pd_dd[i] = fix_mul(sdd, t_now[i], 30U);
+        } else {
+            mi.pd[i] =
+                fix_add_sat(fix_add_sat(ms->p0[i], along(d, ms->n0[i])), along(s, ms->t0[i]));
+            mi.pd_d[i] = fix_add_sat(along(dd, ms->n0[i]), along(sd, ms->t0[i]));
+            mi.pd_dd[i] = fix_mul(sdd, ms->t0[i], 30U);
+        }
     }
     mi.n[0] = in->cn;
     mi.n[1] = in->sn;
@@ -414,7 +478,7 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
     for (unsigned j = 0; j < MODE5_NPI; j++) {
         tm->pi[j] = (pi != NULL) ? pi[j] : 0;
     }
-    tm->s = s;
+    tm->s = s_tm;
     tm->mstat = st;
     if (ltm != NULL) {
         tm->law = *ltm;

@@ -25,6 +25,12 @@
  * The regulators S21/S25 assume a constant p_d (book Ch.5): they follow the same press/slide
  * trajectory, lag behind it while p_d moves (no ṗ_d feed-forward in (5.15)/(5.81)) and regulate
  * at the hold at its end.
+ * Contour reference (mode_ref = 1, mode_contour.h, docs/modes-contour.md): p_d = c + d n instead,
+ * c on the surface estimated under the probe, advanced along the current task-frame tangent by
+ * the same trapezoidal ṡ (s = the distance c went: trk_len is measured along the contour), held
+ * out of contact; d ramps at app_speed from the contact force's depth to
+ * fn_set (1/ct_k + 1/K) (K = K_P for S8, K_p for S10/S11, none for the other laws);
+ * ṗ_d = ḋ n + ṡ t, p̈_d = s̈ t (current n, t).
  * S14/S15 assign no trajectory (book Ch.4 §1): they hold p_e(contact) and end the tracking phase
  * after bk_press_s. Gravity: none — the SCARA's joint axes are vertical, g(q) ≡ 0 (dyn.h); no
  * gravity term is computed or faked. Friction: ctl adds only its Coulomb compensation to a
@@ -41,6 +47,7 @@
 #include "kin.h"
 #include "mode_common.h"
 #include "mode_compliance.h"
+#include "mode_contour.h"
 #include "mode_forcereg.h"
 #include "mode_impedance.h"
 #include "mode_parallel.h"
@@ -80,6 +87,9 @@ typedef struct {
     q24_t press_speed;         /* app_speed [m/s] */
     q16_t acc_t;               /* vt_acc [m/s²] Q15.16 (p̈_d while ṡ ramps) */
     uint32_t legs;             /* bk_legs: slide legs (1: one slide; odd legs come back) */
+    bool contour;              /* mode_ref = 1: the contour reference (mode_contour.h) */
+    mode_contour_config_t ct;  /* ct_k, ct_lead */
+    q16_t fn_set;              /* fn_set [N] (the contour depth's force) */
 } ctl_modes_config_t;
 
 /* The running law's state: only the member of the latched mode is live. */
@@ -103,6 +113,9 @@ typedef struct {
     q24_t sd;           /* slide speed ṡ [m/s] */
     uint32_t end_ticks; /* ticks held at the end of the slide */
     uint32_t leg;       /* slide legs completed (bk_legs) */
+    q24_t dmax;         /* contour: the inward offset of fn_set [m] */
+    int64_t sref;       /* contour: ∫ṡ dt [m] Q16.48 (the advance asked of the reference) */
+    mode_contour_state_t ct;
     ctl_modes_law_t law;
 } ctl_modes_state_t;
 
@@ -159,6 +172,9 @@ typedef struct {
     uint32_t dt_q32; /* period [s] Q0.32 */
     uint32_t ticks;  /* ticks since the contact (0 at the first tracking tick) */
     q24_t trk_len;   /* slide length (0: until stopped) [m] */
+    bool contact;    /* the task frame's contact gate (contour reference) */
+    q16_t fn;        /* normal force nᵀf [N] (contour reference) */
+    q24_t pe[2];     /* tip position p_e = FK(q) [m] (ctl's; contour reference) */
 } ctl_modes_in_t;
 
 /*
