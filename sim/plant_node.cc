@@ -43,6 +43,8 @@ void on_signal(int sig) { g_stop = sig; }
 
 constexpr const char* kTruthChannel = "SCARA_TRUTH";
 constexpr int kMissingCmdLimit = 10;  // ticks without a command before the drives disable
+constexpr unsigned kSyncCounterMax = 240;  // CANopen SYNC counter 1..240 (overflow value)
+constexpr uint8_t kStateBootUp = 0, kStateStopped = 4, kStateOperational = 5, kStatePreOp = 127;
 
 struct Opts {
   const char* transport = nullptr;
@@ -262,7 +264,7 @@ class Node {
   int run() {
     int64_t last_hb = -1000000;
     int64_t last_sync = now_mono_us();
-    send_heartbeats(0);  // boot-up
+    if (send_heartbeats(kStateBootUp) != 0) return 1;
     for (;;) {
       if (g_stop) {
         std::fprintf(stderr, "scara-plant: stopped by signal after %" PRIu64 " SYNCs\n", syncs_);
@@ -270,7 +272,7 @@ class Node {
       }
       const int64_t now = now_mono_us();
       if (!operational_ && now - last_hb >= 100000) {
-        if (send_heartbeats(127) != 0) return 1;
+        if (send_heartbeats(kStatePreOp) != 0) return 1;
         last_hb = now;
       }
       if (operational_ && now - last_sync > (int64_t)o_.wait_ms * 1000) {
@@ -293,25 +295,24 @@ class Node {
       }
       can_e2e_status_t es;
       if (idx == CANMSG_IDX_NMT) {
+        // CANopen NMT (no E2E): a frame of another length or an unknown command is not obeyed
         canmsg_nmt_t m;
-        const canmsg_status_t cs = canmsg_nmt_decode(&m, f.data, f.len, &e2e_[idx], &es);
-        if (cs != CANMSG_OK && !(cs == CANMSG_ERR_E2E && (es == CAN_E2E_WRONG_SEQUENCE ||
-                                                          es == CAN_E2E_REPEATED))) {
+        if (canmsg_nmt_decode(&m, f.data, f.len, &e2e_[idx], &es) != CANMSG_OK) {
           bad_++;
-          continue;  // an NMT with a bad CRC is not obeyed
+          continue;
         }
-        if (cs != CANMSG_OK && canmsg_nmt_unpack(&m, f.data, f.len) != CANMSG_OK) continue;
         if (m.node != 0 && (m.node < 2 || m.node > 4)) continue;
         if (m.command == CANMSG_NMT_COMMAND_START && !operational_) {
           operational_ = true;
           last_sync = now_mono_us();
-          if (send_heartbeats(5) != 0) return 1;
+          if (send_heartbeats(kStateOperational) != 0) return 1;
           std::printf("scara-plant: operational on %s\n", hil_transport_name(bus_));
           std::fflush(stdout);
         } else if (m.command == CANMSG_NMT_COMMAND_START) {
           // already operational (e.g. a restarted controller): say so again
-          if (send_heartbeats(5) != 0) return 1;
+          if (send_heartbeats(kStateOperational) != 0) return 1;
         } else if (m.command == CANMSG_NMT_COMMAND_STOP) {
+          if (send_heartbeats(kStateStopped) != 0) return 1;
           std::printf("scara-plant: NMT stop after %" PRIu64 " SYNCs (%.3f s simulated); "
                       "frames rejected %" PRIu64 ", commands missing %" PRIu64 "\n",
                       syncs_, plant_.truth().t, bad_, cmd_missing_);
@@ -319,17 +320,25 @@ class Node {
           return 0;
         }
       } else if (idx == CANMSG_IDX_SYNC) {
+        // CANopen SYNC, counter 1..240 = (tick mod 240) + 1: the tick is counted from it
         canmsg_sync_t m;
         if (canmsg_sync_decode(&m, f.data, f.len, &e2e_[idx], &es) != CANMSG_OK) {
-          if (!(es == CAN_E2E_WRONG_SEQUENCE)) {
+          bad_++;
+          continue;
+        }
+        if (!operational_) continue;
+        uint64_t tick = (uint64_t)(m.counter - 1u);
+        if (syncs_ > 0) {
+          const unsigned d = (m.counter + kSyncCounterMax - sync_counter_) % kSyncCounterMax;
+          if (d == 0) {  // the same counter again: a repeated (stale) SYNC is not obeyed
             bad_++;
             continue;
           }
-          if (canmsg_sync_unpack(&m, f.data, f.len) != CANMSG_OK) continue;
+          tick = tick_ + d;  // d - 1 SYNCs lost
         }
-        if (!operational_) continue;
+        sync_counter_ = m.counter;
         last_sync = now_mono_us();
-        if (on_sync(m.tick) != 0) return 1;
+        if (on_sync((uint32_t)tick) != 0) return 1;
       } else if (idx == CANMSG_IDX_DRIVE_COMMAND) {
         canmsg_drive_command_t m;
         if (canmsg_drive_command_decode(&m, f.data, f.len, &e2e_[idx], &es) != CANMSG_OK) {
@@ -397,12 +406,15 @@ class Node {
     return 0;
   }
 
+  // The three nodes' CANopen heartbeats (one byte: the NMT state), as one burst (with the
+  // answers to a SYNC when sent from on_sync): a listening controller hears all three or none.
   int send_heartbeats(uint8_t state) {
     uint8_t b[8];
-    const uint8_t a = (uint8_t)(hb_alive_++ & 15u);
-    canmsg_heartbeat_drive1_t h1{0, a, state};
-    canmsg_heartbeat_drive2_t h2{0, a, state};
-    canmsg_heartbeat_ft_sensor_t h3{0, a, state};
+    canmsg_heartbeat_drive1_t h1{state};
+    canmsg_heartbeat_drive2_t h2{state};
+    canmsg_heartbeat_ft_sensor_t h3{state};
+    const bool own_burst = !batching_;
+    batching_ = true;
     if (canmsg_heartbeat_drive1_encode(b, sizeof b, &h1) != CANMSG_OK ||
         send(CANMSG_HEARTBEAT_DRIVE1_ID, b, CANMSG_HEARTBEAT_DRIVE1_LEN) != 0)
       return -1;
@@ -412,7 +424,7 @@ class Node {
     if (canmsg_heartbeat_ft_sensor_encode(b, sizeof b, &h3) != CANMSG_OK ||
         send(CANMSG_HEARTBEAT_FT_SENSOR_ID, b, CANMSG_HEARTBEAT_FT_SENSOR_LEN) != 0)
       return -1;
-    return 0;
+    return own_burst ? flush_batch() : 0;
   }
 
   // Advance from SYNC k-1 to SYNC k with the command computed in tick k-1 (matched: its alive
@@ -476,7 +488,7 @@ class Node {
     if (canmsg_ft_data_encode(b, sizeof b, &ft) != CANMSG_OK ||
         send(CANMSG_FT_DATA_ID, b, CANMSG_FT_DATA_LEN) != 0)
       return -1;
-    if (tick % 100u == 0 && send_heartbeats(5) != 0) return -1;
+    if (tick % 100u == 0 && send_heartbeats(kStateOperational) != 0) return -1;
     if (flush_batch() != 0) return -1;
     if ((truth_ || pub_) && write_truth(tick, g) != 0) return -1;
     return 0;
@@ -552,7 +564,7 @@ class Node {
   bool batching_ = false;  // physics already advanced to the coming SYNC (on the command)
   scara::DriveCommand applied_[2] = {{0, false}, {0, false}};
   uint64_t tick_ = 0, syncs_ = 0, bad_ = 0, cmd_missing_ = 0;
-  uint8_t hb_alive_ = 0;
+  uint8_t sync_counter_ = 0;  // the last SYNC's counter
   const bool realtime_ = std::strcmp(o_.timing, "realtime") == 0;
   bool have_anchor_ = false;
   int64_t anchor_ = 0;

@@ -115,7 +115,7 @@ def markdown(db, f_nom, f_data, rows, total, total_classic):
         did = attr(m, 'E2E_DataID', 0)
         out.append(f'| 0x{m.frame_id:03X} | {m.name} | {", ".join(m.senders)} → '
                    f'{", ".join(recv)} | {m.length} | {"" if kind == "cyclic" else "≥ "}{p} ms'
-                   f'{"" if kind == "cyclic" else " (event)"} | 0x{did:04X} | {t:.1f} µs | '
+                   f'{"" if kind == "cyclic" else " (event)"} | {f"0x{did:04X}" if did else "— (CANopen)"} | {t:.1f} µs | '
                    f'{100 * load:.2f} % |')
     out += ['', f'**Total worst-case load: {100 * total:.1f} %** of the nominal bit rate '
             f'(limit 60 %). The same frames as classic CAN at {f_nom / 1e6:g} Mbit/s: '

@@ -19,6 +19,11 @@ Supported DBC subset (anything else is refused with file:line and the reason): s
 11-bit ids, Intel (little-endian) signals, no multiplexing, integer raw values up to 32 bits,
 the attributes GenMsgCycleTime, GenMsgSendType, GenMsgDelayTime, VFrameFormat, CANFD_BRS,
 E2E_DataID, E2E_MaxDeltaCounter, Baudrate, BaudrateCANFD.
+
+E2E: a frame with an E2E_DataID carries CRC at bits 0|8 and Alive at 8|4 (can_e2e.h); encode
+adds the protection, decode checks it.  E2E_DataID 0 = no E2E, allowed only for the CANopen
+frames whose layout CiA 301 fixes (NMT 0x000, SYNC 0x080, heartbeats 0x701..0x77F): their
+encode / decode are pack / unpack (the e2e arguments are not touched, the status is OK).
 """
 import argparse
 import math
@@ -237,6 +242,11 @@ def _attr(db, msg, name):
     return v
 
 
+def _canopen_fixed_layout(frame_id):
+    """NMT, SYNC, heartbeat: the CANopen frames whose payload CiA 301 fixes."""
+    return frame_id in (0x000, 0x080) or 0x701 <= frame_id <= 0x77F
+
+
 def _c_ident(name):
     s = re.sub(r'(?<=[a-z0-9])([A-Z])', r'_\1', name)
     s = re.sub(r'(?<=[A-Z])([A-Z][a-z])', r'_\1', s)
@@ -270,9 +280,14 @@ def _defaults_and_checks(db, path):
         m.max_delta = int(_attr(db, m, 'E2E_MaxDeltaCounter') or 2)
         if not 1 <= m.max_delta <= 15:
             err(f'E2E_MaxDeltaCounter {m.max_delta} outside 1..15')
-        if m.data_id == 0 or m.data_id > 0xFFFF:
-            err(f'E2E_DataID {m.data_id} invalid (expected a unique 16-bit value, not 0)')
-        if m.data_id in data_ids:
+        m.e2e = m.data_id != 0
+        if m.data_id > 0xFFFF:
+            err(f'E2E_DataID {m.data_id} invalid (expected a unique 16-bit value)')
+        if not m.e2e and not _canopen_fixed_layout(m.frame_id):
+            err(f'E2E_DataID 0 (no E2E) on id 0x{m.frame_id:03X}: only the CANopen frames NMT '
+                '(0x000), SYNC (0x080) and heartbeat (0x701..0x77F) may go without E2E '
+                '(expected a unique 16-bit data id, not 0)')
+        if m.e2e and m.data_id in data_ids:
             err(f'E2E_DataID 0x{m.data_id:04X} already used by {data_ids[m.data_id]}')
         data_ids[m.data_id] = m.name
         if m.sender not in db.nodes:
@@ -312,10 +327,15 @@ def _defaults_and_checks(db, path):
                     serr(f'value table entry {v} outside the range [{sg.raw_min}, {sg.raw_max}]')
         names = {sg.name: sg for sg in m.signals}
         crc, alive = names.get('CRC'), names.get('Alive')
-        if not (crc and crc.start == 0 and crc.length == 8 and not crc.signed):
-            err('every frame must carry CRC at bits 0|8 unsigned (E2E layout, see can_e2e.h)')
-        if not (alive and alive.start == 8 and alive.length == 4 and not alive.signed):
-            err('every frame must carry Alive at bits 8|4 unsigned (E2E layout, see can_e2e.h)')
+        if not m.e2e:
+            if crc or alive:
+                err('a frame without E2E (E2E_DataID 0) must not have CRC or Alive signals')
+        elif not (crc and crc.start == 0 and crc.length == 8 and not crc.signed):
+            err('every frame with E2E must carry CRC at bits 0|8 unsigned (E2E layout, see '
+                'can_e2e.h)')
+        elif not (alive and alive.start == 8 and alive.length == 4 and not alive.signed):
+            err('every frame with E2E must carry Alive at bits 8|4 unsigned (E2E layout, see '
+                'can_e2e.h)')
         cs = set()
         for sg in m.signals:
             if sg.c in cs:
@@ -432,7 +452,9 @@ def generate(db, dbc_name):
           ' * table where the signal has one) and write nothing on error (unpack leaves *m',
           ' * untouched, pack leaves buf untouched).  encode = pack + E2E (alive counter from',
           ' * m->alive, CRC computed; m->crc is ignored).  decode = E2E check (can_e2e_check with',
-          ' * the message\'s data id, length and max counter delta) + unpack.',
+          ' * the message\'s data id, length and max counter delta) + unpack.  The CANopen frames',
+          ' * without E2E (CANMSG_<NAME>_E2E 0: data id 0): encode = pack, decode = unpack (e2e',
+          ' * state untouched, status CAN_E2E_OK).',
           ' *',
           ' * Scaling and overflow: integer bit moves only (32-bit accumulator, every signal is',
           ' * at most 32 bits); no arithmetic on values, so nothing can overflow.',
@@ -471,7 +493,7 @@ def generate(db, dbc_name):
           '    bool cyclic;',
           '    uint16_t cycle_ms;    /* cycle time (cyclic) [ms] */',
           '    uint16_t delay_ms;    /* minimum spacing (event frames) [ms] */',
-          '    can_e2e_config_t e2e; /* data id, length, max counter delta */',
+          '    can_e2e_config_t e2e; /* data id (0: no E2E, a CANopen frame), length, max counter delta */',
           '    uint8_t n_signals;',
           '    const canmsg_signal_info_t *signals;',
           '} canmsg_info_t;', '',
@@ -500,6 +522,7 @@ def generate(db, dbc_name):
               f'#define CANMSG_{u}_LEN {m.length}u',
               f'#define CANMSG_{u}_CYCLE_MS {m.cycle_ms}u',
               f'#define CANMSG_{u}_DATA_ID 0x{m.data_id:04X}u',
+              f'#define CANMSG_{u}_E2E {1 if m.e2e else 0} /* E2E protected (CRC + alive counter) */',
               f'#define CANMSG_{u}_MAX_DELTA {m.max_delta}u']
         for sg in m.signals:
             for v, txt in sorted(sg.choices.items()):
@@ -555,6 +578,16 @@ def generate(db, dbc_name):
         C += [f'    if (canmsg_{m.c}_check(&t) >= 0) {{', '        return CANMSG_ERR_RANGE;', '    }',
               '    *m = t;', '    return CANMSG_OK;', '}', '']
         # encode / decode
+        if not m.e2e:
+            C += ['/* no E2E (a CANopen frame): encode = pack, decode = unpack */',
+                  f'canmsg_status_t canmsg_{m.c}_encode(uint8_t *buf, size_t cap, const canmsg_{m.c}_t *m)',
+                  '{', f'    return canmsg_{m.c}_pack(buf, cap, m);', '}', '',
+                  f'canmsg_status_t canmsg_{m.c}_decode(canmsg_{m.c}_t *m, const uint8_t *buf, size_t len,',
+                  '                                   can_e2e_state_t *e2e, can_e2e_status_t *e2e_status)',
+                  '{', '    (void)e2e;',
+                  '    if (e2e_status != NULL) {', '        *e2e_status = CAN_E2E_OK;', '    }',
+                  f'    return canmsg_{m.c}_unpack(m, buf, len);', '}', '']
+            continue
         C += [f'canmsg_status_t canmsg_{m.c}_encode(uint8_t *buf, size_t cap, const canmsg_{m.c}_t *m)',
               '{', f'    uint8_t tmp[CANMSG_{u}_LEN];',
               f'    const canmsg_status_t s = canmsg_{m.c}_pack(tmp, sizeof tmp, m);',

@@ -154,6 +154,22 @@ def session_file(name: str) -> bool:
 ILC_REFUSED = re.compile(r"^scara-fc: (ILC table .* refused: .*)$", re.M)
 
 
+CANDUMP_BASE = re.compile(r"^scara-fc: candump .*: time base (\d+) us since the epoch", re.M)
+
+
+def candump_time_base(out: str) -> int | None:
+    """The lockstep candump's time base the firmware printed (docs/bus.md "Logs"), or None."""
+    for name in ("firmware.log", "sil.log"):
+        try:
+            with open(os.path.join(out, name), encoding="utf-8", errors="replace") as f:
+                m = CANDUMP_BASE.search(f.read())
+        except OSError:
+            continue
+        if m:
+            return int(m.group(1))
+    return None
+
+
 def ilc_table_status(sc, out: str) -> dict:
     """The requested starting ILC table and the firmware's refusal of it, from its log (the
     firmware moves a refused table aside and learns from zero: the session must say so)."""
@@ -292,6 +308,7 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     tot["log_bytes"] = {os.path.basename(p): os.path.getsize(p) for p in logs}
     tot["ilc_table"] = ilc_table_status(sc, out)
     tot["realtime"] = realtime.summary(sc, out, tr, tot["deadline_misses"])
+    tot["candump_time_base_us"] = candump_time_base(out)
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}
     for k, f in (("truth_log", procs.F_TRUTH), ("candump", procs.F_CANDUMP), ("params", procs.F_PARAMS),

@@ -98,7 +98,9 @@ def build(*, scenario, rows, summary, checks, failure, totals, sim_time_s, wall_
                       "deadline_misses": totals["deadline_misses"],
                       "content_hash": totals.get("content_hash"),
                       "truncated_logs": totals.get("truncated_logs", []),
-                      "log_bytes": totals.get("log_bytes", {})},
+                      "log_bytes": totals.get("log_bytes", {}),
+                      # lockstep: the candump's stamps are this + tick k ms (docs/bus.md "Logs")
+                      "candump_time_base_us": totals.get("candump_time_base_us")},
         "ilc_table": totals.get("ilc_table"),
         "realtime": totals.get("realtime"),  # None in lockstep (hil/runner/realtime.py)
         "processes": processes,

@@ -22,7 +22,7 @@ void plant_node_request_stop(void);
 static const char *const plant_only[] = {"--workpiece", "--workpiece-pose", "--start", "--elbow", "--sync-timeout-ms",
                                          "--plant-config", "--truth-log", "--publish-truth", NULL};
 static const char *const fw_only[] = {"--params", "--repetitions", "--ilc-table",
-                                      "--telemetry-log", "--publish", "--candump",
+                                      "--telemetry-log", "--publish", "--candump", "--log-epoch-us",
                                       "--rt-deadline-us", "--rep-timeout-s", "--max-ticks", "--wait-ms",
                                       "--mode", NULL}; /* --rt-priority: both threads */
 static const char *const embedded[] = {NULL}; /* non-NULL: no signal handlers of their own */

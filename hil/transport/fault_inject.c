@@ -70,6 +70,20 @@ int hil_fault_parse(const char *spec, hil_fault_t *f, char *err, size_t errlen)
     }
     f->can_id = canmsg_info((uint32_t)idx)->id;
     f->data_id = canmsg_info((uint32_t)idx)->e2e.data_id;
+    /* the CANopen frames have no E2E (docs/bus.md): SYNC's counter is its byte 0, NMT and the
+     * heartbeats have neither CRC nor counter */
+    f->sync_counter = f->can_id == CANMSG_SYNC_ID;
+    if (f->data_id == 0u && f->kind == HIL_FAULT_CORRUPT_CRC) {
+        snprintf(err, errlen, "fault '%s': frame %s has no E2E CRC to corrupt (a CANopen frame, "
+                              "docs/bus.md; expected stale_counter (SYNC only) or drop_frame)",
+                 spec, frame);
+        return -1;
+    }
+    if (f->data_id == 0u && f->kind == HIL_FAULT_STALE_COUNTER && !f->sync_counter) {
+        snprintf(err, errlen, "fault '%s': frame %s has no counter to repeat (a CANopen frame, "
+                              "docs/bus.md; expected drop_frame)", spec, frame);
+        return -1;
+    }
     for (char *kv; (kv = strtok_r(NULL, ":", &save)) != NULL;) {
         char *eq = strchr(kv, '=');
         if (eq == NULL) {
@@ -114,10 +128,13 @@ int hil_fault_apply(hil_fault_t *faults, int n, hil_can_frame_t *frame, uint64_t
     int send = 1;
     for (int i = 0; i < n; i++) {
         hil_fault_t *f = &faults[i];
-        if (f->can_id != frame->id || frame->len < CAN_E2E_MIN_LEN) {
+        const int e2e = f->data_id != 0u;
+        if (f->can_id != frame->id || (e2e && frame->len < CAN_E2E_MIN_LEN) ||
+            (f->sync_counter && frame->len < 1u)) {
             continue;
         }
-        const uint8_t counter = can_e2e_counter(frame->data);
+        const uint8_t counter = e2e ? can_e2e_counter(frame->data)
+                                : f->sync_counter ? frame->data[0] : 0u;
         int apply = 0;
         if (tick >= f->from_tick && (f->count == 0 || f->applied < f->count)) {
             f->seen++;
@@ -130,7 +147,11 @@ int hil_fault_apply(hil_fault_t *faults, int n, hil_can_frame_t *frame, uint64_t
                 frame->data[0] ^= 0xA5u;
                 break;
             case HIL_FAULT_STALE_COUNTER:
-                (void)can_e2e_protect(f->data_id, f->last_counter, frame->data, frame->len);
+                if (e2e) {
+                    (void)can_e2e_protect(f->data_id, f->last_counter, frame->data, frame->len);
+                } else {
+                    frame->data[0] = f->last_counter; /* SYNC: the counter repeated */
+                }
                 break;
             case HIL_FAULT_DROP:
                 send = 0;

@@ -4,7 +4,9 @@
  *   SPEC = KIND:FRAME:every=N:count=M:from=T_S
  *   KIND = corrupt_crc     flip the CRC byte (the receiver must count a CRC error)
  *          stale_counter   send with the previous frame's alive counter, CRC recomputed
- *                          (the receiver must see a repeated counter = a stale sample)
+ *                          (the receiver must see a repeated counter = a stale sample); on
+ *                          SYNC (CANopen, no E2E) its counter byte repeated
+ *   (NMT and the heartbeats have no CRC nor counter: drop_frame only; SYNC: no corrupt_crc)
  *          drop_frame      do not send the frame (the receiver must count it lost / stale)
  *   FRAME = a DBC message name (e.g. FT_Data); every = apply to every N-th frame of that id
  *   from T_S; count = at most M times (0 = unlimited); T_S in simulated seconds.
@@ -29,7 +31,8 @@ typedef enum { HIL_FAULT_CORRUPT_CRC = 1, HIL_FAULT_STALE_COUNTER, HIL_FAULT_DRO
 typedef struct {
     hil_fault_kind_t kind;
     uint32_t can_id;
-    uint16_t data_id;
+    uint16_t data_id; /* 0: no E2E (a CANopen frame) */
+    int sync_counter; /* the frame is SYNC: its counter is byte 0 */
     uint32_t every, count;
     uint64_t from_tick;
     /* state */

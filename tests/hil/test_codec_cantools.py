@@ -142,10 +142,14 @@ def test_c_encode_cantools_decode():
                 phys = m.decode(frame, scaling=True, decode_choices=False)
                 for s, v in zip(m.signals, raw):
                     assert abs(phys[s.name] - (v * s.scale + s.offset)) <= 1e-9 * max(1, abs(v)), s.name
-                # with E2E: the CRC byte is crccheck's J1850 over data id + payload
+                # with E2E: the CRC byte is crccheck's J1850 over data id + payload; the
+                # CANopen frames (E2E_DataID 0: NMT, SYNC, heartbeats) have none, encode = pack
                 r = h.ask(f'E {idx} ' + ' '.join(map(str, raw)))
                 assert r[0] == 'OK'
                 e = bytes.fromhex(r[1])
+                if m.dbc.attributes['E2E_DataID'].value == 0:
+                    assert e == frame and not {'CRC', 'Alive'} & {s.name for s in m.signals}, m.name
+                    continue
                 assert e[1:] == frame[1:]
                 assert e[0] == e2e_crc(m, e), m.name
                 assert h.ask(f'C {idx} {e.hex()}') == ['OK', 'initial']

@@ -15,25 +15,47 @@
 
 #include "canmsg.h"
 
-static void test_sync_vector(void **state)
+/* The CANopen frames (CiA 301, no E2E): SYNC = its counter byte, NMT = command specifier +
+ * node id, heartbeat = the NMT state byte; decode = unpack, the E2E state untouched. */
+static void test_canopen_vectors(void **state)
 {
     (void)state;
-    const uint8_t want[6] = {0xC9, 0x08, 0x78, 0x56, 0x34, 0x12};
-    canmsg_sync_t m = {.crc = 0, .alive = 8, .tick = 0x12345678u};
     uint8_t buf[8];
     memset(buf, 0xEE, sizeof buf);
+    canmsg_sync_t m = {.counter = 240};
     assert_int_equal(canmsg_sync_encode(buf, sizeof buf, &m), CANMSG_OK);
-    assert_memory_equal(buf, want, 6);
-    assert_int_equal(buf[6], 0xEE); /* nothing written past the frame */
+    assert_int_equal(buf[0], 0xF0);
+    assert_int_equal(buf[1], 0xEE); /* nothing written past the frame */
     canmsg_sync_t r;
     can_e2e_state_t e2e;
     can_e2e_init(&e2e);
-    can_e2e_status_t es;
-    assert_int_equal(canmsg_sync_decode(&r, want, 6, &e2e, &es), CANMSG_OK);
-    assert_int_equal(es, CAN_E2E_INITIAL);
-    assert_int_equal(r.tick, 0x12345678u);
-    assert_int_equal(r.alive, 8);
-    assert_int_equal(r.crc, 0xC9);
+    const can_e2e_state_t e2e0 = e2e;
+    can_e2e_status_t es = CAN_E2E_BAD_CRC;
+    assert_int_equal(canmsg_sync_decode(&r, buf, 1, &e2e, &es), CANMSG_OK);
+    assert_int_equal(es, CAN_E2E_OK);
+    assert_int_equal(r.counter, 240);
+    assert_memory_equal(&e2e, &e2e0, sizeof e2e); /* no E2E on SYNC */
+    /* the counter runs 1..240 (CiA 301 overflow value 240): 0 and 241 are refused */
+    const uint8_t c0 = 0, c241 = 241;
+    assert_int_equal(canmsg_sync_decode(&r, &c0, 1, &e2e, &es), CANMSG_ERR_RANGE);
+    assert_int_equal(canmsg_sync_decode(&r, &c241, 1, &e2e, &es), CANMSG_ERR_RANGE);
+    assert_int_equal(canmsg_sync_decode(&r, buf, 2, &e2e, &es), CANMSG_ERR_LENGTH);
+    canmsg_nmt_t n = {.command = CANMSG_NMT_COMMAND_STOP, .node = 0};
+    assert_int_equal(canmsg_nmt_encode(buf, sizeof buf, &n), CANMSG_OK);
+    assert_int_equal(buf[0], 0x02);
+    assert_int_equal(buf[1], 0x00);
+    n = (canmsg_nmt_t){.command = CANMSG_NMT_COMMAND_START, .node = 3};
+    assert_int_equal(canmsg_nmt_encode(buf, sizeof buf, &n), CANMSG_OK);
+    assert_int_equal(buf[0], 0x01);
+    assert_int_equal(buf[1], 0x03);
+    canmsg_heartbeat_ft_sensor_t h = {.state = CANMSG_HEARTBEAT_FT_SENSOR_STATE_PRE_OPERATIONAL};
+    assert_int_equal(canmsg_heartbeat_ft_sensor_encode(buf, sizeof buf, &h), CANMSG_OK);
+    assert_int_equal(buf[0], 0x7F);
+    assert_int_equal(CANMSG_SYNC_LEN, 1);
+    assert_int_equal(CANMSG_NMT_LEN, 2);
+    assert_int_equal(CANMSG_HEARTBEAT_DRIVE1_LEN, 1);
+    assert_int_equal(CANMSG_SYNC_E2E, 0);
+    assert_int_equal(CANMSG_FT_DATA_E2E, 1);
 }
 
 static void test_ft_signed_vector(void **state)
@@ -87,31 +109,31 @@ static void test_range_checks(void **state)
     uint8_t buf[8];
     memset(buf, 0xAA, sizeof buf);
     /* NMT command outside its value table: refused, buffer untouched */
-    canmsg_nmt_t n = {.alive = 1, .command = 3, .node = 0};
-    assert_int_equal(canmsg_nmt_check(&n), 2);
+    canmsg_nmt_t n = {.command = 3, .node = 0};
+    assert_int_equal(canmsg_nmt_check(&n), 0);
     assert_int_equal(canmsg_nmt_encode(buf, sizeof buf, &n), CANMSG_ERR_RANGE);
     for (int i = 0; i < 8; i++) {
         assert_int_equal(buf[i], 0xAA);
     }
     n.command = CANMSG_NMT_COMMAND_START;
     n.node = 128; /* > 127 */
-    assert_int_equal(canmsg_nmt_check(&n), 3);
+    assert_int_equal(canmsg_nmt_check(&n), 1);
     n.node = 2;
     assert_int_equal(canmsg_nmt_check(&n), -1);
     assert_int_equal(canmsg_nmt_encode(buf, sizeof buf, &n), CANMSG_OK);
     /* 4-bit and 1-bit fields */
-    canmsg_sync_t s = {.alive = 16, .tick = 1};
-    assert_int_equal(canmsg_sync_pack(buf, sizeof buf, &s), CANMSG_ERR_RANGE);
+    canmsg_ft_data_t s = {.alive = 16};
+    assert_int_equal(canmsg_ft_data_pack(buf, sizeof buf, &s), CANMSG_ERR_RANGE);
     canmsg_drive_command_t c = {.alive = 1, .enable1 = 2};
     assert_int_equal(canmsg_drive_command_check(&c), 2);
     /* a received frame with a value outside its table is refused by unpack */
-    uint8_t hb[3] = {0, 0x01, 0x05};
+    uint8_t hb[1] = {0x05};
     canmsg_heartbeat_drive1_t h;
-    assert_int_equal(canmsg_heartbeat_drive1_unpack(&h, hb, 3), CANMSG_OK);
+    assert_int_equal(canmsg_heartbeat_drive1_unpack(&h, hb, 1), CANMSG_OK);
     assert_int_equal(h.state, CANMSG_HEARTBEAT_DRIVE1_STATE_OPERATIONAL);
-    hb[2] = 6;
+    hb[0] = 6;
     memset(&h, 0, sizeof h);
-    assert_int_equal(canmsg_heartbeat_drive1_unpack(&h, hb, 3), CANMSG_ERR_RANGE);
+    assert_int_equal(canmsg_heartbeat_drive1_unpack(&h, hb, 1), CANMSG_ERR_RANGE);
     assert_int_equal(h.state, 0); /* untouched */
 }
 
@@ -119,13 +141,13 @@ static void test_lengths(void **state)
 {
     (void)state;
     uint8_t buf[8] = {0};
-    canmsg_sync_t s = {.alive = 1, .tick = 1};
-    assert_int_equal(canmsg_sync_pack(buf, 5, &s), CANMSG_ERR_LENGTH);
-    assert_int_equal(canmsg_sync_unpack(&s, buf, 7), CANMSG_ERR_LENGTH);
+    canmsg_drive_command_t s = {.alive = 1};
+    assert_int_equal(canmsg_drive_command_pack(buf, 5, &s), CANMSG_ERR_LENGTH);
+    assert_int_equal(canmsg_drive_command_unpack(&s, buf, 7), CANMSG_ERR_LENGTH);
     can_e2e_state_t e2e;
     can_e2e_init(&e2e);
     can_e2e_status_t es;
-    assert_int_equal(canmsg_sync_decode(&s, buf, 5, &e2e, &es), CANMSG_ERR_LENGTH);
+    assert_int_equal(canmsg_drive_command_decode(&s, buf, 5, &e2e, &es), CANMSG_ERR_LENGTH);
     assert_int_equal(es, CAN_E2E_BAD_LENGTH);
 }
 
@@ -168,20 +190,29 @@ static void test_table(void **state)
     assert_int_equal(canmsg_get_raw(CANMSG_IDX_FT_DATA, 5, ft), -1);     /* Fx */
     assert_int_equal(canmsg_get_raw(CANMSG_IDX_FT_DATA, 6, ft), -32768); /* Fy */
     assert_int_equal(canmsg_get_raw(CANMSG_IDX_FT_DATA, 7, ft), 0xBEEF);
-    /* every data id distinct, every message carries CRC then Alive */
+    /* every data id distinct, every message with E2E carries CRC then Alive; the others are
+     * the CANopen frames (NMT, SYNC, heartbeats) */
+    int canopen = 0;
     for (uint32_t a = 0; a < CANMSG_COUNT; a++) {
-        assert_string_equal(canmsg_info(a)->signals[0].name, "CRC");
-        assert_string_equal(canmsg_info(a)->signals[1].name, "Alive");
+        const canmsg_info_t *ia = canmsg_info(a);
+        if (ia->e2e.data_id == 0u) {
+            assert_true(ia->id == 0x000u || ia->id == 0x080u || (ia->id > 0x700u && ia->id < 0x780u));
+            canopen++;
+            continue;
+        }
+        assert_string_equal(ia->signals[0].name, "CRC");
+        assert_string_equal(ia->signals[1].name, "Alive");
         for (uint32_t b = a + 1; b < CANMSG_COUNT; b++) {
-            assert_int_not_equal(canmsg_info(a)->e2e.data_id, canmsg_info(b)->e2e.data_id);
+            assert_int_not_equal(ia->e2e.data_id, canmsg_info(b)->e2e.data_id);
         }
     }
+    assert_int_equal(canopen, 6);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_sync_vector),     cmocka_unit_test(test_ft_signed_vector),
+        cmocka_unit_test(test_canopen_vectors),     cmocka_unit_test(test_ft_signed_vector),
         cmocka_unit_test(test_drive_vectors),   cmocka_unit_test(test_range_checks),
         cmocka_unit_test(test_lengths),         cmocka_unit_test(test_e2e_stale_through_decode),
         cmocka_unit_test(test_table),

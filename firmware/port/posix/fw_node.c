@@ -42,7 +42,13 @@
 #define STARTUP_TIMEOUT_MS 10000
 #define NMT_RETRY_MS 100
 #define NMT_MIN_GAP_MS 10 /* NMT is an event frame sent at most every 10 ms (hil/scara.dbc) */
-#define REJECT_GRACE_US 20000 /* lockstep: wait after a rejected sample for a good one */
+#define ANSWER_GRACE_US 20000 /* lockstep: wait for the rest of a tick's answers once one is in */
+#define LISTEN_MAX_MS 1000    /* bring-up: listen this long for the nodes before NMT start */
+#define STOPPED_WAIT_MS 200   /* end: wait this long for the nodes' stopped heartbeats */
+#define SYNC_COUNTER_MAX 240u /* CANopen synchronous counter overflow value (1..240) */
+#define NMT_STATE_STOPPED 4u  /* CiA 301 heartbeat states */
+#define NMT_STATE_OPERATIONAL 5u
+#define NMT_STATE_PREOP 127u
 #define FW_BATCH_MAX 8
 
 static volatile sig_atomic_t g_stop = 0;
@@ -71,6 +77,7 @@ typedef struct {
     double rep_timeout_s;
     uint64_t max_ticks;
     uint64_t publish_every; /* --publish-every: publish every N-th tick's telemetry (1) */
+    int64_t log_epoch_us; /* --log-epoch-us: lockstep candump time base, or -1 (the start) */
     int lockstep;
     int check_params; /* --check-params: validate the parameter file and exit */
     hil_fault_t faults[HIL_MAX_FAULTS];
@@ -95,11 +102,17 @@ typedef struct {
     uint8_t drive_fault[2];
     uint8_t drive_on[2]; /* the feedback's Enabled bit */
     uint8_t got;      /* S_* bits fresh in this tick */
-    uint8_t answered; /* S_* bits answered in this tick by a rejected frame */
-    uint32_t rejected_since_ok[CANMSG_COUNT]; /* rejected frames since the last accepted one */
+    uint8_t answered; /* S_* bits of which a frame arrived in this tick (good or not) */
+    /* lost-frame accounting per frame since its last fresh sample (account()) */
+    uint32_t rx_since_fresh[CANMSG_COUNT];  /* frames received, good or rejected */
+    uint32_t acc_since_fresh[CANMSG_COUNT]; /* of them accepted by the E2E check */
+    uint32_t lost_at_fresh[CANMSG_COUNT];   /* e2e[].lost at the last fresh sample */
     uint64_t tick;
     uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
-    uint8_t nmt_alive, hb_alive;
+    int64_t log_epoch_us;   /* candump time base (lockstep): tick k's frames at base + k ms */
+    int bringup;            /* before tick 0: lockstep log stamps in the ms before the base */
+    int log_hold;           /* bring-up, listening: frames not logged (lockstep) */
+    hil_can_frame_t hb_frame[5]; /* each node's latest heartbeat while log_hold */
     uint8_t mode;          /* ctl_mode_t passed with every START */
     int batching, n_batch; /* frames held for flush_frames */
     hil_can_frame_t batch[FW_BATCH_MAX];
@@ -144,6 +157,9 @@ static void usage(FILE *f, const char *prog)
             "  --publish-every N     publish only the ticks that are multiples of N (1; lockstep\n"
             "                        runs faster than real time: docs/live-view.md)\n"
             "  --candump FILE        candump -L log of every frame sent and received\n"
+            "  --log-epoch-us US     lockstep: the candump's time base, microseconds since the\n"
+            "                        epoch (default: the wall clock at start); tick k's frames\n"
+            "                        are stamped US + k ms (+ 1 us per frame in the tick)\n"
             "  --fault SPEC          inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
             "  --seed N              accepted for the common command line (the firmware is\n"
             "                        deterministic and uses no randomness)\n"
@@ -201,6 +217,7 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
     o->rt_deadline_us = 600;
     o->rep_timeout_s = 600.0;
     o->mode = -1;
+    o->log_epoch_us = -1;
     const char *prog = "scara-fc";
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -261,6 +278,14 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
             }
         } else if (strcmp(a, "--candump") == 0) {
             o->candump = v;
+        } else if (strcmp(a, "--log-epoch-us") == 0) {
+            /* up to the year 2100 */
+            if (parse_u64(v, 4102444800000000ULL, &u) != 0 || u < 1000000u) {
+                fprintf(stderr, "%s: --log-epoch-us '%s': expected microseconds since the epoch "
+                                "(1000000..4102444800000000)\n", prog, v);
+                return 2;
+            }
+            o->log_epoch_us = (int64_t)u;
         } else if (strcmp(a, "--fault") == 0) {
             char err[512];
             if (o->n_faults >= HIL_MAX_FAULTS) {
@@ -339,6 +364,11 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
         return 2;
     }
     o->lockstep = strcmp(o->timing, "lockstep") == 0;
+    if (o->log_epoch_us >= 0 && !o->lockstep) {
+        fprintf(stderr, "%s: --log-epoch-us applies to --timing lockstep (real-time logs carry "
+                        "the wall clock)\n", prog);
+        return 2;
+    }
     return 0;
 }
 
@@ -358,11 +388,15 @@ static int64_t now_mono_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* log time stamp: simulated time in lockstep (reproducible), wall clock in real time */
+/* candump time stamp (docs/bus.md "Logs"): the wall clock in real time; in lockstep the
+ * session's time base + simulated time, reproducible: tick k's frames at base + k ms + i us
+ * (the i-th frame logged in the tick), the bring-up's in the millisecond before tick 0.  Never
+ * decreasing (i stops at 999). */
 static int64_t log_time_us(node_t *n)
 {
     if (n->o.lockstep) {
-        return (int64_t)n->tick * 1000 + (int64_t)(n->frame_in_tick++ % 1000u);
+        const int64_t i = (int64_t)(n->frame_in_tick < 999u ? n->frame_in_tick++ : 999u);
+        return n->log_epoch_us + (n->bringup ? -1000 : (int64_t)n->tick * 1000) + i;
     }
     return now_real_us();
 }
@@ -405,9 +439,10 @@ static int flush_frames(node_t *n)
     return 0;
 }
 
+/* CANopen NMT node control, to all nodes (node id 0) */
 static int send_nmt(node_t *n, uint8_t command)
 {
-    canmsg_nmt_t m = {.alive = (uint8_t)(n->nmt_alive++ & 15u), .command = command, .node = 0};
+    canmsg_nmt_t m = {.command = command, .node = 0};
     uint8_t b[CANMSG_NMT_LEN];
     if (canmsg_nmt_encode(b, sizeof b, &m) != CANMSG_OK) {
         return -1;
@@ -417,7 +452,7 @@ static int send_nmt(node_t *n, uint8_t command)
 
 static int send_heartbeat(node_t *n, uint8_t state)
 {
-    canmsg_heartbeat_controller_t m = {.alive = (uint8_t)(n->hb_alive++ & 15u), .state = state};
+    canmsg_heartbeat_controller_t m = {.state = state};
     uint8_t b[CANMSG_HEARTBEAT_CONTROLLER_LEN];
     if (canmsg_heartbeat_controller_encode(b, sizeof b, &m) != CANMSG_OK) {
         return -1;
@@ -459,21 +494,29 @@ static int slot_of(int idx)
                                                : -1;
 }
 
-/* Frames lost = counter gaps not explained by frames that did arrive but were rejected. */
-static void account(node_t *n, int idx, can_e2e_status_t es, uint32_t lost_before,
-                    int answers_this_tick)
+/* Frames lost, counted at each fresh sample (accepted, of this tick): how far its counter moved
+ * since the last fresh sample (one per accepted frame plus the gaps inside accepted jumps) less
+ * the frames that arrived meanwhile, good or rejected.  A rejected frame (bad CRC, repeated
+ * counter) and a good one of another tick (after a repeated counter the next frames are one
+ * behind) each stand for a frame that was not lost. */
+static void account(node_t *n, int idx, can_e2e_status_t es, int answers_this_tick)
 {
+    n->rx_since_fresh[idx]++;
     if (can_e2e_accepted(es)) {
-        const uint32_t gap = n->e2e[idx].lost - lost_before;
-        const uint32_t rej = n->rejected_since_ok[idx];
-        n->lost += gap > rej ? (int64_t)(gap - rej) : 0;
-        n->rejected_since_ok[idx] = 0;
-    } else {
-        n->rejected_since_ok[idx]++;
+        n->acc_since_fresh[idx]++;
+        if (answers_this_tick) {
+            const uint32_t moved =
+                n->acc_since_fresh[idx] + (n->e2e[idx].lost - n->lost_at_fresh[idx]);
+            const uint32_t rx = n->rx_since_fresh[idx];
+            n->lost += moved > rx ? (int64_t)(moved - rx) : 0;
+            n->rx_since_fresh[idx] = 0;
+            n->acc_since_fresh[idx] = 0;
+            n->lost_at_fresh[idx] = n->e2e[idx].lost;
+        }
     }
     const int s = slot_of(idx);
-    if (s >= 0 && answers_this_tick) {
-        n->answered |= (uint8_t)(1u << s);
+    if (s >= 0) {
+        n->answered |= (uint8_t)(1u << s); /* the plant answered, whatever the frame's worth */
     }
 }
 
@@ -483,7 +526,6 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
     can_e2e_state_t *e2e = &n->e2e[idx];
     can_e2e_status_t es = CAN_E2E_OK;
     canmsg_status_t cs;
-    const uint32_t lost_before = e2e->lost;
     switch (idx) {
     case CANMSG_IDX_DRIVE1_FEEDBACK:
     case CANMSG_IDX_DRIVE2_FEEDBACK: {
@@ -500,14 +542,14 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
                                            m2.encoder_count, m2.current};
         }
         if (cs != CANMSG_OK) {
-            account(n, idx, es, lost_before, 1);
+            account(n, idx, es, 1);
             count_e2e(n, es, cs);
             report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
             return;
         }
         const int j = idx == CANMSG_IDX_DRIVE1_FEEDBACK ? 0 : 1;
         /* a good frame of another tick (late) does not answer this tick's SYNC */
-        account(n, idx, es, lost_before, m.alive == want);
+        account(n, idx, es, m.alive == want);
         if (m.alive != want) {
             n->alive_errors++;
             report_bad_frame(n, f, "sample of another tick");
@@ -523,13 +565,13 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
         canmsg_ft_data_t m;
         cs = canmsg_ft_data_decode(&m, f->data, f->len, e2e, &es);
         if (cs != CANMSG_OK) {
-            account(n, idx, es, lost_before, 1);
+            account(n, idx, es, 1);
             count_e2e(n, es, cs);
             report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
             return;
         }
         /* a good frame of another tick (late) does not answer this tick's SYNC */
-        account(n, idx, es, lost_before, m.alive == want);
+        account(n, idx, es, m.alive == want);
         if (m.alive != want) {
             n->alive_errors++;
             report_bad_frame(n, f, "sample of another tick");
@@ -552,10 +594,19 @@ static void handle_sensor(node_t *n, const hil_can_frame_t *f, int idx, uint8_t 
 static void handle_frame(node_t *n, const hil_can_frame_t *f)
 {
     n->rx++;
-    if (n->candump != NULL) {
+    const int idx = canmsg_find(f->id);
+    if (n->log_hold) {
+        /* bring-up, listening (lockstep): only each node's latest heartbeat is kept, written
+         * when the NMT start goes out (bring_up) */
+        if (idx == CANMSG_IDX_HEARTBEAT_DRIVE1 || idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ||
+            idx == CANMSG_IDX_HEARTBEAT_FT_SENSOR) {
+            n->hb_frame[idx == CANMSG_IDX_HEARTBEAT_DRIVE1   ? 2
+                        : idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ? 3
+                                                             : 4] = *f;
+        }
+    } else if (n->candump != NULL) {
         hil_candump_write(n->candump, f, log_time_us(n));
     }
-    const int idx = canmsg_find(f->id);
     if (idx < 0) {
         n->malformed++;
         report_bad_frame(n, f, "unknown id");
@@ -565,40 +616,32 @@ static void handle_frame(node_t *n, const hil_can_frame_t *f)
     can_e2e_status_t es = CAN_E2E_OK;
     canmsg_status_t cs;
     const uint8_t want = (uint8_t)(n->tick & 15u);
-    const uint32_t lost_before = e2e->lost;
     if (slot_of(idx) >= 0) {
         handle_sensor(n, f, idx, want);
         return;
     }
-    (void)lost_before;
     switch (idx) {
     case CANMSG_IDX_HEARTBEAT_DRIVE1:
     case CANMSG_IDX_HEARTBEAT_DRIVE2:
     case CANMSG_IDX_HEARTBEAT_FT_SENSOR: {
-        canmsg_heartbeat_drive1_t m; /* the three heartbeat layouts are identical */
+        /* CANopen heartbeats (no E2E): one byte, the node's NMT state; the three layouts are
+         * identical */
+        canmsg_heartbeat_drive1_t m;
         if (idx == CANMSG_IDX_HEARTBEAT_DRIVE1) {
             cs = canmsg_heartbeat_drive1_decode(&m, f->data, f->len, e2e, &es);
         } else if (idx == CANMSG_IDX_HEARTBEAT_DRIVE2) {
             canmsg_heartbeat_drive2_t h;
             cs = canmsg_heartbeat_drive2_decode(&h, f->data, f->len, e2e, &es);
-            m = (canmsg_heartbeat_drive1_t){h.crc, h.alive, h.state};
+            m = (canmsg_heartbeat_drive1_t){h.state};
         } else {
             canmsg_heartbeat_ft_sensor_t h;
             cs = canmsg_heartbeat_ft_sensor_decode(&h, f->data, f->len, e2e, &es);
-            m = (canmsg_heartbeat_drive1_t){h.crc, h.alive, h.state};
-        }
-        if (cs != CANMSG_OK && !(cs == CANMSG_ERR_E2E && es == CAN_E2E_WRONG_SEQUENCE)) {
-            /* a heartbeat's counter may jump (boot-up heartbeats are sent on wall time) */
-            count_e2e(n, es, cs);
-            report_bad_frame(n, f, cs == CANMSG_ERR_E2E ? can_e2e_status_name(es) : "malformed");
-            return;
+            m = (canmsg_heartbeat_drive1_t){h.state};
         }
         if (cs != CANMSG_OK) {
-            cs = canmsg_heartbeat_drive1_unpack(&m, f->data, f->len);
-            if (cs != CANMSG_OK) {
-                n->malformed++;
-                return;
-            }
+            count_e2e(n, es, cs);
+            report_bad_frame(n, f, "malformed");
+            return;
         }
         const unsigned node = idx == CANMSG_IDX_HEARTBEAT_DRIVE1   ? 2u
                               : idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ? 3u
@@ -764,9 +807,6 @@ static const char *fault_name(uint8_t f)
     return f < sizeof names / sizeof names[0] ? names[f] : "?";
 }
 
-/* Waits for boot-up/operational heartbeats of the three nodes, sending NMT start every 100 ms,
- * and at once (at most every 10 ms) when a node reports that it is not operational yet: a node
- * that boots after our first NMT start is started on its boot-up heartbeat, not 100 ms later. */
 /* The bring-up's end: every node is operational, but answers to an NMT start sent just before
  * (a node that is already operational says so again with its heartbeat) may still be on the
  * way. They are received here, until the bus has been quiet for SETTLE_QUIET_MS (at most
@@ -795,18 +835,55 @@ static int settle(node_t *n)
     return 0; /* a bus that is never quiet: the run goes on, the counters may differ */
 }
 
+/* The end of listening: the log starts (lockstep) with each node's latest heartbeat, in node
+ * order. */
+static void end_listening(node_t *n)
+{
+    if (!n->log_hold) {
+        return;
+    }
+    n->log_hold = 0;
+    for (unsigned node = 2; node <= 4; node++) {
+        if (n->candump != NULL && n->hb_frame[node].len > 0u) {
+            hil_candump_write(n->candump, &n->hb_frame[node], log_time_us(n));
+        }
+    }
+}
+
+/* Bring-up (docs/bus.md "Start-up"): 1. listen until each node has said in its heartbeat that
+ * it is pre-operational (a node sends its boot-up heartbeat, then a pre-operational one every
+ * 100 ms), at most LISTEN_MAX_MS (nodes left operational by an earlier controller are silent);
+ * 2. NMT start with our heartbeat, every 100 ms, and at once (at most every 10 ms) when a node
+ * reports that it is not operational yet (a node that boots after an NMT start is started on
+ * its boot-up heartbeat, not 100 ms later), until the three report operational.  In lockstep the
+ * candump log holds none of the frames of step 1 (how many boot-up and pre-operational
+ * heartbeats arrive depends on when each process started) but each node's latest heartbeat,
+ * written when step 1 ends: the log is the same for every session of a scenario. */
 static int bring_up(node_t *n)
 {
     const int64_t t0 = now_mono_us();
     int64_t last_nmt = -1000000;
     int not_operational = 0; /* a heartbeat said so since the last NMT start */
+    int listening = 1;
+    n->bringup = 1;
+    n->log_hold = n->o.lockstep;
     for (;;) {
         if (g_stop) {
+            end_listening(n);
             return -1;
         }
         const int64_t now = now_mono_us();
-        if (n->node_state[2] == 5 && n->node_state[3] == 5 && n->node_state[4] == 5) {
+        if (n->node_state[2] == NMT_STATE_OPERATIONAL && n->node_state[3] == NMT_STATE_OPERATIONAL &&
+            n->node_state[4] == NMT_STATE_OPERATIONAL) {
+            end_listening(n);
             return settle(n);
+        }
+        if (listening && ((n->node_state[2] == NMT_STATE_PREOP &&
+                           n->node_state[3] == NMT_STATE_PREOP &&
+                           n->node_state[4] == NMT_STATE_PREOP) ||
+                          now - t0 >= (int64_t)LISTEN_MAX_MS * 1000)) {
+            listening = 0;
+            end_listening(n);
         }
         if (now - t0 > (int64_t)STARTUP_TIMEOUT_MS * 1000) {
             fprintf(stderr,
@@ -816,11 +893,13 @@ static int bring_up(node_t *n)
                     STARTUP_TIMEOUT_MS, hil_transport_name(n->bus),
                     n->have_hb[2] ? "seen" : "none", n->have_hb[3] ? "seen" : "none",
                     n->have_hb[4] ? "seen" : "none");
+            end_listening(n);
             return -1;
         }
-        if (now - last_nmt >= NMT_RETRY_MS * 1000 ||
-            (not_operational && now - last_nmt >= NMT_MIN_GAP_MS * 1000)) {
-            if (send_nmt(n, CANMSG_NMT_COMMAND_START) != 0 || send_heartbeat(n, 127) != 0) {
+        if (!listening && (now - last_nmt >= NMT_RETRY_MS * 1000 ||
+                           (not_operational && now - last_nmt >= NMT_MIN_GAP_MS * 1000))) {
+            if (send_nmt(n, CANMSG_NMT_COMMAND_START) != 0 ||
+                send_heartbeat(n, NMT_STATE_PREOP) != 0) {
                 return -1;
             }
             last_nmt = now;
@@ -837,7 +916,7 @@ static int bring_up(node_t *n)
         if (rc == 1) {
             handle_frame(n, &f);
             for (unsigned node = 2; node <= 4; node++) {
-                if (n->have_hb[node] && n->node_state[node] != 5) {
+                if (n->have_hb[node] && n->node_state[node] != NMT_STATE_OPERATIONAL) {
                     not_operational = 1;
                 }
             }
@@ -909,12 +988,31 @@ static int64_t ts_us(const struct timespec *t)
 
 static int send_sync(node_t *n)
 {
-    canmsg_sync_t sync = {.alive = (uint8_t)(n->tick & 15u), .tick = (uint32_t)n->tick};
+    /* CANopen SYNC counter 1..240: (k mod 240) + 1; k mod 16 = (counter - 1) mod 16 */
+    canmsg_sync_t sync = {.counter = (uint8_t)(n->tick % SYNC_COUNTER_MAX + 1u)};
     uint8_t b[CANMSG_MAX_LEN];
     if (canmsg_sync_encode(b, sizeof b, &sync) != CANMSG_OK) {
         return -1;
     }
     return send_frame(n, CANMSG_SYNC_ID, b, CANMSG_SYNC_LEN);
+}
+
+/* After NMT stop: the nodes' stopped heartbeats (in the log), at most STOPPED_WAIT_MS. */
+static void await_stopped(node_t *n)
+{
+    const int64_t t0 = now_mono_us();
+    for (;;) {
+        if (n->node_state[2] == NMT_STATE_STOPPED && n->node_state[3] == NMT_STATE_STOPPED &&
+            n->node_state[4] == NMT_STATE_STOPPED) {
+            return;
+        }
+        const int64_t left = t0 + (int64_t)STOPPED_WAIT_MS * 1000 - now_mono_us();
+        hil_can_frame_t f;
+        if (left <= 0 || hil_transport_recv(n->bus, &f, left) != 1) {
+            return; /* a plant that is gone or does not say so: nothing else to do */
+        }
+        handle_frame(n, &f);
+    }
 }
 
 /* st: initialised (ctl_init) and the ILC table loaded by the caller */
@@ -929,6 +1027,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
     /* the frames of the bring-up depend on wall-clock timing: count from tick 0 on, so that
      * lockstep telemetry is reproducible */
     n->rx = n->tx = 0;
+    n->bringup = 0;
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
     if (!n->o.lockstep) {
@@ -979,10 +1078,12 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             t_sync + (n->o.lockstep ? (int64_t)n->o.wait_ms * 1000 : n->o.rt_deadline_us);
         int graced = 0;
         while (n->got != 7u && !g_stop) {
-            /* every missing sample was answered by a rejected frame: the good one may still
-             * come (the rejected one may be an intruder), but it is not waited for long */
-            if (!graced && (n->got | n->answered) == 7u) {
-                const int64_t g = now_mono_us() + REJECT_GRACE_US;
+            /* the plant has answered this SYNC (its answers travel together): what is still
+             * missing was dropped, or answered by a rejected frame or one of another tick (a
+             * good one may still come: the rejected one may be an intruder), and is not waited
+             * for long (docs/bus.md, 20 ms) */
+            if (!graced && (n->got | n->answered) != 0u) {
+                const int64_t g = now_mono_us() + ANSWER_GRACE_US;
                 deadline = g < deadline ? g : deadline;
                 graced = 1;
             }
@@ -1009,7 +1110,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
                 n->stale++;
             }
         }
-        if (n->o.lockstep && n->got == 0 && !g_stop) {
+        if (n->o.lockstep && (n->got | n->answered) == 0 && !g_stop) {
             fprintf(stderr, "scara-fc: tick %" PRIu64 ": no sensor frame within %ld ms on %s: "
                             "the plant has stopped answering\n",
                     n->tick, n->o.wait_ms, hil_transport_name(n->bus));
@@ -1072,7 +1173,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             rc = 1;
             break;
         }
-        if (n->tick % HEARTBEAT_TICKS == 0 && send_heartbeat(n, 5) != 0) {
+        if (n->tick % HEARTBEAT_TICKS == 0 && send_heartbeat(n, NMT_STATE_OPERATIONAL) != 0) {
             rc = 1;
             break;
         }
@@ -1198,7 +1299,9 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
     if (canmsg_drive_command_encode(b, sizeof b, &off) == CANMSG_OK) {
         (void)send_frame(n, CANMSG_DRIVE_COMMAND_ID, b, CANMSG_DRIVE_COMMAND_LEN);
     }
-    (void)send_nmt(n, CANMSG_NMT_COMMAND_STOP);
+    if (send_nmt(n, CANMSG_NMT_COMMAND_STOP) == 0 && send_heartbeat(n, NMT_STATE_STOPPED) == 0) {
+        await_stopped(n);
+    }
     return rc;
 }
 
@@ -1319,6 +1422,17 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
     }
     for (uint32_t i = 0; i < CANMSG_COUNT; i++) {
         can_e2e_init(&n->e2e[i]);
+    }
+    /* the candump's time base (lockstep): the session's start, unless given */
+    n->log_epoch_us = n->o.log_epoch_us >= 0 ? n->o.log_epoch_us : now_real_us();
+    if (rc == 0 && n->candump != NULL) {
+        if (n->o.lockstep) {
+            printf("scara-fc: candump %s: time base %" PRId64 " us since the epoch (tick k at "
+                   "base + k ms; the bring-up in the ms before)\n", n->o.candump, n->log_epoch_us);
+        } else {
+            printf("scara-fc: candump %s: wall-clock time stamps\n", n->o.candump);
+        }
+        fflush(stdout);
     }
     if (rc == 0) {
         rc = bring_up(n) == 0 ? run(n, &cfg, &st) : 1;
