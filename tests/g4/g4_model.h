@@ -17,8 +17,7 @@ typedef struct g4_periph g4_periph_t;
 /* *val holds the written value; the hook may change what is stored (old = the stored value) */
 typedef void (*g4_on_write_t)(g4_periph_t *p, uint32_t off, uint32_t old, uint32_t *val);
 /* *val holds the stored value; the hook may change what the read returns / what is stored */
-typedef void (*g4_on_read_t)(g4_periph_t *p, uint32_t off, volatile uint32_t *reg,
-                             uint32_t *val);
+typedef void (*g4_on_read_t)(g4_periph_t *p, uint32_t off, volatile uint32_t *reg, uint32_t *val);
 
 struct g4_periph {
     const char *name;

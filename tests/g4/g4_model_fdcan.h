@@ -20,10 +20,10 @@ typedef struct {
     uint32_t mram[FDCAN_MRAM_WORDS];
     g4_periph_t periph, periph_mram;
     /* behaviour */
-    int ack_delay;   /* reads of CCCR before INIT follows a write */
-    int never_ack;   /* INIT never follows (no kernel clock) */
-    int refuse_cce;  /* CCE never sets */
-    int stall_tx;    /* frames stay pending (no ACK on the bus) */
+    int ack_delay;  /* reads of CCCR before INIT follows a write */
+    int never_ack;  /* INIT never follows (no kernel clock) */
+    int refuse_cce; /* CCE never sets */
+    int stall_tx;   /* frames stay pending (no ACK on the bus) */
     /* state */
     uint32_t init_target;
     int init_countdown;

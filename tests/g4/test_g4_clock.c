@@ -50,7 +50,8 @@ static void rcc_write(g4_periph_t *p, uint32_t off, uint32_t old, uint32_t *val)
         }
         *val = (*val & ~(RCC_CR_HSERDY | RCC_CR_PLLRDY)) | (old & (RCC_CR_HSERDY | RCC_CR_PLLRDY));
     } else if (off == ROFF(CFGR)) {
-        if ((*val & RCC_CFGR_SW_MASK) == RCC_CFGR_SW_PLL && (old & RCC_CFGR_SW_MASK) != RCC_CFGR_SW_PLL) {
+        if ((*val & RCC_CFGR_SW_MASK) == RCC_CFGR_SW_PLL &&
+            (old & RCC_CFGR_SW_MASK) != RCC_CFGR_SW_PLL) {
             if ((m->flash.ACR & FLASH_ACR_LATENCY_MASK) < 4U)
                 violation("switched to 170 MHz with fewer than 4 flash wait states");
             if (m->pwr.CR5 & PWR_CR5_R1MODE)

@@ -29,7 +29,7 @@ typedef struct {
     g4_periph_t p, pm;
     int key_state; /* 0 none, 1 first key seen, -1 locked until reset */
     int busy;
-    int half;      /* 1: the first word of a double word was written */
+    int half; /* 1: the first word of a double word was written */
     uint32_t first_addr;
     int dwords, cut_after; /* cut_after < 0: no power cut */
     int erases;

@@ -119,6 +119,43 @@ static void test_bad_and_late_frames(void **state)
     assert_int_equal(N.stale, 3);
 }
 
+static int run_ticks(int n)
+{
+    ctl_outputs_t out;
+    for (int k = 0; k < n; ++k) {
+        g4_node_tick_start(&N);
+        push_sensors((uint8_t)(N.tick & 15U), 1000U + N.tick, 0);
+        g4_node_tick_step(&N, &CFG, &S, &out);
+        if (N.got != CTL_FRESH_ALL) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* START after G4_NODE_START_TICKS ticks with everything fresh, not while hold_start is set
+ * (the port is saving the ILC table of the last repetition) */
+static void test_start_and_hold(void **state)
+{
+    (void)state;
+    assert_int_equal(run_ticks(G4_NODE_START_TICKS - 1), 0);
+    assert_int_equal(N.starts, 0);
+    N.hold_start = 1;
+    assert_int_equal(run_ticks(5), 0);
+    assert_int_equal(N.starts, 0);
+    N.hold_start = 0;
+    assert_int_equal(run_ticks(1), 0);
+    assert_int_equal(N.starts, 1);
+    /* these made-up encoder counts put the arm where the controller refuses to move (a
+     * fault at once): the repetition ends, and the node holds the next START again */
+    if (!N.running) {
+        assert_int_equal(N.reps_done, 1);
+        assert_int_equal(N.hold_start, 1);
+    }
+    assert_int_equal(N.seen_all, 1);
+    assert_int_equal(N.stale + N.crc_errors + N.alive_errors + N.malformed + N.tx_errors, 0);
+}
+
 static void test_fault_torque_off(void **state)
 {
     (void)state;
@@ -156,6 +193,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_one_tick, setup),
         cmocka_unit_test_setup(test_bad_and_late_frames, setup),
+        cmocka_unit_test_setup(test_start_and_hold, setup),
         cmocka_unit_test_setup(test_fault_torque_off, setup),
     };
     return cmocka_run_group_tests_name("g4_node", tests, NULL, NULL);

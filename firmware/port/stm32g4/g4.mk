@@ -49,3 +49,10 @@ FLASH_DRY ?=
 flash: cross-g4
 	@$(PY) tools/cross/flash_g4.py --elf $(G4_ELF) --openocd $(OPENOCD) \
 	  --scripts $(OPENOCD_SCRIPTS) $(if $(FLASH_DRY),--dry-run)
+
+# linted with the core's rules, parsed for the target (inline asm, register addresses)
+G4_LINT_SRCS := $(addprefix $(G4_DIR)/,$(G4_SRCS))
+LINT_SRCS += $(G4_LINT_SRCS)
+$(patsubst %,$(BUILD)/lint/%.tidy,$(G4_LINT_SRCS)): LINT_CPPFLAGS += -I$(G4_DIR) \
+  --target=arm-none-eabi -mcpu=cortex-m4 -mthumb -isystem /usr/lib/arm-none-eabi/include
+$(patsubst %,$(BUILD)/lint/%.cppcheck,$(G4_LINT_SRCS)): CPPCHECK_FLAGS += -I$(G4_DIR)

@@ -65,8 +65,8 @@ g4_clock_status_t g4_clock_init(rcc_regs_t *rcc, pwr_regs_t *pwr, flash_regs_t *
     /* 5. PLL: src / M = 4 MHz, × 85 = 340 MHz VCO, / 2 = 170 MHz on R */
     const uint32_t m = src_hz / 4000000U;
     const uint32_t pllsrc = (cfg->hse_hz != 0U) ? RCC_PLLCFGR_SRC_HSE : RCC_PLLCFGR_SRC_HSI16;
-    G4_WR(rcc->PLLCFGR, pllsrc | RCC_PLLCFGR_M(m) | RCC_PLLCFGR_N(85U) | RCC_PLLCFGR_R_DIV2 |
-                            RCC_PLLCFGR_REN);
+    G4_WR(rcc->PLLCFGR,
+          pllsrc | RCC_PLLCFGR_M(m) | RCC_PLLCFGR_N(85U) | RCC_PLLCFGR_R_DIV2 | RCC_PLLCFGR_REN);
     G4_SET(rcc->CR, RCC_CR_PLLON);
     if (wait_bits(&rcc->CR, RCC_CR_PLLRDY, RCC_CR_PLLRDY) != 0) {
         return G4_CLOCK_ERR_PLL_TIMEOUT;

@@ -18,37 +18,37 @@
 
 /* RCC registers (RM0440 7.4.29 register map), up to CCIPR2 */
 typedef struct {
-    volatile uint32_t CR;       /* 0x00 */
-    volatile uint32_t ICSCR;    /* 0x04 */
-    volatile uint32_t CFGR;     /* 0x08 */
-    volatile uint32_t PLLCFGR;  /* 0x0C */
-    uint32_t reserved0[2];      /* 0x10 */
-    volatile uint32_t CIER;     /* 0x18 */
-    volatile uint32_t CIFR;     /* 0x1C */
-    volatile uint32_t CICR;     /* 0x20 */
-    uint32_t reserved1;         /* 0x24 */
-    volatile uint32_t AHB1RSTR; /* 0x28 */
-    volatile uint32_t AHB2RSTR; /* 0x2C */
-    volatile uint32_t AHB3RSTR; /* 0x30 */
-    uint32_t reserved2;         /* 0x34 */
+    volatile uint32_t CR;        /* 0x00 */
+    volatile uint32_t ICSCR;     /* 0x04 */
+    volatile uint32_t CFGR;      /* 0x08 */
+    volatile uint32_t PLLCFGR;   /* 0x0C */
+    uint32_t reserved0[2];       /* 0x10 */
+    volatile uint32_t CIER;      /* 0x18 */
+    volatile uint32_t CIFR;      /* 0x1C */
+    volatile uint32_t CICR;      /* 0x20 */
+    uint32_t reserved1;          /* 0x24 */
+    volatile uint32_t AHB1RSTR;  /* 0x28 */
+    volatile uint32_t AHB2RSTR;  /* 0x2C */
+    volatile uint32_t AHB3RSTR;  /* 0x30 */
+    uint32_t reserved2;          /* 0x34 */
     volatile uint32_t APB1RSTR1; /* 0x38 */
     volatile uint32_t APB1RSTR2; /* 0x3C */
-    volatile uint32_t APB2RSTR; /* 0x40 */
-    uint32_t reserved3;         /* 0x44 */
-    volatile uint32_t AHB1ENR;  /* 0x48 */
-    volatile uint32_t AHB2ENR;  /* 0x4C */
-    volatile uint32_t AHB3ENR;  /* 0x50 */
-    uint32_t reserved4;         /* 0x54 */
-    volatile uint32_t APB1ENR1; /* 0x58 */
-    volatile uint32_t APB1ENR2; /* 0x5C */
-    volatile uint32_t APB2ENR;  /* 0x60 */
-    uint32_t reserved5[9];      /* 0x64 */
-    volatile uint32_t CCIPR;    /* 0x88 */
-    uint32_t reserved6;         /* 0x8C */
-    volatile uint32_t BDCR;     /* 0x90 */
-    volatile uint32_t CSR;      /* 0x94 LSION 0, LSIRDY 1, reset flags 31:25 */
-    volatile uint32_t CRRCR;    /* 0x98 */
-    volatile uint32_t CCIPR2;   /* 0x9C */
+    volatile uint32_t APB2RSTR;  /* 0x40 */
+    uint32_t reserved3;          /* 0x44 */
+    volatile uint32_t AHB1ENR;   /* 0x48 */
+    volatile uint32_t AHB2ENR;   /* 0x4C */
+    volatile uint32_t AHB3ENR;   /* 0x50 */
+    uint32_t reserved4;          /* 0x54 */
+    volatile uint32_t APB1ENR1;  /* 0x58 */
+    volatile uint32_t APB1ENR2;  /* 0x5C */
+    volatile uint32_t APB2ENR;   /* 0x60 */
+    uint32_t reserved5[9];       /* 0x64 */
+    volatile uint32_t CCIPR;     /* 0x88 */
+    uint32_t reserved6;          /* 0x8C */
+    volatile uint32_t BDCR;      /* 0x90 */
+    volatile uint32_t CSR;       /* 0x94 LSION 0, LSIRDY 1, reset flags 31:25 */
+    volatile uint32_t CRRCR;     /* 0x98 */
+    volatile uint32_t CCIPR2;    /* 0x9C */
 } rcc_regs_t;
 
 /* PWR registers (RM0440 6.4.22), up to CR5 */

@@ -68,14 +68,15 @@ int fdcan_timing_pair(const fdcan_config_t *cfg, fdcan_timing_t *nominal, fdcan_
 {
     /* the data phase has the tighter limits: find its prescaler, then use it for both */
     for (uint32_t brp = 1U; brp <= 32U; ++brp) {
-        fdcan_timing_t d, n;
+        fdcan_timing_t d;
+        fdcan_timing_t n;
         if (cfg->kernel_hz % brp != 0U ||
             fdcan_timing(cfg->kernel_hz / brp, cfg->data_bps, cfg->data_sp_pm, 1U, 32U, 16U, &d,
                          why) != 0) {
             continue;
         }
-        if (fdcan_timing(cfg->kernel_hz / brp, cfg->nominal_bps, cfg->nominal_sp_pm, 1U, 256U,
-                         128U, &n, why) != 0) {
+        if (fdcan_timing(cfg->kernel_hz / brp, cfg->nominal_bps, cfg->nominal_sp_pm, 1U, 256U, 128U,
+                         &n, why) != 0) {
             continue;
         }
         d.brp = brp;
@@ -103,7 +104,8 @@ fdcan_status_t fdcan_init(fdcan_regs_t *r, uint32_t *mram, const fdcan_config_t 
     if (r == 0 || mram == 0 || cfg == 0 || (cfg->n_accept > 0U && cfg->accept_ids == 0)) {
         return FDCAN_ERR_NULL;
     }
-    fdcan_timing_t nt, dt;
+    fdcan_timing_t nt;
+    fdcan_timing_t dt;
     const char *why = 0;
     if (fdcan_timing_pair(cfg, &nt, &dt, &why) != 0) {
         return FDCAN_ERR_TIMING;

@@ -97,8 +97,8 @@ typedef struct {
      ((uint32_t)(tseg2)-1U))
 /* DBTP: TDC 23, DBRP 20:16, DTSEG1 12:8, DTSEG2 7:4, DSJW 3:0 (each value − 1) */
 #define FDCAN_DBTP(sjw, brp, tseg1, tseg2)                                                         \
-    ((((uint32_t)(brp)-1U) << 16) | (((uint32_t)(tseg1)-1U) << 8) | (((uint32_t)(tseg2)-1U) << 4) | \
-     ((uint32_t)(sjw)-1U))
+    ((((uint32_t)(brp)-1U) << 16) | (((uint32_t)(tseg1)-1U) << 8) |                                \
+     (((uint32_t)(tseg2)-1U) << 4) | ((uint32_t)(sjw)-1U))
 /* PSR */
 #define FDCAN_PSR_LEC_MASK 0x7U
 #define FDCAN_PSR_EP (1U << 5)
@@ -175,16 +175,16 @@ typedef struct {
 
 typedef enum {
     FDCAN_OK = 0,
-    FDCAN_ERR_NULL,           /* a NULL pointer */
-    FDCAN_ERR_TIMING,         /* no bit timing: see fdcan_timing's `why` */
-    FDCAN_ERR_FILTERS,        /* more ids than filter elements, or an id above 0x7FF */
-    FDCAN_ERR_INIT_TIMEOUT,   /* CCCR.INIT never read back as 1 (no kernel clock?) */
-    FDCAN_ERR_CCE_REFUSED,    /* CCCR.CCE did not set: configuration registers stay locked */
-    FDCAN_ERR_CONFIG_VERIFY,  /* a protected register did not read back what was written */
-    FDCAN_ERR_START_TIMEOUT,  /* CCCR.INIT never cleared (bus never idle: 11 recessive bits) */
-    FDCAN_ERR_TX_FULL,        /* TX FIFO full (TXFQS.TFQF): the frame was not queued */
-    FDCAN_ERR_LENGTH,         /* payload longer than 8 bytes (the bus's frames are ≤ 8) */
-    FDCAN_ERR_BUS_OFF,        /* send refused: the node is bus-off (recovery running) */
+    FDCAN_ERR_NULL,          /* a NULL pointer */
+    FDCAN_ERR_TIMING,        /* no bit timing: see fdcan_timing's `why` */
+    FDCAN_ERR_FILTERS,       /* more ids than filter elements, or an id above 0x7FF */
+    FDCAN_ERR_INIT_TIMEOUT,  /* CCCR.INIT never read back as 1 (no kernel clock?) */
+    FDCAN_ERR_CCE_REFUSED,   /* CCCR.CCE did not set: configuration registers stay locked */
+    FDCAN_ERR_CONFIG_VERIFY, /* a protected register did not read back what was written */
+    FDCAN_ERR_START_TIMEOUT, /* CCCR.INIT never cleared (bus never idle: 11 recessive bits) */
+    FDCAN_ERR_TX_FULL,       /* TX FIFO full (TXFQS.TFQF): the frame was not queued */
+    FDCAN_ERR_LENGTH,        /* payload longer than 8 bytes (the bus's frames are ≤ 8) */
+    FDCAN_ERR_BUS_OFF,       /* send refused: the node is bus-off (recovery running) */
 } fdcan_status_t;
 
 const char *fdcan_status_str(fdcan_status_t s);
@@ -233,10 +233,10 @@ typedef struct {
 int fdcan_recv(fdcan_regs_t *r, const uint32_t *mram, fdcan_frame_t *f);
 
 /* Bus health, read each tick. */
-#define FDCAN_HEALTH_BUS_OFF 0x01U   /* PSR.BO: node is bus-off (TEC > 255) */
-#define FDCAN_HEALTH_PASSIVE 0x02U   /* PSR.EP: error passive (a counter > 127) */
-#define FDCAN_HEALTH_WARNING 0x04U   /* PSR.EW: error warning (a counter ≥ 96) */
-#define FDCAN_HEALTH_RX_LOST 0x08U   /* IR.RF0L: a frame was lost, RX FIFO 0 full */
+#define FDCAN_HEALTH_BUS_OFF 0x01U    /* PSR.BO: node is bus-off (TEC > 255) */
+#define FDCAN_HEALTH_PASSIVE 0x02U    /* PSR.EP: error passive (a counter > 127) */
+#define FDCAN_HEALTH_WARNING 0x04U    /* PSR.EW: error warning (a counter ≥ 96) */
+#define FDCAN_HEALTH_RX_LOST 0x08U    /* IR.RF0L: a frame was lost, RX FIFO 0 full */
 #define FDCAN_HEALTH_RECOVERING 0x10U /* bus-off recovery started this call (INIT cleared) */
 typedef struct {
     uint32_t flags;      /* FDCAN_HEALTH_* of this call */

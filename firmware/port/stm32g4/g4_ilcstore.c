@@ -67,7 +67,8 @@ ilcstore_result_t ilcstore_find(const ilcstore_t *s)
         return r;
     }
     for (int i = 0; i < 2; ++i) {
-        uint32_t seq = 0U, len = 0U;
+        uint32_t seq = 0U;
+        uint32_t len = 0U;
         if (!ilcstore_slot_valid(s, i, &seq, &len)) {
             continue;
         }
@@ -141,7 +142,8 @@ ilcstore_result_t ilcstore_save(const ilcstore_t *s, const uint8_t *image, uint3
         r.flash = fr;
         return r;
     }
-    uint32_t rseq = 0U, rlen = 0U;
+    uint32_t rseq = 0U;
+    uint32_t rlen = 0U;
     if (!ilcstore_slot_valid(s, t, &rseq, &rlen) || rseq != seq || rlen != len ||
         memcmp(s->slot[t] + ILCSTORE_HEADER, image, len) != 0) {
         r.code = ILCSTORE_ERR_VERIFY;

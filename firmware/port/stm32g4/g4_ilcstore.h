@@ -39,11 +39,11 @@ typedef struct {
 
 typedef enum {
     ILCSTORE_OK = 0,
-    ILCSTORE_EMPTY,        /* find: no valid slot (first start, or both erased) */
+    ILCSTORE_EMPTY, /* find: no valid slot (first start, or both erased) */
     ILCSTORE_ERR_NULL,
-    ILCSTORE_ERR_TOO_BIG,  /* save: image longer than a slot holds */
-    ILCSTORE_ERR_FLASH,    /* save: the flash driver failed: see flash */
-    ILCSTORE_ERR_VERIFY,   /* save: the slot does not read back as the new table */
+    ILCSTORE_ERR_TOO_BIG, /* save: image longer than a slot holds */
+    ILCSTORE_ERR_FLASH,   /* save: the flash driver failed: see flash */
+    ILCSTORE_ERR_VERIFY,  /* save: the slot does not read back as the new table */
 } ilcstore_status_t;
 
 typedef struct {

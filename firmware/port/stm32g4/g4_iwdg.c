@@ -36,7 +36,8 @@ iwdg_status_t iwdg_start(iwdg_regs_t *r, uint32_t lsi_hz, uint32_t timeout_us)
     if (r == 0) {
         return IWDG_ERR_NULL;
     }
-    uint32_t pr = 0U, rlr = 0U;
+    uint32_t pr = 0U;
+    uint32_t rlr = 0U;
     if (iwdg_divider(lsi_hz, timeout_us, &pr, &rlr) != 0) {
         return IWDG_ERR_TIMEOUT_RANGE;
     }

@@ -5,9 +5,9 @@
  *
  *   TIM2 update  (t = 0)            g4_node_tick_start: SYNC k
  *   TIM2 CC1     (t = 600 µs)       g4_node_tick_step: RX → ctl_step → Drive_Command;
- *                                   drive enable pin; ILC image serialised if due; IWDG refresh
- *   thread mode  (wfi loop)         ilcstore_save of the serialised image (bank 2, preempted
- *                                   by the tick)
+ *                                   drive enable pin; cycle count; IWDG refresh
+ *   thread mode  (wfi loop)         after a repetition: serialise the ILC table and
+ *                                   ilcstore_save it (bank 2, preempted by the tick)
  * docs/target-stm32g474.md has the whole picture.
  */
 #include <stdint.h>
@@ -63,14 +63,16 @@ typedef struct {
     g4_node_t node;
     g4_fault_ctx_t fault;
     ilcstore_t store;
-    ilcstore_result_t ilc_loaded;  /* the slot found at start */
-    ilc_persist_result_t ilc_load; /* the core's verdict on it */
-    ilcstore_result_t ilc_saved;   /* the last save */
-    uint32_t ilc_save_due;         /* a repetition ended: serialise once the merge is done */
-    volatile uint32_t ilc_image_len; /* ≠ 0: the image is ready for thread mode */
+    ilcstore_result_t ilc_loaded;         /* the slot found at start */
+    ilc_persist_result_t ilc_load;        /* the core's verdict on it */
+    ilcstore_result_t ilc_saved;          /* the last save */
+    volatile uint32_t ilc_save_due;       /* a repetition ended: save once its merge is done */
+    ilc_persist_result_t ilc_persist_err; /* why the last serialisation failed */
     uint32_t ilc_saves, ilc_save_errors;
     volatile uint32_t ticks;
-    uint32_t fault_cfsr, fault_hfsr; /* written by the fault entry */
+    uint32_t step_cycles, step_cycles_max; /* the step (RX → ctl_step → TX) in CPU cycles */
+    uint32_t overruns;                     /* steps that ended after the next tick began */
+    uint32_t fault_cfsr, fault_hfsr;       /* written by the fault entry */
 } g4_port_t;
 
 static g4_port_t g4;
@@ -101,8 +103,8 @@ static void stack_guard(void)
 {
     G4_MPU_RNR = 0U;
     G4_MPU_RBAR = (uint32_t)(uintptr_t)_sstack;
-    G4_MPU_RASR = (1U << 28) | (0U << 24) | (7U << 1) | 1U; /* XN, no access, 2^(7+1) B */
-    G4_MPU_CTRL = (1U << 2) | 1U;                           /* PRIVDEFENA | ENABLE */
+    G4_MPU_RASR = (1U << 28) | (7U << 1) | 1U; /* XN, AP = 000 (no access), 2^(7+1) B */
+    G4_MPU_CTRL = (1U << 2) | 1U;              /* PRIVDEFENA | ENABLE */
     G4_SCB_SHCSR |= (1U << 16) | (1U << 17) | (1U << 18);
     g4_dsb();
     g4_isb();
@@ -110,11 +112,12 @@ static void stack_guard(void)
 
 static void ilc_from_flash(void)
 {
-    g4.store = (ilcstore_t){.regs = FLASHC,
-                            .slot = {_ilc_slot0, _ilc_slot1},
-                            .bank = 2U,
-                            .first_page = {G4_ILC_FIRST_PAGE, G4_ILC_FIRST_PAGE + G4_ILC_SLOT_PAGES},
-                            .pages = G4_ILC_SLOT_PAGES};
+    g4.store =
+        (ilcstore_t){.regs = FLASHC,
+                     .slot = {_ilc_slot0, _ilc_slot1},
+                     .bank = 2U,
+                     .first_page = {G4_ILC_FIRST_PAGE, G4_ILC_FIRST_PAGE + G4_ILC_SLOT_PAGES},
+                     .pages = G4_ILC_SLOT_PAGES};
     if (!g4.cfg.ilc_enable) {
         return;
     }
@@ -124,35 +127,42 @@ static void ilc_from_flash(void)
     }
     /* the core validates the image against the configuration; on any error the table stays
      * empty (never half-loaded) */
-    g4.ilc_load = (g4.cfg.ilc_index == (uint8_t)CTL_ILC_INDEX_PATH)
-                      ? ilc_path_persist_load(&g4.cfg.ilc_path, &ctl_state.ilc_path,
-                                              g4.ilc_loaded.image, g4.ilc_loaded.len)
-                      : ilc_persist_load(&g4.cfg.ilc, &ctl_state.ilc, g4.ilc_loaded.image,
-                                         g4.ilc_loaded.len);
+    g4.ilc_load =
+        (g4.cfg.ilc_index == (uint8_t)CTL_ILC_INDEX_PATH)
+            ? ilc_path_persist_load(&g4.cfg.ilc_path, &ctl_state.ilc_path, g4.ilc_loaded.image,
+                                    g4.ilc_loaded.len)
+            : ilc_persist_load(&g4.cfg.ilc, &ctl_state.ilc, g4.ilc_loaded.image, g4.ilc_loaded.len);
 }
 
-/* In the tick, after the step: once the ended repetition is merged, serialise the table into
- * the image buffer (thread mode is not using it: ilc_image_len = 0). */
-static void ilc_serialise_if_due(void)
+/* Thread mode, after a repetition ended: once its end is merged into the tables
+ * (ctl_ilc_committing false), serialise and write them. The tick keeps running meanwhile; the
+ * tables do not change while the controller is idle, and the node gives no START while
+ * node.hold_start is set, so the image is consistent. Serialising takes milliseconds (CRC-32
+ * over up to 43 KB), which is why it is not done in the tick. */
+static void ilc_save_if_due(void)
 {
-    if (g4.node.rep_ended && g4.cfg.ilc_enable) {
-        g4.ilc_save_due = 1U;
-    }
-    if (!g4.ilc_save_due || g4.ilc_image_len != 0U || ctl_ilc_committing(&g4.cfg, &ctl_state)) {
+    if (!g4.ilc_save_due || ctl_ilc_committing(&g4.cfg, &ctl_state)) {
         return;
     }
+    g4.ilc_save_due = 0U;
     size_t len = 0U;
     const ilc_persist_result_t r =
         (g4.cfg.ilc_index == (uint8_t)CTL_ILC_INDEX_PATH)
             ? ilc_path_persist_save(&g4.cfg.ilc_path, &ctl_state.ilc_path, ilc_image,
                                     sizeof ilc_image, &len)
             : ilc_persist_save(&g4.cfg.ilc, &ctl_state.ilc, ilc_image, sizeof ilc_image, &len);
-    g4.ilc_save_due = 0U;
     if (r.code == ILC_PERSIST_OK && len > 0U) {
-        g4.ilc_image_len = (uint32_t)len;
+        g4.ilc_saved = ilcstore_save(&g4.store, ilc_image, (uint32_t)len);
+        if (g4.ilc_saved.code == ILCSTORE_OK) {
+            g4.ilc_saves++;
+        } else {
+            g4.ilc_save_errors++;
+        }
     } else {
+        g4.ilc_persist_err = r;
         g4.ilc_save_errors++;
     }
+    g4.node.hold_start = 0U;
 }
 
 void TIM2_IRQHandler(void)
@@ -162,10 +172,26 @@ void TIM2_IRQHandler(void)
         g4_node_tick_start(&g4.node);
     }
     if ((ev & TIM_EV_DEADLINE) != 0U) {
+        const uint32_t t0 = G4_DWT_CYCCNT;
         g4_node_tick_step(&g4.node, &g4.cfg, &ctl_state, &g4.out);
         gpio_write(GPIOB, G4_DRV_EN_PIN, g4.out.drive_enable != 0U);
+        g4.step_cycles = G4_DWT_CYCCNT - t0;
+        /* cppcheck takes the two reads of the (volatile) cycle counter as equal */
+        // cppcheck-suppress unsignedLessThanZero
+        if (g4.step_cycles > g4.step_cycles_max) {
+            g4.step_cycles_max = g4.step_cycles;
+        }
         g4.fault.alive = g4.node.last_alive;
-        ilc_serialise_if_due();
+        if (g4.node.rep_ended) {
+            if (g4.cfg.ilc_enable) {
+                g4.ilc_save_due = 1U;
+            } else {
+                g4.node.hold_start = 0U;
+            }
+        }
+        if ((G4_RD(TIM2->SR) & TIM_SR_UIF) != 0U) {
+            g4.overruns++; /* the next tick started before this step ended */
+        }
         g4.ticks++;
         iwdg_refresh(IWDG);
     }
@@ -187,6 +213,9 @@ int main(void)
     gpio_output_low(GPIOB, G4_DRV_EN_PIN);
     g4.fault = (g4_fault_ctx_t){.en_port = GPIOB, .en_pin = G4_DRV_EN_PIN};
     stack_guard();
+    G4_DEMCR |= 1U << 24; /* TRCENA: the DWT cycle counter for the step's timing */
+    G4_DWT_CYCCNT = 0U;
+    G4_DWT_CTRL |= 1U;
 
     const g4_clock_config_t ck = {.hse_hz = G4_HSE_HZ};
     g4.clock = g4_clock_init(RCC, PWR, FLASHC, &ck);
@@ -205,9 +234,9 @@ int main(void)
     ctl_init(&g4.cfg, &ctl_state);
     ilc_from_flash();
 
-    static const uint16_t k_ids[] = {CANMSG_DRIVE1_FEEDBACK_ID,    CANMSG_DRIVE2_FEEDBACK_ID,
-                                     CANMSG_FT_DATA_ID,            CANMSG_HEARTBEAT_DRIVE1_ID,
-                                     CANMSG_HEARTBEAT_DRIVE2_ID,   CANMSG_HEARTBEAT_FT_SENSOR_ID};
+    static const uint16_t k_ids[] = {CANMSG_DRIVE1_FEEDBACK_ID,  CANMSG_DRIVE2_FEEDBACK_ID,
+                                     CANMSG_FT_DATA_ID,          CANMSG_HEARTBEAT_DRIVE1_ID,
+                                     CANMSG_HEARTBEAT_DRIVE2_ID, CANMSG_HEARTBEAT_FT_SENSOR_ID};
     const fdcan_config_t cc = {.kernel_hz = G4_SYSCLK_HZ,
                                .nominal_bps = CANMSG_BITRATE,
                                .data_bps = CANMSG_DATA_BITRATE,
@@ -235,14 +264,6 @@ int main(void)
 
     for (;;) {
         g4_wfi();
-        if (g4.ilc_image_len != 0U) {
-            g4.ilc_saved = ilcstore_save(&g4.store, ilc_image, g4.ilc_image_len);
-            if (g4.ilc_saved.code == ILCSTORE_OK) {
-                g4.ilc_saves++;
-            } else {
-                g4.ilc_save_errors++;
-            }
-            g4.ilc_image_len = 0U;
-        }
+        ilc_save_if_due();
     }
 }

@@ -157,8 +157,7 @@ fdcan_status_t g4_node_send_torque_off(fdcan_regs_t *can, uint32_t *mram, uint8_
     return fdcan_send(can, mram, CANMSG_DRIVE_COMMAND_ID, b, CANMSG_DRIVE_COMMAND_LEN);
 }
 
-void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl,
-                       ctl_outputs_t *out)
+void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, ctl_outputs_t *out)
 {
     fdcan_poll_health(n->can, &n->health);
     const uint8_t want = (uint8_t)(n->tick & 15U);
@@ -187,8 +186,9 @@ void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl,
                        .mode = (uint8_t)CTL_MODE_HYBRID};
     const int ready = n->got == CTL_FRESH_ALL && in.drive_ready == (CTL_DRIVE1 | CTL_DRIVE2);
     n->fresh_run = ready ? n->fresh_run + 1U : 0U;
-    if (!n->running && n->fresh_run >= G4_NODE_START_TICKS) {
+    if (!n->running && !n->hold_start && n->fresh_run >= G4_NODE_START_TICKS) {
         in.cmd = CTL_CMD_START;
+        n->starts++;
         n->running = 1U;
         n->seen_active = 0U;
     }
@@ -202,6 +202,7 @@ void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl,
             n->running = 0U;
             n->reps_done++;
             n->rep_ended = 1U;
+            n->hold_start = 1U;
             n->fresh_run = 0U;
         }
     }

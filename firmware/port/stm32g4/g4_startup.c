@@ -21,7 +21,6 @@ extern uint32_t _estack[];
 
 int main(void);
 void Reset_Handler(void);
-void g4_fault_entry(void);
 /* every exception but reset and the tick: torque off, then the watchdog resets (g4_fault.h) */
 void g4_fault_entry(void);
 void TIM2_IRQHandler(void);
@@ -32,7 +31,10 @@ typedef union {
 } vector_t;
 
 #define G4_VECTORS (16 + 102)
-#define D {.handler = g4_fault_entry}
+#define D                                                                                          \
+    {                                                                                              \
+        .handler = g4_fault_entry                                                                  \
+    }
 
 __attribute__((section(".isr_vector"), used)) const vector_t vector_table[G4_VECTORS] = {
     {.stack_top = _estack},
@@ -51,18 +53,108 @@ __attribute__((section(".isr_vector"), used)) const vector_t vector_table[G4_VEC
     {.handler = 0},
     {.handler = g4_fault_entry}, /* PendSV */
     {.handler = g4_fault_entry}, /* SysTick */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 9 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 19 */
-    D, D, D, D, D, D, D, D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 9 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 19 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
     {.handler = TIM2_IRQHandler}, /* IRQ 28: TIM2 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 38 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 48 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 58 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 68 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 78 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 88 */
-    D, D, D, D, D, D, D, D, D, D, /* .. IRQ 98 */
-    D, D, D, /* .. IRQ 101 (FMAC) */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 38 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 48 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 58 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 68 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 78 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 88 */
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D,
+    D, /* .. IRQ 98 */
+    D,
+    D,
+    D, /* .. IRQ 101 (FMAC) */
 };
 
 void Reset_Handler(void)
