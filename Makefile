@@ -12,6 +12,7 @@ LINT_SRCS :=
 
 include mk/flags.mk
 include mk/deps.mk
+include mk/help.mk
 MODULE_MKS := $(sort $(wildcard */module.mk */*/module.mk */*/*/module.mk))
 include $(MODULE_MKS)
 # after the fragments, so that generated headers they declare (CORE_GEN_HDRS) are known
@@ -29,20 +30,20 @@ include mk/lint.mk
 # that `make -j2 all test` cannot build the same file twice at once, and so that a rule whose
 # prerequisites were expanded before another fragment appended to CORE_GEN_HDRS still finds the
 # generated headers on a fresh clone.
-all: deps
+all: deps ## host build: deps, generated files, then the core library per configuration, tools, plant, tests
 	@$(MAKE) --no-print-directory gen && $(MAKE) --no-print-directory build-all
-build-all: $(ALL_TARGETS)
+build-all: $(ALL_TARGETS) ## the build without deps and gen (make all runs it)
 # GEN_HDRS: generated files (headers, sources) a fragment wants made before anything compiles.
 # HIL_LCM_H / HIL_GEN_CODEC: hil/module.mk's generated LCM and codec files (included here so that
 # firmware/port/posix, included before hil/, finds them).
-gen: $(sort $(CORE_GEN_HDRS) $(CORE_GEN_SRCS) $(GEN_HDRS) $(HIL_LCM_H) $(HIL_GEN_CODEC))
+gen: $(sort $(CORE_GEN_HDRS) $(CORE_GEN_SRCS) $(GEN_HDRS) $(HIL_LCM_H) $(HIL_GEN_CODEC)) ## every generated header and source (codec, LCM types, parameter table, model)
 
 # `make test` builds what it can (-k) and runs every test target even if an earlier one failed
 # (-k); JUnit XML of this run only (the folder is emptied first); the summary says what failed
 # and the exit status is non-zero if anything did (a build failure counts as a failure); its
 # last line is `summary: N passed, M failed`.
 # With `make all test` on one command line, `all` finishes first (order-only prerequisite).
-test: deps | $(filter all,$(MAKECMDGOALS))
+test: deps | $(filter all,$(MAKECMDGOALS)) ## every test target (-k), JUnit under build/junit, last line `summary: N passed, M failed`
 	@rm -rf $(BUILD)/junit; mkdir -p $(BUILD)/junit; \
 	  $(MAKE) --no-print-directory -k gen; rcg=$$?; \
 	  $(MAKE) --no-print-directory -k build-all; rc0=$$?; [ $$rcg -eq 0 ] || rc0=$$rcg; \
@@ -51,8 +52,8 @@ test: deps | $(filter all,$(MAKECMDGOALS))
 	    $$([ $$rc -ne 0 ] && echo --targets-failed)
 
 # Benchmarks print figures; they are never part of `make test`.
-bench: all
+bench: all ## every benchmark (figures, never part of make test)
 	@$(MAKE) --no-print-directory $(BENCH_TARGETS)
 
-clean:
+clean: ## remove the build folder (BUILD, default build/)
 	rm -rf $(BUILD)

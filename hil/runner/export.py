@@ -225,7 +225,7 @@ def load(path: str):
     ext = os.path.splitext(path)[1].lstrip(".")
     want = {c: dt for c, dt, *_ in columns()}
     if ext == "csv":
-        df = pd.read_csv(path, float_precision="round_trip", dtype=want)
+        df = pd.read_csv(path, dtype=want)  # pandas 3 parses doubles exactly (round trip)
     elif ext == "parquet":
         _need("pyarrow", "parquet")
         df = pd.read_parquet(path, engine="pyarrow")
@@ -240,7 +240,7 @@ def load(path: str):
         miss = [c for c in want if c not in got]
         raise ExportError(f"{path}: columns differ from this version's table (missing {miss[:5]}, "
                           f"unexpected {extra[:5]}): written by another version of the exporter?")
-    return df.astype(want, copy=False)
+    return df.astype(want)
 
 
 def columns_markdown() -> str:

@@ -216,11 +216,12 @@ PLOT_CAPTIONS = {
 }
 PLOT_ORDER = ("plot_force", "plot_error", "plot_velocity", "plot_path", "plot_rms", "plot_ilc")
 
-_CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:1.5em auto;padding:0 1em;color:#222}
+_CSS = """body{font-family:system-ui,sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.6em 0;font-size:.85em}th,td{border:1px solid #ccc;padding:2px 6px}
 th{background:#f2f2f2}td.r{text-align:right}code{background:#f4f4f4;padding:0 2px}
-h1.pass{color:#176b2c}h1.fail{color:#a11}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
-figcaption{font-size:.85em;color:#444}.plots{display:grid;grid-template-columns:1fr;gap:.5em}"""
+h1.pass{color:#176b2c}h1.fail{color:#a11}figure{margin:.5em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.85em;color:#444}
+.plots{display:grid;grid-template-columns:repeat(auto-fit,minmax(540px,1fr));gap:.3em 1em}"""
 
 
 def _inline(text: str) -> str:
@@ -253,7 +254,8 @@ def markdown_to_html(md: str) -> str:
                 i += 1
             head, align = _cells(block[0]), _cells(block[1]) if len(block) > 1 else []
             right = [a.endswith(":") for a in align]
-            rows = ["<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in head) + "</tr>"]
+            # a header of empty cells (report.md's key/value tables) is not shown
+            rows = ["<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in head) + "</tr>"] if any(head) else []
             for b in block[2:]:
                 rows.append("<tr>" + "".join(
                     f'<td{" class=r" if k < len(right) and right[k] else ""}>{_inline(c)}</td>'

@@ -1,19 +1,33 @@
 #!/usr/bin/env bash
-# tools/deps/install.sh — install everything scara-fc needs on Debian 12 (`make deps` runs it).
+# tools/deps/install.sh — install what scara-fc needs on Debian 12 (`make deps` and the deps-*
+# steps run it; mk/deps.mk).
 #
-#  1. Debian packages listed in tools/deps/debian-packages.txt (one per line, # comments).
-#     Only missing ones are installed; `apt-get update` runs once, only if something is missing.
-#     Uses sudo when not root.
-#  2. The Python virtualenv .venv/, made with Debian's /usr/bin/python3 (not whatever python3 is
-#     first on PATH), with the pinned tools/requirements.txt. Re-installed only when that file
-#     changes (its hash is kept in .venv/.requirements.sha256).
+#   tools/deps/install.sh [--no-venv] [LIST.txt ...]
+#
+#  1. Debian packages listed in each LIST (one per line, # comments; default
+#     tools/deps/debian-packages.txt, what the build and most tests need; debian-vcan.txt is
+#     the vcan VM's, debian-report.txt the report's browser test's). The packages of each list
+#     are named before anything is installed. Only missing ones are installed; `apt-get update`
+#     runs once, only if something is missing. Uses sudo when not root.
+#  2. Unless --no-venv: the Python virtualenv .venv/, made with Debian's /usr/bin/python3 (not
+#     whatever python3 is first on PATH), with the pinned tools/requirements.txt. Re-installed
+#     only when that file changes (its hash is kept in .venv/.requirements.sha256).
 #
 # Idempotent; when everything is present it checks and exits in well under a second.
 # Exit status: 0 when everything is installed, 1 when something failed (named on stderr).
 set -u -o pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-PKG_LIST="$ROOT/tools/deps/debian-packages.txt"
+WITH_VENV=1
+LISTS=()
+for a in "$@"; do
+    case "$a" in
+        --no-venv) WITH_VENV=0 ;;
+        -*) printf 'deps: error: unknown option %s (expected --no-venv or package list files)\n' "$a" >&2; exit 1 ;;
+        *) LISTS+=("$a") ;;
+    esac
+done
+[ ${#LISTS[@]} -eq 0 ] && LISTS=("$ROOT/tools/deps/debian-packages.txt")
 REQS="$ROOT/tools/requirements.txt"
 VENV="$ROOT/.venv"
 PYTHON=/usr/bin/python3
@@ -22,16 +36,26 @@ say() { printf 'deps: %s\n' "$*"; }
 err() { printf 'deps: error: %s\n' "$*" >&2; }
 
 # ---- 1. Debian packages --------------------------------------------------------------------
-if [ ! -r "$PKG_LIST" ]; then
-    err "cannot read the package list $PKG_LIST"
-    exit 1
-fi
+for PKG_LIST in "${LISTS[@]}"; do
+    if [ ! -r "$PKG_LIST" ]; then
+        err "cannot read the package list $PKG_LIST"
+        exit 1
+    fi
+done
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then
     err "dpkg-query/apt-get not found: this script supports Debian 12 (bookworm) and derivatives"
     exit 1
 fi
 
-mapfile -t PKGS < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$PKG_LIST" | grep -v '^$' | sort -u)
+PKGS=()
+for PKG_LIST in "${LISTS[@]}"; do
+    mapfile -t L < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$PKG_LIST" | grep -v '^$' | sort -u)
+    # the list's first comment line says what it is for
+    what="$(sed -n 's/^# *//p' "$PKG_LIST" | head -1)"
+    say "${PKG_LIST#"$ROOT"/}, ${what%.}: ${#L[@]} Debian packages: ${L[*]}"
+    PKGS+=("${L[@]}")
+done
+mapfile -t PKGS < <(printf '%s\n' "${PKGS[@]}" | sort -u)
 
 is_installed() {
     [ "$(dpkg-query -W -f='${db:Status-Status}' "$1" 2>/dev/null)" = installed ]
@@ -44,7 +68,7 @@ done
 
 FAILED=()
 if [ ${#MISSING[@]} -eq 0 ]; then
-    say "all ${#PKGS[@]} Debian packages from tools/deps/debian-packages.txt are installed"
+    say "all ${#PKGS[@]} of them are installed"
 else
     SUDO=()
     if [ "$(id -u)" -ne 0 ]; then
@@ -89,7 +113,9 @@ venv_ok() {
 }
 
 PY_FAILED=0
-if [ ! -x "$PYTHON" ]; then
+if [ "$WITH_VENV" -eq 0 ]; then
+    :
+elif [ ! -x "$PYTHON" ]; then
     err "$PYTHON not found (Debian package python3)"
     PY_FAILED=1
 else
@@ -104,6 +130,7 @@ else
     if [ "$PY_FAILED" -eq 0 ]; then
         WANT="$(sha256sum "$REQS" | cut -d' ' -f1)"
         HAVE="$(cat "$VENV/.requirements.sha256" 2>/dev/null || true)"
+        say "Python: $(grep -c '^[A-Za-z]' "$REQS") pinned packages of tools/requirements.txt in .venv"
         if [ "$WANT" != "$HAVE" ]; then
             say "installing Python packages from tools/requirements.txt into .venv"
             if "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q \

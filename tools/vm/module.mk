@@ -2,23 +2,24 @@
 #   make vm          the guest's kernel (vmlinux) and initramfs under $(BUILD)/vm
 #   make test-vcan   vcan tests through tools/vcan/run-on-vcan (native or in the guest)
 #   make bench-vcan  boot time, per-run overhead and CAN_RAW round trip (figures, not a test)
+# Each depends on deps-vcan (mk/deps.mk: QEMU and the kernel image, installed only for these).
 # tools/vcan/run-on-vcan builds $(BUILD)/vm itself when needed (it reads BUILD from the
 # environment), so it also works outside make.
 VCAN_TOOL := $(BUILD)/tests/vcan/can_raw_tool
 VCAN_RUN := tools/vcan/run-on-vcan
 
 .PHONY: vm test-vcan bench-vcan
-vm:
+vm: deps-vcan
 	tools/vm/build-vm $(BUILD)/vm
 
 $(VCAN_TOOL): tests/vcan/can_raw_tool.c
 	@mkdir -p $(@D)
 	$(CC) -std=c11 $(WARN) -O2 -o $@ $<
 
-test-vcan: $(VCAN_TOOL)
+test-vcan: $(VCAN_TOOL) | deps-vcan
 	BUILD=$(BUILD) PY=$(PY) tests/vcan/test-vcan.sh $(BUILD) $(VCAN_TOOL)
 
-bench-vcan: $(VCAN_TOOL)
+bench-vcan: $(VCAN_TOOL) | deps-vcan
 	BUILD=$(BUILD) tools/vm/bench-vcan.sh $(BUILD) $(VCAN_TOOL)
 
 ALL_TARGETS += $(VCAN_TOOL)
@@ -31,7 +32,7 @@ BENCH_TARGETS += bench-vcan
 # is slow (TCG): the default session takes minutes, hence a one-hour default timeout
 # (VM_TIMEOUT overrides it).
 .PHONY: hil-vcan
-hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
+hil-vcan: deps deps-vcan $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 	@BUILD=$(BUILD) HIL_PYTHON=$(CURDIR)/$(PY) VM_TIMEOUT=$${VM_TIMEOUT:-3600} tools/vcan/run-on-vcan \
 	  hil/run $(HIL_SCENARIO) --transport socketcan:vcan0 --build $(BUILD) --no-build \
 	  $(if $(HIL_OUT),--out $(HIL_OUT) --force)
@@ -40,7 +41,7 @@ hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 # socketcan:vcan0 and the same over the LCM tunnel in one guest run, compared bit for bit; both
 # directions seen by a parallel candump; every logged frame decoded by cantools; canplayer replay.
 .PHONY: test-hil-vcan
-test-hil-vcan: deps $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
+test-hil-vcan: deps deps-vcan $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 	BUILD=$(BUILD) PY=$(PY) tests/vcan/test-hil-vcan.sh $(BUILD)
 # in `make test` (issue 7): about 3 minutes under TCG on this machine; the slowest test target.
 TEST_TARGETS += test-hil-vcan
