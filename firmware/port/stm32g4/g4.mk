@@ -11,7 +11,7 @@ G4 := $(BUILD)/stm32g4
 G4_SRCS := g4_startup.c g4_main.c g4_clock.c g4_fdcan.c g4_tim.c g4_iwdg.c g4_flash.c \
            g4_ilcstore.c g4_node.c g4_fault.c
 G4_OBJS := $(patsubst %.c,$(G4)/%.o,$(G4_SRCS))
-G4_INC := -Ifirmware/core -I$(BUILD)/gen -I$(G4_DIR)
+G4_INC := -Ifirmware/core -I$(BUILD)/gen -I$(G4_DIR) -I$(PORT_DIR)
 G4_ELF := $(G4)/scara-fc-g4.elf
 ARM_OBJCOPY := $(ARM_PREFIX)objcopy
 ARM_SIZE := $(ARM_PREFIX)size
@@ -53,6 +53,6 @@ flash: cross-g4
 # linted with the core's rules, parsed for the target (inline asm, register addresses)
 G4_LINT_SRCS := $(addprefix $(G4_DIR)/,$(G4_SRCS))
 LINT_SRCS += $(G4_LINT_SRCS)
-$(patsubst %,$(BUILD)/lint/%.tidy,$(G4_LINT_SRCS)): LINT_CPPFLAGS += -I$(G4_DIR) \
+$(patsubst %,$(BUILD)/lint/%.tidy,$(G4_LINT_SRCS)): LINT_CPPFLAGS += -I$(G4_DIR) -Ifirmware/port/cortex-m \
   --target=arm-none-eabi -mcpu=cortex-m4 -mthumb -isystem /usr/lib/arm-none-eabi/include
-$(patsubst %,$(BUILD)/lint/%.cppcheck,$(G4_LINT_SRCS)): CPPCHECK_FLAGS += -I$(G4_DIR)
+$(patsubst %,$(BUILD)/lint/%.cppcheck,$(G4_LINT_SRCS)): CPPCHECK_FLAGS += -I$(G4_DIR) -Ifirmware/port/cortex-m

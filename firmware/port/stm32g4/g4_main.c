@@ -106,8 +106,8 @@ static void stack_guard(void)
     G4_MPU_RASR = (1U << 28) | (7U << 1) | 1U; /* XN, AP = 000 (no access), 2^(7+1) B */
     G4_MPU_CTRL = (1U << 2) | 1U;              /* PRIVDEFENA | ENABLE */
     G4_SCB_SHCSR |= (1U << 16) | (1U << 17) | (1U << 18);
-    g4_dsb();
-    g4_isb();
+    cm4_dsb();
+    cm4_isb();
 }
 
 static void ilc_from_flash(void)
@@ -201,7 +201,7 @@ static void halt(g4_boot_t why)
 {
     g4.boot = why;
     for (;;) { /* drives stay disabled (pin low); a debugger reads g4.boot */
-        g4_wfi();
+        cm4_wfi();
     }
 }
 
@@ -263,7 +263,7 @@ int main(void)
     g4_nvic_enable(TIM2_IRQN, 0x40U);
 
     for (;;) {
-        g4_wfi();
+        cm4_wfi();
         ilc_save_if_due();
     }
 }

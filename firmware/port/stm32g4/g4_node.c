@@ -22,48 +22,32 @@ static void send(g4_node_t *n, uint32_t id, const uint8_t *b, uint32_t len)
     }
 }
 
-/* The controller's own frames. hil/scara.dbc is moving NMT, SYNC and the heartbeats to
- * CANopen's layouts (no E2E; SYNC carries CiA 301's counter 1..240); the generated codec says
- * which one it has by defining CANMSG_SYNC_E2E, and both are built here until one remains. */
-static void send_nmt_start(g4_node_t *n, uint8_t alive)
+/* The controller's own frames in CANopen's layouts (docs/bus.md): NMT and the heartbeat without
+ * E2E, SYNC with CiA 301's counter 1..240 = (k mod 240) + 1; 16 divides 240, so the sensors'
+ * alive counter k mod 16 follows from it. */
+static void send_nmt_start(g4_node_t *n)
 {
     uint8_t b[CANMSG_MAX_LEN];
-#ifdef CANMSG_SYNC_E2E
-    (void)alive;
     const canmsg_nmt_t m = {.command = (uint8_t)CANMSG_NMT_COMMAND_START, .node = 0U};
-#else
-    const canmsg_nmt_t m = {
-        .alive = alive, .command = (uint8_t)CANMSG_NMT_COMMAND_START, .node = 0U};
-#endif
     if (canmsg_nmt_encode(b, sizeof b, &m) == CANMSG_OK) {
         send(n, CANMSG_NMT_ID, b, CANMSG_NMT_LEN);
     }
 }
 
-static void send_heartbeat(g4_node_t *n, uint8_t alive)
+static void send_heartbeat(g4_node_t *n)
 {
     uint8_t b[CANMSG_MAX_LEN];
-#ifdef CANMSG_SYNC_E2E
-    (void)alive;
-    const canmsg_heartbeat_controller_t h = {.state = 5U};
-#else
-    const canmsg_heartbeat_controller_t h = {.alive = alive, .state = 5U};
-#endif
+    const canmsg_heartbeat_controller_t h = {
+        .state = (uint8_t)CANMSG_HEARTBEAT_CONTROLLER_STATE_OPERATIONAL};
     if (canmsg_heartbeat_controller_encode(b, sizeof b, &h) == CANMSG_OK) {
         send(n, CANMSG_HEARTBEAT_CONTROLLER_ID, b, CANMSG_HEARTBEAT_CONTROLLER_LEN);
     }
 }
 
-static void send_sync(g4_node_t *n, uint8_t alive)
+static void send_sync(g4_node_t *n)
 {
     uint8_t b[CANMSG_MAX_LEN];
-#ifdef CANMSG_SYNC_E2E
-    (void)alive;
-    /* CANopen SYNC counter 1..240 = (k mod 240) + 1; 16 divides 240, so k mod 16 follows */
     const canmsg_sync_t s = {.counter = (uint8_t)(n->tick % 240U + 1U)};
-#else
-    const canmsg_sync_t s = {.alive = alive, .tick = n->tick};
-#endif
     if (canmsg_sync_encode(b, sizeof b, &s) == CANMSG_OK) {
         send(n, CANMSG_SYNC_ID, b, CANMSG_SYNC_LEN);
     }
@@ -71,14 +55,13 @@ static void send_sync(g4_node_t *n, uint8_t alive)
 
 void g4_node_tick_start(g4_node_t *n)
 {
-    const uint8_t alive = (uint8_t)(n->tick & 15U);
     if (n->tick % G4_NODE_HEARTBEAT_TICKS == 0U) {
         if (!n->seen_all) {
-            send_nmt_start(n, alive);
+            send_nmt_start(n);
         }
-        send_heartbeat(n, alive);
+        send_heartbeat(n);
     }
-    send_sync(n, alive);
+    send_sync(n);
     n->got = 0U;
 }
 

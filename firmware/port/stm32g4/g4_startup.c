@@ -167,9 +167,9 @@ void Reset_Handler(void)
     for (uintptr_t i = 0; i < bss_words; ++i) {
         _sbss[i] = 0U;
     }
-    G4_SCB_CPACR |= (0xFU << 20); /* CP10, CP11: full access */
-    g4_dsb();
-    g4_isb();
+    SCB_CPACR |= (0xFU << 20); /* CP10, CP11: full access */
+    cm4_dsb();
+    cm4_isb();
     (void)main();
     g4_fault_entry();
 }
