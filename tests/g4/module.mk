@@ -25,7 +25,7 @@ endef
 $(foreach c,host asan,$(eval $(call g4t_cfg,$(c))))
 
 .PHONY: test-g4
-test-g4: $(G4T_BINS_host) $(G4T_BINS_asan)
+test-g4: $(G4T_BINS_host) $(G4T_BINS_asan) ## the STM32G474 drivers against the register model (tests/g4), and make flash's checks
 	@mkdir -p $(BUILD)/junit; fail=0; for t in $(G4T_BINS_host); do n=$$(basename $$t); \
 	  echo "== $$n"; $$t || fail=1; rm -f $(BUILD)/junit/g4-$$n*.xml; \
 	  CMOCKA_MESSAGE_OUTPUT=xml CMOCKA_XML_FILE=$(BUILD)/junit/g4-$$n-%g.xml $$t >/dev/null 2>&1; \

@@ -35,9 +35,9 @@ G4_CHECK = $(PY) tools/cross/check_image.py --elf $(G4_ELF) --map $(G4_ELF).map 
   --stack-root main TIM2_IRQHandler g4_fault_entry --stack-reserve 8192
 
 .PHONY: cross-g4 cross-g4-image flash
-cross-g4: deps
+cross-g4: deps ## the STM32G474 image only (.elf .bin .hex, size, checks; make cross builds it too)
 	@$(MAKE) --no-print-directory cross-g4-image
-cross-g4-image: $(G4_ELF) $(G4)/scara-fc-g4.bin $(G4)/scara-fc-g4.hex
+cross-g4-image: $(G4_ELF) $(G4)/scara-fc-g4.bin $(G4)/scara-fc-g4.hex ## cross-g4 without make deps first
 	@echo "cross-g4: $(G4_ELF) (STM32G474RE: 256 KiB flash bank 1 for the image, 128 KiB SRAM)"
 	@$(G4_CHECK)
 	@ls -l $(G4)/scara-fc-g4.bin $(G4)/scara-fc-g4.hex | awk '{print "  " $$NF ": " $$5 " B"}'
@@ -46,7 +46,7 @@ cross-g4-image: $(G4_ELF) $(G4)/scara-fc-g4.bin $(G4)/scara-fc-g4.hex
 OPENOCD ?= openocd
 OPENOCD_SCRIPTS ?= /usr/share/openocd/scripts
 FLASH_DRY ?=
-flash: cross-g4
+flash: cross-g4 ## program the G474 over an ST-Link with openocd (FLASH_DRY=1: print and check only)
 	@$(PY) tools/cross/flash_g4.py --elf $(G4_ELF) --openocd $(OPENOCD) \
 	  --scripts $(OPENOCD_SCRIPTS) $(if $(FLASH_DRY),--dry-run)
 
