@@ -107,14 +107,19 @@ def session_transport(sc) -> str:
     explicit `lcm:<url>` is used exactly as given."""
     if not (sc.transport_kind == "lcm" and sc.raw.get("transport", "lcm") == "lcm"):
         return sc.transport
+    return f"lcm:udpm://239.255.76.67:{free_udp_port(17000, 27000, 'the LCM tunnel')}?ttl=0"
+
+
+def free_udp_port(lo: int, hi: int, what: str) -> int:
+    """A UDP port in lo .. hi-1 that no socket on this machine uses, chosen at random."""
     import random
     used = udp_ports_in_use()
     rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little"))
     for _ in range(200):
-        port = rng.randrange(17000, 27000)
+        port = rng.randrange(lo, hi)
         if port not in used:
-            return f"lcm:udpm://239.255.76.67:{port}?ttl=0"
-    raise RuntimeError("no free UDP port for the LCM tunnel in 17000-26999")
+            return port
+    raise RuntimeError(f"no free UDP port for {what} in {lo}-{hi - 1}")
 
 
 def session_cpu(sc) -> int | None:

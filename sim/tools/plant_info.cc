@@ -48,6 +48,20 @@ static void describe(const scara::Workpiece& wp, const scara::ArmGeometry& g,
               ps.yaw_deg, len * 1e3, q2lo * 180 / M_PI, q2hi * 180 / M_PI);
 }
 
+// [--plant-config CFG] [--pose X,Y,YAW] after `plant_info --check-workpiece|--scene W`
+static bool workpiece_options(int argc, char** argv, scara::PlantConfig* cfg, const char** pose) {
+  for (int i = 3; i + 1 < argc; i += 2) {
+    if (std::strcmp(argv[i], "--plant-config") == 0) {
+      *cfg = scara::load_config_file(argv[i + 1], *cfg);
+    } else if (std::strcmp(argv[i], "--pose") == 0) {
+      *pose = argv[i + 1];
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
 int main(int argc, char** argv) {
   if (argc < 2) {
     usage(stderr);
@@ -68,15 +82,9 @@ int main(int argc, char** argv) {
       std::printf("%s: ok\n", argv[2]);
     } else if (cmd == "--check-workpiece" && argc >= 3 && argc % 2 == 1) {
       const char* pose = nullptr;
-      for (int i = 3; i + 1 < argc; i += 2) {
-        if (std::strcmp(argv[i], "--plant-config") == 0) {
-          cfg = scara::load_config_file(argv[i + 1], cfg);
-        } else if (std::strcmp(argv[i], "--pose") == 0) {
-          pose = argv[i + 1];
-        } else {
-          usage(stderr);
-          return 2;
-        }
+      if (!workpiece_options(argc, argv, &cfg, &pose)) {
+        usage(stderr);
+        return 2;
       }
       scara::ArmGeometry g = scara::load_arm_geometry(cfg.model_file);
       const std::string w = argv[2];
@@ -99,15 +107,9 @@ int main(int argc, char** argv) {
       }
     } else if (cmd == "--scene" && argc >= 3 && argc % 2 == 1) {
       const char* pose = nullptr;
-      for (int i = 3; i + 1 < argc; i += 2) {
-        if (std::strcmp(argv[i], "--plant-config") == 0) {
-          cfg = scara::load_config_file(argv[i + 1], cfg);
-        } else if (std::strcmp(argv[i], "--pose") == 0) {
-          pose = argv[i + 1];
-        } else {
-          usage(stderr);
-          return 2;
-        }
+      if (!workpiece_options(argc, argv, &cfg, &pose)) {
+        usage(stderr);
+        return 2;
       }
       std::string w = argv[2];
       double p[3];

@@ -1,7 +1,6 @@
 """Shared by tests/live/test_*.py: a private LCM URL, an Xvfb display, a tiny session."""
 import contextlib
 import os
-import random
 import subprocess
 import sys
 import time
@@ -16,13 +15,7 @@ from hil.runner import procs  # noqa: E402
 
 def free_url() -> str:
     """An LCM URL (TTL 0) on a UDP port no socket uses: concurrent tests do not hear each other."""
-    used = procs.udp_ports_in_use()
-    rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little"))
-    for _ in range(200):
-        port = rng.randrange(28000, 32000)
-        if port not in used:
-            return f"udpm://239.255.76.67:{port}?ttl=0"
-    raise RuntimeError("no free UDP port in 28000-31999")
+    return f"udpm://239.255.76.67:{procs.free_udp_port(28000, 32000, 'the live view test')}?ttl=0"
 
 
 def lcm_java_dir() -> str:
