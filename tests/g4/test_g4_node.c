@@ -156,6 +156,19 @@ static void test_start_and_hold(void **state)
     assert_int_equal(N.stale + N.crc_errors + N.alive_errors + N.malformed + N.tx_errors, 0);
 }
 
+/* the filters come from the DBC's table: exactly the frames the other nodes send */
+static void test_accept_ids_from_dbc(void **state)
+{
+    (void)state;
+    uint16_t ids[CANMSG_COUNT];
+    const uint32_t n = g4_node_accept_ids(ids, CANMSG_COUNT);
+    assert_int_equal(n, 6);
+    for (uint32_t i = 0; i < n; ++i) {
+        assert_int_equal(ids[i], k_ids[i]);
+    }
+    assert_int_equal(g4_node_accept_ids(ids, 2), 2); /* bounded by max */
+}
+
 static void test_fault_torque_off(void **state)
 {
     (void)state;
@@ -194,6 +207,7 @@ int main(void)
         cmocka_unit_test_setup(test_one_tick, setup),
         cmocka_unit_test_setup(test_bad_and_late_frames, setup),
         cmocka_unit_test_setup(test_start_and_hold, setup),
+        cmocka_unit_test_setup(test_accept_ids_from_dbc, setup),
         cmocka_unit_test_setup(test_fault_torque_off, setup),
     };
     return cmocka_run_group_tests_name("g4_node", tests, NULL, NULL);

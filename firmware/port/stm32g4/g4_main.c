@@ -234,16 +234,16 @@ int main(void)
     ctl_init(&g4.cfg, &ctl_state);
     ilc_from_flash();
 
-    static const uint16_t k_ids[] = {CANMSG_DRIVE1_FEEDBACK_ID,  CANMSG_DRIVE2_FEEDBACK_ID,
-                                     CANMSG_FT_DATA_ID,          CANMSG_HEARTBEAT_DRIVE1_ID,
-                                     CANMSG_HEARTBEAT_DRIVE2_ID, CANMSG_HEARTBEAT_FT_SENSOR_ID};
+    /* the acceptance filters from the DBC: every frame another node sends */
+    uint16_t ids[CANMSG_COUNT];
+    const uint32_t n_ids = g4_node_accept_ids(ids, CANMSG_COUNT);
     const fdcan_config_t cc = {.kernel_hz = G4_SYSCLK_HZ,
                                .nominal_bps = CANMSG_BITRATE,
                                .data_bps = CANMSG_DATA_BITRATE,
                                .nominal_sp_pm = 800U,
                                .data_sp_pm = 750U,
-                               .accept_ids = k_ids,
-                               .n_accept = sizeof k_ids / sizeof k_ids[0]};
+                               .accept_ids = ids,
+                               .n_accept = n_ids};
     g4.can = fdcan_init(FDCAN1, FDCAN1_MRAM, &cc, &g4.nominal, &g4.data);
     if (g4.can != FDCAN_OK) {
         halt(G4_BOOT_FDCAN);

@@ -130,6 +130,18 @@ static void handle(g4_node_t *n, const fdcan_frame_t *f, uint8_t want)
     }
 }
 
+uint32_t g4_node_accept_ids(uint16_t *ids, uint32_t max)
+{
+    uint32_t n = 0U;
+    for (uint32_t i = 0U; i < CANMSG_COUNT; ++i) {
+        const canmsg_info_t *m = canmsg_info(i);
+        if (m != NULL && strcmp(m->sender, "Controller") != 0 && n < max) {
+            ids[n++] = (uint16_t)m->id;
+        }
+    }
+    return n;
+}
+
 fdcan_status_t g4_node_send_torque_off(fdcan_regs_t *can, uint32_t *mram, uint8_t alive)
 {
     uint8_t b[CANMSG_MAX_LEN];

@@ -58,6 +58,10 @@ void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram);
 void g4_node_tick_start(g4_node_t *n);
 void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, ctl_outputs_t *out);
 
+/* The ids the controller receives: every frame of hil/scara.dbc (the generated codec's table)
+ * whose sender is not the controller. Writes at most max ids, returns how many. */
+uint32_t g4_node_accept_ids(uint16_t *ids, uint32_t max);
+
 /* A Drive_Command with both drives disabled and zero duty (fault handler, shutdown). */
 fdcan_status_t g4_node_send_torque_off(fdcan_regs_t *can, uint32_t *mram, uint8_t alive);
 
