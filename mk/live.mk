@@ -36,7 +36,7 @@ spy: $(SPY_JAR) ## lcm-spy with the project's types on LIVE_URL (hil/run --live'
 	@[ -n "$$DISPLAY" ] || { echo "spy: no DISPLAY: lcm-spy is a window (ssh -X, or xvfb-run make spy)" >&2; exit 2; }
 	CLASSPATH=$(abspath $(SPY_JAR)) $(VENV)/bin/lcm-spy --lcm-url='$(LIVE_URL)'
 
-live-plot: | $(DEPS_STAMP) ## live plot of force, set-point and error on LIVE_URL, without Java (matplotlib window)
+live-plot: | $(LIVE_STAMP) ## live plot of force, set-point and error on LIVE_URL, without Java (matplotlib window)
 	$(PY) -m tools.liveview.liveplot --url '$(LIVE_URL)'
 
 viewer: $(BUILD)/sim/plant_info ## mujoco-simulate (installed if missing) on SESSION=DIR's scene or WORKPIECE=A..F|FILE's (C)

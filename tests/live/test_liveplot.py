@@ -1,7 +1,8 @@
-"""The live plot (tools/liveview/liveplot.py --headless) draws frames from telemetry published
-on LCM, and what it plots is the session's telemetry: a session's log is played onto a private
-URL by lcm-logplayer (the venv's lcm wheel) and every sample the plot holds is compared with the
-log's value at the same tick."""
+"""The live plot (tools/liveview/liveplot.py) draws frames from telemetry published on LCM, and
+what it plots is the session's telemetry: a session's log is played onto a private URL by
+lcm-logplayer (the venv's lcm wheel) and every sample the plot holds is compared with the log's
+value at the same tick.  Headless (Agg), and as a window under Xvfb (an interactive back end:
+without Tk, matplotlib would silently show no window)."""
 import json
 import os
 import subprocess
@@ -14,42 +15,52 @@ import livecommon as lc
 from hil.runner import lcmlog, telemetry
 
 
-def test_liveplot_headless_frames_match_the_log():
+def play_into_liveplot(d: str, log: str, args: list[str], env: dict | None = None) -> tuple[dict, list[str]]:
+    """Starts liveplot --frames 5 with `args`, plays `log` onto its URL until it exits; returns
+    its --dump and its output lines."""
+    url = lc.free_url()
+    dump = os.path.join(d, "live.json")
+    p = subprocess.Popen([lc.PY, "-m", "tools.liveview.liveplot", "--url", url, "--frames", "5", "--timeout", "90",
+                          "--dump", dump, *args], cwd=lc.ROOT, env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    ready = threading.Event()
+
+    def read():
+        for ln in p.stdout:
+            lines.append(ln.rstrip())
+            if "listening on" in ln:
+                ready.set()
+        ready.set()
+    t = threading.Thread(target=read, daemon=True)
+    t.start()
+    assert ready.wait(90) and p.poll() is None, "liveplot did not start:\n" + "\n".join(lines)
+    player = os.path.join(os.path.dirname(lc.PY), "lcm-logplayer")
+    # the log's time stamps are simulated time: played at 1x, the 3.9 s session lasts 3.9 s
+    for _ in range(3):  # until the plot has its frames (the log once is normally enough)
+        subprocess.run([player, "-l", url, log], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
+        if p.poll() is not None:
+            break
+        time.sleep(0.5)
+    try:
+        rc = p.wait(90)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        rc = p.wait()
+    t.join(5)
+    assert rc == 0, f"liveplot {' '.join(args)} exited {rc}:\n" + "\n".join(lines)
+    with open(dump, encoding="utf-8") as fh:
+        return json.load(fh), lines
+
+
+def test_liveplot_frames_match_the_log():
     with tempfile.TemporaryDirectory() as d:
         s = os.path.join(d, "s")
         lc.run_session(s)
         log = os.path.join(s, "telemetry.lcmlog")
-        url = lc.free_url()
-        png, dump = os.path.join(d, "live.png"), os.path.join(d, "live.json")
-        p = subprocess.Popen([lc.PY, "-m", "tools.liveview.liveplot", "--url", url, "--headless", "--frames", "5",
-                              "--timeout", "90", "--png", png, "--dump", dump], cwd=lc.ROOT,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        lines: list[str] = []
-        ready = threading.Event()
-
-        def read():
-            for ln in p.stdout:
-                lines.append(ln.rstrip())
-                if "listening on" in ln:
-                    ready.set()
-            ready.set()
-        t = threading.Thread(target=read, daemon=True)
-        t.start()
-        assert ready.wait(90) and p.poll() is None, "liveplot did not start:\n" + "\n".join(lines)
-        player = os.path.join(os.path.dirname(lc.PY), "lcm-logplayer")
-        # the log's time stamps are simulated time: played at 1x, the 3.9 s session lasts 3.9 s
-        for _ in range(3):  # until the plot has its frames (the log once is normally enough)
-            subprocess.run([player, "-l", url, log], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                           timeout=60)
-            if p.poll() is not None:
-                break
-            time.sleep(0.5)
-        rc = p.wait(90)
-        t.join(5)
-        assert rc == 0, f"liveplot exited {rc}:\n" + "\n".join(lines)
+        png = os.path.join(d, "live.png")
+        got, _ = play_into_liveplot(d, log, ["--headless", "--png", png])
         assert os.path.getsize(png) > 10000, f"{png}: {os.path.getsize(png)} bytes"
-        with open(dump, encoding="utf-8") as fh:
-            got = json.load(fh)
         assert got["frames"] == 5 and got["undecodable"] == 0, f"frames {got['frames']}, undecodable {got['undecodable']}"
         tr = telemetry._decode_telemetry([e for e in lcmlog.read(log) if e.channel == telemetry.TELEMETRY_CHANNEL])
         by_tick = {int(k): i for i, k in enumerate(tr["tick"])}
@@ -59,3 +70,11 @@ def test_liveplot_headless_frames_match_the_log():
             assert fn == tr["fn"][i] and fs == tr["fn_ref"][i], \
                 f"tick {k}: plotted fn {fn}, set-point {fs}; the log has {tr['fn'][i]}, {tr['fn_ref'][i]}"
         print(f"liveplot: {got['frames']} frames, {len(got['tick'])} samples, all equal to the log's")
+
+        with lc.xvfb() as display:
+            got, lines = play_into_liveplot(d, log, [], env=dict(os.environ, DISPLAY=display))
+        assert got["frames"] == 5, f"window mode: {got['frames']} frames"
+        last = [ln for ln in lines if "backend" in ln]
+        assert last and not last[-1].lower().endswith("backend agg"), \
+            f"window mode ran without an interactive back end (python3-tk missing?): {last}"
+        print(f"liveplot window: {last[-1]}")

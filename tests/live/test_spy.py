@@ -89,8 +89,11 @@ def test_make_spy_starts_with_the_types():
     """`make spy` (the venv's lcm-spy script + CLASSPATH) starts and finds the 4 project types."""
     url = lc.free_url()
     with lc.xvfb() as display:
+        # not the calling make's flags (jobserver descriptors this process does not pass on)
+        env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+        env["DISPLAY"] = display
         p = subprocess.Popen(["make", "--no-print-directory", "-s", f"BUILD={lc.BUILD}", "spy", f"LIVE_URL={url}"],
-                             cwd=lc.ROOT, env=dict(os.environ, DISPLAY=display), stdout=subprocess.PIPE,
+                             cwd=lc.ROOT, env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True, start_new_session=True)
         lines: list[str] = []
         t = threading.Thread(target=lambda: lines.extend(ln.rstrip() for ln in p.stdout), daemon=True)

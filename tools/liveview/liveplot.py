@@ -185,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
         with open(a.dump, "w", encoding="utf-8") as fh:
             json.dump({"frames": frames, "messages": s.messages, "undecodable": s.bad, **s.columns()}, fh)
     print(f"liveplot: {frames} frame(s), {s.messages} message(s) on {a.channel}, {s.bad} undecodable"
-          + (f", last tick {s.rows[-1][0]}" if s.rows else ""), flush=True)
+          + (f", last tick {s.rows[-1][0]}" if s.rows else "") + f", backend {matplotlib.get_backend()}", flush=True)
     if a.frames and frames < a.frames:
         print(f"liveplot: only {frames} of {a.frames} frame(s) within {a.timeout:g} s"
               + ("" if s.messages else f" (nothing published on {a.url}: is the session run with --live?)"),
