@@ -185,6 +185,13 @@ static void test_erase_and_program_order(void **state)
     assert_int_equal(g4_flash_erase_page(&F.regs, 3, 1).code, G4_FLASH_ERR_PAGE);
     F.regs.OPTR = 0;
     assert_int_equal(g4_flash_erase_page(&F.regs, 2, FIRST).code, G4_FLASH_ERR_SINGLE_BANK);
+    /* BSY that never clears: a bounded wait and G4_FLASH_ERR_BUSY, PER left cleared */
+    F.regs.OPTR = FLASH_OPTR_DBANK;
+    F.regs.SR |= FLASH_SR_BSY;
+    F.busy = 1 << 30;
+    const g4_flash_result_t b = g4_flash_erase_page(&F.regs, 2, FIRST);
+    assert_int_equal(b.code, G4_FLASH_ERR_BUSY);
+    assert_true(b.sr & FLASH_SR_BSY);
 }
 
 static void fill(uint8_t *b, uint32_t n, uint8_t seed)

@@ -28,7 +28,7 @@ static g4_flash_result_t result(g4_flash_status_t code, uint32_t sr)
 
 static int wait_idle(const flash_regs_t *r)
 {
-    for (uint32_t i = 0U; i < G4_WAIT_READS; ++i) {
+    for (uint32_t i = 0U; i < G4_FLASH_WAIT_READS; ++i) {
         if ((G4_RD(r->SR) & FLASH_SR_BSY) == 0U) {
             return 0;
         }

@@ -67,7 +67,7 @@ int ilcstore_slot_valid(const ilcstore_t *s, int i, uint32_t *seq, uint32_t *len
 ilcstore_result_t ilcstore_find(const ilcstore_t *s);
 
 /* Write image (len bytes) as the new newest table, as described above. Blocking (bounded by
- * G4_WAIT_READS per flash operation): call from thread mode, the tick interrupt preempts it;
+ * G4_FLASH_WAIT_READS per flash operation): call from thread mode, the tick interrupt preempts it;
  * the code runs from bank 1, so the tick is not stalled by the bank-2 operations. */
 ilcstore_result_t ilcstore_save(const ilcstore_t *s, const uint8_t *image, uint32_t len);
 

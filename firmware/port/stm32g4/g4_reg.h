@@ -42,5 +42,9 @@ uint32_t g4_model_read(const volatile uint32_t *reg);
 #ifndef G4_WAIT_READS
 #define G4_WAIT_READS 1000000U
 #endif
+/* The flash's BSY waits get 16 times that: a page erase takes up to 40 ms (datasheet
+ * t_ERASE max), and 1 M reads of FLASH_SR at 170 MHz are only ≈ 12–30 ms; 16 M reads are
+ * ≥ 190 ms. */
+#define G4_FLASH_WAIT_READS (16U * G4_WAIT_READS)
 
 #endif /* SCARA_G4_REG_H */
