@@ -146,8 +146,8 @@ static void test_start_and_hold(void **state)
     N.hold_start = 0;
     assert_int_equal(run_ticks(1), 0);
     assert_int_equal(N.starts, 1);
-    /* these made-up encoder counts put the arm where the controller refuses to move (a
-     * fault at once): the repetition ends, and the node holds the next START again */
+    /* these made-up encoder counts put joint 2 outside its workspace limits (SUP_FAULT_WORKSPACE
+     * at once): the repetition ends, and the node holds the next START again */
     if (!N.running) {
         assert_int_equal(N.reps_done, 1);
         assert_int_equal(N.hold_start, 1);
