@@ -31,6 +31,7 @@
 
 static char g_text[1 << 16];
 static char g_back[PARAM_COUNT * 96 + 1];
+static int round_trip(const params_t *p, int all);
 static ctl_config_t g_cfg;
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -62,24 +63,58 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     ctl_cfg_error_t ce;
     FUZZ_CHECK(ctl_config_from_params(&p, &g_cfg, &ce) == 0);
 
-    /* written back (as params_file_save does) and loaded again onto the defaults: the same */
+    /* written back (as params_file_save writes each line) and loaded again onto the defaults:
+     * the same.  Only the parameters that differ from the defaults are written (the rest would
+     * reload as the defaults they are; LLVMFuzzerInitialize checks that once for all of them):
+     * 177 lines per input would spend the run in libFuzzer's strcmp hooks of params_find */
+    if (round_trip(&p, 0) != 0) {
+        abort();
+    }
+    return 0;
+}
+
+/* p written back and reloaded onto the defaults must give p; all: every parameter, else only
+ * those that differ from the defaults.  0, or -1 after naming the difference */
+static int round_trip(const params_t *p, int all)
+{
+    params_t d;
+    params_defaults(&d);
+    char err[512] = "";
     size_t at = 0;
+    g_back[0] = '\0';
     for (unsigned i = 0; i < (unsigned)PARAM_COUNT; i++) {
+        if (!all && params_get(p, i) == params_get(&d, i)) {
+            continue;
+        }
         char v[48];
-        FUZZ_CHECK(params_format_value(i, params_get(&p, i), v, sizeof v) < (int)sizeof v);
+        FUZZ_CHECK(params_format_value(i, params_get(p, i), v, sizeof v) < (int)sizeof v);
         const int n = snprintf(g_back + at, sizeof g_back - at, "%s = %s\n", params_meta(i)->name, v);
         FUZZ_CHECK(n > 0 && (size_t)n < sizeof g_back - at);
         at += (size_t)n;
     }
-    params_t q;
-    params_defaults(&q);
-    FUZZ_CHECK(params_text_load(g_back, "back.params", &q, err, sizeof err) == 0);
+    params_t q = d;
+    if (params_text_load(g_back, "back.params", &q, err, sizeof err) != 0) {
+        fprintf(stderr, "fuzz_params: the accepted set, written back, is refused: %s\n", err);
+        return -1;
+    }
     for (unsigned i = 0; i < (unsigned)PARAM_COUNT; i++) {
-        if (params_get(&q, i) != params_get(&p, i)) {
+        if (params_get(&q, i) != params_get(p, i)) {
             fprintf(stderr, "fuzz_params: '%s' stored %ld reloads as %ld\n", params_meta(i)->name,
-                    (long)params_get(&p, i), (long)params_get(&q, i));
-            abort();
+                    (long)params_get(p, i), (long)params_get(&q, i));
+            return -1;
         }
+    }
+    return 0;
+}
+
+int LLVMFuzzerInitialize(int *argc, char ***argv)
+{
+    (void)argc;
+    (void)argv;
+    params_t d;
+    params_defaults(&d);
+    if (round_trip(&d, 1) != 0) {
+        abort();
     }
     return 0;
 }

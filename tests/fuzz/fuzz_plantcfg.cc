@@ -12,15 +12,52 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "fuzz_util.h"
 #include "plant.h"
 
 static const char* fuzz_name = "fuzz_plantcfg";
 static std::string g_dir;
+static std::vector<std::string> g_defaults;  // param_value of every parameter at its default
+
+static std::vector<std::string> values(const scara::PlantConfig& c) {
+  std::vector<std::string> v;
+  for (const scara::ParamInfo& p : scara::param_table()) v.push_back(scara::param_value(c, p.name));
+  return v;
+}
+
+// text loaded onto the defaults gives the values `want`
+static bool same_after_reload(const std::string& text, const std::vector<std::string>& want) {
+  const std::string path2 = g_dir + "/back.cfg";
+  fuzz_write_file(path2, text.data(), text.size());
+  scara::PlantConfig c2;
+  try {
+    c2 = scara::load_config_file(path2, scara::PlantConfig::defaults());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fuzz_plantcfg: the accepted config, written back, is refused: %s\n",
+                 e.what());
+    return false;
+  }
+  const std::vector<std::string> got = values(c2);
+  const auto& table = scara::param_table();
+  for (size_t i = 0; i < table.size(); ++i) {
+    if (got[i] != want[i]) {
+      std::fprintf(stderr, "fuzz_plantcfg: '%s' = '%s' reloads as '%s'\n", table[i].name,
+                   want[i].c_str(), got[i].c_str());
+      return false;
+    }
+  }
+  return true;
+}
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   g_dir = fuzz_scratch_dir("fuzz_plantcfg");
+  g_defaults = values(scara::PlantConfig::defaults());
+  std::ostringstream all;
+  const auto& table = scara::param_table();
+  for (size_t i = 0; i < table.size(); ++i) all << table[i].name << " = " << g_defaults[i] << "\n";
+  if (!same_after_reload(all.str(), g_defaults)) std::abort();
   return 0;
 }
 
@@ -40,33 +77,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::abort();
   }
   scara::validate_config(c, "accepted");  // throws (uncaught: a finding) if not
+  const std::vector<std::string> v1 = values(c);
+  // written back: the parameters whose text differs from the defaults' (the others reload as
+  // the defaults; LLVMFuzzerInitialize checks the whole default set once): every line costs
+  // find_entry's string compares, which libFuzzer's hooks make slow
   std::ostringstream back;
-  for (const scara::ParamInfo& p : scara::param_table()) {
-    const std::string v = scara::param_value(c, p.name);
+  const auto& table = scara::param_table();
+  for (size_t i = 0; i < table.size(); ++i) {
+    const scara::ParamInfo& p = table[i];
     if (!p.is_string) {
-      const double x = std::strtod(v.c_str(), nullptr);
+      const double x = std::strtod(v1[i].c_str(), nullptr);
       FUZZ_CHECK(std::isfinite(x) && x >= p.min && x <= p.max);
       if (p.integer) FUZZ_CHECK(x == std::floor(x));
     }
-    back << p.name << " = " << v << "\n";
+    if (v1[i] != g_defaults[i]) back << p.name << " = " << v1[i] << "\n";
   }
-  const std::string path2 = g_dir + "/back.cfg";
-  const std::string text = back.str();
-  fuzz_write_file(path2, text.data(), text.size());
-  scara::PlantConfig c2;
-  try {
-    c2 = scara::load_config_file(path2, base);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "fuzz_plantcfg: the accepted config, written back, is refused: %s\n",
-                 e.what());
-    std::abort();
-  }
-  for (const scara::ParamInfo& p : scara::param_table()) {
-    if (scara::param_value(c2, p.name) != scara::param_value(c, p.name)) {
-      std::fprintf(stderr, "fuzz_plantcfg: '%s' = '%s' reloads as '%s'\n", p.name,
-                   scara::param_value(c, p.name).c_str(), scara::param_value(c2, p.name).c_str());
-      std::abort();
-    }
-  }
+  if (!same_after_reload(back.str(), v1)) std::abort();
   return 0;
 }
