@@ -63,9 +63,10 @@ def robust_limits(values, lo_pct: float = 0.5, hi_pct: float = 99.5, pad: float 
     return float(lo - pad * span), float(hi + pad * span)
 
 
-def _save(fig, path: str) -> str:
+def _save(fig, path: str, bbox: bool = False) -> str:
+    """bbox: crop to what is drawn (an inset outside the axes, which tight_layout ignores)."""
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, **({"bbox_inches": "tight", "pad_inches": 0.15} if bbox else {}))
     plt.close(fig)
     return path
 
@@ -170,12 +171,42 @@ def velocity(tr: Trace, rows: list[dict], path: str, title: str) -> str | None:
     return _save(fig, path)
 
 
+def _filleted(points: list, f: float, n: int = 8) -> list:
+    """A polygon's corners rounded with radius f (each corner replaced by an arc of n+1 points
+    tangent to both edges; convex and concave alike), as the plant's part is."""
+    if f <= 0:
+        return points
+    p = np.asarray(points, dtype=float)
+    out = []
+    for i in range(len(p)):
+        a, b, c = p[i - 1], p[i], p[(i + 1) % len(p)]
+        u1, u2 = (a - b) / np.linalg.norm(a - b), (c - b) / np.linalg.norm(c - b)
+        half = 0.5 * math.acos(float(np.clip(np.dot(u1, u2), -1.0, 1.0)))
+        if half < 1e-6 or half > math.pi / 2 - 1e-9:  # a spike or a straight 'corner'
+            out.append(b.tolist())
+            continue
+        d = min(f / math.tan(half), 0.5 * np.linalg.norm(a - b), 0.5 * np.linalg.norm(c - b))
+        r = d * math.tan(half)
+        bis = (u1 + u2) / np.linalg.norm(u1 + u2) if np.linalg.norm(u1 + u2) > 1e-12 else np.array([-u1[1], u1[0]])
+        ctr = b + bis * (r / math.sin(half))
+        p1, p2 = b + u1 * d, b + u2 * d
+        t1, t2 = math.atan2(*(p1 - ctr)[::-1]), math.atan2(*(p2 - ctr)[::-1])
+        dt = (t2 - t1 + math.pi) % (2 * math.pi) - math.pi  # the short way round
+        out += [(ctr + r * np.array([math.cos(t1 + dt * k / n), math.sin(t1 + dt * k / n)])).tolist()
+                for k in range(n + 1)]
+    return out
+
+
 def outline_xy(wp: dict) -> np.ndarray | None:
-    """The workpiece outline in frame 0 [m], closed (last point = first): A-F from the plant's
-    .wp files, user outlines from the scenario; None for an MJCF workpiece."""
+    """The workpiece outline in frame 0 [m], closed (last point = first), polygon corners rounded
+    by the part's fillet: A-F from the plant's .wp files, user outlines from the scenario; None
+    for an MJCF workpiece."""
     try:
-        pts = workpiece.outline_world_m(workpiece.outline_of(wp))
-    except (workpiece.WorkpieceError, KeyError, TypeError, ValueError):
+        o = workpiece.outline_of(wp)
+        if o["kind"] == "polygon" and o.get("fillet_mm", 0.0) > 0:
+            o = dict(o, points_mm=_filleted(o["points_mm"], float(o["fillet_mm"])))
+        pts = workpiece.outline_world_m(o)
+    except (workpiece.WorkpieceError, KeyError, TypeError, ValueError, ZeroDivisionError):
         return None
     a = np.array(pts + pts[:1], dtype=float)
     return a if a.ndim == 2 and len(a) > 2 else None
@@ -184,7 +215,7 @@ def outline_xy(wp: dict) -> np.ndarray | None:
 def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title: str) -> str | None:
     if len(tr) == 0:
         return None
-    fig, ax = plt.subplots(figsize=(8, 7))
+    fig, ax = plt.subplots(figsize=(9, 7))
     ol = outline_xy(wp)
     show = _shown(rows)
     track = np.zeros(len(tr), dtype=bool)
@@ -192,7 +223,8 @@ def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title:
         track |= _track(tr, k)
     if ol is not None:
         ax.fill(ol[:, 0], ol[:, 1], color="0.88", ec="0.25", lw=1.2, zorder=1,
-                label=f"workpiece {wp.get('name') or 'outline'} (outline)")
+                label=f"workpiece {wp['name']} (sim/models/workpieces/{wp['name']}.wp)" if wp.get("name")
+                else "workpiece (the scenario's outline)")
     if tr.has_truth:
         ok = track & np.isfinite(tr["x_true"])
         ax.plot(tr["x_true"][ok], tr["y_true"][ok], ".", ms=0.6, color="0.55", zorder=2,
@@ -213,7 +245,7 @@ def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title:
         lc.set_array(e[::5][:-1])
         lc.set_clim(-lim, lim)
         ax.add_collection(lc)
-        fig.colorbar(lc, ax=ax, shrink=0.8, extend="both",
+        fig.colorbar(lc, ax=ax, shrink=0.55, anchor=(0.0, 1.0), extend="both",
                      label=f"force error $\\bar f_n - f_n$ [N], repetition {show[-1]} (±P99)")
     # zoom on the part and the tracked path
     xs = [tr["x"][track], tr["y"][track]]
@@ -233,7 +265,8 @@ def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", markerscale=4)
     # the workspace, small: where the part is relative to the robot base
-    ins = ax.inset_axes([0.72, 0.02, 0.26, 0.26])
+    # beside the plot, under the colour bar: over the plot it would hide a corner of the part
+    ins = ax.inset_axes([1.04, 0.0, 0.36, 0.36])
     if ol is not None:
         ins.fill(ol[:, 0], ol[:, 1], color="0.7")
     ins.plot(tr["x"], tr["y"], lw=0.4, color="C7")
@@ -244,7 +277,7 @@ def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title:
     ins.set_yticks([])
     ins.set_title("workspace (+ = base)", fontsize=6)
     ax.set_title(f"{title}: probe path on the part", fontsize=10)
-    return _save(fig, path)
+    return _save(fig, path, bbox=True)
 
 
 def rms_vs_repetition(rows: list[dict], path: str, title: str) -> str | None:
