@@ -13,14 +13,9 @@
  */
 #include "../../hil/transport/transport_lcm.c"
 
-#define FUZZ_CHECK(cond)                                                                           \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "fuzz_burst: contract broken at %s:%d: %s\n", __FILE__, __LINE__,    \
-                    #cond);                                                                        \
-            abort();                                                                               \
-        }                                                                                          \
-    } while (0)
+#include "fuzz_check.h"
+
+static const char *fuzz_name = "fuzz_burst";
 
 #define SELF 0x5CA2AF00
 

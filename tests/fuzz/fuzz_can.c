@@ -26,13 +26,9 @@
 #include "canmsg.h"
 #include "canmsg_dispatch.h"
 
-#define FUZZ_CHECK(cond)                                                                           \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "fuzz_can: contract broken at %s:%d: %s\n", __FILE__, __LINE__, #cond); \
-            abort();                                                                               \
-        }                                                                                          \
-    } while (0)
+#include "fuzz_check.h"
+
+static const char *fuzz_name = "fuzz_can";
 
 #define MSGS(X)                                                                                    \
     X(CANMSG_IDX_NMT, nmt)                                                                         \

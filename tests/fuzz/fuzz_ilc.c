@@ -32,13 +32,9 @@
 #include "ilc_persist.h"
 #include "params_gen.h"
 
-#define FUZZ_CHECK(cond)                                                                           \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "fuzz_ilc: contract broken at %s:%d: %s\n", __FILE__, __LINE__, #cond); \
-            abort();                                                                               \
-        }                                                                                          \
-    } while (0)
+#include "fuzz_check.h"
+
+static const char *fuzz_name = "fuzz_ilc";
 
 #define IMG_MAX (ILC_PATH_PERSIST_MAX > ILC_PERSIST_MAX ? ILC_PATH_PERSIST_MAX : ILC_PERSIST_MAX)
 

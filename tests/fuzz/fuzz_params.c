@@ -20,14 +20,9 @@
 #include "params_file.h"
 #include "params_gen.h"
 
-#define FUZZ_CHECK(cond)                                                                           \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "fuzz_params: contract broken at %s:%d: %s\n", __FILE__, __LINE__,   \
-                    #cond);                                                                        \
-            abort();                                                                               \
-        }                                                                                          \
-    } while (0)
+#include "fuzz_check.h"
+
+static const char *fuzz_name = "fuzz_params";
 
 static char g_text[1 << 16];
 static char g_back[PARAM_COUNT * 96 + 1];

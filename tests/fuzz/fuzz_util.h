@@ -1,18 +1,12 @@
-/* fuzz_util.h — what the C++ harnesses share: the contract check and a private scratch file. */
+/* fuzz_util.h — what the C++ harnesses share: the contract check (fuzz_check.h) and a private
+ * scratch folder. */
 #pragma once
 
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
-#define FUZZ_CHECK(cond)                                                                           \
-  do {                                                                                             \
-    if (!(cond)) {                                                                                 \
-      std::fprintf(stderr, "%s: contract broken at %s:%d: %s\n", fuzz_name, __FILE__, __LINE__,   \
-                   #cond);                                                                         \
-      std::abort();                                                                                \
-    }                                                                                              \
-  } while (0)
+#include "fuzz_check.h"
 
 // A folder of our own under $TMPDIR (or /tmp) for the files the parsers read.
 std::string fuzz_scratch_dir(const char* name);

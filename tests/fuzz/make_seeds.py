@@ -119,29 +119,26 @@ def ilc_seeds(tables):
         put("ilc", bytes([int(path) | 8]) + img, f"file-{'path' if path else 'paper'}")
         # its cells under this config's header (a session's table may be of other parameters)
         put("ilc", bytes([int(path) | 6]) + img, f"table-hdr-{'path' if path else 'paper'}")
-    hdr = bytearray(48)
-    hdr[0:4] = b"ILCT"
-    struct.pack_into("<HH", hdr, 4, 2, 48)
+    def images(magic, head, flag, label, reps, cell_sets):
+        """header fields after the magic (struct format, values), cells; the harness writes the
+        config's grid / geometry / learner fields (flag bit 1) and the CRC (bit 2)"""
+        for cells, n in cell_sets:
+            h = bytearray(48)
+            h[0:4] = magic
+            struct.pack_into(head[0], h, 4, *head[1])
+            struct.pack_into("<III", h, 28, n, *reps)
+            body = bytes(h) + cells
+            img = body + struct.pack("<I", zlib.crc32(body))
+            put("ilc", bytes([flag]) + img, f"{label}-{n}")
+            put("ilc", bytes([flag | 8]) + img, f"{label}-file-{n}")
+
     one = struct.pack("<IiiI", 5, 1 << 20, -(1 << 18), 65536)
     two = struct.pack("<IiiI", 6, -(1 << 20), 1 << 18, 1)
-    for cells, n in ((b"", 0), (one, 1), (one + one, 2), (one + two, 2)):
-        h = bytearray(hdr)
-        struct.pack_into("<III", h, 28, n, 3, 1)
-        body = bytes(h) + cells
-        img = body + struct.pack("<I", zlib.crc32(body))
-        put("ilc", b"\x06" + img, f"paper-{n}")
-        put("ilc", b"\x0e" + img, f"paper-file-{n}")
-    hp = bytearray(48)
-    hp[0:4] = b"ILCP"
-    struct.pack_into("<HHH", hp, 4, 1, 48, 2)
+    images(b"ILCT", ("<HH", (2, 48)), 0x06, "paper", (3, 1),
+           ((b"", 0), (one, 1), (one + one, 2), (one + two, 2)))
     cell = struct.pack("<iiih", 1 << 23, -(1 << 23), 1 << 15, -5)
-    for cells, n in ((b"", 0), (cell, 1), (cell * 3, 3)):
-        h = bytearray(hp)
-        struct.pack_into("<III", h, 28, n, 2, 0)
-        body = bytes(h) + cells
-        img = body + struct.pack("<I", zlib.crc32(body))
-        put("ilc", b"\x07" + img, f"path-{n}")
-        put("ilc", b"\x0f" + img, f"path-file-{n}")
+    images(b"ILCP", ("<HHH", (1, 48, 2)), 0x07, "path", (2, 0),
+           ((b"", 0), (cell, 1), (cell * 3, 3)))
 
 
 def text_seeds(name, files, extra):
