@@ -71,25 +71,16 @@ FUZZ_BINS := $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_NAMES))
          $(patsubst %,$(FUZZ_DIR)/obj/tests/fuzz/fuzz_%.c.d,can params ilc burst) \
          $(patsubst %,$(FUZZ_DIR)/obj/tests/fuzz/fuzz_%.cc.d,plantcfg workpiece)
 
-# clang and its libFuzzer runtime: tools/deps/debian-fuzz.txt, a step of its own (as deps-vcan),
-# which only the fuzz targets need
-.PHONY: fuzz fuzz-build test-fuzz-replay deps-fuzz
-deps-fuzz: $(VENV)/.deps-fuzz-stamp ## clang-14 and its libFuzzer runtime (tools/deps/debian-fuzz.txt), for the fuzz targets only
-$(VENV)/.deps-fuzz-stamp: tools/deps/debian-fuzz.txt tools/deps/install.sh | $(DEPS_STAMP)
-	bash tools/deps/install.sh --no-venv tools/deps/debian-fuzz.txt
-	@for p in $$(sed -e 's/#.*//' tools/deps/debian-fuzz.txt); do \
-	  dpkg-query -W -f='$${db:Status-Status}' $$p 2>/dev/null | grep -qx installed || \
-	  { echo "deps-fuzz: Debian package $$p is not installed (tools/deps/debian-fuzz.txt)" >&2; \
-	    exit 1; }; done
-	touch $@
-fuzz-build: deps deps-fuzz ## the libFuzzer harnesses $(BUILD)/fuzz/fuzz_* (ASan + UBSan)
+# clang and its libFuzzer runtime: deps-fuzz (mk/deps.mk, tools/deps/debian-fuzz.txt)
+.PHONY: fuzz fuzz-build test-fuzz-replay
+fuzz-build: deps deps-fuzz
 	@$(MAKE) --no-print-directory gen && $(MAKE) --no-print-directory $(FUZZ_BINS)
-fuzz: deps deps-fuzz ## every libFuzzer harness for FUZZ_SECONDS (60) each: execs, coverage (cov, ft), crashes (docs/fuzzing.md)
+fuzz: deps deps-fuzz
 	@$(MAKE) --no-print-directory gen && \
 	  $(MAKE) --no-print-directory $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_TARGETS))
 	@bash tests/fuzz/run_fuzz.sh --build $(BUILD) --seconds $(FUZZ_SECONDS) \
 	  $(if $(FUZZ_ARGS),--args "$(FUZZ_ARGS)") $(FUZZ_TARGETS)
-test-fuzz-replay: fuzz-build ## the fuzz corpora replayed through their harnesses, and the scenario loader under Hypothesis
+test-fuzz-replay: fuzz-build
 	@mkdir -p $(BUILD)/junit
 	FUZZ_BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/fuzz \
 	  --junitxml=$(BUILD)/junit/fuzz.xml
