@@ -55,8 +55,8 @@ video: $(BUILD)/sim/plant_info | $(LIVE_STAMP) ## SESSION=DIR: its ground truth 
 	$(PY) -m tools.liveview.replay '$(SESSION)' --build $(BUILD) --out '$(VIDEO)' --fps $(FPS)
 
 # tests/live: lcm-spy under Xvfb decodes a live session, the live plot, the video's frame count,
-# every MJCF loads in stock MuJoCo 2.2
-test-live: $(SPY_JAR) $(BUILD)/bin/scara-sil $(BUILD)/sim/plant_info | $(LIVE_STAMP) ## the live view's tests (lcm-spy under Xvfb, live plot, video, MJCF loads)
+# every MJCF loads in stock MuJoCo 2.2 (scara-fc: hil/run checks the parameters with it)
+test-live: $(SPY_JAR) $(BUILD)/bin/scara-sil $(BUILD)/bin/scara-fc $(BUILD)/sim/plant_info | $(LIVE_STAMP) ## the live view's tests (lcm-spy under Xvfb, live plot, video, MJCF loads)
 	@mkdir -p $(BUILD)/junit
 	BUILD=$(BUILD) LCM_JAVA_DIR=$(LCM_JAVA_DIR) SPY_JAR=$(abspath $(SPY_JAR)) \
 	  $(PY) tests/hil/run_tests.py --junit $(BUILD)/junit/live.xml tests/live
