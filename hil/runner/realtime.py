@@ -108,6 +108,15 @@ def _sched_text(s: dict | None) -> str:
     return t
 
 
+def _rows(rt: dict):
+    """(role, requested, granted, not granted, latency) of each process that reported."""
+    for role in ("firmware", "plant"):
+        p = rt["processes"].get(role)
+        if p:
+            yield (role, _sched_text(p.get("requested")), _sched_text(p.get("granted")), p.get("not_granted"),
+                   p.get("latency_us") or {})
+
+
 def markdown(rt: dict | None) -> list[str]:
     """The report.md section (empty in lockstep)."""
     if not rt:
@@ -115,14 +124,9 @@ def markdown(rt: dict | None) -> list[str]:
     lines = ["", "## Real time", "",
              "| process | requested | granted | not granted (why) | latency p50 [µs] | p99 [µs] | max [µs] | samples |",
              "|---|---|---|---|---:|---:|---:|---:|"]
-    for role in ("firmware", "plant"):
-        p = rt["processes"].get(role)
-        if not p:
-            continue
-        lat = p.get("latency_us") or {}
-        lines.append(f"| {role} | {_sched_text(p.get('requested'))} | {_sched_text(p.get('granted'))} | "
-                     f"{p.get('not_granted') or '—'} | {_fmt(lat.get('p50_us'))} | {_fmt(lat.get('p99_us'))} | "
-                     f"{_fmt(lat.get('max_us'))} | {_fmt(lat.get('n'))} |")
+    for role, req, got, why, lat in _rows(rt):
+        lines.append(f"| {role} | {req} | {got} | {why or '—'} | {_fmt(lat.get('p50_us'))} | "
+                     f"{_fmt(lat.get('p99_us'))} | {_fmt(lat.get('max_us'))} | {_fmt(lat.get('n'))} |")
     lines += ["", f"Deadline misses: **{rt['deadline_misses']}** (firmware log: {_fmt(rt['deadline_misses_log'])}). "
               f"A miss: {rt['miss_definition']}. Latency: {rt['latency_definition']}."]
     return lines
@@ -132,14 +136,8 @@ def console(rt: dict | None) -> list[str]:
     """Lines for hil/run's result."""
     if not rt:
         return []
-    out = []
-    for role in ("firmware", "plant"):
-        p = rt["processes"].get(role)
-        if not p:
-            continue
-        lat = p.get("latency_us") or {}
-        out.append(f"  real time, {role}: requested {_sched_text(p.get('requested'))}; granted "
-                   f"{_sched_text(p.get('granted'))}" + (f"; NOT granted: {p['not_granted']}" if p.get("not_granted") else "")
-                   + f"; latency p50/p99/max {_fmt(lat.get('p50_us'))}/{_fmt(lat.get('p99_us'))}/{_fmt(lat.get('max_us'))} µs")
+    out = [f"  real time, {role}: requested {req}; granted {got}" + (f"; NOT granted: {why}" if why else "")
+           + f"; latency p50/p99/max {_fmt(lat.get('p50_us'))}/{_fmt(lat.get('p99_us'))}/{_fmt(lat.get('max_us'))} µs"
+           for role, req, got, why, lat in _rows(rt)]
     out.append(f"  real time: deadline misses {rt['deadline_misses']} (firmware log: {_fmt(rt['deadline_misses_log'])})")
     return out
