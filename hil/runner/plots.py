@@ -22,6 +22,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import metrics, workpiece  # noqa: E402
@@ -61,6 +62,17 @@ def robust_limits(values, lo_pct: float = 0.5, hi_pct: float = 99.5, pad: float 
     lo, hi = np.percentile(v, [lo_pct, hi_pct])
     span = max(hi - lo, min_span)
     return float(lo - pad * span), float(hi + pad * span)
+
+
+def symmetric_limit(values, pct: float = 98.0, scale: float = 1.0, floor: float = 0.0) -> float:
+    """scale x the pct-th percentile of |values| (finite ones), at least floor; when that is 0,
+    the largest |value|, else 1: a symmetric axis or colour scale that a few outliers do not set."""
+    v = np.abs(np.concatenate([np.ravel(np.asarray(x, dtype=float)) for x in values])) if len(values) else np.array([])
+    v = v[np.isfinite(v)]
+    lim = scale * float(np.percentile(v, pct)) if v.size else 0.0
+    if lim <= 0:
+        lim = float(v.max()) if v.size and v.max() > 0 else 1.0
+    return max(lim, floor)
 
 
 def _save(fig, path: str, bbox: bool = False) -> str:
@@ -119,9 +131,7 @@ def force_error(tr: Trace, rows: list[dict], path: str, title: str) -> str | Non
     errs = [(tr["fn_ref"] - tr["fn"])[_track(tr, k)] for k in show]
     # symmetric, 1.3 x the 98th percentile of |error|: the bulk fills the axis, the transients at
     # corners and contact changes are clipped (and counted) instead of setting the scale
-    ae = np.abs(np.concatenate(errs)) if errs else np.array([])
-    ae = ae[np.isfinite(ae)]
-    lim = max(1.3 * float(np.percentile(ae, 98)) if ae.size else 1.0, 0.05)
+    lim = symmetric_limit(errs, 98.0, 1.3, 0.05)
     b, a = metrics.butter2(0.25, tr.tick_hz, "low")
     for ax, k, e in zip(axes, show, errs):
         t = np.arange(e.size) / tr.tick_hz
@@ -235,9 +245,7 @@ def path_over_workpiece(tr: Trace, rows: list[dict], wp: dict, path: str, title:
         ax.plot(tr["x"][m], tr["y"][m], lw=1.0, color="C0", zorder=3, label=f"tracking, repetition {show[0]}")
         m = _track(tr, show[-1])
         e = (tr["fn_ref"] - tr["fn"])[m]
-        lo, hi = robust_limits([e], 1.0, 99.0, pad=0.0, min_span=0.05)
-        lim = max(abs(lo), abs(hi))
-        from matplotlib.collections import LineCollection
+        lim = symmetric_limit([e], 99.0, floor=0.05)
         xy = np.c_[tr["x"][m], tr["y"][m]][::5]
         ax.plot(xy[:, 0], xy[:, 1], lw=4.2, color="k", zorder=4, solid_capstyle="round")
         lc = LineCollection(np.stack([xy[:-1], xy[1:]], axis=1), cmap="coolwarm", zorder=5, lw=3.0,
@@ -341,9 +349,7 @@ def ilc_heatmap(tr: Trace, rows: list[dict], path: str, title: str,
     dq = (hi - lo) / ILC_N1
     ext = [math.degrees(j0 * 2 * math.pi / ILC_N2), math.degrees(j1 * 2 * math.pi / ILC_N2),
            math.degrees(lo + i0 * dq), math.degrees(lo + i1 * dq)]
-    vals = np.abs(sub[np.isfinite(sub)])
-    lim = float(np.percentile(vals, 98)) if vals.size else 0.0
-    lim = lim if lim > 0 else (float(vals.max()) if vals.size and vals.max() > 0 else 1.0)
+    lim = symmetric_limit([sub], 98.0)
     cmap = plt.get_cmap("coolwarm").with_extremes(bad="white")
     im = ax.imshow(sub, origin="lower", aspect="auto", extent=ext, cmap=cmap, vmin=-lim, vmax=lim,
                    interpolation="nearest")

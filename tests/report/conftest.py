@@ -1,23 +1,14 @@
 """tests/report: the session export, the HTML report in headless Chromium, `make help`, hil/run's
---help / --analyze messages.  One real session (hil/scenarios/test/report-short.toml: scara-fc
-and scara-plant over the LCM tunnel, lockstep, ILC on, 2 repetitions) is run once and shared."""
+--help / --analyze messages, the plots' scales.  One real session (hil/scenarios/test/report-short.toml:
+scara-fc and scara-plant over the LCM tunnel, lockstep, ILC on, 2 repetitions) is run once and shared."""
 import os
 import shutil
-import subprocess
 import sys
 
 import pytest
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-sys.path.insert(0, ROOT)
-BUILD = os.environ.get("BUILD", "build")
-HIL_RUN = os.path.join(ROOT, "hil", "run")
-SCENARIO = os.path.join(ROOT, "hil", "scenarios", "test", "report-short.toml")
-
-
-def run(args, **kw):
-    env = dict(os.environ, HIL_PYTHON=sys.executable)
-    return subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, **kw)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rsupport import BUILD, HIL_RUN, SCENARIO, run  # noqa: E402
 
 
 @pytest.fixture(scope="session")

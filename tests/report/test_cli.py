@@ -2,10 +2,9 @@
 names it (and does not speak of a previous report); re-analysing keeps the transport (and its
 port) the session recorded."""
 import json
-import os
 import shutil
 
-from conftest import HIL_RUN, run
+from rsupport import HIL_RUN, run
 from hil.runner import cli
 
 

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import HIL_RUN, ROOT, run
+from rsupport import HIL_RUN, ROOT, run
 from hil.runner import export, lcmlog, telemetry
 
 

@@ -4,7 +4,6 @@ is not blank.  The same check on a page with one image missing must fail, or it 
 import json
 import os
 import re
-import shutil
 import subprocess
 
 import numpy as np

@@ -5,7 +5,7 @@ import os
 import re
 import subprocess
 
-from conftest import ROOT
+from rsupport import ROOT
 
 
 def _make(*args):
