@@ -5,8 +5,12 @@
 # one: tests/report/test_make_help.py fails naming a target without (and README.md's `make X`
 # not in the list), so the list cannot drift.
 .PHONY: help
+# (python3 comes with `make deps`; before it, on a machine without python3, the raw annotations)
 help: ## this list: every target, one line each
-	@python3 tools/make_help.py $(MAKEFILE_LIST)
+	@if command -v python3 >/dev/null 2>&1; then python3 tools/make_help.py $(MAKEFILE_LIST); \
+	 else echo "Targets (raw annotations; python3 is not installed yet: make deps):"; \
+	   sed -n -e 's/^## *\([A-Za-z0-9_.-]*\): */  \1  /p' -e 's/^\([A-Za-z0-9_.-]*\):.*## */  \1  /p' \
+	     $(MAKEFILE_LIST) | sort; fi
 
 ## hil: the default HIL session (hil/scenarios/default.toml; HIL_SCENARIO=, HIL_OUT= override), prints where its report is
 ## hil-paper: the paper's suite A-F (paper/ and paper-default/ scenarios) and a summary table
