@@ -124,17 +124,16 @@ def free_udp_port(lo: int, hi: int, what: str) -> int:
 
 def session_cpu(sc) -> int | None:
     """The CPU both processes of the session are pinned to (scenario `timing.cpu`), or None.
-    `auto` pins lockstep sessions (both processes over a bus, or both threads of scara-sil on
-    loopback) to one CPU of the runner's own affinity set chosen by process id (so concurrent
-    sessions spread over the CPUs); real-time sessions are not pinned.  An explicit CPU that is
-    not in the affinity set is refused."""
+    `auto` pins a session (both processes over a bus, or both threads of scara-sil on loopback)
+    to one CPU of the runner's own affinity set chosen by process id (so concurrent sessions
+    spread over the CPUs): in lockstep each tick's hand-over is then a context switch, in real
+    time the loop keeps its CPU's caches and the processes hand over without a cross-CPU wake-up
+    (docs/realtime.md).  An explicit CPU that is not in the affinity set is refused."""
     want = sc.timing.get("cpu", "auto")
     allowed = sorted(os.sched_getaffinity(0))
     if want == "none":
         return None
     if want == "auto":
-        if sc.timing["mode"] != "lockstep":
-            return None
         return allowed[os.getpid() % len(allowed)]
     cpu = int(want)
     if cpu not in allowed:

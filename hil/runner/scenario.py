@@ -164,12 +164,12 @@ SCHEMA: dict[str, dict[str, Field]] = {
                                  "(`--rt-priority`; 0 = none, SCHED_OTHER); where the system refuses it the "
                                  "session runs without and says so (report.json `realtime`, docs/realtime.md)"),
         "cpu": Field("str", "auto",
-                     doc="CPU the firmware and plant processes are pinned to (`--cpu`): `auto` = in "
-                         "lockstep, both processes (lcm, socketcan) or both threads of `scara-sil` "
+                     doc="CPU the firmware and plant processes are pinned to (`--cpu`): `auto` = "
+                         "both processes (lcm, socketcan) or both threads of `scara-sil` "
                          "(loopback) on one CPU of this process's affinity set (each tick's hand-over "
-                         "is then a context switch, not a cross-CPU wake-up: 1.5-2x faster, "
-                         "docs/bus.md), not pinned in real time; `none` = never pinned; or a CPU "
-                         "number (both processes on that CPU)"),
+                         "is then a context switch, not a cross-CPU wake-up: 1.5-2x faster in "
+                         "lockstep, docs/bus.md; in real time pinned where granted, docs/realtime.md); "
+                         "`none` = never pinned; or a CPU number (both processes on that CPU)"),
     },
     "faults": {  # each [[faults]] entry
         "kind": Field("choice", REQUIRED, choices=FAULT_KINDS,

@@ -140,8 +140,14 @@ def test_timing_cpu():
     assert procs.common_args(lcm)[-2:] == ["--cpu", str(cpu)]
     # auto, lockstep in process: scara-sil's two threads on one allowed CPU as well
     assert procs.session_cpu(parse('transport = "loopback"\n' + MIN, "x")) in allowed
-    assert procs.session_cpu(parse('transport = "loopback"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) is None
-    assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) is None
+    # auto in real time: pinned as well (docs/realtime.md), with --rt-priority
+    assert procs.session_cpu(parse('transport = "loopback"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) in allowed
+    rt = parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")
+    assert procs.session_cpu(rt) in allowed and procs.common_args(rt)[-4:] == [
+        "--cpu", str(procs.session_cpu(rt)), "--rt-priority", "80"]
+    assert "--rt-priority" not in procs.common_args(parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n'
+                                                          'rt_priority = 0\n', "x"))
+    assert "--rt-priority" not in procs.common_args(lcm)  # lockstep
     assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x")) is None
     assert "--cpu" not in procs.common_args(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x"))
     mine = parse('transport = "loopback"\n' + MIN + f'[timing]\ncpu = "{allowed[-1]}"\n', "x")
