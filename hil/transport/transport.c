@@ -52,6 +52,7 @@ hil_transport_t *hil_transport_open(const char *spec, char *err, size_t errlen)
 
 const char *hil_transport_name(const hil_transport_t *t) { return t->name; }
 const char *hil_transport_iface(const hil_transport_t *t) { return t->iface; }
+int hil_transport_bursts_whole(const hil_transport_t *t) { return t->ops->send_many != NULL; }
 const char *hil_transport_error(const hil_transport_t *t) { return t->error; }
 hil_transport_stats_t hil_transport_stats(const hil_transport_t *t) { return t->stats; }
 

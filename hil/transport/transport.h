@@ -68,6 +68,11 @@ int hil_transport_send(hil_transport_t *t, const hil_can_frame_t *f);
  * failing one may have been sent). */
 int hil_transport_send_many(hil_transport_t *t, const hil_can_frame_t *f, int n);
 
+/* hil_transport_bursts_whole: 1 when the frames of one send_many reach a receiver together
+ * (loopback: queued under one lock; the tunnel: one LCM message), 0 when they travel as
+ * separate frames (SocketCAN: on a loaded machine the last may come long after the first). */
+int hil_transport_bursts_whole(const hil_transport_t *t);
+
 /* hil_transport_recv: waits at most timeout_us [us] (0: poll) for one frame.
  * Returns 1 with *f filled, 0 on timeout, -1 on error (see hil_transport_error). */
 int hil_transport_recv(hil_transport_t *t, hil_can_frame_t *f, int64_t timeout_us);

@@ -185,14 +185,16 @@ def frames_and_offsets(a, b):
 
 def test_lockstep_candump_byte_identical_for_the_same_seed():
     with tempfile.TemporaryDirectory() as tmp:
-        # two processes over the LCM tunnel, started in either order and 0.05 or 0.35 s apart:
-        # who was first, how many heartbeats the plant sent before the firmware heard it, must
-        # not show.  Without a given time base, the sessions' stamps differ by a constant (their
-        # start times), everything else is the same
+        # two processes over the LCM tunnel, started in either order and 0.05, 0.35 or 1.3 s
+        # apart (past the firmware's 1 s of listening: it then sends NMT starts before the plant
+        # can hear one): who was first, how many heartbeats and NMT starts
+        # went out before the nodes were operational, must not show.  Without a given time
+        # base, the sessions' stamps differ by a constant (their start times), the rest is equal
         c = two_processes(tmp, 'c')
         d = two_processes(tmp, 'd', plant_after_s=0.35)
         e = two_processes(tmp, 'e', plant_after_s=0.05)
-        for x in (d, e):
+        g = two_processes(tmp, 'g', plant_after_s=1.3)
+        for x in (d, e, g):
             fc, fx, off = frames_and_offsets(c, x)
             assert fc == fx, f'over the tunnel: the frames of {c} and {x} differ'
             assert len(off) == 1, 'over the tunnel: the time stamps differ beyond a shift'

@@ -111,8 +111,12 @@ typedef struct {
     uint32_t frame_in_tick; /* orders the log time stamps within a tick (lockstep) */
     int64_t log_epoch_us;   /* candump time base (lockstep): tick k's frames at base + k ms */
     int bringup;            /* before tick 0: lockstep log stamps in the ms before the base */
-    int log_hold;           /* bring-up, listening: frames not logged (lockstep) */
-    hil_can_frame_t hb_frame[5]; /* each node's latest heartbeat while log_hold */
+    int log_hold;           /* lockstep bring-up: frames kept aside, not logged as they come */
+    int bursts_whole;       /* the transport delivers a send_many burst together */
+    /* what the log keeps of a lockstep bring-up (end_bringup_log) */
+    hil_can_frame_t hb_pre[5];     /* each node's last heartbeat before its operational one */
+    hil_can_frame_t hb_op[5];      /* each node's first operational heartbeat */
+    hil_can_frame_t nmt_tx, hb_tx; /* the last NMT start and own heartbeat sent */
     uint8_t mode;          /* ctl_mode_t passed with every START */
     int batching, n_batch; /* frames held for flush_frames */
     hil_can_frame_t batch[FW_BATCH_MAX];
@@ -419,7 +423,14 @@ static int send_frame(node_t *n, uint32_t id, const uint8_t *data, uint8_t len)
         return -1;
     }
     n->tx++;
-    if (n->candump != NULL) {
+    if (n->log_hold) {
+        /* lockstep bring-up: the last NMT start and heartbeat sent are logged at its end */
+        if (id == CANMSG_NMT_ID) {
+            n->nmt_tx = f;
+        } else if (id == CANMSG_HEARTBEAT_CONTROLLER_ID) {
+            n->hb_tx = f;
+        }
+    } else if (n->candump != NULL) {
         hil_candump_write(n->candump, &f, log_time_us(n));
     }
     return 0;
@@ -596,13 +607,21 @@ static void handle_frame(node_t *n, const hil_can_frame_t *f)
     n->rx++;
     const int idx = canmsg_find(f->id);
     if (n->log_hold) {
-        /* bring-up, listening (lockstep): only each node's latest heartbeat is kept, written
-         * when the NMT start goes out (bring_up) */
-        if (idx == CANMSG_IDX_HEARTBEAT_DRIVE1 || idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ||
-            idx == CANMSG_IDX_HEARTBEAT_FT_SENSOR) {
-            n->hb_frame[idx == CANMSG_IDX_HEARTBEAT_DRIVE1   ? 2
-                        : idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ? 3
-                                                             : 4] = *f;
+        /* lockstep bring-up: of each node, its last heartbeat before the operational one and
+         * the first operational one are kept, logged at the end of the bring-up */
+        if ((idx == CANMSG_IDX_HEARTBEAT_DRIVE1 || idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ||
+             idx == CANMSG_IDX_HEARTBEAT_FT_SENSOR) &&
+            f->len == 1u) {
+            const unsigned node = idx == CANMSG_IDX_HEARTBEAT_DRIVE1   ? 2u
+                                  : idx == CANMSG_IDX_HEARTBEAT_DRIVE2 ? 3u
+                                                                       : 4u;
+            if (n->hb_op[node].len == 0u) {
+                if (f->data[0] == NMT_STATE_OPERATIONAL) {
+                    n->hb_op[node] = *f;
+                } else {
+                    n->hb_pre[node] = *f;
+                }
+            }
         }
     } else if (n->candump != NULL) {
         hil_candump_write(n->candump, f, log_time_us(n));
@@ -835,17 +854,20 @@ static int settle(node_t *n)
     return 0; /* a bus that is never quiet: the run goes on, the counters may differ */
 }
 
-/* The end of listening: the log starts (lockstep) with each node's latest heartbeat, in node
- * order. */
-static void end_listening(node_t *n)
+/* The end of a lockstep bring-up: what the log keeps of it, in this order: each node's last
+ * heartbeat before its operational one (pre-operational), the last NMT start and heartbeat
+ * the firmware sent, each node's first operational heartbeat. */
+static void end_bringup_log(node_t *n)
 {
     if (!n->log_hold) {
         return;
     }
     n->log_hold = 0;
-    for (unsigned node = 2; node <= 4; node++) {
-        if (n->candump != NULL && n->hb_frame[node].len > 0u) {
-            hil_candump_write(n->candump, &n->hb_frame[node], log_time_us(n));
+    const hil_can_frame_t *keep[8] = {&n->hb_pre[2], &n->hb_pre[3], &n->hb_pre[4], &n->nmt_tx,
+                                      &n->hb_tx,     &n->hb_op[2],  &n->hb_op[3],  &n->hb_op[4]};
+    for (unsigned i = 0; i < 8u; i++) {
+        if (n->candump != NULL && keep[i]->len > 0u) {
+            hil_candump_write(n->candump, keep[i], log_time_us(n));
         }
     }
 }
@@ -855,10 +877,10 @@ static void end_listening(node_t *n)
  * 100 ms), at most LISTEN_MAX_MS (nodes left operational by an earlier controller are silent);
  * 2. NMT start with our heartbeat, every 100 ms, and at once (at most every 10 ms) when a node
  * reports that it is not operational yet (a node that boots after an NMT start is started on
- * its boot-up heartbeat, not 100 ms later), until the three report operational.  In lockstep the
- * candump log holds none of the frames of step 1 (how many boot-up and pre-operational
- * heartbeats arrive depends on when each process started) but each node's latest heartbeat,
- * written when step 1 ends: the log is the same for every session of a scenario. */
+ * its boot-up heartbeat, not 100 ms later), until the three report operational; 3. settle.
+ * How many heartbeats and NMT starts that takes depends on when each process started and on
+ * the scheduler: in lockstep the candump log keeps only the bring-up's outcome
+ * (end_bringup_log), the same for every session of a scenario. */
 static int bring_up(node_t *n)
 {
     const int64_t t0 = now_mono_us();
@@ -869,21 +891,21 @@ static int bring_up(node_t *n)
     n->log_hold = n->o.lockstep;
     for (;;) {
         if (g_stop) {
-            end_listening(n);
+            end_bringup_log(n);
             return -1;
         }
         const int64_t now = now_mono_us();
         if (n->node_state[2] == NMT_STATE_OPERATIONAL && n->node_state[3] == NMT_STATE_OPERATIONAL &&
             n->node_state[4] == NMT_STATE_OPERATIONAL) {
-            end_listening(n);
-            return settle(n);
+            const int r = settle(n);
+            end_bringup_log(n);
+            return r;
         }
         if (listening && ((n->node_state[2] == NMT_STATE_PREOP &&
                            n->node_state[3] == NMT_STATE_PREOP &&
                            n->node_state[4] == NMT_STATE_PREOP) ||
                           now - t0 >= (int64_t)LISTEN_MAX_MS * 1000)) {
             listening = 0;
-            end_listening(n);
         }
         if (now - t0 > (int64_t)STARTUP_TIMEOUT_MS * 1000) {
             fprintf(stderr,
@@ -893,7 +915,7 @@ static int bring_up(node_t *n)
                     STARTUP_TIMEOUT_MS, hil_transport_name(n->bus),
                     n->have_hb[2] ? "seen" : "none", n->have_hb[3] ? "seen" : "none",
                     n->have_hb[4] ? "seen" : "none");
-            end_listening(n);
+            end_bringup_log(n);
             return -1;
         }
         if (!listening && (now - last_nmt >= NMT_RETRY_MS * 1000 ||
@@ -1078,11 +1100,14 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             t_sync + (n->o.lockstep ? (int64_t)n->o.wait_ms * 1000 : n->o.rt_deadline_us);
         int graced = 0;
         while (n->got != 7u && !g_stop) {
-            /* the plant has answered this SYNC (its answers travel together): what is still
-             * missing was dropped, or answered by a rejected frame or one of another tick (a
-             * good one may still come: the rejected one may be an intruder), and is not waited
-             * for long (docs/bus.md, 20 ms) */
-            if (!graced && (n->got | n->answered) != 0u) {
+            /* the plant has answered this SYNC: on a transport that delivers its answers (one
+             * burst) together, what is still missing was dropped, or answered by a rejected frame
+             * or one of another tick (a good one may still come: the rejected one may be an
+             * intruder), and is not waited for long (docs/bus.md, 20 ms); on SocketCAN, where the
+             * answers are three frames and a loaded machine may deliver them far apart, only
+             * once each missing sample was answered by some frame */
+            if (!graced && (n->bursts_whole ? (n->got | n->answered) != 0u
+                                            : (n->got | n->answered) == 7u)) {
                 const int64_t g = now_mono_us() + ANSWER_GRACE_US;
                 deadline = g < deadline ? g : deadline;
                 graced = 1;
@@ -1401,6 +1426,7 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
         fprintf(stderr, "scara-fc: %s\n", err);
         return strncmp(err, "transport '", 11) == 0 ? 2 : 1;
     }
+    n->bursts_whole = hil_transport_bursts_whole(n->bus);
     printf("scara-fc: transport %s, timing %s, mode %s (%s), %u repetition(s)\n",
            hil_transport_name(n->bus), n->o.timing, k_mode_names[n->mode], mode_from, n->o.reps);
     fflush(stdout);
