@@ -20,10 +20,15 @@ static void update_txfqs(mfd_t *m)
     m->regs.TXBRP = m->tx_pending;
 }
 
-static void update_rxf0s(mfd_t *m, uint32_t lost)
+static void update_rxfs(mfd_t *m, uint32_t fifo, uint32_t lost)
 {
-    m->regs.RXF0S = m->rx_fill | (m->rx_get << 8) | (m->rx_put << 16) |
-                    (m->rx_fill == 3U ? FDCAN_RXF0S_F0F : 0U) | (lost ? (1U << 25) : 0U);
+    const uint32_t v = m->rx_fill[fifo] | (m->rx_get[fifo] << 8) | (m->rx_put[fifo] << 16) |
+                       (m->rx_fill[fifo] == 3U ? FDCAN_RXF0S_F0F : 0U) | (lost ? (1U << 25) : 0U);
+    if (fifo == 0U) {
+        m->regs.RXF0S = v;
+    } else {
+        m->regs.RXF1S = v;
+    }
 }
 
 static void on_write(g4_periph_t *p, uint32_t off, uint32_t old, uint32_t *val)
@@ -63,12 +68,13 @@ static void on_write(g4_periph_t *p, uint32_t off, uint32_t old, uint32_t *val)
         }
     } else if (off == OFF(IR)) {
         *val = old & ~*val;
-    } else if (off == OFF(RXF0A)) {
-        if (m->rx_fill > 0 && (*val & 3U) == m->rx_get) {
-            m->rx_get = (m->rx_get + 1U) % 3U;
-            m->rx_fill--;
+    } else if (off == OFF(RXF0A) || off == OFF(RXF1A)) {
+        const uint32_t q = off == OFF(RXF0A) ? 0U : 1U;
+        if (m->rx_fill[q] > 0 && (*val & 3U) == m->rx_get[q]) {
+            m->rx_get[q] = (m->rx_get[q] + 1U) % 3U;
+            m->rx_fill[q]--;
         }
-        update_rxf0s(m, 0);
+        update_rxfs(m, q, 0);
     } else if (off == OFF(TXBAR)) {
         for (uint32_t i = 0; i < 3; ++i) {
             if (!(*val & (1U << i))) {
@@ -88,8 +94,8 @@ static void on_write(g4_periph_t *p, uint32_t off, uint32_t old, uint32_t *val)
     } else if (off == OFF(TXBCR)) {
         m->tx_pending &= ~*val;
         update_txfqs(m);
-    } else if (off == OFF(RXF0S) || off == OFF(TXFQS) || off == OFF(PSR) || off == OFF(ECR) ||
-               off == OFF(TXBRP)) {
+    } else if (off == OFF(RXF0S) || off == OFF(RXF1S) || off == OFF(TXFQS) || off == OFF(PSR) ||
+               off == OFF(ECR) || off == OFF(TXBRP)) {
         *val = old; /* read-only */
     }
 }
@@ -121,19 +127,21 @@ void mfd_init(mfd_t *m)
     m->periph = (g4_periph_t){"FDCAN", &m->regs, sizeof m->regs, on_write, on_read, m};
     m->periph_mram = (g4_periph_t){"MRAM", m->mram, sizeof m->mram, NULL, NULL, m};
     update_txfqs(m);
-    update_rxf0s(m, 0);
+    update_rxfs(m, 0, 0);
+    update_rxfs(m, 1, 0);
     g4_model_add(&m->periph);
     g4_model_add(&m->periph_mram);
 }
 
-void mfd_push_rx(mfd_t *m, uint32_t id, const uint8_t *data, uint32_t len)
+void mfd_push_rx(mfd_t *m, uint32_t fifo, uint32_t id, const uint8_t *data, uint32_t len)
 {
-    if (m->rx_fill == 3U) {
-        m->regs.IR |= FDCAN_IR_RF0L;
-        update_rxf0s(m, 1);
+    if (m->rx_fill[fifo] == 3U) {
+        m->regs.IR |= fifo == 0U ? FDCAN_IR_RF0L : FDCAN_IR_RF1L;
+        update_rxfs(m, fifo, 1);
         return;
     }
-    uint32_t *e = &m->mram[FDCAN_MRAM_RXF0 + m->rx_put * FDCAN_ELEM_WORDS];
+    const uint32_t base = fifo == 0U ? FDCAN_MRAM_RXF0 : FDCAN_MRAM_RXF1;
+    uint32_t *e = &m->mram[base + m->rx_put[fifo] * FDCAN_ELEM_WORDS];
     e[0] = FDCAN_E0_STDID(id);
     e[1] = FDCAN_E1_FDF | FDCAN_E1_BRS | FDCAN_E1_DLC(len);
     uint32_t w[2] = {0, 0};
@@ -142,7 +150,7 @@ void mfd_push_rx(mfd_t *m, uint32_t id, const uint8_t *data, uint32_t len)
     }
     e[2] = w[0];
     e[3] = w[1];
-    m->rx_put = (m->rx_put + 1U) % 3U;
-    m->rx_fill++;
-    update_rxf0s(m, 0);
+    m->rx_put[fifo] = (m->rx_put[fifo] + 1U) % 3U;
+    m->rx_fill[fifo]++;
+    update_rxfs(m, fifo, 0);
 }

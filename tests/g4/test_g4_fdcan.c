@@ -19,14 +19,17 @@
 #define OFF(f) ((uint32_t)offsetof(fdcan_regs_t, f))
 
 static mfd_t M;
-static const uint16_t k_ids[] = {0x182, 0x183, 0x184, 0x702, 0x703, 0x704};
+static const uint16_t k_ids0[] = {0x182, 0x183, 0x184};
+static const uint16_t k_ids1[] = {0x702, 0x703, 0x704};
 static const fdcan_config_t k_cfg = {.kernel_hz = 170000000U,
                                      .nominal_bps = CANMSG_BITRATE,
                                      .data_bps = CANMSG_DATA_BITRATE,
                                      .nominal_sp_pm = 800,
                                      .data_sp_pm = 750,
-                                     .accept_ids = k_ids,
-                                     .n_accept = 6};
+                                     .fifo0_ids = k_ids0,
+                                     .n_fifo0 = 3,
+                                     .fifo1_ids = k_ids1,
+                                     .n_fifo1 = 3};
 
 static int setup(void **state)
 {
@@ -144,20 +147,24 @@ static void test_filters(void **state)
 {
     (void)state;
     assert_int_equal(fdcan_init(&M.regs, M.mram, &k_cfg, NULL, NULL), FDCAN_OK);
-    /* three dual-id elements into FIFO 0, LSS = 3, non-matching and remote frames rejected */
-    assert_int_equal(M.mram[0], FDCAN_SFE_DUAL_FIFO0(0x182, 0x183));
-    assert_int_equal(M.mram[1], FDCAN_SFE_DUAL_FIFO0(0x184, 0x702));
-    assert_int_equal(M.mram[2], FDCAN_SFE_DUAL_FIFO0(0x703, 0x704));
-    assert_int_equal(M.mram[3], 0);
-    assert_int_equal((M.regs.RXGFC >> 16) & 0x1F, 3);
+    /* dual-id elements: two into FIFO 0 (SFEC 1), two into FIFO 1 (SFEC 2), LSS = 4,
+     * non-matching and remote frames rejected */
+    assert_int_equal(M.mram[0], FDCAN_SFE_DUAL(0, 0x182, 0x183));
+    assert_int_equal(M.mram[1], FDCAN_SFE_DUAL(0, 0x184, 0x184));
+    assert_int_equal(M.mram[2], FDCAN_SFE_DUAL(1, 0x702, 0x703));
+    assert_int_equal(M.mram[3], FDCAN_SFE_DUAL(1, 0x704, 0x704));
+    assert_int_equal(M.mram[0] >> 27, (1U << 3) | 1U); /* SFT 01, SFEC 001 */
+    assert_int_equal(M.mram[2] >> 27, (1U << 3) | 2U); /* SFT 01, SFEC 010 */
+    assert_int_equal(M.mram[4], 0);
+    assert_int_equal((M.regs.RXGFC >> 16) & 0x1F, 4);
     assert_int_equal((M.regs.RXGFC >> 4) & 3, 2);
     assert_int_equal((M.regs.RXGFC >> 2) & 3, 2);
     assert_int_equal(M.regs.RXGFC & 3, 3);
     /* an id above 11 bits is refused */
     static const uint16_t bad[] = {0x182, 0x800};
     fdcan_config_t c = k_cfg;
-    c.accept_ids = bad;
-    c.n_accept = 2;
+    c.fifo1_ids = bad;
+    c.n_fifo1 = 2;
     assert_int_equal(fdcan_init(&M.regs, M.mram, &c, NULL, NULL), FDCAN_ERR_FILTERS);
 }
 
@@ -192,22 +199,29 @@ static void test_recv(void **state)
     (void)state;
     assert_int_equal(fdcan_init(&M.regs, M.mram, &k_cfg, NULL, NULL), FDCAN_OK);
     fdcan_frame_t f;
-    assert_int_equal(fdcan_recv(&M.regs, M.mram, &f), 0);
+    assert_int_equal(fdcan_recv(&M.regs, M.mram, 0, &f), 0);
     const uint8_t a[8] = {0xA0, 1, 2, 3, 4, 5, 6, 7};
     const uint8_t b[3] = {0xB0, 9, 8};
-    mfd_push_rx(&M, 0x182, a, 8);
-    mfd_push_rx(&M, 0x702, b, 3);
+    mfd_push_rx(&M, 0, 0x182, a, 8);
+    mfd_push_rx(&M, 0, 0x183, b, 3);
     assert_int_equal(FDCAN_RXF0S_F0FL(M.regs.RXF0S), 2);
-    assert_int_equal(fdcan_recv(&M.regs, M.mram, &f), 1);
+    assert_int_equal(fdcan_recv(&M.regs, M.mram, 0, &f), 1);
     assert_int_equal(f.id, 0x182);
     assert_int_equal(f.len, 8);
     assert_memory_equal(f.data, a, 8);
     assert_true(f.fd && f.brs);
-    assert_int_equal(fdcan_recv(&M.regs, M.mram, &f), 1);
-    assert_int_equal(f.id, 0x702);
+    assert_int_equal(fdcan_recv(&M.regs, M.mram, 0, &f), 1);
+    assert_int_equal(f.id, 0x183);
     assert_int_equal(f.len, 3);
     assert_int_equal(f.data[2], 8);
-    assert_int_equal(fdcan_recv(&M.regs, M.mram, &f), 0);
+    assert_int_equal(fdcan_recv(&M.regs, M.mram, 0, &f), 0);
+    /* RX FIFO 1 is read and acknowledged through its own registers */
+    mfd_push_rx(&M, 1, 0x704, b, 1);
+    assert_int_equal(fdcan_recv(&M.regs, M.mram, 0, &f), 0);
+    assert_int_equal(fdcan_recv(&M.regs, M.mram, 1, &f), 1);
+    assert_int_equal(f.id, 0x704);
+    assert_int_equal(FDCAN_RXF0S_F0FL(M.regs.RXF1S), 0);
+    assert_true(g4_log_find("FDCAN", OFF(RXF1A), 3, 0, 0) >= 0);
     /* each frame acknowledged with its get index, in order */
     const int a0 = g4_log_find("FDCAN", OFF(RXF0A), 3, 0, 0);
     const int a1 = g4_log_find("FDCAN", OFF(RXF0A), 3, 1, 0);
@@ -251,7 +265,7 @@ static void test_health_bus_off_recovery(void **state)
     /* a lost frame (RX FIFO 0 full) */
     const uint8_t x[1] = {0};
     for (int i = 0; i < 4; ++i) {
-        mfd_push_rx(&M, 0x184, x, 1);
+        mfd_push_rx(&M, 0, 0x184, x, 1);
     }
     M.regs.PSR = 0;
     fdcan_poll_health(&M.regs, &h);

@@ -28,7 +28,8 @@ static g4_node_t N;
 static ctl_state_t S;
 static ctl_config_t CFG;
 static params_t P;
-static const uint16_t k_ids[] = {0x182, 0x183, 0x184, 0x702, 0x703, 0x704};
+static const uint16_t k_ids0[] = {0x182, 0x183, 0x184};
+static const uint16_t k_ids1[] = {0x702, 0x703, 0x704};
 
 static int setup(void **state)
 {
@@ -38,7 +39,8 @@ static int setup(void **state)
     memset(&G, 0, sizeof G);
     GP = (g4_periph_t){"GPIOB", &G, sizeof G, NULL, NULL, NULL};
     g4_model_add(&GP);
-    const fdcan_config_t c = {170000000U, CANMSG_BITRATE, CANMSG_DATA_BITRATE, 800, 750, k_ids, 6};
+    const fdcan_config_t c = {
+        170000000U, CANMSG_BITRATE, CANMSG_DATA_BITRATE, 800, 750, k_ids0, 3, k_ids1, 3};
     assert_int_equal(fdcan_init(&M.regs, M.mram, &c, NULL, NULL), FDCAN_OK);
     g4_node_init(&N, &M.regs, M.mram);
     params_defaults(&P);
@@ -56,13 +58,22 @@ static void push_sensors(uint8_t alive, uint32_t enc1, int bad_crc)
     if (bad_crc) {
         b[0] ^= 0x5A;
     }
-    mfd_push_rx(&M, CANMSG_DRIVE1_FEEDBACK_ID, b, 8);
+    mfd_push_rx(&M, 0, CANMSG_DRIVE1_FEEDBACK_ID, b, 8);
     canmsg_drive2_feedback_t d2 = {.alive = alive, .encoder_count = 7};
     assert_int_equal(canmsg_drive2_feedback_encode(b, sizeof b, &d2), CANMSG_OK);
-    mfd_push_rx(&M, CANMSG_DRIVE2_FEEDBACK_ID, b, 8);
+    mfd_push_rx(&M, 0, CANMSG_DRIVE2_FEEDBACK_ID, b, 8);
     canmsg_ft_data_t ft = {.alive = alive, .valid = 1, .fx = 100, .fy = -50};
     assert_int_equal(canmsg_ft_data_encode(b, sizeof b, &ft), CANMSG_OK);
-    mfd_push_rx(&M, CANMSG_FT_DATA_ID, b, 8);
+    mfd_push_rx(&M, 0, CANMSG_FT_DATA_ID, b, 8);
+}
+
+/* the three nodes' CANopen heartbeats (one byte: the NMT state) */
+static void push_heartbeats(uint8_t state)
+{
+    const uint8_t b[1] = {state};
+    mfd_push_rx(&M, 1, CANMSG_HEARTBEAT_DRIVE1_ID, b, 1);
+    mfd_push_rx(&M, 1, CANMSG_HEARTBEAT_DRIVE2_ID, b, 1);
+    mfd_push_rx(&M, 1, CANMSG_HEARTBEAT_FT_SENSOR_ID, b, 1);
 }
 
 static const mfd_tx_t *last_sent(uint32_t id)
@@ -125,6 +136,9 @@ static int run_ticks(int n)
     for (int k = 0; k < n; ++k) {
         g4_node_tick_start(&N);
         push_sensors((uint8_t)(N.tick & 15U), 1000U + N.tick, 0);
+        if (N.tick % 100U == 0U) {
+            push_heartbeats(5); /* Operational */
+        }
         g4_node_tick_step(&N, &CFG, &S, &out);
         if (N.got != CTL_FRESH_ALL) {
             return -1;
@@ -140,6 +154,8 @@ static void test_start_and_hold(void **state)
     (void)state;
     assert_int_equal(run_ticks(G4_NODE_START_TICKS - 1), 0);
     assert_int_equal(N.starts, 0);
+    assert_int_equal(g4_node_all_operational(&N), 1);
+    assert_int_equal(N.node_state[2], 5);
     N.hold_start = 1;
     assert_int_equal(run_ticks(5), 0);
     assert_int_equal(N.starts, 0);
@@ -161,12 +177,51 @@ static void test_accept_ids_from_dbc(void **state)
 {
     (void)state;
     uint16_t ids[CANMSG_COUNT];
-    const uint32_t n = g4_node_accept_ids(ids, CANMSG_COUNT);
-    assert_int_equal(n, 6);
+    uint32_t n = g4_node_accept_ids(ids, CANMSG_COUNT, 1); /* every tick: RX FIFO 0 */
+    assert_int_equal(n, 3);
     for (uint32_t i = 0; i < n; ++i) {
-        assert_int_equal(ids[i], k_ids[i]);
+        assert_int_equal(ids[i], k_ids0[i]);
     }
-    assert_int_equal(g4_node_accept_ids(ids, 2), 2); /* bounded by max */
+    n = g4_node_accept_ids(ids, CANMSG_COUNT, 0); /* the heartbeats: RX FIFO 1 */
+    assert_int_equal(n, 3);
+    for (uint32_t i = 0; i < n; ++i) {
+        assert_int_equal(ids[i], k_ids1[i]);
+    }
+    assert_int_equal(g4_node_accept_ids(ids, 2, 1), 2); /* bounded by max */
+}
+
+/* a heartbeat tick brings 6 frames: with one 3-element FIFO half of them would be lost (the
+ * sensor frames among them); in two FIFOs none is, and no START without Operational */
+static void test_heartbeat_tick_and_late_frames(void **state)
+{
+    (void)state;
+    ctl_outputs_t out;
+    g4_node_tick_start(&N);
+    push_sensors(0, 5, 0);
+    push_heartbeats(127); /* pre-operational */
+    g4_node_tick_step(&N, &CFG, &S, &out);
+    assert_int_equal(N.got, CTL_FRESH_ALL);
+    assert_int_equal(N.have_hb, 7);
+    assert_int_equal(N.node_state[0], 127);
+    assert_int_equal(g4_node_all_operational(&N), 0);
+    assert_int_equal(N.health.rx_lost, 0);
+    /* a sensor frame after the deadline: dropped at the next tick's start, counted late */
+    uint8_t b[8];
+    canmsg_ft_data_t ft = {.alive = 0, .valid = 1};
+    assert_int_equal(canmsg_ft_data_encode(b, sizeof b, &ft), CANMSG_OK);
+    mfd_push_rx(&M, 0, CANMSG_FT_DATA_ID, b, 8);
+    g4_node_tick_start(&N);
+    assert_int_equal(N.late, 1);
+    assert_int_equal(FDCAN_RXF0S_F0FL(M.regs.RXF0S), 0);
+    /* never Operational: no START however long everything is fresh */
+    for (int k = 0; k < 150; ++k) {
+        if (k > 0) {
+            g4_node_tick_start(&N);
+        }
+        push_sensors((uint8_t)(N.tick & 15U), 5, 0);
+        g4_node_tick_step(&N, &CFG, &S, &out);
+    }
+    assert_int_equal(N.starts, 0);
 }
 
 static void test_fault_torque_off(void **state)
@@ -208,6 +263,7 @@ int main(void)
         cmocka_unit_test_setup(test_bad_and_late_frames, setup),
         cmocka_unit_test_setup(test_start_and_hold, setup),
         cmocka_unit_test_setup(test_accept_ids_from_dbc, setup),
+        cmocka_unit_test_setup(test_heartbeat_tick_and_late_frames, setup),
         cmocka_unit_test_setup(test_fault_torque_off, setup),
     };
     return cmocka_run_group_tests_name("g4_node", tests, NULL, NULL);

@@ -98,10 +98,31 @@ static int wait_cccr(const fdcan_regs_t *r, uint32_t mask, uint32_t want)
     return -1;
 }
 
+static int ids_ok(const uint16_t *ids, uint32_t n)
+{
+    for (uint32_t i = 0U; i < n; ++i) {
+        if (ids[i] > 0x7FFU) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* two ids per dual-id element (an odd last id is paired with itself) */
+static void write_filters(uint32_t *elem, uint32_t fifo, const uint16_t *ids, uint32_t n)
+{
+    for (uint32_t e = 0U; e < (n + 1U) / 2U; ++e) {
+        const uint32_t a = ids[2U * e];
+        const uint32_t b = (2U * e + 1U < n) ? ids[2U * e + 1U] : a;
+        G4_MEM_WR(&elem[e], FDCAN_SFE_DUAL(fifo, a, b));
+    }
+}
+
 fdcan_status_t fdcan_init(fdcan_regs_t *r, uint32_t *mram, const fdcan_config_t *cfg,
                           fdcan_timing_t *nominal, fdcan_timing_t *data)
 {
-    if (r == 0 || mram == 0 || cfg == 0 || (cfg->n_accept > 0U && cfg->accept_ids == 0)) {
+    if (r == 0 || mram == 0 || cfg == 0 || (cfg->n_fifo0 > 0U && cfg->fifo0_ids == 0) ||
+        (cfg->n_fifo1 > 0U && cfg->fifo1_ids == 0)) {
         return FDCAN_ERR_NULL;
     }
     fdcan_timing_t nt;
@@ -110,13 +131,12 @@ fdcan_status_t fdcan_init(fdcan_regs_t *r, uint32_t *mram, const fdcan_config_t 
     if (fdcan_timing_pair(cfg, &nt, &dt, &why) != 0) {
         return FDCAN_ERR_TIMING;
     }
-    if (cfg->n_accept > 2U * FDCAN_STD_FILTERS) {
+    const uint32_t n_elem0 = (cfg->n_fifo0 + 1U) / 2U;
+    const uint32_t n_elem1 = (cfg->n_fifo1 + 1U) / 2U;
+    if (cfg->n_fifo0 > 2U * FDCAN_STD_FILTERS || cfg->n_fifo1 > 2U * FDCAN_STD_FILTERS ||
+        n_elem0 + n_elem1 > FDCAN_STD_FILTERS || !ids_ok(cfg->fifo0_ids, cfg->n_fifo0) ||
+        !ids_ok(cfg->fifo1_ids, cfg->n_fifo1)) {
         return FDCAN_ERR_FILTERS;
-    }
-    for (uint32_t i = 0U; i < cfg->n_accept; ++i) {
-        if (cfg->accept_ids[i] > 0x7FFU) {
-            return FDCAN_ERR_FILTERS;
-        }
     }
     /* 1. initialisation mode */
     G4_WR(r->CCCR, FDCAN_CCCR_INIT);
@@ -139,14 +159,10 @@ fdcan_status_t fdcan_init(fdcan_regs_t *r, uint32_t *mram, const fdcan_config_t 
     const uint32_t dbtp = FDCAN_DBTP(dt.sjw, dt.brp, dt.tseg1, dt.tseg2);
     G4_WR(r->NBTP, nbtp);
     G4_WR(r->DBTP, dbtp);
-    /* 5. filters: two ids per dual-id element (an odd last id is paired with itself) */
-    const uint32_t n_elem = (cfg->n_accept + 1U) / 2U;
-    for (uint32_t e = 0U; e < n_elem; ++e) {
-        const uint32_t a = cfg->accept_ids[2U * e];
-        const uint32_t b = (2U * e + 1U < cfg->n_accept) ? cfg->accept_ids[2U * e + 1U] : a;
-        G4_MEM_WR(&mram[FDCAN_MRAM_FLS + e], FDCAN_SFE_DUAL_FIFO0(a, b));
-    }
-    const uint32_t rxgfc = FDCAN_RXGFC_LSS(n_elem) | FDCAN_RXGFC_ANFS_REJECT |
+    /* 5. filters: FIFO 0's ids, then FIFO 1's */
+    write_filters(&mram[FDCAN_MRAM_FLS], 0U, cfg->fifo0_ids, cfg->n_fifo0);
+    write_filters(&mram[FDCAN_MRAM_FLS + n_elem0], 1U, cfg->fifo1_ids, cfg->n_fifo1);
+    const uint32_t rxgfc = FDCAN_RXGFC_LSS(n_elem0 + n_elem1) | FDCAN_RXGFC_ANFS_REJECT |
                            FDCAN_RXGFC_ANFE_REJECT | FDCAN_RXGFC_RRFS | FDCAN_RXGFC_RRFE;
     G4_WR(r->RXGFC, rxgfc);
     G4_WR(r->TXBC, 0U); /* TX FIFO mode (TFQM = 0) */
@@ -209,14 +225,15 @@ static uint32_t dlc_bytes(uint32_t dlc)
     return k_len[dlc & 0xFU];
 }
 
-int fdcan_recv(fdcan_regs_t *r, const uint32_t *mram, fdcan_frame_t *f)
+int fdcan_recv(fdcan_regs_t *r, const uint32_t *mram, uint32_t fifo, fdcan_frame_t *f)
 {
-    const uint32_t s = G4_RD(r->RXF0S);
+    const uint32_t s = (fifo == 0U) ? G4_RD(r->RXF0S) : G4_RD(r->RXF1S);
     if (FDCAN_RXF0S_F0FL(s) == 0U) {
         return 0;
     }
     const uint32_t gi = FDCAN_RXF0S_F0GI(s);
-    const uint32_t *e = &mram[FDCAN_MRAM_RXF0 + gi * FDCAN_ELEM_WORDS];
+    const uint32_t base = (fifo == 0U) ? FDCAN_MRAM_RXF0 : FDCAN_MRAM_RXF1;
+    const uint32_t *e = &mram[base + gi * FDCAN_ELEM_WORDS];
     const uint32_t e0 = G4_MEM_RD(&e[0]);
     const uint32_t e1 = G4_MEM_RD(&e[1]);
     const uint32_t w[2] = {G4_MEM_RD(&e[2]), G4_MEM_RD(&e[3])};
@@ -227,7 +244,11 @@ int fdcan_recv(fdcan_regs_t *r, const uint32_t *mram, fdcan_frame_t *f)
     for (uint32_t i = 0U; i < 8U; ++i) {
         f->data[i] = (uint8_t)(w[i / 4U] >> (8U * (i % 4U)));
     }
-    G4_WR(r->RXF0A, gi);
+    if (fifo == 0U) {
+        G4_WR(r->RXF0A, gi);
+    } else {
+        G4_WR(r->RXF1A, gi);
+    }
     return 1;
 }
 
@@ -246,7 +267,7 @@ void fdcan_poll_health(fdcan_regs_t *r, fdcan_health_t *h)
     if ((psr & FDCAN_PSR_EW) != 0U) {
         fl |= FDCAN_HEALTH_WARNING;
     }
-    if ((ir & FDCAN_IR_RF0L) != 0U) {
+    if ((ir & (FDCAN_IR_RF0L | FDCAN_IR_RF1L)) != 0U) {
         fl |= FDCAN_HEALTH_RX_LOST;
         h->rx_lost++;
     }
@@ -261,7 +282,8 @@ void fdcan_poll_health(fdcan_regs_t *r, fdcan_health_t *h)
         G4_WR(r->CCCR, FDCAN_CCCR_FDOE | FDCAN_CCCR_BRSE);
         fl |= FDCAN_HEALTH_RECOVERING;
     }
-    const uint32_t consumed = ir & (FDCAN_IR_RF0L | FDCAN_IR_EP | FDCAN_IR_EW | FDCAN_IR_BO);
+    const uint32_t consumed =
+        ir & (FDCAN_IR_RF0L | FDCAN_IR_RF1L | FDCAN_IR_EP | FDCAN_IR_EW | FDCAN_IR_BO);
     if (consumed != 0U) {
         G4_WR(r->IR, consumed);
     }

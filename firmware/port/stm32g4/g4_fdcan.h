@@ -4,8 +4,9 @@
  *
  * What the driver does: CAN FD with bit-rate switching (ISO 11898-1:2015 frames, CCCR.NISO = 0),
  * nominal and data bit timing computed from the kernel clock (fdcan_timing), standard (11-bit)
- * acceptance filters for the bus's ids into RX FIFO 0, everything else rejected, transmission
- * through the TX FIFO (3 elements), reception by polling RX FIFO 0, and bus health (bus-off,
+ * acceptance filters for the bus's ids into RX FIFO 0 (the frames of every tick) or RX FIFO 1
+ * (the rest: heartbeats), everything else rejected, transmission through the TX FIFO
+ * (3 elements), reception by polling both RX FIFOs, and bus health (bus-off,
  * error passive, error warning, lost frames) reported by fdcan_poll_health, which also starts
  * the bus-off recovery (clearing CCCR.INIT, RM0440 44.3.2 "Bus-off recovery").
  *
@@ -109,6 +110,7 @@ typedef struct {
 #define FDCAN_ECR_REC(ecr) (((ecr) >> 8) & 0x7FU)
 /* IR */
 #define FDCAN_IR_RF0L (1U << 2)
+#define FDCAN_IR_RF1L (1U << 5)
 #define FDCAN_IR_EP (1U << 17)
 #define FDCAN_IR_EW (1U << 18)
 #define FDCAN_IR_BO (1U << 19)
@@ -119,7 +121,7 @@ typedef struct {
 #define FDCAN_RXGFC_ANFE_REJECT (2U << 2)
 #define FDCAN_RXGFC_RRFS (1U << 1)
 #define FDCAN_RXGFC_RRFE (1U << 0)
-/* RXF0S: RF0L 25, F0F 24, F0PI 17:16, F0GI 9:8, F0FL 3:0 */
+/* RXF0S (and RXF1S, same layout): RF0L 25, F0F 24, F0PI 17:16, F0GI 9:8, F0FL 3:0 */
 #define FDCAN_RXF0S_F0FL(s) ((s)&0xFU)
 #define FDCAN_RXF0S_F0GI(s) (((s) >> 8) & 0x3U)
 #define FDCAN_RXF0S_F0PI(s) (((s) >> 16) & 0x3U)
@@ -142,10 +144,11 @@ typedef struct {
 #define FDCAN_ELEM_WORDS 18U
 #define FDCAN_STD_FILTERS 28U
 #define FDCAN_FIFO_ELEMS 3U
-/* standard filter element: SFT 31:30 (1 = dual id), SFEC 29:27 (1 = store in RX FIFO 0),
- * SFID1 26:16, SFID2 10:0 */
-#define FDCAN_SFE_DUAL_FIFO0(id1, id2)                                                             \
-    ((1U << 30) | (1U << 27) | (((uint32_t)(id1)&0x7FFU) << 16) | ((uint32_t)(id2)&0x7FFU))
+/* standard filter element: SFT 31:30 (1 = dual id), SFEC 29:27 (1 = store in RX FIFO 0,
+ * 2 = RX FIFO 1), SFID1 26:16, SFID2 10:0 */
+#define FDCAN_SFE_DUAL(fifo, id1, id2)                                                             \
+    ((1U << 30) | (((uint32_t)(fifo) + 1U) << 27) | (((uint32_t)(id1)&0x7FFU) << 16) |             \
+     ((uint32_t)(id2)&0x7FFU))
 /* RX/TX element header: word 0 bit 30 XTD, 29 RTR, standard id at 28:18; word 1 bit 21 FDF,
  * 20 BRS, DLC 19:16 */
 #define FDCAN_E0_STDID(id) (((uint32_t)(id)&0x7FFU) << 18)
@@ -164,13 +167,17 @@ typedef struct {
 } fdcan_timing_t;
 
 typedef struct {
-    uint32_t kernel_hz;         /* FDCAN kernel clock (RCC CCIPR.FDCANSEL) [Hz] */
-    uint32_t nominal_bps;       /* arbitration phase (CANMSG_BITRATE) [bit/s] */
-    uint32_t data_bps;          /* data phase with BRS (CANMSG_DATA_BITRATE) [bit/s] */
-    uint32_t nominal_sp_pm;     /* nominal sample point [‰], e.g. 800 */
-    uint32_t data_sp_pm;        /* data sample point [‰], e.g. 750 */
-    const uint16_t *accept_ids; /* standard ids stored in RX FIFO 0; every other id rejected */
-    uint32_t n_accept;          /* ≤ 2 × FDCAN_STD_FILTERS (two ids per dual-id filter) */
+    uint32_t kernel_hz;     /* FDCAN kernel clock (RCC CCIPR.FDCANSEL) [Hz] */
+    uint32_t nominal_bps;   /* arbitration phase (CANMSG_BITRATE) [bit/s] */
+    uint32_t data_bps;      /* data phase with BRS (CANMSG_DATA_BITRATE) [bit/s] */
+    uint32_t nominal_sp_pm; /* nominal sample point [‰], e.g. 800 */
+    uint32_t data_sp_pm;    /* data sample point [‰], e.g. 750 */
+    /* standard ids stored in RX FIFO 0 and RX FIFO 1 (3 elements each); every other id is
+     * rejected. Two ids per dual-id filter element, at most 28 elements in all. */
+    const uint16_t *fifo0_ids;
+    uint32_t n_fifo0;
+    const uint16_t *fifo1_ids;
+    uint32_t n_fifo1;
 } fdcan_config_t;
 
 typedef enum {
@@ -206,7 +213,8 @@ int fdcan_timing_pair(const fdcan_config_t *cfg, fdcan_timing_t *nominal, fdcan_
  *   2. CCCR.CCE = 1 (configuration change enable; only possible while INIT = 1);
  *   3. clear the instance's message RAM; CCCR.FDOE | BRSE (FD frames with bit-rate switch);
  *   4. NBTP (nominal), DBTP (data), TDCR left at reset (TDC off: DBRP > 2, see docs);
- *   5. the standard filter list, RXGFC (LSS = filters, non-matching and remote frames rejected),
+ *   5. the standard filter list (FIFO 0's ids, then FIFO 1's), RXGFC (LSS = elements,
+ *      non-matching and remote frames rejected),
  *      TXBC (TX FIFO mode), IR cleared, IE = 0 (the driver polls);
  *   6. read back the protected registers;
  *   7. CCCR.INIT = 0 (CCE clears with it), wait until INIT reads 0 (bus integration).
@@ -228,22 +236,22 @@ typedef struct {
     uint8_t data[8];
 } fdcan_frame_t;
 
-/* Take the oldest frame from RX FIFO 0 (read at F0GI, acknowledge with RXF0A = F0GI).
- * Returns 1 with *f filled, 0 if the FIFO is empty. */
-int fdcan_recv(fdcan_regs_t *r, const uint32_t *mram, fdcan_frame_t *f);
+/* Take the oldest frame from RX FIFO `fifo` (0 or 1): read the element at its get index
+ * (RXFnS.FnGI), acknowledge with RXFnA = that index. Returns 1 with *f filled, 0 if empty. */
+int fdcan_recv(fdcan_regs_t *r, const uint32_t *mram, uint32_t fifo, fdcan_frame_t *f);
 
 /* Bus health, read each tick. */
 #define FDCAN_HEALTH_BUS_OFF 0x01U    /* PSR.BO: node is bus-off (TEC > 255) */
 #define FDCAN_HEALTH_PASSIVE 0x02U    /* PSR.EP: error passive (a counter > 127) */
 #define FDCAN_HEALTH_WARNING 0x04U    /* PSR.EW: error warning (a counter ≥ 96) */
-#define FDCAN_HEALTH_RX_LOST 0x08U    /* IR.RF0L: a frame was lost, RX FIFO 0 full */
+#define FDCAN_HEALTH_RX_LOST 0x08U    /* IR.RF0L/RF1L: a frame was lost, an RX FIFO full */
 #define FDCAN_HEALTH_RECOVERING 0x10U /* bus-off recovery started this call (INIT cleared) */
 typedef struct {
     uint32_t flags;      /* FDCAN_HEALTH_* of this call */
     uint32_t tec, rec;   /* error counters (ECR) */
     uint32_t bus_off;    /* bus-off events since init (counted on the transition) */
     uint32_t passive;    /* error-passive events since init (transitions) */
-    uint32_t rx_lost;    /* RF0L events (each ≥ 1 frame lost) */
+    uint32_t rx_lost;    /* RF0L/RF1L events (each ≥ 1 frame lost) */
     uint32_t last_flags; /* flags of the previous call (for the transitions) */
 } fdcan_health_t;
 

@@ -234,16 +234,21 @@ int main(void)
     ctl_init(&g4.cfg, &ctl_state);
     ilc_from_flash();
 
-    /* the acceptance filters from the DBC: every frame another node sends */
-    uint16_t ids[CANMSG_COUNT];
-    const uint32_t n_ids = g4_node_accept_ids(ids, CANMSG_COUNT);
+    /* the acceptance filters from the DBC: the sensor frames (every tick) into RX FIFO 0, the
+     * heartbeats into RX FIFO 1 */
+    uint16_t ids0[CANMSG_COUNT];
+    uint16_t ids1[CANMSG_COUNT];
+    const uint32_t n0 = g4_node_accept_ids(ids0, CANMSG_COUNT, 1);
+    const uint32_t n1 = g4_node_accept_ids(ids1, CANMSG_COUNT, 0);
     const fdcan_config_t cc = {.kernel_hz = G4_SYSCLK_HZ,
                                .nominal_bps = CANMSG_BITRATE,
                                .data_bps = CANMSG_DATA_BITRATE,
                                .nominal_sp_pm = 800U,
                                .data_sp_pm = 750U,
-                               .accept_ids = ids,
-                               .n_accept = n_ids};
+                               .fifo0_ids = ids0,
+                               .n_fifo0 = n0,
+                               .fifo1_ids = ids1,
+                               .n_fifo1 = n1};
     g4.can = fdcan_init(FDCAN1, FDCAN1_MRAM, &cc, &g4.nominal, &g4.data);
     if (g4.can != FDCAN_OK) {
         halt(G4_BOOT_FDCAN);

@@ -12,6 +12,7 @@ void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram)
     n->mram = mram;
     for (unsigned i = 0; i < 3U; ++i) {
         can_e2e_init(&n->e2e[i]);
+        can_e2e_init(&n->e2e_hb[i]);
     }
 }
 
@@ -55,6 +56,12 @@ static void send_sync(g4_node_t *n)
 
 void g4_node_tick_start(g4_node_t *n)
 {
+    /* what is still in RX FIFO 0 came after the last step's deadline: too late for its tick
+     * (counted, not used), and it would otherwise take this tick's room (3 elements) */
+    fdcan_frame_t f;
+    for (unsigned i = 0; i < FDCAN_FIFO_ELEMS && fdcan_recv(n->can, n->mram, 0U, &f) == 1; ++i) {
+        n->late++;
+    }
     if (n->tick % G4_NODE_HEARTBEAT_TICKS == 0U) {
         if (!n->seen_all) {
             send_nmt_start(n);
@@ -122,20 +129,63 @@ static void handle(g4_node_t *n, const fdcan_frame_t *f, uint8_t want)
         n->force[0] = m.fx;
         n->force[1] = m.fy;
         n->got |= (uint8_t)CTL_FRESH_FORCE;
-    } else if (f->id == CANMSG_HEARTBEAT_DRIVE1_ID || f->id == CANMSG_HEARTBEAT_DRIVE2_ID ||
-               f->id == CANMSG_HEARTBEAT_FT_SENSOR_ID) {
-        /* heartbeats: accepted by the filters, not interpreted yet (g4_node.h) */
     } else {
         n->malformed++;
     }
 }
 
-uint32_t g4_node_accept_ids(uint16_t *ids, uint32_t max)
+/* A CANopen heartbeat (RX FIFO 1): the node's NMT state (the three layouts are identical). */
+static void handle_heartbeat(g4_node_t *n, const fdcan_frame_t *f)
+{
+    n->rx++;
+    can_e2e_status_t es = CAN_E2E_OK;
+    canmsg_status_t cs;
+    unsigned j;
+    uint8_t state = 0U;
+    if (f->id == CANMSG_HEARTBEAT_DRIVE1_ID) {
+        canmsg_heartbeat_drive1_t m;
+        j = 0U;
+        cs = canmsg_heartbeat_drive1_decode(&m, f->data, f->len, &n->e2e_hb[0], &es);
+        state = m.state;
+    } else if (f->id == CANMSG_HEARTBEAT_DRIVE2_ID) {
+        canmsg_heartbeat_drive2_t m;
+        j = 1U;
+        cs = canmsg_heartbeat_drive2_decode(&m, f->data, f->len, &n->e2e_hb[1], &es);
+        state = m.state;
+    } else if (f->id == CANMSG_HEARTBEAT_FT_SENSOR_ID) {
+        canmsg_heartbeat_ft_sensor_t m;
+        j = 2U;
+        cs = canmsg_heartbeat_ft_sensor_decode(&m, f->data, f->len, &n->e2e_hb[2], &es);
+        state = m.state;
+    } else {
+        n->malformed++;
+        return;
+    }
+    if (cs != CANMSG_OK) {
+        count_bad(n, cs, es);
+        return;
+    }
+    n->node_state[j] = state;
+    n->have_hb |= (uint8_t)(1U << j);
+}
+
+int g4_node_all_operational(const g4_node_t *n)
+{
+    for (unsigned j = 0; j < 3U; ++j) {
+        if (n->node_state[j] != (uint8_t)CANMSG_HEARTBEAT_DRIVE1_STATE_OPERATIONAL) {
+            return 0;
+        }
+    }
+    return n->have_hb == 7U;
+}
+
+uint32_t g4_node_accept_ids(uint16_t *ids, uint32_t max, int every_tick)
 {
     uint32_t n = 0U;
     for (uint32_t i = 0U; i < CANMSG_COUNT; ++i) {
         const canmsg_info_t *m = canmsg_info(i);
-        if (m != NULL && strcmp(m->sender, "Controller") != 0 && n < max) {
+        if (m != NULL && strcmp(m->sender, "Controller") != 0 &&
+            ((m->cyclic && m->cycle_ms == 1U) == (every_tick != 0)) && n < max) {
             ids[n++] = (uint16_t)m->id;
         }
     }
@@ -157,9 +207,12 @@ void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, 
     fdcan_poll_health(n->can, &n->health);
     const uint8_t want = (uint8_t)(n->tick & 15U);
     fdcan_frame_t f;
-    /* bounded: at most the FIFO's 3 elements are there; more would be a new tick's */
-    for (unsigned i = 0; i < FDCAN_FIFO_ELEMS && fdcan_recv(n->can, n->mram, &f) == 1; ++i) {
+    /* bounded: at most each FIFO's 3 elements are there */
+    for (unsigned i = 0; i < FDCAN_FIFO_ELEMS && fdcan_recv(n->can, n->mram, 0U, &f) == 1; ++i) {
         handle(n, &f, want);
+    }
+    for (unsigned i = 0; i < FDCAN_FIFO_ELEMS && fdcan_recv(n->can, n->mram, 1U, &f) == 1; ++i) {
+        handle_heartbeat(n, &f);
     }
     for (unsigned s = 0; s < 3U; ++s) {
         if ((n->got & (1U << s)) == 0U) {
@@ -179,7 +232,8 @@ void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, 
                                              (n->drive_on[1] ? CTL_DRIVE2 : 0U)),
                        .cmd = CTL_CMD_NONE,
                        .mode = (uint8_t)CTL_MODE_HYBRID};
-    const int ready = n->got == CTL_FRESH_ALL && in.drive_ready == (CTL_DRIVE1 | CTL_DRIVE2);
+    const int ready = n->got == CTL_FRESH_ALL && in.drive_ready == (CTL_DRIVE1 | CTL_DRIVE2) &&
+                      g4_node_all_operational(n);
     n->fresh_run = ready ? n->fresh_run + 1U : 0U;
     if (!n->running && !n->hold_start && n->fresh_run >= G4_NODE_START_TICKS) {
         in.cmd = CTL_CMD_START;
