@@ -174,7 +174,10 @@ void TIM2_IRQHandler(void)
     if ((ev & TIM_EV_DEADLINE) != 0U) {
         const uint32_t t0 = G4_DWT_CYCCNT;
         g4_node_tick_step(&g4.node, &g4.cfg, &ctl_state, &g4.out);
-        gpio_write(GPIOB, G4_DRV_EN_PIN, g4.out.drive_enable != 0U);
+        /* bus-off: no command reaches the drives; their enable goes low at once (the
+         * controller latches its stale-sample fault sup_stale_ticks later) */
+        const int bus_off = (g4.node.health.flags & FDCAN_HEALTH_BUS_OFF) != 0U;
+        gpio_write(GPIOB, G4_DRV_EN_PIN, g4.out.drive_enable != 0U && !bus_off);
         g4.step_cycles = G4_DWT_CYCCNT - t0;
         /* cppcheck takes the two reads of the (volatile) cycle counter as equal */
         // cppcheck-suppress unsignedLessThanZero
