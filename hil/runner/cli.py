@@ -443,6 +443,7 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
         if r in ("firmware", "sil"):
             argv += procs.firmware_args(sc, out)
         argv += procs.fault_args(sc, frame_senders(), r)
+        argv += procs.rt_args(sc, r)
         argv += procs.live_args(sc, r, live, live_every)
         progress_files = {"plant": [os.path.join(out, procs.F_TRUTH)],
                           "firmware": [os.path.join(out, procs.F_TELEMETRY)],

@@ -147,9 +147,18 @@ def common_args(sc) -> list[str]:
     cpu = session_cpu(sc)
     if cpu is not None:
         a += ["--cpu", str(cpu)]
-    if sc.timing["mode"] == "realtime" and sc.timing.get("rt_priority", 0) > 0:
-        a += ["--rt-priority", str(sc.timing["rt_priority"])]  # docs/realtime.md
     return a
+
+
+def rt_args(sc, role: str) -> list[str]:
+    """--rt-priority of a real-time session (docs/realtime.md): the firmware at timing.rt_priority,
+    the plant one below, so that the plant's physics step never delays the controller's tick on
+    a shared CPU (SCHED_FIFO does not preempt within a priority); scara-sil's two threads both at
+    rt_priority (one option for both)."""
+    p = sc.timing.get("rt_priority", 0)
+    if sc.timing["mode"] != "realtime" or p <= 0:
+        return []
+    return ["--rt-priority", str(max(1, p - 1) if role == "plant" else p)]
 
 
 def firmware_args(sc, session: str) -> list[str]:

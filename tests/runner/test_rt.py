@@ -71,7 +71,8 @@ def test_realtime_report_has_scheduling_jitter_and_the_logs_miss_count(tmp_path)
     for role in ("firmware", "plant"):
         pr = rt["processes"][role]
         req = pr["requested"]
-        assert {k: req[k] for k in ("policy", "priority", "mlock")} == {"policy": "SCHED_FIFO", "priority": 80,
+        want = 80 if role == "firmware" else 79  # the plant one below the firmware
+        assert {k: req[k] for k in ("policy", "priority", "mlock")} == {"policy": "SCHED_FIFO", "priority": want,
                                                                           "mlock": True}, pr
         assert req["cpu"] in os.sched_getaffinity(0), pr  # timing.cpu = auto pins real time too
         g = pr["granted"]
@@ -79,7 +80,7 @@ def test_realtime_report_has_scheduling_jitter_and_the_logs_miss_count(tmp_path)
         if g["policy"] != "SCHED_FIFO" or not g["mlock"]:
             assert pr["not_granted"], pr
         else:
-            assert g["priority"] == 80 and g["cpu"] == req["cpu"] and pr["not_granted"] is None
+            assert g["priority"] == want and g["cpu"] == req["cpu"] and pr["not_granted"] is None
         lat = pr["latency_us"]
         assert lat["n"] > 1500 and 0 <= lat["p50_us"] <= lat["p99_us"] <= lat["max_us"], lat
         assert lat["max_us"] >= 25000, lat  # the 30 ms stop

@@ -143,11 +143,13 @@ def test_timing_cpu():
     # auto in real time: pinned as well (docs/realtime.md), with --rt-priority
     assert procs.session_cpu(parse('transport = "loopback"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")) in allowed
     rt = parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n', "x")
-    assert procs.session_cpu(rt) in allowed and procs.common_args(rt)[-4:] == [
-        "--cpu", str(procs.session_cpu(rt)), "--rt-priority", "80"]
-    assert "--rt-priority" not in procs.common_args(parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\n'
-                                                          'rt_priority = 0\n', "x"))
-    assert "--rt-priority" not in procs.common_args(lcm)  # lockstep
+    assert procs.session_cpu(rt) in allowed and procs.common_args(rt)[-2:] == ["--cpu", str(procs.session_cpu(rt))]
+    # SCHED_FIFO: the firmware at rt_priority, the plant one below (its physics never delays the tick)
+    assert [procs.rt_args(rt, r) for r in ("firmware", "plant", "sil")] == [
+        ["--rt-priority", "80"], ["--rt-priority", "79"], ["--rt-priority", "80"]]
+    assert procs.rt_args(parse('transport = "lcm"\n' + MIN + '[timing]\nmode = "realtime"\nrt_priority = 0\n', "x"),
+                         "firmware") == []
+    assert procs.rt_args(lcm, "firmware") == []  # lockstep
     assert procs.session_cpu(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x")) is None
     assert "--cpu" not in procs.common_args(parse('transport = "lcm"\n' + MIN + '[timing]\ncpu = "none"\n', "x"))
     mine = parse('transport = "loopback"\n' + MIN + f'[timing]\ncpu = "{allowed[-1]}"\n', "x")
