@@ -12,8 +12,8 @@
  * (0x20014000) and CCM SRAM 32 KB through its alias at 0x20018000 (also at 0x10000000):
  *   0x20000000  .stack   256 B MPU guard (no access) + 8 KB main stack, growing down towards
  *                        the guard: an overflow faults instead of corrupting data
- *   then        .data, .bss (the controller state ctl_state_t, ~72 KB, the port state)
- *   then        .ilc_image (NOLOAD) the image buffer for a save (43 KB)
+ *   then        .data, .bss: the controller state ctl_state_t (~72 KB), the port state and
+ *               the ILC image buffer of a save (43 KB, g4_main.c)
  * No heap (end = _end = the end of .bss; check_image.py fails on malloc/_sbrk).
  */
 MEMORY
