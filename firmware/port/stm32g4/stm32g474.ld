@@ -85,15 +85,13 @@ SECTIONS
     PROVIDE(end = _ebss);
     PROVIDE(_end = _ebss);
 
-    .ilcstore (NOLOAD) :
-    {
-        _ilc_slot0 = .;
-        . = . + 44K;
-        _ilc_slot1 = .;
-        . = . + 44K;
-    } > ILCSTORE
+    /* the ILC store: symbols only, no section, so that no program header (and no flashing tool)
+     * ever covers it; the image cannot grow into it (FLASH is bank 1 only) */
+    _ilc_slot0 = ORIGIN(ILCSTORE);
+    _ilc_slot1 = ORIGIN(ILCSTORE) + LENGTH(ILCSTORE) / 2;
 
     ASSERT(_ilc_slot0 == 0x0806A000, "ILC slot 0 must start at bank 2 page 84")
+    ASSERT(_ilc_slot1 == 0x08075000, "ILC slot 1 must start at bank 2 page 106")
     ASSERT(_sstack == ORIGIN(RAM), "the stack guard must be at the bottom of SRAM")
 
     /DISCARD/ : { *(.note.GNU-stack) *(.gnu_debuglink) }
