@@ -4,6 +4,7 @@
 #   make live-plot             the matplotlib live plot (force, set-point, error), on LIVE_URL
 #   make viewer [SESSION=DIR | WORKPIECE=A..F|FILE]   mujoco-simulate on the scene (installs it)
 #   make replay SESSION=DIR    the session's ground truth in MuJoCo's viewer window
+#   make follow SESSION=DIR    a running session (hil/run --live) live in that window
 #   make video SESSION=DIR     the same as a video file in DIR (VIDEO=video.mp4, FPS=30)
 # A session publishes on LIVE_URL when run with `hil/run SCENARIO --live` (opt-in).
 LIVE_URL ?= udpm://239.255.76.67:7667?ttl=0
@@ -16,7 +17,7 @@ LCM_JAVA_DIR = $(shell $(PY) -c 'import lcm, os; print(os.path.realpath(os.path.
 SPY_JAR := $(BUILD)/gen/java/scara_lcm_types.jar
 LIVE_STAMP := $(VENV)/.deps-live-stamp
 
-.PHONY: deps-live spy-jar spy live-plot viewer replay video test-live
+.PHONY: deps-live spy-jar spy live-plot viewer replay follow video test-live
 deps-live: $(LIVE_STAMP) ## Java, Xvfb, ffmpeg, OSMesa: lcm-spy's types jar, the live view's tests, the session video
 $(LIVE_STAMP): tools/deps/debian-live.txt tools/deps/install.sh | $(DEPS_STAMP)
 	bash tools/deps/install.sh --no-venv tools/deps/debian-live.txt
@@ -49,6 +50,10 @@ viewer: $(BUILD)/sim/plant_info ## mujoco-simulate (installed if missing) on SES
 replay: $(BUILD)/sim/plant_info | $(DEPS_STAMP) ## SESSION=DIR: its ground truth in MuJoCo's viewer window (Python bindings)
 	@[ -n "$(SESSION)" ] || { echo "replay: SESSION=DIR (a hil/run session folder) is required" >&2; exit 2; }
 	$(PY) -m tools.liveview.replay '$(SESSION)' --build $(BUILD) --window
+
+follow: $(BUILD)/sim/plant_info | $(DEPS_STAMP) ## SESSION=DIR: follow it live in MuJoCo's viewer window while it runs with hil/run --live (LIVE_URL)
+	@[ -n "$(SESSION)" ] || { echo "follow: SESSION=DIR (the folder hil/run --out writes) is required" >&2; exit 2; }
+	$(PY) -m tools.liveview.replay '$(SESSION)' --build $(BUILD) --follow '$(LIVE_URL)'
 
 video: $(BUILD)/sim/plant_info | $(LIVE_STAMP) ## SESSION=DIR: its ground truth rendered off-screen to DIR/video.mp4 (VIDEO=name.mp4|.gif, FPS=30)
 	@[ -n "$(SESSION)" ] || { echo "video: SESSION=DIR (a hil/run session folder) is required" >&2; exit 2; }

@@ -3,6 +3,7 @@ import contextlib
 import os
 import subprocess
 import sys
+import threading
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -71,3 +72,48 @@ def run_session(out: str, *extra: str) -> subprocess.CompletedProcess:
                         "--force", "--quiet", *extra], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert r.returncode == 0, f"hil/run {' '.join(extra)} exited {r.returncode}: {r.stdout[-800:]} {r.stderr[-800:]}"
     return r
+
+
+class Started:
+    """A process whose output lines are collected by a thread; `ready` is set when a line
+    containing `ready_text` came (or the output ended)."""
+
+    def __init__(self, argv: list[str], ready_text: str, env: dict | None = None, **kw):
+        self.p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                                  cwd=kw.pop("cwd", ROOT), **kw)
+        self.lines: list[str] = []
+        self.ready = threading.Event()
+        self._text = ready_text
+        self._t = threading.Thread(target=self._read, daemon=True)
+        self._t.start()
+
+    def _read(self):
+        for ln in self.p.stdout:
+            self.lines.append(ln.rstrip("\n"))
+            if self._text in ln:
+                self.ready.set()
+        self.ready.set()
+
+    def wait_ready(self, timeout: float = 120.0) -> None:
+        assert self.ready.wait(timeout) and self.p.poll() is None, \
+            f"{self.p.args[:3]} did not print '{self._text}' in {timeout:g} s:\n" + "\n".join(self.lines[-20:])
+
+    def finish(self, timeout: float = 120.0) -> int:
+        try:
+            rc = self.p.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.p.kill()
+            rc = self.p.wait()
+        self._t.join(5)
+        return rc
+
+
+def play_log(url: str, log: str, until: "Started", times: int = 3) -> None:
+    """Plays an LCM log onto `url` with the venv's lcm-logplayer (at 1x: a lockstep log's time
+    stamps are simulated time), again until `until` has exited, at most `times` times."""
+    player = os.path.join(os.path.dirname(PY), "lcm-logplayer")
+    for _ in range(times):
+        subprocess.run([player, "-l", url, log], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
+        if until.p.poll() is not None:
+            return
+        time.sleep(0.5)

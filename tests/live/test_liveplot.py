@@ -5,10 +5,7 @@ value at the same tick.  Headless (Agg), and as a window under Xvfb (an interact
 without Tk, matplotlib would silently show no window)."""
 import json
 import os
-import subprocess
 import tempfile
-import threading
-import time
 
 import livecommon as lc
 
@@ -20,37 +17,14 @@ def play_into_liveplot(d: str, log: str, args: list[str], env: dict | None = Non
     its --dump and its output lines."""
     url = lc.free_url()
     dump = os.path.join(d, "live.json")
-    p = subprocess.Popen([lc.PY, "-m", "tools.liveview.liveplot", "--url", url, "--frames", "5", "--timeout", "90",
-                          "--dump", dump, *args], cwd=lc.ROOT, env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines: list[str] = []
-    ready = threading.Event()
-
-    def read():
-        for ln in p.stdout:
-            lines.append(ln.rstrip())
-            if "listening on" in ln:
-                ready.set()
-        ready.set()
-    t = threading.Thread(target=read, daemon=True)
-    t.start()
-    assert ready.wait(90) and p.poll() is None, "liveplot did not start:\n" + "\n".join(lines)
-    player = os.path.join(os.path.dirname(lc.PY), "lcm-logplayer")
-    # the log's time stamps are simulated time: played at 1x, the 3.9 s session lasts 3.9 s
-    for _ in range(3):  # until the plot has its frames (the log once is normally enough)
-        subprocess.run([player, "-l", url, log], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
-        if p.poll() is not None:
-            break
-        time.sleep(0.5)
-    try:
-        rc = p.wait(90)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        rc = p.wait()
-    t.join(5)
-    assert rc == 0, f"liveplot {' '.join(args)} exited {rc}:\n" + "\n".join(lines)
+    p = lc.Started([lc.PY, "-m", "tools.liveview.liveplot", "--url", url, "--frames", "5", "--timeout", "90",
+                    "--dump", dump, *args], "listening on", env=env)
+    p.wait_ready(90)
+    lc.play_log(url, log, p)
+    rc = p.finish(90)
+    assert rc == 0, f"liveplot {' '.join(args)} exited {rc}:\n" + "\n".join(p.lines)
     with open(dump, encoding="utf-8") as fh:
-        return json.load(fh), lines
+        return json.load(fh), p.lines
 
 
 def test_liveplot_frames_match_the_log():

@@ -9,7 +9,6 @@ check can fail when the jar is missing or its types do not match the messages' f
 import os
 import subprocess
 import tempfile
-import threading
 import time
 
 import livecommon as lc
@@ -17,23 +16,13 @@ import livecommon as lc
 CHANNELS = ("SCARA_TELEMETRY", "SCARA_TRUTH")
 
 
-class Probe:
-    def __init__(self, cp: str, url: str, display: str, min_msgs: int):
-        env = dict(os.environ, DISPLAY=display)
-        self.p = subprocess.Popen(["java", "-Djava.net.preferIPv4Stack=true", "-Xmx128m", "-cp", cp, "SpyProbe",
-                                   "120", str(min_msgs), ",".join(CHANNELS), f"--lcm-url={url}"],
-                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-        self.lines: list[str] = []
-        self.ready = threading.Event()
-        self.t = threading.Thread(target=self._read, daemon=True)
-        self.t.start()
+class Probe(lc.Started):
+    """lcm-spy in the probe JVM (SpyProbe: READY once its window is up, then the table's rows)."""
 
-    def _read(self):
-        for ln in self.p.stdout:
-            self.lines.append(ln.rstrip("\n"))
-            if ln.startswith(("READY", "NO-TABLE")):
-                self.ready.set()
-        self.ready.set()
+    def __init__(self, cp: str, url: str, display: str, min_msgs: int):
+        super().__init__(["java", "-Djava.net.preferIPv4Stack=true", "-Xmx128m", "-cp", cp, "SpyProbe", "120",
+                          str(min_msgs), ",".join(CHANNELS), f"--lcm-url={url}"], "READY",
+                         env=dict(os.environ, DISPLAY=display))
 
     def rows(self) -> dict[str, tuple[str, int, int]]:
         out = {}
@@ -42,15 +31,6 @@ class Probe:
                 _, ch, typ, n, bad = ln.split("\t")
                 out[ch] = (typ, int(n), int(bad))
         return out
-
-    def finish(self, timeout: float = 120.0) -> int:
-        try:
-            rc = self.p.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.p.kill()
-            rc = self.p.wait()
-        self.t.join(5)
-        return rc
 
 
 def test_lcm_spy_decodes_a_live_session():
@@ -65,8 +45,7 @@ def test_lcm_spy_decodes_a_live_session():
             with_types = Probe(lc.spy_classpath([lc.spy_jar(), cls]), url, display, 100)
             without = Probe(lc.spy_classpath([cls]), url, display, 100)
             for p in (with_types, without):
-                assert p.ready.wait(120), "lcm-spy did not open its window in 120 s"
-                assert "READY" in p.lines, "lcm-spy's window has no channel table:\n" + "\n".join(p.lines[-20:])
+                p.wait_ready(120)  # NO-TABLE instead: lcm-spy's window has no channel table
             t0 = time.monotonic()
             lc.run_session(os.path.join(d, "s"), "--live", url)  # every 10th tick: 393 messages per channel
             rc1, rc0 = with_types.finish(), without.finish()
@@ -92,19 +71,13 @@ def test_make_spy_starts_with_the_types():
         # not the calling make's flags (jobserver descriptors this process does not pass on)
         env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
         env["DISPLAY"] = display
-        p = subprocess.Popen(["make", "--no-print-directory", "-s", f"BUILD={lc.BUILD}", "spy", f"LIVE_URL={url}"],
-                             cwd=lc.ROOT, env=env, stdout=subprocess.PIPE,
-                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
-        lines: list[str] = []
-        t = threading.Thread(target=lambda: lines.extend(ln.rstrip() for ln in p.stdout), daemon=True)
-        t.start()
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 90 and p.poll() is None and not any("plugins" in ln for ln in lines):
-            time.sleep(0.2)
-        alive = p.poll() is None
-        os.killpg(p.pid, 15)  # make, its shell and lcm-spy's JVM: this test's own process group
-        p.wait(20)
-        t.join(5)
+        spy = lc.Started(["make", "--no-print-directory", "-s", f"BUILD={lc.BUILD}", "spy", f"LIVE_URL={url}"],
+                         "plugins", env=env, start_new_session=True)  # "Found N plugins": started
+        spy.ready.wait(90)
+        alive = spy.p.poll() is None
+        os.killpg(spy.p.pid, 15)  # make, its shell and lcm-spy's JVM: this test's own process group
+        spy.finish(20)
+        lines = spy.lines
     found = [ln for ln in lines if ln.startswith("Found") and "LCM types" in ln]
     assert alive, "make spy exited early:\n" + "\n".join(lines[-20:])
     assert found == ["Found 4 LCM types"], f"lcm-spy found {found} (expected the 4 of hil/lcm/):\n" + "\n".join(lines[-20:])

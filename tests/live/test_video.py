@@ -68,3 +68,23 @@ def test_replay_refuses_bad_input():
             r = subprocess.run([lc.PY, "-m", "tools.liveview.replay", d, "--out", out], cwd=lc.ROOT,
                                capture_output=True, text=True)
             assert r.returncode == 1 and msg in r.stderr, f"--out {out}: exit {r.returncode}, {r.stderr}"
+
+
+def test_follow_a_session_live_in_the_viewer():
+    """replay --follow (make follow) shows a running session's ground truth in MuJoCo's viewer
+    window (under Xvfb) from SCARA_TRUTH on LCM, and ends by itself after the last message."""
+    with tempfile.TemporaryDirectory() as d:
+        s = os.path.join(d, "s")
+        lc.run_session(s)
+        url = lc.free_url()
+        with lc.xvfb() as display:
+            p = lc.Started([lc.PY, "-m", "tools.liveview.replay", s, "--build", lc.BUILD, "--follow", url],
+                           "following", env=dict(os.environ, DISPLAY=display))
+            p.wait_ready(90)
+            lc.play_log(url, os.path.join(s, "truth.lcmlog"), p, times=1)
+            rc = p.finish(60)
+        got = [ln for ln in p.lines if ln.startswith("replay: followed")]
+        assert rc == 0 and got, f"replay --follow exited {rc}:\n" + "\n".join(p.lines[-20:])
+        n = int(got[-1].split()[2])
+        print(got[-1])
+        assert 1000 <= n <= 3924, f"followed {n} messages of the 3 924 played"

@@ -18,7 +18,6 @@ import collections
 import json
 import os
 import sys
-import threading
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -27,6 +26,7 @@ if ROOT not in sys.path:
 
 from hil.runner import lcmtype, procs, telemetry  # noqa: E402
 from hil.runner.trace import PHASE_NAMES  # noqa: E402
+from tools.liveview.listen import Listener  # noqa: E402
 
 FIELDS = ("tick", "phase", "fn", "fn_set", "fn_err", "vt", "vt_ref")
 
@@ -137,22 +137,13 @@ def main(argv: list[str] | None = None) -> int:
     if a.headless and a.frames == 0:
         print("liveplot: --headless needs --frames N (N >= 1)", file=sys.stderr)
         return 2
-    import lcm
     import matplotlib
     if a.headless:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     s = Samples(a.window)
-    lc = lcm.LCM(a.url)
-    lc.subscribe(a.channel, lambda ch, data: s.queue.append(data))
-    stop = threading.Event()
-
-    def reader():
-        while not stop.is_set():
-            lc.handle_timeout(50)
-    th = threading.Thread(target=reader, daemon=True)
-    th.start()
+    sub = Listener(a.url, a.channel, lambda ch, data: s.queue.append(data))
     print(f"liveplot: listening on {a.url}, channel {a.channel}", flush=True)
     fig, axes, lines, title = make_figure(plt)
     if not a.headless:
@@ -176,8 +167,7 @@ def main(argv: list[str] | None = None) -> int:
             time.sleep(0.02)
         if a.frames and frames >= a.frames:
             break
-    stop.set()
-    th.join()
+    sub.close()
     s.take()
     if a.png:
         fig.savefig(a.png, dpi=90)

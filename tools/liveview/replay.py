@@ -231,6 +231,53 @@ def window(session: str, speed: float = 1.0, build_dir: str = "build") -> None:
             time.sleep(1.0 / 60.0)
 
 
+def follow(session: str, url: str, build_dir: str = "build", idle_s: float = 5.0) -> int:
+    """Follows a running session live in MuJoCo's viewer: the arm at the joint angles of the
+    latest SCARA_TRUTH message on `url` (hil/run --live).  Ends when the window is closed, or
+    `idle_s` after the last message once some came; returns how many messages it showed."""
+    import time
+    from tools.liveview.listen import Listener
+    xml = scene_xml(session, build_dir)  # hil/run writes scenario.json before the processes start
+    try:
+        import mujoco
+        import mujoco.viewer
+    except ImportError as e:
+        raise ReplayError(f"the MuJoCo Python bindings are missing ({e}; `make deps`)") from None
+    if procs.check_live_url(url):
+        raise ReplayError(f"--follow: {procs.check_live_url(url)}")
+    m = _model(xml)
+    d = mujoco.MjData(m)
+    latest: list = []
+    count = [0, 0]  # messages, undecodable
+    typ = telemetry._type("plant_truth_t")
+
+    def on_truth(ch, data):
+        try:
+            latest[:] = [typ.decode([data], ch)[0]["q"].astype(float)]
+            count[0] += 1
+        except lcmtype.LcmTypeError:
+            count[1] += 1
+    sub = Listener(url, telemetry.TRUTH_CHANNEL, on_truth)
+    print(f"replay: following {telemetry.TRUTH_CHANNEL} on {url}", flush=True)
+    try:
+        with mujoco.viewer.launch_passive(m, d) as v:
+            seen, last_t = 0, time.monotonic()
+            while v.is_running():
+                if count[0] != seen:
+                    seen, last_t = count[0], time.monotonic()
+                    d.qpos[:2] = latest[0]
+                    mujoco.mj_forward(m, d)
+                    v.sync()
+                elif seen and time.monotonic() - last_t > idle_s:
+                    break
+                time.sleep(1.0 / 60.0)
+    finally:
+        sub.close()
+    if count[1]:
+        raise ReplayError(f"{count[1]} undecodable message(s) on {telemetry.TRUTH_CHANNEL}")
+    return count[0]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tools.liveview.replay", description=__doc__.split("\n")[0])
     ap.add_argument("session", help="session folder (hil/run --out)")
@@ -242,6 +289,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-label", action="store_true", help="no time / force text on the frames")
     ap.add_argument("--window", action="store_true", help="play in MuJoCo's viewer window instead (needs a display)")
     ap.add_argument("--print-scene", action="store_true", help="print the session's MJCF scene and exit (make viewer)")
+    ap.add_argument("--follow", nargs="?", const=procs.LIVE_URL, metavar="URL",
+                    help="follow the running session live in the viewer window (hil/run --live; default URL "
+                    f"{procs.LIVE_URL}); ends 5 s after its last message")
     a = ap.parse_args(argv)
     try:
         w, h = (int(v) for v in a.size.lower().split("x"))
@@ -254,6 +304,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.print_scene:
             sys.stdout.write(scene_xml(a.session, a.build))
+            return 0
+        if a.follow:
+            n = follow(a.session, a.follow, a.build)
+            print(f"replay: followed {n} ground-truth message(s)")
             return 0
         if a.window:
             window(a.session, a.speed, a.build)
