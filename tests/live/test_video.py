@@ -1,7 +1,7 @@
 """A session's video (hil/run --video; tools/liveview/replay.py, MuJoCo off-screen): the file is
 in the session folder, ffprobe counts exactly the frames its duration and frame rate give
 (floor((t_last - t_first) * fps) + 1, t from the ground-truth log's ticks), and the arm moves
-between the first and the last frame.  A GIF the same way, at another frame rate."""
+between the first and the middle frame.  A GIF the same way, at another frame rate."""
 import json
 import math
 import os
@@ -45,10 +45,12 @@ def test_session_video_frame_count():
         want = expected_frames(s, 30.0)
         print(f"{mp4}: {n} frames ({codec}), expected {want}")
         assert codec == "h264" and n == want, f"{mp4}: {n} {codec} frames; expected {want} h264 frames at 30 fps"
-        first, last = frame(mp4, 0, 640, 480), frame(mp4, n - 1, 640, 480)
-        moved = float(np.mean(np.abs(first - last)))
-        assert first.mean() > 20 and moved > 0.5, \
-            f"the video looks static or blank (mean {first.mean():.1f}, first-last difference {moved:.2f})"
+        # the session returns to its start pose at the end: the arm is compared mid-session
+        first, mid = frame(mp4, 0, 640, 480), frame(mp4, n // 2, 640, 480)
+        moved = float(np.mean(np.abs(first - mid)))
+        assert first.mean() > 20 and moved > 1.0, \
+            f"the video looks static or blank (mean {first.mean():.1f}, first-middle difference {moved:.2f})"
+        print(f"mean level {first.mean():.1f}, first-middle difference {moved:.2f}")
 
         gif = os.path.join(s, "small.gif")
         r = subprocess.run([lc.PY, "-m", "tools.liveview.replay", s, "--out", "small.gif", "--fps", "12.5",

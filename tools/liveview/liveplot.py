@@ -20,6 +20,8 @@ import os
 import sys
 import time
 
+import numpy as np
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
@@ -106,10 +108,12 @@ def update(s: Samples, axes, lines, title) -> None:
         lines[k].set_data(t, [v * 1e3 for v in c[k]])
     for ax, keys, scale in ((axes[0], ("fn", "fn_set"), 1.0), (axes[1], ("fn_err",), 1.0),
                             (axes[2], ("vt", "vt_ref"), 1e3)):
-        vals = [v * scale for k in keys for v in c[k]]
-        lo, hi = min(vals), max(vals)
+        vals = np.array([v * scale for k in keys for v in c[k]])
+        # the error on its own, robust scale (0.5 % .. 99.5 % of the window): not squashed by the
+        # force's 0-24 N, nor by the one-tick steps of the set-point at contact and retract
+        lo, hi = (np.percentile(vals, [0.5, 99.5]) if keys == ("fn_err",) else (vals.min(), vals.max()))
         pad = max(0.05 * (hi - lo), 0.05 if keys == ("fn_err",) else 0.5)
-        ax.set_ylim(lo - pad, hi + pad)  # the error's own scale: not squashed by the force's
+        ax.set_ylim(lo - pad, hi + pad)
     axes[0].set_xlim(t[0], max(t[-1], t[0] + 1e-3))
     phase = PHASE_NAMES.get(c["phase"][-1], str(c["phase"][-1]))
     title.set_text(f"tick {c['tick'][-1]} ({phase}), {s.messages} messages, "

@@ -153,7 +153,11 @@ def render_session(session: str, out: str, fps: float = 30.0, speed: float = 1.0
         raise ReplayError(f"the MuJoCo Python bindings are missing ({e}; tools/requirements.txt, `make deps`)") from None
     import numpy as np
     m = _model(xml)
-    m = _model(xml, _STAGE + _camera_xml(mujoco, m, mujoco.MjData(m), q))
+    # the links half transparent (the scene's default geom colour): the probe and the contact
+    # under link 2 stay visible from above
+    seen_through = xml.replace('<geom contype="0" conaffinity="0" rgba="0.7 0.7 0.75 1"/>',
+                               '<geom contype="0" conaffinity="0" rgba="0.7 0.7 0.75 0.45"/>', 1)
+    m = _model(seen_through, _STAGE + _camera_xml(mujoco, m, mujoco.MjData(m), q))
     d = mujoco.MjData(m)
     t0, t1 = ticks[0] / 1000.0, ticks[-1] / 1000.0
     n = frame_count(t1 - t0, fps, speed)
