@@ -630,8 +630,10 @@ extern "C" int plant_node_main(int argc, char** argv, const char* const* foreign
     // before the transport: its threads (liblcm's receive thread) inherit policy and CPU; real
     // time: memory locked, SCHED_FIFO and the CPU where granted, and a line saying so
     if (std::strcmp(o.timing, "realtime") == 0) {
+      // in scara-sil (foreign != null) the plant thread one below the firmware thread's priority
+      // (both get the one --rt-priority): its physics step never holds up the tick
       hil_rt_grant_t g;
-      (void)hil_rt_setup(o.rt_priority, 1, o.cpu, &g);
+      (void)hil_rt_setup(foreign && o.rt_priority > 1 ? o.rt_priority - 1 : o.rt_priority, 1, o.cpu, &g);
       hil_rt_print(stdout, "scara-plant", &g);
     } else if (o.rt_priority > 0) {
       std::fprintf(stderr, "scara-plant: --rt-priority applies to --timing realtime only\n");

@@ -153,8 +153,8 @@ def common_args(sc) -> list[str]:
 def rt_args(sc, role: str) -> list[str]:
     """--rt-priority of a real-time session (docs/realtime.md): the firmware at timing.rt_priority,
     the plant one below, so that the plant's physics step never delays the controller's tick on
-    a shared CPU (SCHED_FIFO does not preempt within a priority); scara-sil's two threads both at
-    rt_priority (one option for both)."""
+    a shared CPU (SCHED_FIFO does not preempt within a priority); scara-sil gets rt_priority and
+    runs its plant thread one below."""
     p = sc.timing.get("rt_priority", 0)
     if sc.timing["mode"] != "realtime" or p <= 0:
         return []
