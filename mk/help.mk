@@ -73,3 +73,4 @@ help: ## this list: every target, one line each
 ## flash: program the STM32G474 image through an ST-Link with openocd (FLASH_DRY=1 only prints; docs/target-stm32g474.md)
 ## test-g4: the STM32G474 port's register-model tests (flash driver, ILC store), host and ASan
 ## deps-fuzz: clang 14 and libFuzzer's runtime (tools/deps/debian-fuzz.txt), for the fuzz targets only
+## bench-rt-soak: a ~66 s real-time session at 1 kHz, SCHED_FIFO, with and without a CPU hog: misses, jitter, steal (docs/realtime.md)
