@@ -1112,10 +1112,14 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
                 deadline = g < deadline ? g : deadline;
                 graced = 1;
             }
-            const int64_t left = deadline - now_mono_us();
-            if (left <= 0) {
+            int64_t left = deadline - now_mono_us();
+            if (left <= 0 && !n->o.lockstep) {
                 break;
             }
+            /* lockstep: the deadline is only a liveness bound, frames already queued are still
+             * taken (a process descheduled past it, e.g. in an emulated guest, would otherwise
+             * leave a burst's last frame for the next tick) */
+            left = left > 0 ? left : 0;
             hil_can_frame_t f;
             const int r = hil_transport_recv(n->bus, &f, left);
             if (r < 0) {
@@ -1125,6 +1129,8 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             }
             if (r == 1) {
                 handle_frame(n, &f);
+            } else if (left == 0) {
+                break; /* past the deadline and nothing queued */
             }
         }
         if (rc != 0) {
