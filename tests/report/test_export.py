@@ -22,10 +22,14 @@ def _decoded(folder):
 
 @pytest.mark.parametrize("fmt", export.FORMATS)
 def test_export_round_trips(session_dir, fmt):
-    r = run([HIL_RUN, "--export", fmt, str(session_dir)])
-    assert r.returncode == 0, r.stderr
     path = session_dir / f"session.{fmt}"
-    assert r.stdout.strip() == str(path) and path.is_file()
+    if fmt == "npz":  # through hil/run once; the other formats in process (an interpreter less)
+        r = run([HIL_RUN, "--export", fmt, str(session_dir)])
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip() == str(path)
+    else:
+        assert export.export(str(session_dir), fmt) == str(path)
+    assert path.is_file()
     df = export.load(str(path))
     tel, truth = _decoded(str(session_dir))
     assert len(df) == len(tel) > 8000  # one row per tick
