@@ -479,6 +479,8 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
 
 def print_result(doc: dict, out: str) -> None:
     s = doc["summary"]
+    for ln in report.truncated_lines(doc):
+        print("  " + ln.replace("**", "").replace("`", ""))
     for c in doc["checks"]:
         if not c["passed"]:
             print(f"  check failed: {c['what']}: {c['value']} (limit {c['limit']})")

@@ -126,6 +126,15 @@ def _f(v, scale=1.0, fmt="{:.3f}"):
     return "—" if v is None else fmt.format(v * scale)
 
 
+def truncated_lines(doc: dict) -> list[str]:
+    """One line per log whose last event was cut short (a process ended while writing it): the
+    report rests on the events before it, and says so (issue 18 point 7)."""
+    return [f"**Log cut short**: `{f}`: its last event was cut (a process ended while writing it); the figures "
+            f"use the {doc['telemetry']['ticks']} complete ticks before it" if f == "telemetry.lcmlog" else
+            f"**Log cut short**: `{f}`: its last event was cut (a process ended while writing it) and is left out"
+            for f in (doc.get("telemetry") or {}).get("truncated_logs") or []]
+
+
 def markdown(doc: dict) -> str:
     sc = doc["scenario"]
     wp = sc["workpiece"]
@@ -154,6 +163,8 @@ def markdown(doc: dict) -> str:
         lines += [f"**Session failed** ({doc['failure']['process'] or 'runner'}): {doc['failure']['reason']}", ""]
     for msg in (doc.get("ilc_table") or {}).get("refused", []):
         lines += [f"**The requested starting ILC table was refused** (learning started from zero): {msg}", ""]
+    for f in truncated_lines(doc):
+        lines += [f, ""]
     lines += ["## Repetitions", "",
               "RMS of the normal-force error over the tracking phase, raw and after 2nd-order "
               "Butterworth low-/high-pass filters at 0.25 Hz (causal; see docs/report.md).", "",
