@@ -585,6 +585,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.export:
             from . import export
+            if a.scenario or a.analyze:
+                print(f"hil/run: error: --export FORMAT DIR writes the table of an existing session folder; "
+                      f"it takes no {'scenario file' if a.scenario else '--analyze'} (run the session first, "
+                      "then export its --out folder)", file=sys.stderr)
+                return 2
             try:
                 print(export.export(a.export[1], a.export[0]))
                 return 0

@@ -68,6 +68,8 @@ def test_export_round_trips(session_dir, fmt):
 def test_bad_inputs_are_named(session_dir, tmp_path):
     r = run([HIL_RUN, "--export", "xlsx", str(session_dir)])
     assert r.returncode == 2 and "export format 'xlsx': expected one of csv, parquet, npz" in r.stderr
+    r = run([HIL_RUN, "hil/scenarios/default.toml", "--export", "csv", str(session_dir)])
+    assert r.returncode == 2 and "--export FORMAT DIR writes the table of an existing session folder" in r.stderr
     r = run([HIL_RUN, "--export", "csv", str(tmp_path / "nope")])
     assert r.returncode == 2 and f"{tmp_path / 'nope'}: no such folder" in r.stderr
     r = run([HIL_RUN, "--export", "csv", str(tmp_path)])
