@@ -69,6 +69,29 @@ def stats(values) -> dict:
             "p99_us": float(np.quantile(v, 0.99, method="inverted_cdf")), "max_us": float(v.max())}
 
 
+def stalls(jitter_us, tick_us: int = 1000) -> dict:
+    """The loop's stalls: runs of ticks that woke a whole period or more late; the first tick of
+    a run woke `longest` late (the loop did not run for that long), the others catch up."""
+    j = np.nan_to_num(np.asarray(jitter_us, dtype=float))
+    late = j >= tick_us
+    first = np.nonzero(late & ~np.concatenate([[False], late[:-1]]))[0]
+    peaks = j[first]
+    return {"events": int(len(first)), "late_ticks": int(late.sum()), "total_s": float(peaks.sum() / 1e6),
+            "longest_ms": float(peaks.max() / 1000.0) if len(peaks) else 0.0}
+
+
+def fault_context(tr, before: int = 50) -> list[dict]:
+    """Each latched fault (its first tick) with the longest wake-up latency of the `before` ticks
+    up to it: a fault just after a stall of the machine says so."""
+    if not len(tr):
+        return []
+    f = np.asarray(tr["fault"]).astype(int)
+    j = np.nan_to_num(np.asarray(tr["jitter_us"], dtype=float))
+    starts = np.nonzero((f != 0) & (np.concatenate([[0], f[:-1]]) == 0))[0]
+    return [{"tick": int(tr["tick"][i]), "fault": int(f[i]),
+             "max_latency_us_before": float(j[max(0, i - before):i + 1].max())} for i in starts]
+
+
 def summary(sc, out: str, tr, misses: int) -> dict | None:
     """report.json's `realtime` object of a session folder (None in lockstep)."""
     if sc.timing["mode"] != "realtime":
@@ -89,7 +112,10 @@ def summary(sc, out: str, tr, misses: int) -> dict | None:
     if "log_latency_us" in pl:
         pl["latency_us"] = {k: pl["log_latency_us"][k] for k in ("n", "p50_us", "p99_us", "max_us")}
     logged = [int(x) for x in _MISSES.findall(text)]
-    return {"tick_us": int(sc.firmware_params.get("tick_us", 1000)),
+    tick_us = int(sc.firmware_params.get("tick_us", 1000))
+    return {"tick_us": tick_us,
+            "stalls": stalls(tr["jitter_us"] if len(tr) else [], tick_us),
+            "faults": fault_context(tr),
             "deadline_misses": misses, "deadline_misses_log": logged[-1] if logged else None,
             "miss_definition": MISS_DEFINITION, "latency_definition": LATENCY_DEFINITION,
             "processes": procs}
@@ -127,8 +153,14 @@ def markdown(rt: dict | None) -> list[str]:
     for role, req, got, why, lat in _rows(rt):
         lines.append(f"| {role} | {req} | {got} | {why or '—'} | {_fmt(lat.get('p50_us'))} | "
                      f"{_fmt(lat.get('p99_us'))} | {_fmt(lat.get('max_us'))} | {_fmt(lat.get('n'))} |")
+    st = rt.get("stalls") or {}
     lines += ["", f"Deadline misses: **{rt['deadline_misses']}** (firmware log: {_fmt(rt['deadline_misses_log'])}). "
-              f"A miss: {rt['miss_definition']}. Latency: {rt['latency_definition']}."]
+              f"Stalls (the loop woke a period or more late): {st.get('events', 0)}, {st.get('total_s', 0.0):.3f} s in all, "
+              f"the longest {st.get('longest_ms', 0.0):.1f} ms."]
+    for f in rt.get("faults") or []:
+        lines.append(f"Fault {f['fault']} at tick {f['tick']}: the longest wake-up latency in the 50 ticks before it "
+                     f"was {f['max_latency_us_before']:.0f} µs.")
+    lines += ["", f"A miss: {rt['miss_definition']}. Latency: {rt['latency_definition']}."]
     return lines
 
 
@@ -139,5 +171,9 @@ def console(rt: dict | None) -> list[str]:
     out = [f"  real time, {role}: requested {req}; granted {got}" + (f"; NOT granted: {why}" if why else "")
            + f"; latency p50/p99/max {_fmt(lat.get('p50_us'))}/{_fmt(lat.get('p99_us'))}/{_fmt(lat.get('max_us'))} µs"
            for role, req, got, why, lat in _rows(rt)]
-    out.append(f"  real time: deadline misses {rt['deadline_misses']} (firmware log: {_fmt(rt['deadline_misses_log'])})")
+    st = rt.get("stalls") or {}
+    out.append(f"  real time: deadline misses {rt['deadline_misses']} (firmware log: {_fmt(rt['deadline_misses_log'])}); "
+               f"stalls {st.get('events', 0)} ({st.get('total_s', 0.0):.3f} s, longest {st.get('longest_ms', 0.0):.1f} ms)")
+    out += [f"  real time: fault {f['fault']} at tick {f['tick']}, longest wake-up latency in the 50 ticks before it "
+            f"{f['max_latency_us_before']:.0f} µs" for f in rt.get("faults") or []]
     return out

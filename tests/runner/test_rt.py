@@ -89,6 +89,10 @@ def test_realtime_report_has_scheduling_jitter_and_the_logs_miss_count(tmp_path)
     logged = int(re.findall(r"deadline misses (\d+), max jitter", log)[-1])
     assert rt["deadline_misses"] == rt["deadline_misses_log"] == logged == doc["telemetry"]["deadline_misses"]
     assert logged >= 25, logged
+    # the stop is a stall of 30 ms or more; every late tick belongs to a stall
+    st = rt["stalls"]
+    assert st["events"] >= 1 and st["longest_ms"] >= 25 and st["late_ticks"] >= 25 and st["total_s"] >= 0.025, st
+    assert all(f["max_latency_us_before"] >= 0 for f in rt["faults"])
     chk = {c["name"]: c for c in doc["checks"]}
     assert chk["deadline_misses_log"]["passed"], chk["deadline_misses_log"]
     # each miss in the record of the tick that missed: a tick that woke a whole period late
@@ -121,3 +125,7 @@ def test_latency_quantiles_are_those_of_the_samples():
     s = realtime.stats(list(range(1, 1001)))
     assert s["p50_us"] == 500 and s["p99_us"] == 990 and s["max_us"] == 1000
     assert realtime.stats([])["p50_us"] is None
+    # stalls: runs of ticks a period or more late, the first of each run the stall's length
+    assert realtime.stalls([0, 1500, 500, 0, 2000, 1000, 10, float("nan")]) == {
+        "events": 2, "late_ticks": 3, "total_s": 0.0035, "longest_ms": 2.0}
+    assert realtime.stalls([])["events"] == 0

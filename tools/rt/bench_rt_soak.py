@@ -130,21 +130,6 @@ def figures(doc: dict) -> dict:
             "failure": (doc.get("failure") or {}).get("reason")}
 
 
-def stalls(sess: str) -> dict:
-    """The stalls of a session: runs of ticks that woke a whole period or more late (the first
-    of each run woke `peak` late: the loop did not run for that long)."""
-    import numpy as np
-
-    from hil.runner import telemetry
-    tr = telemetry.read_trace([os.path.join(sess, "telemetry.lcmlog")])
-    j = np.nan_to_num(tr["jitter_us"])
-    late = j >= 1000
-    first = np.nonzero(late & ~np.concatenate([[False], late[:-1]]))[0]
-    peaks = j[first]
-    return {"events": int(len(first)), "late_ticks": int(late.sum()),
-            "stalled_s": float(peaks.sum() / 1e6), "longest_ms": float(peaks.max() / 1000) if len(peaks) else 0.0}
-
-
 def fmt(v) -> str:
     return "—" if v is None else (f"{v:.0f}" if isinstance(v, float) else str(v))
 
@@ -192,7 +177,9 @@ def main() -> int:
             if doc is not None:
                 row.update(figures(doc))
                 sess = os.path.join(a.out, variant, "session")
-                row["stalls"] = stalls(sess)
+                st = (doc.get("realtime") or {}).get("stalls") or {}
+                row["stalls"] = {"events": st.get("events"), "late_ticks": st.get("late_ticks"),
+                                 "stalled_s": st.get("total_s"), "longest_ms": st.get("longest_ms")}
                 if a.drop_logs:  # ~1.3 kB per tick: a soak writes ~130 MB
                     for f in ("telemetry.lcmlog", "truth.lcmlog", "bus.candump"):
                         if os.path.exists(os.path.join(sess, f)):
