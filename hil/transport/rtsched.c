@@ -5,6 +5,8 @@
 #include <sched.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "affinity.h"
 #include "logwriter.h"
@@ -26,7 +28,16 @@ int hil_rt_setup(int priority, int want_lock, int cpu, hil_rt_grant_t *g)
     /* the logs this process opens from now on are written by a thread of their own, so that a
      * slow disk never stalls the tick (logwriter.h) */
     hil_logwriter_enable(HIL_RT_LOG_RING);
-    if (want_lock) {
+    struct rlimit ml;
+    const int limited = geteuid() != 0 && getrlimit(RLIMIT_MEMLOCK, &ml) == 0 && ml.rlim_cur != RLIM_INFINITY;
+    if (want_lock && limited) {
+        /* without root (CAP_IPC_LOCK) MCL_FUTURE would hold every later mapping to the limit:
+         * a thread stack or the log rings would then fail to allocate */
+        char r[128];
+        (void)snprintf(r, sizeof r, "not tried: RLIMIT_MEMLOCK is %llu KiB and this process is not root",
+                       (unsigned long long)(ml.rlim_cur / 1024));
+        add_why(g, "mlockall", r);
+    } else if (want_lock) {
         if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
             g->locked = 1;
         } else {

@@ -14,6 +14,8 @@ $(RT_CYCLIC): $(BUILD)/host/tools/rt/cyclic.o $(BUILD)/host/libhil.a
 	@mkdir -p $(@D)
 	$(CC) -o $@ $< $(BUILD)/host/libhil.a -lpthread
 
+ALL_TARGETS += $(RT_CYCLIC)
+
 .PHONY: bench-rt-soak
 bench-rt-soak: deps $(RT_CYCLIC) $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant
 	PYTHONPATH=$(CURDIR) $(PY) tools/rt/bench_rt_soak.py --build $(BUILD) $(BENCH_RT_ARGS)
