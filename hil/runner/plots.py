@@ -75,8 +75,30 @@ def symmetric_limit(values, pct: float = 98.0, scale: float = 1.0, floor: float 
     return max(lim, floor)
 
 
+def envelope(t: np.ndarray, y: np.ndarray, bins: int = 1500) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) thinned for drawing: each of `bins` runs of samples becomes its minimum and its
+    maximum, in time order, so the drawn line has the same extremes as the whole (a plot is
+    ~1000 px wide; 30 000 samples a repetition take 2-3x longer to draw and look the same).
+    Series with NaN, or short ones, are returned whole."""
+    n = y.size
+    if n <= 2 * bins or not np.isfinite(y).all():
+        return t, y
+    k = n // bins
+    m = k * bins
+    yb, tb = y[:m].reshape(bins, k), t[:m].reshape(bins, k)
+    i0, i1 = yb.argmin(axis=1), yb.argmax(axis=1)
+    lo, hi = np.minimum(i0, i1), np.maximum(i0, i1)
+    r = np.arange(bins)
+    tt = np.c_[tb[r, lo], tb[r, hi]].ravel()
+    yy = np.c_[yb[r, lo], yb[r, hi]].ravel()
+    return np.r_[tt, t[m:]], np.r_[yy, y[m:]]
+
+
 def _save(fig, path: str, bbox: bool = False) -> str:
     """bbox: crop to what is drawn (an inset outside the axes, which tight_layout ignores)."""
+    for ax in fig.axes:  # the data (clipped to the axes) need not be measured for the layout
+        for art in list(ax.lines) + list(ax.collections) + list(ax.patches) + list(ax.images):
+            art.set_in_layout(False)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI, **({"bbox_inches": "tight", "pad_inches": 0.15} if bbox else {}))
     plt.close(fig)
@@ -104,8 +126,8 @@ def force_first_last(tr: Trace, rows: list[dict], path: str, title: str) -> str 
         m = _track(tr, k)
         t = np.arange(int(m.sum())) / tr.tick_hz
         if tr.has_truth:
-            ax.plot(t, tr["fn_true"][m], lw=0.6, color=C_TRUE, zorder=1, label="true contact force (plant)")
-        ax.plot(t, tr["fn"][m], lw=0.6, color=C_MEAS, zorder=3, label="measured $f_n$")
+            ax.plot(*envelope(t, tr["fn_true"][m]), lw=0.6, color=C_TRUE, zorder=1, label="true contact force (plant)")
+        ax.plot(*envelope(t, tr["fn"][m]), lw=0.6, color=C_MEAS, zorder=3, label="measured $f_n$")
         if np.any(tr["fn_cmd"][m] != tr["fn_ref"][m]):
             ax.plot(t, tr["fn_cmd"][m], lw=0.8, color=C_CMD, alpha=0.9, zorder=2, label="commanded (set-point + ILC)")
         ax.plot(t, tr["fn_ref"][m], "--", color=C_REF, lw=1.2, zorder=4, label="set-point $\\bar f_n$")
@@ -136,7 +158,7 @@ def force_error(tr: Trace, rows: list[dict], path: str, title: str) -> str | Non
     for ax, k, e in zip(axes, show, errs):
         t = np.arange(e.size) / tr.tick_hz
         ax.axhline(0.0, color="k", lw=0.8)
-        ax.plot(t, e, lw=0.4, color=C_MEAS, alpha=0.7, label="$\\bar f_n - f_n$ (raw)")
+        ax.plot(*envelope(t, e), lw=0.4, color=C_MEAS, alpha=0.7, label="$\\bar f_n - f_n$ (raw)")
         if e.size:
             ax.plot(t, metrics.filt(b, a, e), lw=1.6, color=C_LP, label="low-pass 0.25 Hz (what the ILC can learn)")
         out = int(np.sum(np.abs(e) > lim))
@@ -163,7 +185,7 @@ def velocity(tr: Trace, rows: list[dict], path: str, title: str) -> str | None:
     for ax, k in zip(axes, show):
         m = _track(tr, k)
         t = np.arange(int(m.sum())) / tr.tick_hz
-        ax.plot(t, tr["vt"][m] * 1000.0, lw=0.5, color=C_MEAS, alpha=0.8, label="measured $v_t$")
+        ax.plot(*envelope(t, tr["vt"][m] * 1000.0), lw=0.5, color=C_MEAS, alpha=0.8, label="measured $v_t$")
         if m.any():
             b, a = metrics.butter2(1.0, tr.tick_hz, "low")
             ax.plot(t, metrics.filt(b, a, tr["vt"][m]) * 1000.0, lw=1.4, color=C_LP, label="low-pass 1 Hz")

@@ -50,3 +50,19 @@ def test_fillets_round_the_corners():
     near_notch = ru[(np.abs(ru[:, 0] - 20) < 9) & (np.abs(ru[:, 1] + 5) < 9)]
     assert near_notch.size and np.min(np.hypot(near_notch[:, 0] - 12, near_notch[:, 1] - 3)) == pytest.approx(8.0)
     assert plots._filleted(sq, 0.0) == sq
+
+
+def test_envelope_keeps_the_extremes_in_time_order():
+    rng = np.random.default_rng(2)
+    t = np.arange(30000) / 1000.0
+    y = rng.standard_normal(30000)
+    y[12345] = 9.0  # a spike must survive the thinning
+    tt, yy = plots.envelope(t, y, 1500)
+    assert yy.size <= 3000 + 2 * 20 and yy.max() == 9.0 and yy.min() == y.min()
+    assert np.all(np.diff(tt) >= 0)
+    assert set(np.round(tt * 1000).astype(int)) <= set(range(30000))  # real samples, not new ones
+    short = np.arange(100.0)
+    assert plots.envelope(short, short)[1] is short
+    with_nan = y.copy()
+    with_nan[5] = np.nan
+    assert plots.envelope(t, with_nan)[1] is with_nan
