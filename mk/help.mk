@@ -68,9 +68,5 @@ help: ## this list: every target, one line each
 ## test-unit-o0: the CMocka unit tests built at -O0
 ## cross: the Cortex-M4F images, checked: flash/RAM use printed; fails on heap, floating point, unbounded stack
 ## cross-image: the STM32F4-class Cortex-M4F image and its check (make cross runs it)
-## cross-g4: the STM32G474 image (firmware/port/stm32g4), .elf/.bin/.hex and its checks (make cross builds it too)
-## cross-g4-image: the STM32G474 image's files and checks (make cross-g4 runs it)
-## flash: program the STM32G474 image through an ST-Link with openocd (FLASH_DRY=1 only prints; docs/target-stm32g474.md)
-## test-g4: the STM32G474 port's register-model tests (flash driver, ILC store), host and ASan
 ## deps-fuzz: clang 14 and libFuzzer's runtime (tools/deps/debian-fuzz.txt), for the fuzz targets only
 ## bench-rt-soak: a ~66 s real-time session at 1 kHz, SCHED_FIFO, with and without a CPU hog: misses, jitter, steal (docs/realtime.md)
