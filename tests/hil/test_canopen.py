@@ -186,8 +186,7 @@ def frames_and_offsets(a, b):
 def test_lockstep_candump_byte_identical_for_the_same_seed():
     with tempfile.TemporaryDirectory() as tmp:
         # two processes over the LCM tunnel, started in either order and 0.05, 0.35 or 1.3 s
-        # apart (past the firmware's 1 s of listening: it then sends NMT starts before the plant
-        # can hear one): who was first, how many heartbeats and NMT starts
+        # apart: who was first, how many heartbeats and NMT starts
         # went out before the nodes were operational, must not show.  Without a given time
         # base, the sessions' stamps differ by a constant (their start times), the rest is equal
         c = two_processes(tmp, 'c')

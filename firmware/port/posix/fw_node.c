@@ -43,7 +43,10 @@
 #define NMT_RETRY_MS 100
 #define NMT_MIN_GAP_MS 10 /* NMT is an event frame sent at most every 10 ms (hil/scara.dbc) */
 #define ANSWER_GRACE_US 20000 /* lockstep: wait for the rest of a tick's answers once one is in */
-#define LISTEN_MAX_MS 1000    /* bring-up: listen this long for the nodes before NMT start */
+/* bring-up: listen this long for the nodes before NMT start (only nodes left operational by an
+ * earlier controller stay silent; a plant slow to start, e.g. in the emulated vcan guest, must
+ * not meet NMT retries: their repeated answers can land in tick 0) */
+#define LISTEN_MAX_MS 8000
 #define STOPPED_WAIT_MS 200   /* end: wait this long for the nodes' stopped heartbeats */
 #define SYNC_COUNTER_MAX 240u /* CANopen synchronous counter overflow value (1..240) */
 #define NMT_STATE_STOPPED 4u  /* CiA 301 heartbeat states */
@@ -874,7 +877,7 @@ static void end_bringup_log(node_t *n)
 
 /* Bring-up (docs/bus.md "Start-up"): 1. listen until each node has said in its heartbeat that
  * it is pre-operational (a node sends its boot-up heartbeat, then a pre-operational one every
- * 100 ms), at most LISTEN_MAX_MS (nodes left operational by an earlier controller are silent);
+ * 100 ms), at most LISTEN_MAX_MS (8 s: nodes left operational by an earlier controller are silent);
  * 2. NMT start with our heartbeat, every 100 ms, and at once (at most every 10 ms) when a node
  * reports that it is not operational yet (a node that boots after an NMT start is started on
  * its boot-up heartbeat, not 100 ms later), until the three report operational; 3. settle.
