@@ -226,6 +226,8 @@ int ctl_modes_config(const params_t *p, const kin_config_t *kin, uint32_t tick_u
                        "contour reference refused (ct_k >= 513 N/m, ct_lead > 0)");
     }
     mc->fn_set = p->fn_set;
+    mc->stall_ticks =
+        (uint32_t)cm_div_round((int64_t)p->ct_stall_s * 1000000, (int64_t)tick_us << 16);
     return 0;
 }
 
@@ -384,6 +386,25 @@ uint32_t ctl_modes_step(const ctl_modes_config_t *mc, ctl_modes_state_t *ms,
                                       .depth = d};
         (void)mode_contour_step(&mc->ct, &ms->ct, &ci, pd_ct);
         ms->s = ms->ct.path;
+        /* a stall: over each window of ct_stall_s of sliding, the reference went less than a
+         * tenth of what the slide asked (the lead cut it: the law does not move the probe) */
+        if (ds != 0 && mc->stall_ticks > 0U) {
+            if (ms->stall == 0U) {
+                ms->win_path = ms->ct.path;
+                ms->win_sref = ms->sref;
+            }
+            if (++ms->stall >= mc->stall_ticks) {
+                const int64_t went = ms->ct.path - ms->win_path;
+                const int64_t asked = ms->sref - ms->win_sref;
+                const int64_t w = (went < 0) ? -went : went;
+                const int64_t a = (asked < 0) ? -asked : asked;
+                if (w * 10 < a) { /* |went|, |asked| < 2^62 / 10: Q48 lengths below 400 m */
+                    ms->stalled = true;
+                    *done = true;
+                }
+                ms->stall = 0U;
+            }
+        }
         s_tm = mode_acc_to(ms->s, 24U);
         if ((ms->ct.st & MODE_CT_LOST) != 0U) {
             sd_ct = 0; /* c is held */

@@ -30,7 +30,9 @@
  * the same trapezoidal ṡ (s = the distance c went: trk_len is measured along the contour), held
  * out of contact; d ramps at app_speed from the contact force's depth to
  * fn_set (1/ct_k + 1/K) (K = K_P for S8, K_p for S10/S11, none for the other laws);
- * ṗ_d = ḋ n + ṡ t, p̈_d = s̈ t (current n, t).
+ * ṗ_d = ḋ n + ṡ t, p̈_d = s̈ t (current n, t). A reference that advanced less than a tenth of the
+ * slide's ∫ṡ over a window of ct_stall_s (the law cannot move the probe: the lead cut it) ends
+ * the tracking phase (*done, ms->stalled).
  * S14/S15 assign no trajectory (book Ch.4 §1): they hold p_e(contact) and end the tracking phase
  * after bk_press_s. Gravity: none — the SCARA's joint axes are vertical, g(q) ≡ 0 (dyn.h); no
  * gravity term is computed or faked. Friction: ctl adds only its Coulomb compensation to a
@@ -90,6 +92,7 @@ typedef struct {
     bool contour;              /* mode_ref = 1: the contour reference (mode_contour.h) */
     mode_contour_config_t ct;  /* ct_k, ct_lead */
     q16_t fn_set;              /* fn_set [N] (the contour depth's force) */
+    uint32_t stall_ticks;      /* ct_stall_s in ticks (0: never) */
 } ctl_modes_config_t;
 
 /* The running law's state: only the member of the latched mode is live. */
@@ -115,6 +118,10 @@ typedef struct {
     uint32_t leg;       /* slide legs completed (bk_legs) */
     q24_t dmax;         /* contour: the inward offset of fn_set [m] */
     int64_t sref;       /* contour: ∫ṡ dt [m] Q16.48 (the advance asked of the reference) */
+    uint32_t stall;     /* contour: sliding ticks of the current stall window */
+    int64_t win_path;   /* contour: ct.path at the window's start [m] Q16.48 */
+    int64_t win_sref;   /* contour: sref at the window's start [m] Q16.48 */
+    bool stalled;       /* contour: the tracking phase ended by ct_stall_s */
     mode_contour_state_t ct;
     ctl_modes_law_t law;
 } ctl_modes_state_t;

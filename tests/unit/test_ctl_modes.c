@@ -2,7 +2,8 @@
  * test_ctl_modes.c — firmware/core/ctl_modes.c: the Ch.5 regulators S21 (mode 9) and S25
  * (mode 10) configured from the parameter table and refused with the parameter named; the law
  * that runs in each mode (S25 never reads q̇, S21 does; the published velocity estimate is the
- * S25 observer's θ); the slide trajectory with bk_legs (back and forth, then the hold).
+ * S25 observer's θ); the slide trajectory with bk_legs (back and forth, then the hold); the
+ * contour reference (mode_ref = 1): bumpless start, inward offset, stall.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -179,12 +180,74 @@ static void slide_legs(void **state)
     }
 }
 
+/* The contour reference (mode_ref = 1, mode_contour.h) inside ctl_modes: S8 starts bumpless
+ * (p_d = p_e + f/K_P n at the first tick: its force is the contact force), p_d sits
+ * f_d (1/ct_k + 1/K_P) inside the estimated surface after the press, and a probe that does not
+ * move (a law that cannot overcome friction) lets the reference lead by ct_lead only; after a
+ * window of ct_stall_s with less than a tenth of the slide accepted the tracking phase ends
+ * (stalled). With mode_ref = 0 the same run does not end (the straight p_d runs on). */
+static void contour_reference(void **state)
+{
+    (void)state;
+    for (int ref = 0; ref <= 1; ref++) {
+        params_t p;
+        params_defaults(&p);
+        p.mode_ref = ref;
+        p.bk_press_s = 65536; /* 1 s: d ramps 5 → 10.04 mm at 10 mm/s in 0.5 s */
+        p.ct_stall_s = 65536; /* 1 s */
+        static ctl_config_t c;
+        ctl_cfg_error_t e;
+        assert_int_equal(ctl_config_from_params(&p, &c, &e), 0);
+        ctl_modes_in_t in = fixed_in(&c);
+        in.trk_len = fixconv_q24(0.1);
+        in.contact = true;
+        in.fn = fixconv_q16(10.0);
+        in.pe[0] = fixconv_q24(0.45);
+        in.pe[1] = fixconv_q24(0.2);
+        static ctl_modes_state_t ms;
+        ctl_modes_start(&c.modes, &ms, CTL_MODES_COMPLIANCE, in.pe, in.cn, in.sn, in.fn);
+        bool done = false;
+        int k = 0;
+        double pd0 = 0.0, pd_press = 0.0, s_end = 0.0;
+        for (; k < 6000 && !done; k++) {
+            in.ticks = (uint32_t)k;
+            q16_t tau[2];
+            ctl_modes_tm_t tm;
+            (void)ctl_modes_step(&c.modes, &ms, &in, tau, &tm, &done);
+            if (k == 0) {
+                pd0 = fixconv_from_q24(tm.pd[0]) - 0.45;
+            }
+            if (k == 999) {
+                pd_press = fixconv_from_q24(tm.pd[0]) - 0.45;
+            }
+            s_end = fixconv_from_q24(tm.s);
+        }
+        print_message("  mode_ref %d: %d ticks, p_d - p_e along n at tick 0 %.6f m, at the press "
+                      "%.6f m, s %.6f m, stalled %d\n",
+                      ref, k, pd0, pd_press, s_end, (int)ms.stalled);
+        if (ref == 0) {
+            assert_false(done); /* the straight slide runs on (0.1 m at 10 mm/s) */
+            assert_false(ms.stalled);
+            continue;
+        }
+        /* tick 0: 10 N / 2000 N/m = 5 mm (the surface term 10/k cancels: p_e − f/k n + f/k n) */
+        assert_true(fabs(pd0 - 10.0 / 2000) < 1e-6);
+        /* after the press: d = 20 N (1/2.5e5 + 1/2000) from the surface p_e − 10 N/k n */
+        assert_true(fabs(pd_press - (20.0 / 250000 + 20.0 / 2000 - 10.0 / 250000)) < 2e-6);
+        assert_true(done);
+        assert_true(ms.stalled);
+        assert_true(fabs(s_end - 0.002) < 1e-6); /* the reference went its lead only */
+        assert_true(k > 2000 && k < 3200);       /* the press, then one or two 1-s windows */
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(regulators_config),
         cmocka_unit_test(regulators_wired),
         cmocka_unit_test(slide_legs),
+        cmocka_unit_test(contour_reference),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

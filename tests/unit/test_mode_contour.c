@@ -52,6 +52,16 @@ static mode_contour_in_t servo_in(const mode_contour_state_t *st, const tframe_s
     return in;
 }
 
+/* In contact with a face of normal n = +x (t = −y) at p_e = (0.45, 0) m, 20 N. */
+static void on_face_x(const mode_contour_config_t *c, const tframe_config_t *tc, tframe_state_t *tf,
+                      mode_contour_state_t *st)
+{
+    tframe_reset(tf, 0);
+    (void)tframe_step(tc, tf, fixconv_q16(20), 0);
+    const q24_t pe0[2] = {fixconv_q24(0.45), 0};
+    mode_contour_reset(c, st, pe0, fixconv_q16(20), FIX_Q30_ONE, 0);
+}
+
 /* The reference advances along t = (sin θ, −cos θ), θ = atan2 of the measured force, by Δs a
  * tick (the accepted advance = Δs while the probe follows), and p_d = c + d n. */
 static void tangent_from_force(void **state)
@@ -154,11 +164,8 @@ static void corner(void **state)
     const mode_contour_config_t c = cfg(0.002);
     const tframe_config_t tc = tf_cfg();
     tframe_state_t tf;
-    tframe_reset(&tf, 0);
-    (void)tframe_step(&tc, &tf, fixconv_q16(20), 0); /* the first face: n = +x, t = −y */
     mode_contour_state_t st;
-    const q24_t pe0[2] = {fixconv_q24(0.45), 0};
-    mode_contour_reset(&c, &st, pe0, fixconv_q16(20), FIX_Q30_ONE, 0);
+    on_face_x(&c, &tc, &tf, &st);
     q24_t pd[2];
     double prev_dir = NAN;
     int limited = 0;
@@ -234,11 +241,8 @@ static void contact_loss(void **state)
     const mode_contour_config_t c = cfg(0.002);
     const tframe_config_t tc = tf_cfg();
     tframe_state_t tf;
-    tframe_reset(&tf, 0);
-    (void)tframe_step(&tc, &tf, fixconv_q16(20), 0);
     mode_contour_state_t st;
-    const q24_t pe0[2] = {fixconv_q24(0.45), 0};
-    mode_contour_reset(&c, &st, pe0, fixconv_q16(20), FIX_Q30_ONE, 0);
+    on_face_x(&c, &tc, &tf, &st);
     q24_t pd[2];
     for (int i = 0; i < 50; i++) {
         (void)tframe_step(&tc, &tf, fixconv_q16(20), 0);
