@@ -43,9 +43,11 @@ class Session:
         with open(scenario, "rb") as f:
             self.sc = tomllib.load(f)
         self.params = self.sc["controller"].get("params", {})
-        with open(os.path.join(SCEN, self.sc["plant"]["config"])) as f:
-            kv = dict(l.split("#")[0].split("=", 1) for l in f if "=" in l.split("#")[0])
-        self.plant = {k.strip(): _num_or_text(v.strip()) for k, v in kv.items()}
+        self.plant = {}
+        if "plant" in self.sc:  # the contour cases run the plant's defaults
+            with open(os.path.join(SCEN, self.sc["plant"]["config"])) as f:
+                kv = dict(l.split("#")[0].split("=", 1) for l in f if "=" in l.split("#")[0])
+            self.plant = {k.strip(): _num_or_text(v.strip()) for k, v in kv.items()}
         ev = lcmlog.read(os.path.join(folder, "telemetry.lcmlog"))
         self.a = telemetry._type("telemetry_t").decode(
             [e.data for e in ev if e.channel == telemetry.TELEMETRY_CHANNEL], telemetry.TELEMETRY_CHANNEL)
@@ -66,7 +68,7 @@ class Session:
         if len(gaps):
             self.i1 = int(track[gaps[0]]) + 1
         self.press_ticks = int(round(float(self.params.get("bk_press_s", 1.0)) * 1000))
-        self.k = self.plant["contact.k_wood"]
+        self.k = self.plant.get("contact.k_wood", 0.0)
         th0 = float(self.a["theta"][self.i0])
         self.n0 = np.array([math.cos(th0), math.sin(th0)])
         self.t0 = np.array([math.sin(th0), -math.cos(th0)])
@@ -446,6 +448,71 @@ def check_s20_vs_fixed(s: Session) -> tuple[bool, str]:
 
 
 # asserted cases (make test-book-hil runs these)
+# ---- contour cases (issue 20, docs/modes-contour.md §4) -------------------------------------
+# One short session per mode: 30 mm of disk C's contour (iron, 2.5e5 N/m) on the contour
+# reference (mode_ref = 1) with the iron gain set, hil/scenarios/modes/ct-C-short/<row>.toml
+# (tools/compare/scenarios.py). Asserted: the reference went the 30 mm along the contour and the
+# tracking phase ended by its length without a fault or a contact loss, the probe stayed in
+# contact (truth) for 90 % of it, and the RMS normal-force error while sliding (from 1 s after
+# the slide's start: its acceleration is not the contour) is below the row's bound, derived
+# from its gain: 10 % of f_d for every law (sensor noise and joint friction while sliding; the
+# hybrid controller's lap of C is 0.5 N) plus k_eq x 0.1 mm for the laws that set the force
+# through a position (k_eq = k K/(k + K), K the law's stiffness K_P or K_p: a 0.1 mm error of
+# the reference's normal position, the lead's chord on the disk and the FK's error, costs
+# k_eq x 0.1 mm). The laws with the inverse-dynamics inner loop (S11, S17, S18: K_Pp = 2500
+# 1/s^2, K_Dp = 90 1/s) oscillate at about 2 Hz, +-5 N, over a part of C's arc (measured:
+# docs/modes-contour.md §4): 25 % of f_d instead of 10 % for them, a measured bound, not a
+# derived one. Not cases: S1 (no stiffness of its own, k_eq = k: it loses contact), S14/S15
+# (no motion reference by the book's law), S25 (its default gains fault at the contact of C:
+# torque limit), for the measured reasons in docs/modes-contour.md.
+CT_SCEN = os.path.join(ROOT, "hil", "scenarios", "modes", "ct-C-short")
+CT_K = 2.5e5
+CT_ROWS = {"s8": "s8_kp", "s10": "imp_kp", "s11": "imp_kp", "s16": None, "s17": None, "s18": None,
+           "s20": None, "s21": None, "s23": None, "s24": None, "s26": None}
+
+
+CT_ID_LOOP = ("s11", "s17", "s18")
+
+
+def ct_bound(s: Session, gain: str | None, row: str) -> float:
+    base = (0.25 if row in CT_ID_LOOP else 0.1) * float(s.sc["task"]["force_n"])
+    if gain is None:
+        return base
+    kk = float(s.params[gain])
+    return base + CT_K * kk / (CT_K + kk) * 1e-4
+
+
+def check_contour(s: Session, row: str) -> tuple[bool, str]:
+    a = s.a
+    seg = np.arange(s.i0, s.i1)
+    length = 0.001 * float(s.sc["task"]["length_mm"])
+    path = float(a["path"][s.i1 - 1])
+    sl = seg[(a["vt_ref"][seg] != 0) & (seg >= s.i0 + s.press_ticks + 1000)]
+    if len(sl) < 1000:
+        raise AssertionError(f"{row}: only {len(sl)} sliding ticks (the slide did not run)")
+    fd = float(s.sc["task"]["force_n"])
+    rms = _rms(a["fn"][sl] - fd)
+    fn_true = np.sum(s.b["contact_force"] * s.b["contact_normal"], axis=1)
+    incontact = fn_true[seg] > 1.0
+    d = np.linalg.norm(np.diff(s.b["tip"][seg], axis=0), axis=1)
+    contact_mm = 1000 * float(np.sum(d[incontact[1:] & incontact[:-1]]))
+    bound = ct_bound(s, CT_ROWS[row], row)
+    nxt = int(a["phase"][s.i1]) if s.i1 < len(a) else -1
+    ended = nxt == 3 and int(a["reapproaches"].max()) == 0  # RETRACT after the hold
+    ok = (rms <= bound and s.fault() == 0 and ended and path >= length - 1e-4 and
+          contact_mm >= 0.9 * 1000 * length)
+    return ok, (f"contour reference on C: path {1000 * path:.1f} / {1000 * length:.0f} mm, in contact "
+                f"{contact_mm:.1f} mm (truth), RMS Δf sliding {rms:.3f} N (bound {bound:.2f} N), "
+                f"fault {s.fault()}, re-approaches {int(a['reapproaches'].max())}, "
+                f"{'ended by its length' if ended else 'did not end by its length'}")
+
+
+def _contour_case(row: str):
+    def f(s: Session) -> tuple[bool, str]:
+        return check_contour(s, row)
+    return f
+
+
 CASES = {
     "s8-k5000": check_s8,
     "s8-k10000": check_s8,
@@ -482,6 +549,7 @@ CASES = {
     # S24 with +2 kg on a task that excites it (lambda1 = 100), with m5_adapt_match = 1 (the
     # adaptation error against the reference through the velocity filter's path; docs/modes5.md §7)
     "s24-k10000-tip2kg-l100": check_s24_adapts,
+    **{f"ct-{row}": _contour_case(row) for row in CT_ROWS},
 }
 # figures only (run when named): the property's condition does not hold, the number is recorded
 def figure(check):
@@ -551,8 +619,10 @@ def _session(scenario: str, build: str, out: str) -> Session:
     if scenario in _DONE:
         return _DONE[scenario]
     scen = os.path.join(SCEN, scenario + ".toml")
+    if scenario.startswith("ct-"):  # a contour case: hil/scenarios/modes/ct-C-short/<row>.toml
+        scen = os.path.join(CT_SCEN, scenario[3:] + ".toml")
     folder = os.path.join(out, scenario)
-    if OPTS["stiction"]:
+    if OPTS["stiction"] and not scenario.startswith("ct-"):  # the contour cases have it already
         scen = stiction_variant(scenario, out)
         folder += "-stiction"
     r = subprocess.run([sys.executable, "-m", "hil.runner", scen, "--out", folder, "--force",
@@ -575,7 +645,9 @@ def gain_conditions(scenario: str) -> tuple[bool, str]:
     for the Ch.3-4 modes."""
     sys.path.insert(0, os.path.join(ROOT, "tools"))
     import gaincheck
-    vals, _ = gaincheck.scenario_set(os.path.join(SCEN, scenario + ".toml"), [], ROOT)
+    path = (os.path.join(CT_SCEN, scenario[3:] + ".toml") if scenario.startswith("ct-") else
+            os.path.join(SCEN, scenario + ".toml"))
+    vals, _ = gaincheck.scenario_set(path, [], ROOT)
     if vals is None:
         return True, ""
     b = gaincheck.bounds(_ARM_CACHE.setdefault("arm", _arm()), vals["q2_min"], vals["q2_max"], 61)

@@ -12,6 +12,13 @@ replaying each session's recorded inputs (tools/compare/ctl_replay.c; the replay
 every recorded duty bit for bit, else no figure). Writes the sessions into DIR/<task>/<row>/ (replaced), DIR/comparison.md and
 DIR/comparison.json; with --doc FILE, replaces FILE's text between the markers
 <!-- compare:begin --> and <!-- compare:end --> with the tables.
+Contour tasks (ct-*, issue 20, docs/modes-contour.md): one whole lap of each paper piece on the
+contour reference, nominal and degraded plant; their own table (RMS Δf, RMS Δv_t, peak force,
+faults, the lap completed or, if not, why: measured) and one plot per piece with every row's
+force trace (DIR/plots/, with --doc also beside the doc), written between <!-- compare-contour:begin -->
+and <!-- compare-contour:end -->; their session logs are deleted once analysed (a lap is
+~80 MB of logs; --keep-logs keeps them) and a small trace.npz kept for the plots.
+--tasks accepts the groups `straight` (wall, wall-jf, C, F) and `contour` (ct-*).
 Exit 0 = every row measured (a row whose controller faulted or lost contact is a result, not
 an error), 1 = a session or replay could not be run or analysed (named), 2 = usage.
 """
@@ -20,6 +27,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import datetime
+import hashlib
 import json
 import math
 import os
@@ -233,6 +241,179 @@ def analyse_rep(s: Session, rep: int, kind: str, length_m: float, fnames: dict[i
     return out
 
 
+LOG_FILES = ("telemetry.lcmlog", "truth.lcmlog", "bus.candump")
+TRACE_DECIM = 20  # every 20th tick (50 Hz) of the tracking phase in trace.npz
+
+
+def save_trace(s: Session, folder: str) -> None:
+    """The tracking ticks' force, path and position, decimated, for the per-piece plots."""
+    a = s.a
+    tk = np.nonzero(a["phase"] == PHASE_TRACK)[0][::TRACE_DECIM]
+    np.savez_compressed(os.path.join(folder, "trace.npz"), tick=a["tick"][tk],
+                        fn=a["fn"][tk], fn_true=s.fn_true[tk], path=a["path"][tk],
+                        x=a["x"][tk], y=a["y"][tk], vt=a["vt"][tk])
+
+
+def analyse_contour(s: Session, row: str, length_m: float, fnames: dict[int, str]) -> dict:
+    """A lap on the contour reference: analyse_rep's figures, the peak force over the whole
+    tracking phase (truth), and whether the lap was completed, and if not why (measured)."""
+    kind = scen.ROWS[row][4]
+    r = analyse_rep(s, 1, kind, length_m, fnames)
+    a = s.a
+    track = np.nonzero(a["phase"] == PHASE_TRACK)[0]
+    if len(track) == 0:
+        r["completed"] = False
+        r["why"] = r.get("outcome", "never tracked")
+        return r
+    i0, i1 = int(track[0]), int(track[-1]) + 1
+    r["peak_track_true"] = float(np.nanmax(s.fn_true[i0:i1]))
+    L = 1000 * length_m
+    contact = r.get("contact_mm", 0.0)
+    fault = r.get("fault")
+    r["completed"] = bool(r["outcome"].startswith("done") and fault is None and
+                          contact >= 0.9 * L and kind != "hold")
+    if r["completed"]:
+        r["why"] = ""
+        if r.get("reapproaches"):
+            r["why"] = f"{r['reapproaches']} re-approach(es)"
+        return r
+    fd = float(s.sc["task"]["force_n"])
+    if kind == "hold":
+        r["why"] = ("no motion reference by the law (book Ch.4 §1: force regulation at the contact "
+                    f"point p_c0): {contact:.0f} mm")
+        return r
+    if fault is not None and fault["tick"] < i1 + 1:
+        at = 1000 * float(a["path"][max(fault["tick"] - 1, i0)])
+        r["why"] = (f"fault {fault['name']} ({fault['value']}, joint {fault['joint'] + 1}) at "
+                    f"s = {at:.0f} mm of {L:.0f}")
+        return r
+    # the last 2 s of the first tracking segment: speed, tangential lag, force
+    gaps = np.nonzero(np.diff(track) != 1)[0]
+    e1 = int(track[gaps[0]]) + 1 if len(gaps) else i1
+    w = slice(max(e1 - 2000, i0), e1)
+    vt = 1000 * float(np.mean(a["vt"][w]))
+    th = a["theta"][w]
+    tvec = np.stack([np.sin(th), -np.cos(th)], axis=1)
+    pe = np.stack([a["x"][w], a["y"][w]], axis=1)
+    lag = 1000 * float(np.mean(np.sum((a["md_pd"][w] - pe) * tvec, axis=1)))
+    fn = float(np.mean(a["fn"][w]))
+    at = 1000 * float(a["path"][e1 - 1])
+    nxt = int(a["phase"][e1]) if e1 < len(a) else -1
+    if r.get("reapproaches") or nxt == PHASE_APPROACH:
+        fmin = float(np.min(a["fn"][w]))
+        r["why"] = (f"contact lost at s = {at:.0f} mm of {L:.0f} (f_n fell to {fmin:.1f} N, "
+                    f"{r.get('reapproaches', 0)} re-approach(es))")
+    elif abs(vt) < 0.2 * float(s.sc["task"]["velocity_mm_s"]):
+        r["why"] = (f"stalled at s = {at:.0f} mm of {L:.0f}: probe speed {vt:.2f} mm/s over the last "
+                    f"2 s with p_d {lag:.1f} mm ahead along t (f_n {fn:.1f} N): the law's tangential "
+                    f"action at that lag does not overcome the joints' friction")
+    else:
+        r["why"] = f"tracking ended at s = {at:.0f} mm of {L:.0f} ({r['outcome']})"
+    if contact < 0.9 * L and r["outcome"].startswith("done"):
+        r["why"] = (f"p_d went the lap but the probe was in contact for {contact:.0f} of {L:.0f} mm")
+    return r
+
+
+def contour_table(task: str, results: dict) -> str:
+    t = scen.TASKS[task]
+    lines = [f"### {task}: {t['title']}", "",
+             "| controller | RMS Δf [N] | RMS Δv_t [mm/s] | peak f_n [N] | faults | in contact [mm] | "
+             "lap completed | why not (measured) |", "|---|---|---|---|---|---|---|---|"]
+    for row in scen.task_rows(task):
+        res = results.get((task, row))
+        if res is None:
+            continue
+        label = scen.ROWS[row][0]
+        if "error" in res:
+            lines.append(f"| {label} | — | — | — | — | — | — | not run: {res['error']} |")
+            continue
+        r = res["reps"][0]
+        fault = r.get("fault")
+        ftxt = "—" if fault is None else f"{fault['name']} ({fault['value']})"
+        lines.append(
+            f"| {label} | {f2(r.get('rms_slide'), '{:.3f}')} | {f2(r.get('rms_vt_mm_s'), '{:.2f}')} | "
+            f"{f2(r.get('peak_track_true'), '{:.1f}')} | {ftxt} | "
+            f"{f2(r.get('contact_mm'), '{:.0f}')} / {res['length_mm']:.0f} | "
+            f"{'yes' if r.get('completed') else 'no'} | {r.get('why', '') or '—'} |")
+    return "\n".join(lines)
+
+
+def contour_summary(tasks: list[str], results: dict) -> str:
+    """Rows × pieces: the lap completed and its RMS Δf, nominal / degraded."""
+    pieces = sorted({scen.TASKS[t]["piece_name"] for t in tasks})
+    head = "| controller | " + " | ".join(pieces) + " | completed |"
+    lines = ["### Summary: RMS Δf [N] of the lap, nominal / degraded plant (✗ = not completed)", "",
+             head, "|---|" + "---|" * (len(pieces) + 1)]
+    for row in scen.ROWS:
+        if row in scen.CONTOUR_SKIP_ROWS:
+            continue
+        cells, n_ok, n_all = [], 0, 0
+        for p in pieces:
+            parts = []
+            for deg in ("", "-deg"):
+                res = results.get((f"ct-{p}{deg}", row))
+                if res is None:
+                    continue
+                n_all += 1
+                if "error" in res:
+                    parts.append("err")
+                    continue
+                r = res["reps"][0]
+                ok = r.get("completed")
+                n_ok += bool(ok)
+                parts.append((f2(r.get("rms_slide"), "{:.2f}") if ok else "✗"))
+            cells.append(" / ".join(parts) if parts else "—")
+        if n_all:
+            lines.append(f"| {scen.ROWS[row][0]} | " + " | ".join(cells) + f" | {n_ok} / {n_all} |")
+    return "\n".join(lines)
+
+
+def contour_plots(tasks: list[str], out: str, results: dict) -> list[str]:
+    """One figure per piece: every row's normal force against the path, nominal (top) and
+    degraded (bottom). Returns the PNG paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(os.path.join(out, "plots"), exist_ok=True)
+    made = []
+    pieces = sorted({scen.TASKS[t]["piece_name"] for t in tasks})
+    for p in pieces:
+        variants = [t for t in (f"ct-{p}", f"ct-{p}-deg") if t in tasks]
+        fig, axes = plt.subplots(len(variants), 1, figsize=(11, 4.2 * len(variants)), squeeze=False)
+        for ax, t in zip(axes[:, 0], variants):
+            rows = scen.task_rows(t)
+            cmap = plt.get_cmap("tab20")
+            for i, row in enumerate(rows):
+                res = results.get((t, row))
+                f = os.path.join(out, t, row, "trace.npz")
+                if res is None or "error" in res or not os.path.exists(f):
+                    continue
+                z = np.load(f)
+                done = res["reps"][0].get("completed")
+                ax.plot(1000 * z["path"], z["fn"], lw=1.4 if row == "hybrid" else 0.8,
+                        color="k" if row == "hybrid" else cmap(i % 20),
+                        ls="-" if done else ":", label=scen.ROWS[row][1] + ("" if done else " ✗"))
+            ax.axhline(scen.FORCE_N, color="grey", lw=0.6)
+            ax.set_ylim(0, 2.5 * scen.FORCE_N)
+            ax.set_xlabel("path s along the contour [mm] (firmware)")
+            ax.set_ylabel("f_n [N] (firmware)")
+            ax.set_title(f"{t}: {scen.TASKS[t]['title']}", fontsize=9)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, ncol=4, loc="upper right")
+        fig.tight_layout()
+        path = os.path.join(out, "plots", f"ct-{p}.png")
+        fig.savefig(path, dpi=80)
+        plt.close(fig)
+        made.append(path)
+    return made
+
+
+def replace_section(doc: str, begin: str, end: str, md: str) -> str | None:
+    if begin not in doc or end not in doc:
+        return None
+    return doc[:doc.index(begin) + len(begin)] + "\n" + md + doc[doc.index(end):]
+
+
 def gain_check_failures(folder: str) -> list[str]:
     """The Chapter 5 gain conditions hil/run found violated (its gaincheck.txt), e.g.
     '(5.70): k_Pp² = 1600 > (4/3) k_Ip k_max = 20000 ...'; [] if none or not checked."""
@@ -402,7 +583,13 @@ def main() -> int:
     ap.add_argument("--build", default="build")
     ap.add_argument("--out", required=True)
     ap.add_argument("--jobs", type=int, default=2, help="sessions at a time (default 2)")
-    ap.add_argument("--tasks", default=",".join(scen.TASKS))
+    ap.add_argument("--tasks", default=",".join(scen.REPORT_TASKS),
+                    help="tasks or the groups 'straight', 'contour' (default: every task)")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the contour sessions already analysed in --out (their compare.json) "
+                         "whose scenario file is unchanged; run the others")
+    ap.add_argument("--keep-logs", action="store_true",
+                    help="keep the contour tasks' session logs (deleted once analysed)")
     ap.add_argument("--rows", default=",".join(scen.ROWS))
     ap.add_argument("--ir-tasks", default="wall",
                     help="tasks whose sessions are replayed under callgrind (default wall; "
@@ -411,7 +598,8 @@ def main() -> int:
     ap.add_argument("--no-run", action="store_true",
                     help="analyse the session folders already in --out (no new sessions)")
     o = ap.parse_args()
-    tasks = [t for t in o.tasks.split(",") if t]
+    groups = {"straight": scen.STRAIGHT_TASKS, "contour": scen.CONTOUR_TASKS}
+    tasks = [x for t in o.tasks.split(",") if t for x in groups.get(t, [t])]
     rows = [r for r in o.rows.split(",") if r]
     bad = [t for t in tasks if t not in scen.TASKS] + [r for r in rows if r not in scen.ROWS]
     if bad or not 1 <= o.jobs <= 2:
@@ -432,7 +620,7 @@ def main() -> int:
         return 1
     os.makedirs(o.out, exist_ok=True)
     fnames = fault_names()
-    jobs = [(t, r) for t in tasks for r in rows]
+    jobs = [(t, r) for t in tasks for r in rows if r in scen.task_rows(t)]
     t_start = time.monotonic()
     results: dict = {}
 
@@ -440,6 +628,15 @@ def main() -> int:
         task, row = job
         sc_path = os.path.join(scen.OUT, task, row + ".toml")
         folder = os.path.join(o.out, task, row)
+        with open(sc_path, "rb") as f:
+            sc_hash = hashlib.sha256(f.read()).hexdigest()
+        cached = os.path.join(folder, "compare.json")
+        if (o.resume or o.no_run) and os.path.exists(cached):
+            with open(cached, encoding="utf-8") as f:
+                old = json.load(f)
+            if old.get("scenario_sha256") == sc_hash:
+                old["wall_s"] = 0.0
+                return job, old
         if o.no_run:
             ok = os.path.exists(os.path.join(folder, "telemetry.lcmlog"))
             run = {"rc": 0 if ok else 3, "log": [f"{folder}: no session (--no-run)"], "wall_s": 0.0}
@@ -468,7 +665,15 @@ def main() -> int:
             res["length_mm"] = 1000 * L
             nrep = int(s.sc["task"].get("repetitions", 1))
             reps = [1] if nrep == 1 else [1, nrep]
-            res["reps"] = [analyse_rep(s, r, kind, L, fnames) for r in reps]
+            if scen.TASKS[task].get("contour"):
+                res["reps"] = [analyse_contour(s, row, L, fnames)]
+                save_trace(s, folder)
+                if not o.keep_logs:
+                    for n in LOG_FILES:
+                        if os.path.exists(os.path.join(folder, n)):
+                            os.remove(os.path.join(folder, n))
+            else:
+                res["reps"] = [analyse_rep(s, r, kind, L, fnames) for r in reps]
             fails = gain_check_failures(folder)
             if fails:
                 res["gain_check"] = fails
@@ -483,6 +688,10 @@ def main() -> int:
                     res["ir_error"] = str(e)
         except (OSError, ValueError, KeyError, lcmlog.LogError) as e:
             res["error"] = f"analysis of {folder}: {e}"
+        if scen.TASKS[task].get("contour") and "error" not in res:
+            res["scenario_sha256"] = sc_hash
+            with open(cached, "w", encoding="utf-8") as f:
+                json.dump(res, f, indent=1)
         return job, res
 
     with cf.ThreadPoolExecutor(max_workers=o.jobs) as ex:
@@ -495,8 +704,16 @@ def main() -> int:
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     head = (f"Measured {stamp}, commit {git_commit()}, `make report-compare` "
             f"({len(jobs)} sessions, {wall / 60:.1f} min wall with {o.jobs} at a time).")
-    md = "\n\n".join([head] + [table(t, results) for t in tasks] +
-                       [ir_table(t, results) for t in ir_tasks if t in tasks]) + "\n"
+    straight = [t for t in tasks if not scen.TASKS[t].get("contour")]
+    contour = [t for t in tasks if scen.TASKS[t].get("contour")]
+    md_s = "\n\n".join([head] + [table(t, results) for t in straight] +
+                         [ir_table(t, results) for t in ir_tasks if t in straight]) + "\n"
+    plots = contour_plots(contour, o.out, results) if contour else []
+    md_c = ""
+    if contour:
+        md_c = "\n\n".join([head, contour_summary(contour, results)] +
+                            [contour_table(t, results) for t in contour]) + "\n"
+    md = (md_s if straight else "") + ("\n" + md_c if contour else "")
     with open(os.path.join(o.out, "comparison.md"), "w", encoding="utf-8") as f:
         f.write("# Comparison of the interaction controllers\n\n" + FIGURES + "\n" + md)
     with open(os.path.join(o.out, "comparison.json"), "w", encoding="utf-8") as f:
@@ -506,11 +723,28 @@ def main() -> int:
     if o.doc:
         with open(o.doc, encoding="utf-8") as f:
             doc = f.read()
-        b, e = "<!-- compare:begin -->", "<!-- compare:end -->"
-        if b not in doc or e not in doc:
-            print(f"compare.py: {o.doc}: no {b} ... {e} section", file=sys.stderr)
-            return 1
-        doc = doc[:doc.index(b) + len(b)] + "\n" + md + doc[doc.index(e):]
+        sections = []
+        if straight:
+            sections.append(("<!-- compare:begin -->", "<!-- compare:end -->", md_s))
+        if contour:
+            # the plots beside the doc, linked from the section
+            pdir = os.path.join(os.path.dirname(os.path.abspath(o.doc)), "comparison-contour")
+            os.makedirs(pdir, exist_ok=True)
+            links = []
+            for pth in plots:
+                shutil.copy(pth, os.path.join(pdir, os.path.basename(pth)))
+                n = os.path.basename(pth)
+                links.append(f"![{n}](comparison-contour/{n})")
+            sections.append(("<!-- compare-contour:begin -->", "<!-- compare-contour:end -->",
+                             md_c + ("\nForce traces (firmware f_n against the path; dotted: lap not "
+                                     "completed; black: hybrid):\n\n" + "\n".join(links) + "\n"
+                                     if links else "")))
+        for b, e, text in sections:
+            new = replace_section(doc, b, e, text)
+            if new is None:
+                print(f"compare.py: {o.doc}: no {b} ... {e} section", file=sys.stderr)
+                return 1
+            doc = new
         with open(o.doc, "w", encoding="utf-8") as f:
             f.write(doc)
         print(f"compare.py: tables written into {o.doc}")

@@ -25,6 +25,13 @@ Task settings that every row of a task shares are in TASKS[task]["params"].
 Tasks: the book's wall (k = 10^4 N/m, frictionless wall, joints without Coulomb/static friction:
 the book's model), the same wall with the plant's default joint friction, the paper's disk C and
 rectangle F (iron, 2.5e5 N/m) over a part of their contour that, on F, passes a corner.
+
+Contour tasks (issue 20, docs/modes-contour.md): ct-A .. ct-F, one whole lap of each paper piece
+with every mode on the contour reference (mode_ref = 1, firmware/core/mode_contour.h), and
+ct-A-deg .. ct-F-deg the same on the degraded plant of hil/campaigns/force-loop-degraded.toml
+(2x backlash, 1.5x breakaway friction on both joints: hil/scenarios/modes/degraded.cfg, written
+here). Every book row runs the gain set of its piece's material (CONTOUR_GAINS: the book's
+conditions for that stiffness and the campaign sweeps of docs/modes-contour.md).
 """
 from __future__ import annotations
 
@@ -90,6 +97,95 @@ TASKS = {
               "from 35 mm before a corner",
         piece=F_PIECE, plant=None, k=2.5e5, laps=1),
 }
+
+
+# ---- contour tasks (issue 20) ------------------------------------------------------------------
+# the plant's contact stiffness per material (sim/params.cc contact.k_*), the expected k of the
+# contour reference (ct_k)
+MATERIAL_K = {"aluminium": 1.5e5, "iron": 2.5e5, "wood": 4e4}
+PIECE_MATERIAL = {"A": "aluminium", "B": "aluminium", "C": "iron", "D": "wood", "E": "aluminium",
+                  "F": "iron"}
+PIECE_TITLE = {"A": "bar A (aluminium, 200 x 25 mm)", "B": "bar B (aluminium, 160 x 30 mm)",
+               "C": "disk C (iron, diameter 90 mm)",
+               "D": "piece D (wood: slanted flank, convex and concave corners)",
+               "E": "piece E (aluminium)", "F": "rectangle F (iron, 100 x 60 mm, sharp corners)"}
+# the degraded plant of hil/campaigns/force-loop-degraded.toml as absolute values: 2x backlash,
+# 1.5x breakaway (static) friction, both joints (sim/models/plant.cfg defaults 0.00029 rad,
+# 4.5 / 2.25 N·m)
+DEGRADED_CFG = """# Degraded plant of hil/campaigns/force-loop-degraded.toml (issue 14), as absolute values of
+# sim/models/plant.cfg: 2x backlash, 1.5x breakaway (static) friction on both joints.
+# Written by tools/compare/scenarios.py (the contour tasks ct-*-deg, docs/modes-contour.md).
+j1.backlash = 0.00058
+j2.backlash = 0.00058
+j1.static_friction = 6.75
+j2.static_friction = 3.375
+"""
+DEGRADED_PATH = os.path.join(OUT, "degraded.cfg")
+# the contour tasks slide at the force-loop benchmark's 20 mm/s (issue 14, docs/force-loop.md);
+# the approach stays at 10 mm/s; the short test-book-hil cases at 10 mm/s
+CONTOUR_SPEED_MM_S = 20.0
+# Gain sets of the book rows on the contour reference, per material (docs/modes-contour.md §3):
+# what is not here is the firmware default. ct_lead: the reference's lead over the probe.
+#  - S15/S17 Routh bound k_Ip < k_Dp (k_Pp/k + k_Fp) (docs/modes.md §5): 12.2 iron, 12.7 aluminium,
+#    16.9 wood for the defaults k_Dp 90, k_Pp 2500, k_Fp 0.125: id_kip 2/3 of it;
+#  - S23/S24/S26 (5.70) k_Pp^2 > (4/3) k_Ip k_max: with the default k_Pp = 40 that leaves
+#    k_Ip < 0.0048 on iron, and that set faulted (force limit) on F and, S24/S26, on C in the
+#    sweep (hil/campaigns/contour-gains.toml); k_Pp = 100 ((k_Pp + k_O) T = 0.3 < 1) allows
+#    k_Ip < 3 k_Pp^2 / (4 k): 0.03 iron, 0.05 aluminium, 0.19 wood; m5_kip 3/4 of it (wood: the
+#    default 0.06);
+#  - S20: the design stiffness s20_k0 = the material's k (bounds widened to hold it);
+#  - position laws (S8, S10, S11, S1): the lead and the stiffness from the sweep (§3).
+M5_IRON = {"m5_kpp": 100, "m5_kip": 0.0225}
+M5_ALU = {"m5_kpp": 100, "m5_kip": 0.0375}
+M5_WOOD = {"m5_kpp": 100, "m5_kip": 0.06}
+CONTOUR_GAINS = {
+    "iron": {
+        "s15": {"id_kip": 8.0}, "s17": {"id_kip": 8.0},
+        "s23": M5_IRON, "s24": M5_IRON, "s26": M5_IRON,
+        "s20": {"s20_k0": 250000, "s20_kmax": 1000000},
+    },
+    "aluminium": {
+        "s15": {"id_kip": 8.5}, "s17": {"id_kip": 8.5},
+        "s23": M5_ALU, "s24": M5_ALU, "s26": M5_ALU,
+        "s20": {"s20_k0": 150000, "s20_kmax": 1000000},
+    },
+    "wood": {
+        "s15": {"id_kip": 11.0}, "s17": {"id_kip": 11.0},
+        "s23": M5_WOOD, "s24": M5_WOOD, "s26": M5_WOOD,
+        "s20": {"s20_k0": 40000},
+    },
+}
+# per row, every material (the position laws' lead and stiffness: docs/modes-contour.md §3)
+CONTOUR_ROW = {
+    "s8": {"s8_kp": 30000, "ct_lead": 0.002}, "s1": {"ct_lead": 0.002},
+    "s10": {"imp_kp": 2000, "ct_lead": 0.005}, "s11": {"imp_kp": 2000, "ct_lead": 0.002},
+}
+for _p, _m in PIECE_MATERIAL.items():
+    for _deg in (False, True):
+        TASKS[f"ct-{_p}" + ("-deg" if _deg else "")] = dict(
+            title=f"paper {PIECE_TITLE[_p]}, one lap on the contour reference"
+                  + (", degraded plant (2x backlash, 1.5x breakaway friction)" if _deg else ""),
+            piece=(F_PIECE if _p == "F" else
+                   f'[workpiece]\nname = "{_p}"\n\n[start]\napproach_mm_s = 10\n'),
+            plant="../degraded.cfg" if _deg else None, k=MATERIAL_K[_m], laps=1, contour=True,
+            speed=CONTOUR_SPEED_MM_S,
+            material=_m, piece_name=_p, degraded=_deg)
+# make test-book-hil's contour cases (tests/book/book_hil.py): 30 mm of disk C's contour, each
+# row with the iron gain set (not a report task)
+TASKS["ct-C-short"] = dict(
+    title="paper disk C (iron, diameter 90 mm), 30 mm of its contour on the contour reference",
+    piece='[workpiece]\nname = "C"\n\n[start]\napproach_mm_s = 10\n', plant=None, k=2.5e5,
+    length_mm=30.0, contour=True, material="iron", piece_name="C", degraded=False, short=True)
+CONTOUR_TASKS = [t for t in TASKS if TASKS[t].get("contour") and not TASKS[t].get("short")]
+STRAIGHT_TASKS = [t for t in TASKS if not TASKS[t].get("contour")]
+REPORT_TASKS = STRAIGHT_TASKS + CONTOUR_TASKS
+# the contour tasks run every row but the 10-repetition ILC one (ILC learns a repeated error;
+# the comparison is of the laws on the first lap)
+CONTOUR_SKIP_ROWS = ("hybrid-ilc",)
+
+
+def task_rows(task: str) -> list[str]:
+    return [r for r in ROWS if not (TASKS[task].get("contour") and r in CONTOUR_SKIP_ROWS)]
 
 
 def param_defaults() -> dict[str, float]:
@@ -162,6 +258,26 @@ def fmt(v: float) -> str:
     return repr(int(v)) if float(v).is_integer() else repr(float(v))
 
 
+def contour_params(task: str, row: str, d: dict[str, float]) -> tuple[dict, str]:
+    """The firmware parameters of a book row on a contour task, and the description's words."""
+    t = TASKS[task]
+    kind = ROWS[row][4]
+    gains = dict(CONTOUR_GAINS[t["material"]].get(row, {}))
+    gains.update(CONTOUR_ROW.get(row, {}))
+    params = {"mode_ref": 1, "ct_k": int(t["k"])}
+    params.update(gains)
+    # the press: p_d goes from the contact force's depth to f_d (1/k + 1/K) at app_speed
+    # (10 mm/s), then 1 s to settle; the force laws 1 s
+    kk = {"s8": gains.get("s8_kp", d["s8_kp"]), "s10": gains.get("imp_kp", d["imp_kp"]),
+          "s11": gains.get("imp_kp", d["imp_kp"])}.get(row)
+    depth = FORCE_N / t["k"] + (FORCE_N / kk if kk else 0.0)
+    params["bk_press_s"] = (PRESS_S["hold"] if kind == "hold" else
+                            round(depth / (SPEED_MM_S / 1000.0) + 1.0, 1))
+    what = (f" contour reference (ct_k = {t['k']:.0f} N/m, inward offset {depth * 1000:.2f} mm),"
+            f" press {params['bk_press_s']} s,")
+    return params, what
+
+
 def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
     t = TASKS[task]
     label, scheme, mode, variant, kind = ROWS[row]
@@ -170,7 +286,10 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
     params = dict(variant)
     params.update(t.get("params", {}))
     what = ""
-    if kind != "hybrid":
+    if kind != "hybrid" and t.get("contour"):
+        cp, what = contour_params(task, row, d)
+        params.update(cp)
+    elif kind != "hybrid":
         ps, depth = press(row, t["k"], d)
         params["bk_press_s"] = ps
         if depth is not None:
@@ -179,9 +298,10 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
                     f" in {ps} s,")
         else:
             what = f" press/hold {ps} s,"
+    speed = t.get("speed", SPEED_MM_S)
     dist = f"{t['laps']} lap" if "laps" in t else f"{t['length_mm']:.0f} mm"
     slide = ("then holds its pose (no trajectory)" if kind == "hold" else
-             f"slide {dist} at {SPEED_MM_S:.0f} mm/s" +
+             f"slide {dist} at {speed:.0f} mm/s" +
              (", hold" if kind != "hybrid" else ""))
     desc = f"Comparison {task}/{row}: {label} ({scheme}) on the {t['title']}:{what} {slide}"
     lines = [
@@ -205,7 +325,7 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
         "",
         "[task]",
         f"force_n = {fmt(FORCE_N)}",
-        f"velocity_mm_s = {fmt(SPEED_MM_S)}",
+        f"velocity_mm_s = {fmt(speed)}",
         f"laps = {t['laps']}" if "laps" in t else f"length_mm = {fmt(t['length_mm'])}",
         f"repetitions = {reps}",
         "",
@@ -221,7 +341,7 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
         "[timing]",
         'mode = "lockstep"',
         "hang_timeout_s = 30",
-        f"max_wall_s = {300 if ilc else 120}",
+        f"max_wall_s = {300 if ilc or t.get('contour') else 120}",
         "",
         "[limits]",
         "faults_allowed = true",
@@ -232,8 +352,10 @@ def scenario_text(task: str, row: str, d: dict[str, float]) -> str:
 
 def all_files() -> dict[str, str]:
     d = param_defaults()
-    return {os.path.join(OUT, task, row + ".toml"): scenario_text(task, row, d)
-            for task in TASKS for row in ROWS}
+    files = {os.path.join(OUT, task, row + ".toml"): scenario_text(task, row, d)
+             for task in TASKS for row in task_rows(task)}
+    files[DEGRADED_PATH] = DEGRADED_CFG
+    return files
 
 
 def check() -> list[str]:

@@ -31,8 +31,9 @@ def test_scenario_files_are_the_generators():
 
 
 def test_every_scenario_is_valid():
-    files = sorted(scen.all_files())
-    assert len(files) == len(scen.TASKS) * len(scen.ROWS)
+    files = sorted(f for f in scen.all_files() if f.endswith(".toml"))
+    assert len(files) == sum(len(scen.task_rows(t)) for t in scen.TASKS)
+    assert scen.DEGRADED_PATH in scen.all_files()
     r = subprocess.run([sys.executable, "-m", "hil.runner", "--check", *files], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
