@@ -1,7 +1,7 @@
 /*
  * ilc_path.h — ILC of the normal-force set-point indexed by the position along the traced
- * contour (ilc_index = 1; ../shared/DESIGN.md §3.9 intends it as the product default, not made so
- * yet: docs/ilc-path.md §7; issue 15).
+ * contour (ilc_index = 1, the product default: ../shared/DESIGN.md §3.9, docs/ilc-path.md §8.4;
+ * issue 15).
  *
  * The paper's learner (ilc.h) indexes the correction by (q2, θr); where the contour runs across
  * the arm's radius those hardly move and one cell covers millimetres of contour. This learner

@@ -28,6 +28,7 @@ PARAMS = """app_dir = -48.576
 fn_set = 20
 ilc_enable = 1
 ilc_gain = 0.5
+ilc_index = 0
 ilc_lambda = 1
 start_x = 0.260964
 start_y = -0.29576
