@@ -5,6 +5,9 @@
 # 2. the same scenario over the LCM tunnel on the same (guest) machine (OUT/lcm)
 # 3. (below, after 4) canplayer replays the session's candump log onto vcan0 while candump records it
 #    (OUT/replay.candump)
+# 5. (last) canplayer replays the LCM session's log (interface lcm0) onto vcan0 (vcan0=lcm0) while
+#    candump records it (OUT/replay-lcm.candump); python-can and cantools read the capture here
+#    (tests/vcan/replay_check.py, OUT/replay-lcm.check)
 set -u
 OUT=$1 B=$2 SC=$3
 settle() { # wait (at most 30 s) until FILE has not grown for a second: candump has drained its socket
@@ -47,4 +50,16 @@ sleep 0.5
 canplayer -I "$OUT/can/bus.candump" > "$OUT/replay.out" 2>&1
 echo "replay $?" >> "$OUT/status"
 wait $cpid 2> /dev/null
+# 5. a log recorded without CAN (the tunnel's, interface lcm0) onto vcan0, at its own pace (its
+#    stamps are the session's wall-clock time base + simulated time: 1 ms per tick)
+n=$(grep -c . "$OUT/lcm/bus.candump")
+candump -L -r 67108864 -n "$n" -T 20000 vcan0 > "$OUT/replay-lcm.candump" 2> /dev/null &
+cpid=$!
+sleep 0.5
+canplayer -I "$OUT/lcm/bus.candump" vcan0=lcm0 > "$OUT/replay-lcm.out" 2>&1
+echo "replay-lcm $?" >> "$OUT/status"
+wait $cpid 2> /dev/null
+"${HIL_PYTHON:-python3}" tests/vcan/replay_check.py replay hil/scara.dbc "$OUT/lcm/bus.candump" \
+	"$OUT/replay-lcm.candump" > "$OUT/replay-lcm.check" 2>&1
+echo "replay-lcm-check $?" >> "$OUT/status"
 exit 0

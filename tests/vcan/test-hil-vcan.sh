@@ -17,6 +17,12 @@
 #                the repetition completes
 #   replay       canplayer replays the session's candump log onto vcan0: a capture of the replay
 #                has the same frames, in order
+#   replay-lcm   canplayer replays the LCM tunnel session's log (interface lcm0, mapped vcan0=lcm0)
+#                onto vcan0; in the guest, python-can and cantools read candump's capture: the same
+#                frames in order, all decoded, stamps never decreasing and at the log's pace, SYNC
+#                counters 1..240, every node pre-operational -> operational -> stopped
+#   same-candump the lockstep candump logs of the vcan0 and the LCM session: the same frames (the
+#                interface aside), every stamp shifted by one constant (their time bases)
 set -u
 BUILD=$1
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -122,6 +128,21 @@ norm "$OUT/replay.candump" > "$OUT/replay.got" 2> /dev/null
 echo "frames: session log $(wc -l < "$OUT/replay.want"), replay capture $(wc -l < "$OUT/replay.got")" >> "$LOG"
 [ -s "$OUT/replay.want" ] && cmp -s "$OUT/replay.want" "$OUT/replay.got" || fail_in "the replayed frames differ from the log ($(diff "$OUT/replay.want" "$OUT/replay.got" | head -3 | tr '\n' ' '))"
 record replay "$LOG"
+
+# ---- replay-lcm: a log recorded without CAN, replayed onto vcan0 and read there
+LOG=$OUT/replay-lcm.log st=PASS
+cat "$OUT/replay-lcm.out" "$OUT/replay-lcm.check" > "$LOG" 2> /dev/null
+grep -qx 'replay-lcm 0' "$OUT/status" 2> /dev/null || fail_in "canplayer vcan0=lcm0 failed"
+grep -qx 'replay-lcm-check 0' "$OUT/status" 2> /dev/null || fail_in "replay_check.py found problems (above)"
+grep -q ', 0 problems$' "$OUT/replay-lcm.check" 2> /dev/null || fail_in "no clean replay_check summary"
+grep -q ' lcm0 ' "$OUT/lcm/bus.candump" 2> /dev/null || fail_in "the LCM session's log has no lcm0 lines"
+record replay-lcm "$LOG"
+
+# ---- same-candump: lockstep logs of one scenario on vcan0 and over the tunnel
+LOG=$OUT/same-candump.log st=PASS
+"$PY" "$HERE/replay_check.py" same "$OUT/can/bus.candump" "$OUT/lcm/bus.candump" > "$LOG" 2>&1 ||
+	fail_in "the candump logs of the vcan0 and the LCM session differ (above)"
+record same-candump "$LOG"
 
 # ---- malformed: frames injected with cansend during a session are rejected and counted
 LOG=$OUT/malformed.log st=PASS
