@@ -392,7 +392,8 @@ def contour_plots(tasks: list[str], out: str, results: dict) -> list[str]:
                 done = res["reps"][0].get("completed")
                 ax.plot(1000 * z["path"], z["fn"], lw=1.4 if row == "hybrid" else 0.8,
                         color="k" if row == "hybrid" else cmap(i % 20),
-                        ls="-" if done else ":", label=scen.ROWS[row][1] + ("" if done else " ✗"))
+                        ls="-" if done else ":",
+                        label=("hybrid" if row == "hybrid" else scen.ROWS[row][1]) + ("" if done else " ✗"))
             ax.axhline(scen.FORCE_N, color="grey", lw=0.6)
             ax.set_ylim(0, 2.5 * scen.FORCE_N)
             ax.set_xlabel("path s along the contour [mm] (firmware)")
@@ -635,7 +636,7 @@ def main() -> int:
             with open(cached, encoding="utf-8") as f:
                 old = json.load(f)
             if old.get("scenario_sha256") == sc_hash:
-                old["wall_s"] = 0.0
+                old["reused"] = True
                 return job, old
         if o.no_run:
             ok = os.path.exists(os.path.join(folder, "telemetry.lcmlog"))
@@ -698,12 +699,18 @@ def main() -> int:
         for job, res in ex.map(one, jobs):
             results[job] = res
             first = res.get("reps", [{}])[0]
-            print(f"compare: {job[0]}/{job[1]}: {res.get('error') or first.get('outcome')}"
-                  f"  [{res['wall_s']:.1f} s]", flush=True)
+            took = "kept" if res.get("reused") else f"{res['wall_s']:.1f} s"
+            print(f"compare: {job[0]}/{job[1]}: {res.get('error') or first.get('outcome')}  [{took}]",
+                  flush=True)
     wall = time.monotonic() - t_start
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    reused = sum(1 for v in results.values() if v.get("reused"))
+    ran = len(jobs) - reused
+    session_s = sum(v.get("wall_s", 0.0) for v in results.values())
     head = (f"Measured {stamp}, commit {git_commit()}, `make report-compare` "
-            f"({len(jobs)} sessions, {wall / 60:.1f} min wall with {o.jobs} at a time).")
+            f"({len(jobs)} sessions: {ran} run now, {wall / 60:.1f} min wall with {o.jobs} at a time"
+            + (f"; {reused} analysed earlier into the same --out and kept by --resume" if reused else "")
+            + f"; the sessions' own wall times sum to {session_s / 60:.1f} min).")
     straight = [t for t in tasks if not scen.TASKS[t].get("contour")]
     contour = [t for t in tasks if scen.TASKS[t].get("contour")]
     md_s = "\n\n".join([head] + [table(t, results) for t in straight] +

@@ -4,6 +4,9 @@
 # two sessions at a time, and counts ctl_step's instructions per tick by replaying each wall
 # session under valgrind callgrind (ctl_replay). A benchmark-style report: not in `make test`.
 #   make report-compare [COMPARE_ARGS='--tasks wall --rows hybrid,s16'] [COMPARE_DOC=docs/comparison.md]
+# The contour tasks (issue 20, docs/comparison.md §7: every mode on a lap of A-F on the contour
+# reference, nominal and degraded plant, 192 sessions, ~45 min of sessions on this machine):
+#   make report-compare COMPARE_ARGS='--tasks contour [--resume]' COMPARE_DOC=docs/comparison.md
 CTL_REPLAY := $(BUILD)/host/tools/compare/ctl_replay
 $(BUILD)/host/tools/compare/ctl_replay.o: tools/compare/ctl_replay.c $(CORE_GEN_HDRS)
 	@mkdir -p $(@D)

@@ -126,6 +126,33 @@ def test_hybrid_steady_is_the_end_of_the_slide():
     assert "et_end_mm" not in r
 
 
+def test_contour_lap_completed_or_why():
+    s = synthetic("force")
+    s.sc["task"]["velocity_mm_s"] = 10.0
+    r = compare.analyse_contour(s, "s16", 0.02, {1: "force"})
+    assert r["completed"] and r["why"] == ""
+    assert r["peak_track_true"] == pytest.approx(25.0)
+    # a fault during the slide: not completed, the fault and where along the contour
+    r = compare.analyse_contour(synthetic("force", fault_at=4000), "s16", 0.02, {1: "force"})
+    assert not r["completed"]
+    assert r["why"].startswith("fault force (61.0 N, joint 1) at s = 10 mm of 20")
+    # a stall: the tracking phase ends early with the probe at rest and p_d ahead
+    s = synthetic("force")
+    s.sc["task"]["velocity_mm_s"] = 10.0
+    a = s.a
+    a["path"][4000:] = 0.01
+    a["vt"][3200:] = 0.0  # at rest for the last 1.8 s of the 2-s window
+    a["phase"][4000:] = compare.PHASE_RETRACT
+    a["md_pd"][2000:4000, 1] = a["y"][2000:4000] - 0.002  # 2 mm ahead along t0 = (0, -1)
+    r = compare.analyse_contour(s, "s8", 0.02, {})
+    assert not r["completed"]
+    assert r["why"].startswith("stalled at s = 10 mm of 20: probe speed ")
+    assert "p_d 2.0 mm ahead" in r["why"]
+    # S14/S15 hold: never completed, and said why
+    r = compare.analyse_contour(synthetic("hold"), "s14", 0.02, {})
+    assert not r["completed"] and r["why"].startswith("no motion reference by the law")
+
+
 def test_gain_check_failures_are_read(tmp_path):
     assert compare.gain_check_failures(str(tmp_path)) == []
     (tmp_path / "gaincheck.txt").write_text(
