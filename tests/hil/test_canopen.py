@@ -214,27 +214,29 @@ def test_lockstep_candump_byte_identical_for_the_same_seed():
 def test_lockstep_grace_on_dropped_and_stale_frames():
     with tempfile.TemporaryDirectory() as tmp:
         # 10 FT_Data frames dropped, the drives' frames still arrive: 20 ms each, not the
-        # 2000 ms --wait-ms (the old code took > 20 s here).  Spread out (every 7th), so that
-        # the supervisor's stale-force limit (3 in a row) does not end the run
+        # --wait-ms (3000 here: the old code took 30 s).  Spread out (every 7th), so that the
+        # supervisor's stale-force limit (3 in a row) does not end the run
+        wait = ('--wait-ms', '3000')
         r, _, wall = sil(tmp, 'drop', '--fault', 'drop_frame:FT_Data:every=7:count=10:from=0.2',
-                         timeout=15)
+                         *wait, timeout=20)
         s = summary(r.stdout)
         assert (s['stale'], s['lost'], s['ticks']) == (10, 10, 600), s
-        assert wall < 5.0, f'{wall:.1f} s for 10 dropped frames'
-        # a burst of 6 in a row: the supervisor trips on the 3rd-4th stale tick (the run ends,
-        # not the session: no "plant has stopped answering"), in well under one --wait-ms
+        assert wall < 8.0, f'{wall:.1f} s for 10 dropped frames'
+        # a burst of 6 in a row: the supervisor trips on the 4th stale tick (the run ends, not
+        # the session: no "plant has stopped answering"), in less than one --wait-ms (the old
+        # code: 4 x 3 s)
         r, _, wall = sil(tmp, 'burst', '--fault', 'drop_frame:FT_Data:every=1:count=6:from=0.2',
-                         timeout=15)
+                         *wait, timeout=20)
         assert 'stopped answering' not in r.stderr and 'FAULT stale force' in r.stderr, r.stderr
-        assert wall < 2.0, f'{wall:.1f} s for a burst of dropped frames'
+        assert wall < 3.0, f'{wall:.1f} s for a burst of dropped frames'
         # a burst of 3 repeated counters: the next frames come one behind (another tick's
         # sample, counted as alive errors), then the gap closes: 3 stale samples, 0 lost
         # (the old code counted 1 lost and waited 2 s for each of two of them)
         r, _, wall = sil(tmp, 'stale', '--fault',
-                         'stale_counter:FT_Data:every=1:count=3:from=0.2', timeout=15)
+                         'stale_counter:FT_Data:every=1:count=3:from=0.2', *wait, timeout=20)
         s = summary(r.stdout)
         assert (s['stale'], s['alive'], s['lost']) == (3, 3, 0), s
-        assert wall < 5.0, f'{wall:.1f} s for 3 stale frames'
+        assert wall < 3.0, f'{wall:.1f} s for 3 stale frames'
         # all three answers of one tick rejected: the plant is alive, the tick is stale, the
         # session goes on (the old code ended it: "the plant has stopped answering")
         r, _, wall = sil(tmp, 'allbad', *[a for fr in ('Drive1_Feedback', 'Drive2_Feedback',
