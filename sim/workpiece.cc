@@ -470,6 +470,10 @@ Workpiece Workpiece::load(const std::string& path) {
   };
   while (std::getline(in, line)) {
     ++n;
+    // a NUL would cut every message that quotes the line or the name (what() is a C string),
+    // losing the file and the reason (found by tests/fuzz/fuzz_workpiece)
+    if (line.find('\0') != std::string::npos)
+      throw PlantError(path + ":" + std::to_string(n) + ": contains a NUL byte: not a text file");
     size_t hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
     line = trim(line);
