@@ -229,6 +229,19 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->sup.stale_ticks = (uint32_t)p->sup_stale_ticks;
     cfg->sup.wd_ticks = (uint32_t)p->sup_wd_ticks;
     cfg->sup.drive_off_ticks = (uint32_t)p->sup_drive_off_ticks;
+    cfg->sup.fs_sat = p->sup_fs_sat;
+    {
+        /* enc_jump = sup_enc_jump · qd_max · tick as a binary angle (2^31 / π per rad) */
+        const int64_t bang_per_tick =
+            ((int64_t)cfg->sup.qd_max * 683565276LL) >> 24; /* [bang/s]: Q24 rad/s · 2^31/π */
+        const int64_t j = bang_per_tick * (int64_t)cfg->tick_us / 1000000 * p->sup_enc_jump;
+        cfg->sup.enc_jump = (j > (int64_t)INT32_MAX) ? (uint32_t)INT32_MAX : (uint32_t)j;
+    }
+    cfg->sup.rate_max = per_tick(p->sup_fn_rate_max, cfg->tick_us);
+    cfg->sup.rate_shift = (uint8_t)p->sup_fn_rate_shift;
+    cfg->sup.rate_settle = (uint32_t)p->sup_fn_rate_settle;
+    cfg->sup.horizon = (uint32_t)p->sup_f_horizon;
+    cfg->sup.lost_dist = p->sup_lost_dist;
     /* set-points and phases */
     cfg->vt_set = p->vt_set;
     cfg->vt_step = per_tick(p->vt_acc, cfg->tick_us);
@@ -627,7 +640,11 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
         }
         qd[j] = vel_step(&cfg->vel, &st->vel[j], delta, fresh, &qd_raw[j]);
     }
+    /* an encoder that jumps (every phase) */
+    sup_check_enc_jump(&cfg->sup, &st->sup, in->tick, q, in->fresh);
     const bool f_fresh = (in->fresh & CTL_FRESH_FORCE) != 0U;
+    /* a saturated force sensor (every phase) */
+    sup_check_force_sensor(&cfg->sup, &st->sup, in->tick, in->force_raw, f_fresh);
     if (f_fresh) {
         st->force_raw_last[0] = in->force_raw[0];
         st->force_raw_last[1] = in->force_raw[1];
@@ -842,6 +859,13 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
      * the drive's sample arrives with its encoder's (fresh bit j) */
     sup_check_drive_on(&cfg->sup, &st->sup, in->tick, enabled ? st->drive_cmd_last : 0U,
                        in->drive_on, in->fresh);
+    /* collision and the predicted force (tracking, retract, return: not the guarded move,
+     * whose contact transient is the contact); contact lost while tracking */
+    sup_check_force_rate(&cfg->sup, &st->sup, in->tick, fmag,
+                         st->phase == CTL_PHASE_TRACK || st->phase == CTL_PHASE_RETRACT ||
+                             st->phase == CTL_PHASE_RETURN);
+    sup_check_contact(&cfg->sup, &st->sup, in->tick, st->phase == CTL_PHASE_TRACK,
+                      st->tf.contact, fix_mul(fix_hypot(v[0], v[1]), (int32_t)(cfg->dt_q32 >> 1), 31U));
 
     /* 6. control law of the phase */
     q30_t sn;

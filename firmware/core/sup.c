@@ -11,6 +11,16 @@ void sup_reset(sup_state_t *st)
     st->stale[2] = 0U;
     st->drive_off[0] = 0U;
     st->drive_off[1] = 0U;
+    for (unsigned j = 0; j < 2U; j++) {
+        st->q_prev[j] = 0U;
+        st->have_q[j] = false;
+    }
+    st->f_prev = 0;
+    st->have_f = false;
+    st->rate_acc = 0;
+    st->rate = 0;
+    st->watched = 0U;
+    st->lost = 0;
 }
 
 void sup_clear_fault(sup_state_t *st)
@@ -114,5 +124,83 @@ void sup_check_drive_on(const sup_config_t *cfg, sup_state_t *st, uint32_t tick,
         if (st->drive_off[j] > cfg->drive_off_ticks) {
             (void)sup_trip(st, SUP_FAULT_DRIVE_OFF, j, sat_u32(st->drive_off[j]), tick);
         }
+    }
+}
+
+void sup_check_force_sensor(const sup_config_t *cfg, sup_state_t *st, uint32_t tick,
+                            const int16_t raw[2], bool fresh)
+{
+    if (!fresh) {
+        return;
+    }
+    for (unsigned a = 0; a < 2U; a++) {
+        const int32_t r = (int32_t)raw[a];
+        if (r >= cfg->fs_sat || -r >= cfg->fs_sat) {
+            (void)sup_trip(st, SUP_FAULT_FORCE_SAT, a, r, tick);
+        }
+    }
+}
+
+void sup_check_enc_jump(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, const bang_t q[2],
+                        uint8_t fresh)
+{
+    for (unsigned j = 0; j < 2U; j++) {
+        if ((fresh & (1U << j)) == 0U) {
+            continue;
+        }
+        if (st->have_q[j]) {
+            const int32_t d = fix_bang_diff(q[j], st->q_prev[j]);
+            const uint32_t m = (d < 0) ? (uint32_t)0 - (uint32_t)d : (uint32_t)d;
+            if (m > cfg->enc_jump) {
+                (void)sup_trip(st, SUP_FAULT_ENC_JUMP, j, d, tick);
+            }
+        }
+        st->q_prev[j] = q[j];
+        st->have_q[j] = true;
+    }
+}
+
+void sup_check_force_rate(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, q16_t fmag,
+                          bool watch)
+{
+    const q16_t d = st->have_f ? fix_sub_sat(fmag, st->f_prev) : 0;
+    st->f_prev = fmag;
+    st->have_f = true;
+    if (!watch) {
+        st->rate_acc = 0;
+        st->rate = 0;
+        st->watched = 0U;
+        return;
+    }
+    st->rate_acc = fix_add_sat(st->rate_acc, fix_sub_sat(d, st->rate_acc >> cfg->rate_shift));
+    st->rate = st->rate_acc >> cfg->rate_shift;
+    if (st->watched < UINT32_MAX) {
+        st->watched++;
+    }
+    if (st->watched <= cfg->rate_settle) {
+        return;
+    }
+    if (st->rate > cfg->rate_max) {
+        (void)sup_trip(st, SUP_FAULT_COLLISION, 0U, st->rate, tick);
+    }
+    if (cfg->horizon > 0U && st->rate > 0) {
+        const int32_t pred =
+            fix_sat32((int64_t)fmag + (int64_t)st->rate * (int64_t)cfg->horizon);
+        if (pred > cfg->f_max) {
+            (void)sup_trip(st, SUP_FAULT_FORCE_PRED, 0U, pred, tick);
+        }
+    }
+}
+
+void sup_check_contact(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, bool tracking,
+                       bool contact, q24_t step)
+{
+    if (!tracking || contact) {
+        st->lost = 0;
+        return;
+    }
+    st->lost = fix_add_sat(st->lost, step);
+    if (st->lost > cfg->lost_dist) {
+        (void)sup_trip(st, SUP_FAULT_CONTACT_LOST, 0U, st->lost, tick);
     }
 }

@@ -31,6 +31,16 @@ typedef enum {
     SUP_FAULT_DRIVE_OFF = 12, /* a drive commanded on reports Enabled = 0 in more than
                                  drive_off_ticks consecutive fresh samples (lost commands: the
                                  drive's own watchdog switched it off); joint j; value = ticks */
+    SUP_FAULT_FORCE_SAT = 13,  /* a raw force count at or beyond fs_sat (the sensor's full scale:
+                                  the force is not known); axis j (0 x, 1 y); value = raw count */
+    SUP_FAULT_ENC_JUMP = 14,   /* a joint moved more between two fresh samples than enc_jump (a
+                                  multiple of qd_max·tick); joint j; value = the step (2^31 = π) */
+    SUP_FAULT_COLLISION = 15,  /* filtered d|F|/dt > rate_max (faster than any contour at the
+                                  task's speed explains); value = rate [N/tick] Q15.16 */
+    SUP_FAULT_FORCE_PRED = 16, /* |F| + rate·horizon > f_max: the limit would be crossed within
+                                  the horizon; value = the predicted |F| [N] Q15.16 */
+    SUP_FAULT_CONTACT_LOST = 17, /* tracking: the tip travelled more than lost_dist without
+                                    contact; value = that distance [m] Q7.24 */
 } sup_fault_t;
 
 typedef struct {
@@ -44,6 +54,13 @@ typedef struct {
     uint32_t drive_off_ticks; /* ≥ 1: fresh drive samples reporting Enabled = 0 while commanded
                                  on that are tolerated (the drive's answer lags the command by
                                  one tick; a late command may cost one more) */
+    int32_t fs_sat;       /* raw force counts: |raw| ≥ this trips FORCE_SAT (1..32768) */
+    uint32_t enc_jump;    /* largest joint step between two fresh samples (2^31 = π) */
+    q16_t rate_max;       /* largest filtered d|F|/dt [N/tick] Q15.16 */
+    uint8_t rate_shift;   /* the rate filter: first-order, time constant 2^rate_shift ticks */
+    uint32_t rate_settle; /* watched ticks before the rate and the prediction are armed */
+    uint32_t horizon;     /* prediction horizon [ticks] (0: no prediction) */
+    q24_t lost_dist;      /* tracking travel without contact that trips CONTACT_LOST [m] */
 } sup_config_t;
 
 typedef struct {
@@ -56,6 +73,14 @@ typedef struct {
     uint32_t stale[3];     /* consecutive ticks without a fresh sample: enc1, enc2, force */
     uint32_t drive_off[2]; /* consecutive fresh samples of drive j reporting Enabled = 0 while
                               it was commanded on */
+    bang_t q_prev[2];      /* the last fresh joint angle (enc_jump) */
+    bool have_q[2];
+    q16_t f_prev;          /* |F| of the previous tick */
+    bool have_f;
+    int32_t rate_acc;      /* the rate filter's state: rate · 2^rate_shift [N/tick] Q15.16 */
+    q16_t rate;            /* filtered d|F|/dt [N/tick] Q15.16 (0 while not watched) */
+    uint32_t watched;      /* consecutive ticks watched (saturates) */
+    q24_t lost;            /* tracking travel without contact so far [m] */
 } sup_state_t;
 
 void sup_reset(sup_state_t *st);       /* clears the latch and the counters */
@@ -88,5 +113,39 @@ void sup_check_torque(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, c
  */
 void sup_check_drive_on(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, uint8_t cmd_prev,
                         uint8_t reported, uint8_t fresh);
+
+/*
+ * sup_check_force_sensor: the raw counts of a fresh force sample (fresh: the force bit) must be
+ * below fs_sat in magnitude (a saturated sensor hides the true force). Every phase.
+ */
+void sup_check_force_sensor(const sup_config_t *cfg, sup_state_t *st, uint32_t tick,
+                            const int16_t raw[2], bool fresh);
+
+/*
+ * sup_check_enc_jump: a fresh joint angle (fresh: bit j) must lie within enc_jump of the
+ * previous fresh one; the first sample after sup_reset only initialises. Every phase.
+ * Scaling and overflow: the step is the signed binary-angle difference (modulo one turn).
+ */
+void sup_check_enc_jump(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, const bang_t q[2],
+                        uint8_t fresh);
+
+/*
+ * sup_check_force_rate: collision and prediction. The per-tick change of |F| is filtered
+ * (rate_acc += d − rate_acc >> rate_shift; rate = rate_acc >> rate_shift) in every watched
+ * tick (watch: the caller's phases, tracking, retract, return); an unwatched tick clears the
+ * filter and the count. From rate_settle watched ticks on: rate > rate_max trips COLLISION,
+ * fmag + rate·horizon > f_max trips FORCE_PRED (a falling force predicts nothing).
+ * Scaling and overflow: saturating Q15.16 sums; rate·horizon in 64 bits, clamped.
+ */
+void sup_check_force_rate(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, q16_t fmag,
+                          bool watch);
+
+/*
+ * sup_check_contact: while tracking without contact the tip's travel (step: this tick's, m
+ * Q7.24, ≥ 0) is summed; contact or another phase clears it; more than lost_dist trips
+ * CONTACT_LOST. Saturating sum.
+ */
+void sup_check_contact(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, bool tracking,
+                       bool contact, q24_t step);
 
 #endif /* SCARA_SUP_H */

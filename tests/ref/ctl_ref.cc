@@ -185,6 +185,10 @@ struct ctl_ref {
     double jd[2] = {0, 0}, jd_a = 0, jd_e[2] = {0, 0};
     double f_max, tau_max[2], qd_max, qmin[2], qmax[2];
     unsigned stale_max, wd_max, drive_off_max;
+    // the physical-fault checks (sup.h): saturation, encoder jump, collision, prediction, contact
+    int fs_sat = 32768;
+    double enc_jump = 1e9, rate_max = 1e9, lost_max = 1e9;  // [rad], [N/tick], [m]
+    unsigned rate_shift = 0, rate_settle = 0, horizon = 0;
     double vt_set, vt_step, fn_set, fn_step;
     double app_dir, app_speed, app_max_dist, app_f_contact;
     unsigned app_contact_ticks, trk_lost_ticks, trk_reapproach_max;
@@ -229,6 +233,10 @@ struct ctl_ref {
     uint32_t stale[3] = {0, 0, 0};
     uint32_t drive_off[2] = {0, 0};
     unsigned drive_cmd_last = 0;
+    double q_prev[2] = {0, 0};
+    bool have_q[2] = {false, false}, have_f = false;
+    double f_prev = 0, rate_acc = 0, lost = 0;
+    uint32_t watched = 0;
 
     void trip(int code)
     {
@@ -363,6 +371,13 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->stale_max = unsigned(p->sup_stale_ticks);
     r->wd_max = unsigned(p->sup_wd_ticks);
     r->drive_off_max = unsigned(p->sup_drive_off_ticks);
+    r->fs_sat = int(p->sup_fs_sat);
+    r->enc_jump = double(p->sup_enc_jump) * r->qd_max * r->dt;
+    r->rate_max = pv(p, PARAM_SUP_FN_RATE_MAX) * r->dt;
+    r->rate_shift = unsigned(p->sup_fn_rate_shift);
+    r->rate_settle = unsigned(p->sup_fn_rate_settle);
+    r->horizon = unsigned(p->sup_f_horizon);
+    r->lost_max = pv(p, PARAM_SUP_LOST_DIST);
     r->retrace = p->ret_retrace != 0;
     r->vt_set = pv(p, PARAM_VT_SET);
     // the set-point ramps advance by the configuration's per-tick steps (rounded to Q7.24 and
@@ -472,7 +487,18 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         q[j] = wrap_pi(r->zero[j] + 2 * kPi * double(r->pos[j]) / r->cpr);
         qd[j] = r->lp[j].step(r->vraw[j]);
     }
+    // an encoder that jumps: more than enc_jump between two fresh samples
+    for (int j = 0; j < 2; j++) {
+        if (!(in->fresh & (1u << j))) continue;
+        if (r->have_q[j] && std::fabs(wrap_pi(q[j] - r->q_prev[j])) > r->enc_jump) r->trip(SUP_FAULT_ENC_JUMP);
+        r->q_prev[j] = q[j];
+        r->have_q[j] = true;
+    }
     const bool ffresh = in->fresh & CTL_FRESH_FORCE;
+    // a saturated sensor
+    if (ffresh)
+        for (int a = 0; a < 2; a++)
+            if (std::abs(int(in->force_raw[a])) >= r->fs_sat) r->trip(SUP_FAULT_FORCE_SAT);
     if (ffresh) {
         r->fraw[0] = in->force_raw[0];
         r->fraw[1] = in->force_raw[1];
@@ -636,6 +662,31 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
         else if (in->fresh & b)
             r->drive_off[j]++;
         if (r->drive_off[j] > r->drive_off_max) r->trip(SUP_FAULT_DRIVE_OFF);
+    }
+    // collision (filtered d|F|/dt) and the predicted force; contact lost while tracking
+    {
+        const double d = r->have_f ? fmag - r->f_prev : 0.0;
+        r->f_prev = fmag;
+        r->have_f = true;
+        if (r->phase == CTL_PHASE_TRACK || r->phase == CTL_PHASE_RETRACT || r->phase == CTL_PHASE_RETURN) {
+            const double k = double(1u << r->rate_shift);
+            r->rate_acc += d - r->rate_acc / k;
+            const double rate = r->rate_acc / k;
+            r->watched++;
+            if (r->watched > r->rate_settle) {
+                if (rate > r->rate_max) r->trip(SUP_FAULT_COLLISION);
+                if (r->horizon > 0 && rate > 0 && fmag + rate * r->horizon > r->f_max) r->trip(SUP_FAULT_FORCE_PRED);
+            }
+        } else {
+            r->rate_acc = 0;
+            r->watched = 0;
+        }
+        if (r->phase != CTL_PHASE_TRACK || r->contact) {
+            r->lost = 0;
+        } else {
+            r->lost += V.norm() * r->dt;
+            if (r->lost > r->lost_max) r->trip(SUP_FAULT_CONTACT_LOST);
+        }
     }
 
     // control law

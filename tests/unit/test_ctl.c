@@ -101,6 +101,23 @@ static void steps(int n)
     }
 }
 
+/* Move the joints to q at most 2 mrad a tick (2 rad/s, under sup_qd_max) until there or a fault
+ * latches: a joint that is set somewhere else in one tick is an encoder jump (ENC_JUMP). */
+static void glide_to(double q0, double q1)
+{
+    const double q[2] = {q0, q1};
+    for (int k = 0; k < 100000 && (fabs(R.q[0] - q0) > 1e-12 || fabs(R.q[1] - q1) > 1e-12); k++) {
+        for (int j = 0; j < 2; j++) {
+            const double d = q[j] - R.q[j];
+            R.q[j] += d > 0.002 ? 0.002 : (d < -0.002 ? -0.002 : d);
+        }
+        step(CTL_CMD_NONE);
+        if (R.out.fault != SUP_FAULT_NONE) {
+            break;
+        }
+    }
+}
+
 /* Move the tip by (dx, dy) [m] over n ticks (IK, elbow +1). */
 static void move_tip(double dx, double dy, int n)
 {
@@ -422,11 +439,27 @@ static void fault_during_return(void **state)
     assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
     assert_int_equal(R.out.fault, SUP_FAULT_DRIVE);
     assert_int_equal(R.out.drive_enable, 0);
+    /* q2 set beyond q2_max = 165 deg in one tick: an encoder jump, which trips first */
     rig_defaults();
     to_return();
     steps(3);
-    R.q[1] = 3.0; /* beyond q2_max = 165 deg */
+    R.q[1] = 3.0;
     step(CTL_CMD_NONE);
+    assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
+    assert_int_equal(R.out.fault, SUP_FAULT_ENC_JUMP);
+    assert_int_equal(R.out.drive_enable, 0);
+    /* the same with ENC_JUMP out of the way (sup_enc_jump at its maximum, 0.3 rad a tick: q2
+     * taken there in steps of 0.25 rad) */
+    params_t p;
+    params_defaults(&p);
+    p.sup_enc_jump = 100;
+    rig_init(&R, &p);
+    to_return();
+    steps(3);
+    for (int k = 0; k < 20 && R.out.fault == SUP_FAULT_NONE; k++) {
+        R.q[1] = fmin(R.q[1] + 0.25, 3.0);
+        step(CTL_CMD_NONE);
+    }
     step(CTL_CMD_NONE);
     assert_int_equal(R.out.phase, CTL_PHASE_FAULT);
     assert_int_equal(R.out.drive_enable, 0);
@@ -734,8 +767,7 @@ static double ilc_two_runs(int enable)
     const double q0[2] = {R.q[0], R.q[1]};
     double second = 0;
     for (int run = 0; run < 2; run++) {
-        R.q[0] = q0[0];
-        R.q[1] = q0[1];
+        glide_to(q0[0], q0[1]);
         set_force_dir(0, 0);
         steps(100); /* the velocity estimate settles after the jump back */
         to_track();
@@ -819,8 +851,7 @@ static void ilc_two_runs_drive_off(uint8_t index, double *second, uint32_t *lear
     rig_init(&R, &p);
     const double q0[2] = {R.q[0], R.q[1]};
     for (int run = 0; run < 2; run++) {
-        R.q[0] = q0[0];
-        R.q[1] = q0[1];
+        glide_to(q0[0], q0[1]);
         set_force_dir(0, 0);
         steps(100);
         to_track();
@@ -882,8 +913,7 @@ static double ilc_fresh_run(uint8_t index, int lose)
     const double q0[2] = {R.q[0], R.q[1]};
     double second = -1;
     for (int run = 0; run < 2; run++) {
-        R.q[0] = q0[0];
-        R.q[1] = q0[1];
+        glide_to(q0[0], q0[1]);
         set_force_dir(0, 0);
         steps(100);
         to_track();

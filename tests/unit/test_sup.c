@@ -4,6 +4,7 @@
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <math.h>
 #include <stdint.h>
 #include <cmocka.h>
 
@@ -14,7 +15,9 @@ static sup_config_t cfg(void)
 {
     sup_config_t c = {fixconv_q16(60), {fixconv_q16(80), fixconv_q16(36)}, fixconv_q24(3),
                       {(int32_t)fixconv_bang(-2.9), (int32_t)fixconv_bang(0.17)},
-                      {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)}, 3U, 2U, 2U};
+                      {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)}, 3U, 2U, 2U,
+                      32440, (uint32_t)fixconv_bang(0.012), fixconv_q16(1.5), 3U, 300U, 20U,
+                      fixconv_q24(0.005)};
     return c;
 }
 
@@ -140,12 +143,197 @@ static void drive_on(void **state)
     assert_int_equal(st.joint, 1);
 }
 
+/* a tracking-like force: 20 N with a 3 N, 2 Hz ripple and the sensor noise's 0.05 N steps */
+static q16_t contour_force(unsigned k)
+{
+    const double t = k * 1e-3;
+    return fixconv_q16(20.0 + 3.0 * sin(2 * 3.14159265358979 * 2.0 * t) + ((k % 7U) < 3U ? 0.05 : -0.05));
+}
+
+static void force_sensor(void **state)
+{
+    (void)state;
+    const sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    /* a normal signal up to 64 N (below 99 % of the range) never trips */
+    for (int r = -32439; r <= 32439; r += 97) {
+        const int16_t raw[2] = {(int16_t)r, (int16_t)-r};
+        sup_check_force_sensor(&c, &st, 1, raw, true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    const int16_t sat[2] = {100, INT16_MIN};
+    sup_check_force_sensor(&c, &st, 2, sat, false); /* not fresh: not looked at */
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    sup_check_force_sensor(&c, &st, 3, sat, true);
+    assert_int_equal(st.fault, SUP_FAULT_FORCE_SAT);
+    assert_int_equal(st.joint, 1);
+    assert_int_equal(st.value, INT16_MIN);
+    assert_int_equal(st.tick_fault, 3);
+    sup_clear_fault(&st);
+    const int16_t pos[2] = {32440, 0};
+    sup_check_force_sensor(&c, &st, 4, pos, true);
+    assert_int_equal(st.fault, SUP_FAULT_FORCE_SAT);
+    assert_int_equal(st.joint, 0);
+}
+
+static void enc_jump(void **state)
+{
+    (void)state;
+    const sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    /* both joints at the velocity limit (3 rad/s: 0.003 rad a tick) across the ±π wrap */
+    bang_t q[2] = {fixconv_bang(3.1), fixconv_bang(-0.5)};
+    for (unsigned k = 0; k < 3000U; k++) {
+        sup_check_enc_jump(&c, &st, k, q, 0x03U);
+        q[0] += fixconv_bang(0.003);
+        q[1] -= fixconv_bang(0.003);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    /* a missed sample is no jump: the next fresh one is compared with the last fresh one */
+    q[1] -= fixconv_bang(0.5);
+    sup_check_enc_jump(&c, &st, 3000, q, 0x01U);
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    sup_check_enc_jump(&c, &st, 3001, q, 0x03U);
+    assert_int_equal(st.fault, SUP_FAULT_ENC_JUMP);
+    assert_int_equal(st.joint, 1);
+    assert_true(st.value < -(int32_t)c.enc_jump);
+    /* the first sample after a reset only initialises */
+    sup_reset(&st);
+    sup_check_enc_jump(&c, &st, 1, q, 0x03U);
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    q[0] += fixconv_bang(0.0125);
+    sup_check_enc_jump(&c, &st, 2, q, 0x03U);
+    assert_int_equal(st.fault, SUP_FAULT_ENC_JUMP);
+    assert_int_equal(st.joint, 0);
+}
+
+static void collision(void **state)
+{
+    (void)state;
+    const sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    /* the guarded move's contact step (not watched), then 10 s of contour force */
+    sup_check_force_rate(&c, &st, 0, 0, false);
+    sup_check_force_rate(&c, &st, 1, fixconv_q16(25), false);
+    for (unsigned k = 0; k < 10000U; k++) {
+        sup_check_force_rate(&c, &st, 2 + k, contour_force(k), true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    /* a step within the settle window does not trip */
+    sup_reset(&st);
+    sup_check_force_rate(&c, &st, 0, 0, true);
+    sup_check_force_rate(&c, &st, 1, fixconv_q16(30), true);
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    /* armed: a ramp of 5 N a tick from 20 N trips COLLISION within a few ticks, before 60 N */
+    sup_reset(&st);
+    unsigned k = 0;
+    for (; k < 400U; k++) {
+        sup_check_force_rate(&c, &st, k, fixconv_q16(20), true);
+    }
+    q16_t f = fixconv_q16(20);
+    while (st.fault == SUP_FAULT_NONE && k < 420U) {
+        f += fixconv_q16(5);
+        sup_check_force_rate(&c, &st, k++, f, true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_COLLISION);
+    assert_true(st.tick_fault <= 402U); /* 5 N (1 − (7/8)^n) > 1.5 N from n = 3 */
+    assert_true(st.value > c.rate_max);
+    /* leaving the watched phases clears the filter */
+    sup_check_force_rate(&c, &st, k, f, false);
+    assert_int_equal(st.rate, 0);
+}
+
+static void prediction(void **state)
+{
+    (void)state;
+    sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    /* a slow rise (1 N/s under rate_max: 1 mN a tick) up to 59.9 N: the prediction trips first,
+     * when |F| + rate · 20 ticks passes 60 N, i.e. before |F| does */
+    unsigned k = 0;
+    for (; k < 400U; k++) {
+        sup_check_force_rate(&c, &st, k, fixconv_q16(40), true);
+    }
+    q16_t f = fixconv_q16(40);
+    while (st.fault == SUP_FAULT_NONE && f < fixconv_q16(60)) {
+        f += fixconv_q16(1.2); /* 1200 N/s: under the 1500 N/s collision rate */
+        sup_check_force_rate(&c, &st, k++, f, true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_FORCE_PRED);
+    assert_true(f < fixconv_q16(60));
+    assert_true(st.value > c.f_max);
+    /* the contour force never predicts 60 N; a falling force predicts nothing */
+    sup_reset(&st);
+    for (k = 0; k < 10000U; k++) {
+        sup_check_force_rate(&c, &st, k, contour_force(k), true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    sup_reset(&st);
+    f = fixconv_q16(59);
+    for (k = 0; k < 400U; k++) {
+        sup_check_force_rate(&c, &st, k, f, true);
+    }
+    for (unsigned i = 0; i < 500U; i++) {
+        f -= fixconv_q16(0.1);
+        sup_check_force_rate(&c, &st, k++, f, true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    /* horizon 0: no prediction */
+    c.horizon = 0U;
+    c.rate_max = INT32_MAX;
+    sup_reset(&st);
+    f = 0;
+    for (k = 0; k < 400U; k++) {
+        f += fixconv_q16(0.14);
+        sup_check_force_rate(&c, &st, k, f, true);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+}
+
+static void contact_lost(void **state)
+{
+    (void)state;
+    const sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    const q24_t step = fixconv_q24(20e-6); /* 20 mm/s a tick */
+    /* contact lost for 200 ticks (4 mm), regained, again: below 5 mm, no trip; not tracking
+     * (the re-approach) does not count */
+    for (unsigned r = 0; r < 5U; r++) {
+        for (unsigned k = 0; k < 200U; k++) {
+            sup_check_contact(&c, &st, k, true, false, step);
+        }
+        sup_check_contact(&c, &st, 200, true, true, step);
+        for (unsigned k = 0; k < 1000U; k++) {
+            sup_check_contact(&c, &st, k, false, false, step);
+        }
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    unsigned k = 0;
+    while (st.fault == SUP_FAULT_NONE && k < 1000U) {
+        sup_check_contact(&c, &st, k++, true, false, step);
+    }
+    assert_int_equal(st.fault, SUP_FAULT_CONTACT_LOST);
+    /* 20 µm is 336 LSB of Q7.24 (20.03 µm): 250 · 336 LSB > 5 mm */
+    assert_int_equal(k, 250U);
+    assert_true(st.value > c.lost_dist);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(limits),
         cmocka_unit_test(inputs),
         cmocka_unit_test(drive_on),
+        cmocka_unit_test(force_sensor),
+        cmocka_unit_test(enc_jump),
+        cmocka_unit_test(collision),
+        cmocka_unit_test(prediction),
+        cmocka_unit_test(contact_lost),
     };
     return cmocka_run_group_tests_name("sup", tests, NULL, NULL);
 }

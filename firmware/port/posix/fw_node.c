@@ -824,7 +824,9 @@ static const char *fault_name(uint8_t f)
                                         "velocity",    "workspace",   "stale encoder",
                                         "stale force", "watchdog",    "drive",
                                         "tare",        "mode singular", "mode saturation",
-                                        "drive off"};
+                                        "drive off",   "force sensor saturated",
+                                        "encoder jump", "collision",  "force predicted",
+                                        "contact lost"};
     /* the values of sup_fault_t (sup.h) */
     return f < sizeof names / sizeof names[0] ? names[f] : "?";
 }
