@@ -102,6 +102,19 @@ const std::vector<Entry>& entries() {
       NUM("contact.damping", "N·s/m", 0, 1e5, 150, "[E] ≈ 0.05–0.1 damping ratio of the contact mode", "contact normal damping", c.contact_damping),
       NUM("contact.friction", "-", 0, 1, 0.005, "[E] ball bearing: rolling resistance only (paper §II)", "tangential friction coefficient", c.contact_friction),
       NUM("workspace.q2_margin_deg", "deg", 0, 90, 5, "[E] stay away from the stretched-arm singularity", "|q2| below this counts as unreachable", c.q2_margin_deg),
+      NUM("fault.bias_at_s", "s", -1, 1e5, -1, "fault injection (docs/plant.md)", "sensor bias step and drift from this plant time (< 0: off)", c.fault_bias_at_s),
+      NUM("fault.bias_step_x", "N", -65, 65, 0, "fault injection", "bias step, sensor x", c.fault_bias_step[0]),
+      NUM("fault.bias_step_y", "N", -65, 65, 0, "fault injection", "bias step, sensor y", c.fault_bias_step[1]),
+      NUM("fault.bias_drift_x", "N/s", -100, 100, 0, "fault injection", "bias drift from fault.bias_at_s, sensor x", c.fault_bias_drift[0]),
+      NUM("fault.bias_drift_y", "N/s", -100, 100, 0, "fault injection", "bias drift from fault.bias_at_s, sensor y", c.fault_bias_drift[1]),
+      NUM("fault.sat_at_s", "s", -1, 1e5, -1, "fault injection", "sensor output stuck at +full scale (x) from this plant time (< 0: off)", c.fault_sat_at_s),
+      NUM("fault.sat_for_s", "s", 0, 1e5, 0, "fault injection", "duration of the saturation (0: to the end)", c.fault_sat_for_s),
+      NUM("fault.enc_at_s", "s", -1, 1e5, -1, "fault injection", "encoder glitch from this plant time (< 0: off)", c.fault_enc_at_s),
+      INT("fault.enc_joint", "-", 1, 2, 1, "fault injection", "joint of the encoder glitch", c.fault_enc_joint),
+      INT("fault.enc_counts", "count", -1000000, 1000000, 0, "fault injection", "counts added to the reported encoder during the glitch", c.fault_enc_counts),
+      INT("fault.enc_ticks", "tick", 1, 1000000, 1, "fault injection", "samples the glitch lasts (1: one wrong sample)", c.fault_enc_ticks),
+      NUM("fault.obstacle_r", "m", 0, 0.05, 0, "fault injection", "hidden obstacle: disc of this radius centred on the workpiece surface (0: none; the workpiece's material)", c.fault_obstacle_r),
+      NUM("fault.obstacle_deg", "deg", -360, 360, 0, "fault injection", "the obstacle's surface point: the nearest to the ray from the workpiece centre in this direction (frame 0)", c.fault_obstacle_deg),
   };
   return t;
 }

@@ -68,6 +68,9 @@ struct Plant::Impl {
   // per drive, from the configuration (fixed after the constructor): the duty resolution and
   // the current loop's first-order step factor 1 - exp(-h / tau)
   double duty_step[2] = {0, 0}, current_step[2] = {0, 0};
+  // the hidden obstacle (fault.obstacle_r > 0): disc centre [m], frame 0
+  bool obstacle = false;
+  Vec2 obstacle_c{0, 0};
   ~Impl() {
     if (scratch) mj_deleteData(scratch);
     if (d) mj_deleteData(d);
@@ -102,6 +105,13 @@ Plant::Plant(const PlantConfig& cfg, const Workpiece* wp) : cfg_(cfg) {
   impl_->d = mj_makeData(m);
   impl_->scratch = mj_makeData(m);
   if (wp_) impl_->wp_bounds = wp_->feature_bounds();
+  if (cfg_.fault_obstacle_r > 0) {
+    if (!wp_) throw PlantError("plant config: fault.obstacle_r = " + fmt(cfg_.fault_obstacle_r) + " m: an obstacle needs a workpiece");
+    const double a = cfg_.fault_obstacle_deg * kPi / 180.0;
+    const Vec2 c = wp_->centre();
+    impl_->obstacle_c = wp_->nearest({c.x + std::cos(a), c.y + std::sin(a)}).point;
+    impl_->obstacle = true;
+  }
   for (int j = 0; j < 2; ++j) {
     impl_->duty_step[j] = std::ldexp(1.0, -(cfg_.drive[j].duty_bits - 1));
     impl_->current_step[j] = 1.0 - std::exp(-impl_->h / cfg_.drive[j].current_tau);
@@ -211,6 +221,14 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
     pen_max = 0;
     I.contacts.clear();
     if (wp_) wp_->contacts(tip, rb, I.contacts, &I.wp_bounds);
+    if (I.obstacle) {
+      const double ox = tip.x - I.obstacle_c.x, oy = tip.y - I.obstacle_c.y;
+      const double od = std::sqrt(ox * ox + oy * oy);
+      const double dist = od - cfg_.fault_obstacle_r;
+      if (dist < rb && od > 1e-9)
+        I.contacts.push_back({{I.obstacle_c.x + ox / od * cfg_.fault_obstacle_r, I.obstacle_c.y + oy / od * cfg_.fault_obstacle_r},
+                              {ox / od, oy / od}, dist});
+    }
     for (const Workpiece::Contact& ct : I.contacts) {
       double pen = rb - ct.distance;
       double pen_rate = -(tipv.x * ct.normal.x + tipv.y * ct.normal.y);
@@ -245,6 +263,11 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
     while (I.dsp_next <= I.t + 1e-15) {
       double a = I.substep_count == 0 ? 1.0 : 1.0 - (I.t - I.dsp_next) / h;
       double fi[2] = {I.f_prev[0] + a * (fs[0] - I.f_prev[0]), I.f_prev[1] + a * (fs[1] - I.f_prev[1])};
+      // a bias step and drift (fault.bias_*): the strain gauges' offset, before the DSP filter
+      if (cfg_.fault_bias_at_s >= 0 && I.dsp_next >= cfg_.fault_bias_at_s) {
+        for (int k2 = 0; k2 < 2; ++k2)
+          fi[k2] += cfg_.fault_bias_step[k2] + cfg_.fault_bias_drift[k2] * (I.dsp_next - cfg_.fault_bias_at_s);
+      }
       I.dsp->adc_sample(fi);
       ++I.dsp_count;
       I.dsp_next = I.dsp_phase + static_cast<double>(I.dsp_count) * I.dsp_period;
@@ -335,6 +358,18 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
   sample_.force[0] = I.dsp->out(0);
   sample_.force[1] = I.dsp->out(1);
   sample_.dsp_index = I.dsp->index();
+  // --- physical faults on what the nodes report (fault.*; plant time = tick / 1000)
+  {
+    const double ts = static_cast<double>(sample_.tick) * 1e-3;
+    if (cfg_.fault_sat_at_s >= 0 && ts >= cfg_.fault_sat_at_s &&
+        (cfg_.fault_sat_for_s <= 0 || ts < cfg_.fault_sat_at_s + cfg_.fault_sat_for_s))
+      sample_.force[0] = INT16_MAX;
+    if (cfg_.fault_enc_at_s >= 0 && ts >= cfg_.fault_enc_at_s &&
+        ts < cfg_.fault_enc_at_s + cfg_.fault_enc_ticks * 1e-3 - 1e-9) {
+      uint32_t& e = sample_.enc[cfg_.fault_enc_joint - 1];
+      e = static_cast<uint32_t>(static_cast<int64_t>(e) + cfg_.fault_enc_counts);
+    }
+  }
   // --- ground truth at the SYNC (contact quantities from the last substep)
   GroundTruth& g = truth_;
   g.t = I.t;

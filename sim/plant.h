@@ -95,6 +95,19 @@ struct PlantConfig {
   double contact_friction;   // [-] tangential friction coefficient of the ball bearing
   // workspace
   double q2_margin_deg;      // [deg] |q2| below this is treated as unreachable (singular)
+  // physical faults (docs/plant.md "Physical faults"; a time < 0 = the fault is off).  Times are
+  // plant time [s] (tick / 1000).
+  double fault_bias_at_s;        // [s] sensor bias step (and drift) from this time
+  double fault_bias_step[2];     // [N] bias step, sensor frame x, y
+  double fault_bias_drift[2];    // [N/s] bias drift from fault_bias_at_s, sensor frame x, y
+  double fault_sat_at_s;         // [s] sensor output stuck at +full scale (x axis) from this time
+  double fault_sat_for_s;        // [s] ... for this long (0: until the end)
+  double fault_enc_at_s;         // [s] encoder glitch: counts added to the reported encoder
+  int fault_enc_joint;           // [-] joint 1 or 2
+  int fault_enc_counts;          // [count] counts added (signed)
+  int fault_enc_ticks;           // [tick] samples affected (1: one wrong sample)
+  double fault_obstacle_r;       // [m] hidden obstacle: a disc of this radius (0: none) centred on
+  double fault_obstacle_deg;     // [deg] the surface point in this direction from the workpiece centre
 
   static PlantConfig defaults();
 };

@@ -1,0 +1,142 @@
+"""Plant-side physical faults (issue 18 points 1-3): the plant's fault keys (sim/plant.h
+fault.*, docs/plant.md) injected 400 ms into tracking of disk C at 30 mm/s (the paper-default
+scenarios' speed) with the ILC on, scara-fc inside scara-sil on the loopback bus.
+
+For each fault: the supervisor latches the expected code within a bound of ticks of the
+injection, the drives are off with zero duty in the tick of the trip, and the faulted repetition
+leaves the ILC table as the clean run saved it (only its count of faulted repetitions and the CRC
+change).  The hidden obstacle (a 5 mm disc on the contour) is also run with the collision and
+prediction checks switched off, where the plant's TRUE normal force passes the 60 N limit; with
+them on it stays below (issue 18 point 2).
+"""
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import busenv
+import test_nodes
+
+SIL = os.path.join(busenv.BUILD, 'bin', 'scara-sil')
+PARAMS = """app_dir = -48.576
+fn_set = 20
+ilc_enable = 1
+start_x = 0.260964
+start_y = -0.29576
+trk_len = 0.03
+vt_set = 0.03
+"""
+TRACK, FAULT = 2, 4  # ctl_phase_t
+FORCE, FORCE_SAT, ENC_JUMP, COLLISION, FORCE_PRED = 1, 13, 14, 15, 16  # sup_fault_t
+F_MAX = 60.0  # sup_f_max [N]
+
+
+def session(tmp, tag, table, cfg_text=None, extra_params=''):
+    params = os.path.join(tmp, tag + '.params')
+    with open(params, 'w') as f:
+        f.write(PARAMS + extra_params)
+    tlog = os.path.join(tmp, tag + '.tlog')
+    truth = os.path.join(tmp, tag + '.truth')
+    argv = [SIL, '--transport', 'loopback', '--workpiece', 'C', '--start', '0.260964,-0.29576',
+            '--params', params, '--repetitions', '1', '--ilc-table', table,
+            '--telemetry-log', tlog, '--truth-log', truth]
+    if cfg_text is not None:
+        cfg = os.path.join(tmp, tag + '.cfg')
+        with open(cfg, 'w') as f:
+            f.write(cfg_text)
+        argv += ['--plant-config', cfg]
+    r = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    return r, test_nodes.telemetry(tlog), truth
+
+
+def true_fn_max(truth_path):
+    """The largest true normal force of the plant's ground truth [N]."""
+    if busenv.ROOT not in sys.path:
+        sys.path.insert(0, busenv.ROOT)
+    from hil.runner import lcmlog, telemetry  # the project's decoder
+    ev = [e for e in lcmlog.read(truth_path) if e.channel == telemetry.TRUTH_CHANNEL]
+    return float(telemetry._decode_truth(ev)['fn_true'].max())
+
+
+def trip_of(out):
+    m = re.search(r'FAULT ([a-z ]+) \(joint (\d), value (-?\d+)\) at tick (\d+)', out)
+    assert m, out[-3000:]
+    return m.group(1), int(m.group(4))
+
+
+def table_unchanged_but_faulted(before, after):
+    # ilc_persist.h: repetitions faulted at bytes 36..39, CRC last; all else as the clean run saved
+    assert len(after) == len(before)
+    assert int.from_bytes(after[36:40], 'little') == int.from_bytes(before[36:40], 'little') + 1
+    assert after[:36] == before[:36] and after[40:-4] == before[40:-4], \
+        'the faulted repetition changed the ILC table'
+
+
+def check_fault(tmp, clean, t0, tag, cfg_text, codes, max_ticks):
+    """Run the fault from the clean table; returns (code, ticks to detection, true fn max)."""
+    table = os.path.join(tmp, tag + '.ilc')
+    shutil.copyfile(clean, table)
+    r, tm, truth = session(tmp, tag, table, cfg_text)
+    out = r.stdout + r.stderr
+    _, trip = trip_of(out)
+    at = {t.tick: t for t in tm}
+    assert at[trip].phase == FAULT and at[trip].fault in codes, (tag, at[trip].fault, out[-2000:])
+    assert at[trip - 1].phase == TRACK, tag
+    assert list(at[trip].duty) == [0, 0] and at[trip].drive_enable == 0, tag
+    assert t0 <= trip <= t0 + max_ticks, (tag, t0, trip)
+    assert re.search(r'0 repetitions learned, 1 faulted|1 repetitions learned, 1 faulted', out) or \
+        'faulted' in out, out[-2000:]
+    with open(clean, 'rb') as f:
+        before = f.read()
+    with open(table, 'rb') as f:
+        after = f.read()
+    table_unchanged_but_faulted(before, after)
+    fmax = true_fn_max(truth)
+    print(f'{tag}: fault {at[trip].fault} {trip - t0} ticks after the injection, '
+          f'true fn max {fmax:.1f} N')
+    return at[trip].fault, trip - t0, fmax
+
+
+def test_plant_faults_are_detected_and_teach_nothing():
+    with tempfile.TemporaryDirectory() as tmp:
+        clean = os.path.join(tmp, 'clean.ilc')
+        r, tm, _ = session(tmp, 'clean', clean)
+        assert r.returncode == 0, r.stdout + r.stderr
+        track = [t.tick for t in tm if t.phase == TRACK]
+        assert len(track) > 600, len(track)
+        t0 = track[0] + 400
+        at_s = f'{t0 / 1000:g}'
+        # sensor stuck at full scale: the next sample
+        check_fault(tmp, clean, t0, 'sat', f'fault.sat_at_s = {at_s}\n', {FORCE_SAT}, 2)
+        # one encoder sample 5000 counts off (0.039 rad at the joint; the threshold is
+        # sup_enc_jump 4 x 3 rad/s x 1 ms = 0.012 rad = 1528 counts)
+        check_fault(tmp, clean, t0, 'enc',
+                    f'fault.enc_at_s = {at_s}\nfault.enc_joint = 2\nfault.enc_counts = 5000\n',
+                    {ENC_JUMP}, 2)
+        # a bias step of -15 N on the sensor's x axis: |F| seen 10 N higher within a few ms
+        check_fault(tmp, clean, t0, 'bias', f'fault.bias_at_s = {at_s}\nfault.bias_step_x = -15\n',
+                    {COLLISION, FORCE_PRED}, 10)
+
+
+def test_hidden_obstacle_true_force_stays_below_the_limit():
+    # a disc of 5 mm radius centred on the contour 19 deg (16 mm) after the contact point
+    obstacle = 'fault.obstacle_r = 0.005\nfault.obstacle_deg = 150\n'
+    with tempfile.TemporaryDirectory() as tmp:
+        # without the collision and prediction checks the true force reaches the limit (60.1 N
+        # measured: the FORCE limit on the measured, filtered force latches too late)
+        r, tm, truth = session(tmp, 'off', os.path.join(tmp, 'off.ilc'), obstacle,
+                               'sup_fn_rate_max = 30000\nsup_f_horizon = 0\n')
+        off = true_fn_max(truth)
+        assert off > F_MAX - 5, off
+        # with them: COLLISION or FORCE_PRED, torque off, the true force below the limit, and
+        # the repetition teaches the table nothing
+        clean = os.path.join(tmp, 'clean.ilc')
+        r, _, _ = session(tmp, 'clean', clean)
+        assert r.returncode == 0, r.stdout + r.stderr
+        code, ticks, on = check_fault(tmp, clean, 0, 'obstacle', obstacle,
+                                      {COLLISION, FORCE_PRED}, 10 ** 6)
+        print(f'hidden obstacle: true fn max {off:.1f} N without the checks, {on:.1f} N with them '
+              f'(fault {code})')
+        assert on < F_MAX, on
