@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import shlex
 
+from . import scenario
 from .params import ROOT
 
 BINARIES = {"firmware": ("bin/scara-fc", "SCARA_FIRMWARE"),
@@ -26,6 +27,7 @@ F_TELEMETRY = "telemetry.lcmlog"
 F_TRUTH = "truth.lcmlog"
 F_CANDUMP = "bus.candump"
 F_WORKPIECE = "workpiece.wp"
+F_PLANT_CFG = "plant.cfg"  # written when the scenario has plant faults: plant.config + fault.* keys
 
 
 def command(role: str, build: str) -> tuple[list[str], str | None]:
@@ -170,10 +172,36 @@ def firmware_args(sc, session: str) -> list[str]:
     return a
 
 
+def plant_config_file(sc, session: str) -> str | None:
+    """The plant parameter file of the session: plant.config as it is, or, with plant faults
+    ([[faults]] of scenario.PLANT_FAULTS), session/plant.cfg: plant.config's lines (a relative
+    model path made absolute: relative paths are the file's own) and the faults' fault.* lines."""
+    lines = scenario.plant_fault_lines(sc.faults)
+    cfg = sc.plant.get("config")
+    if not lines:
+        return cfg
+    text = [f"# plant parameters of session {sc.name}: plant.config and the scenario's plant faults"]
+    if cfg:
+        base = os.path.dirname(os.path.abspath(cfg))
+        with open(cfg, encoding="utf-8") as fh:
+            for ln in fh.read().splitlines():
+                k, eq, v = ln.partition("=")
+                val = v.split("#", 1)[0].strip()
+                if eq and k.strip() == "model.scara" and val and not val.startswith("/"):
+                    ln = f"model.scara = {os.path.join(base, val)}"
+                text.append(ln)
+    text += lines
+    path = os.path.join(session, F_PLANT_CFG)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(text) + "\n")
+    return path
+
+
 def plant_args(sc, session: str) -> list[str]:
     a = workpiece_args(sc, session) + ["--truth-log", os.path.join(session, F_TRUTH)]
-    if sc.plant.get("config"):
-        a += ["--plant-config", sc.plant["config"]]  # in place: its relative paths are its own
+    cfg = plant_config_file(sc, session)
+    if cfg:
+        a += ["--plant-config", cfg]  # plant.config in place: its relative paths are its own
     st = sc.start
     if st["x_mm"] is not None:
         a += ["--start", f"{st['x_mm'] / 1000.0:g},{st['y_mm'] / 1000.0:g}"]

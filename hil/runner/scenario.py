@@ -36,9 +36,15 @@ CONTROLLER_MODES = (
 CH5_MODES = ("passivity", "adaptive", "output_feedback", "regulator", "output_feedback_linear")
 TIMING_MODES = ("lockstep", "realtime")
 FAULT_KINDS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware",
-               "corrupt_crc", "stale_counter", "drop_frame")
+               "corrupt_crc", "stale_counter", "drop_frame",
+               "sensor_bias_step", "sensor_drift", "sensor_saturation", "encoder_glitch", "obstacle")
 PROCESS_FAULTS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware")
 FRAME_FAULTS = ("corrupt_crc", "stale_counter", "drop_frame")
+# physical faults of the plant (its fault.* parameters, docs/plant.md), and the keys each takes
+PLANT_FAULTS = {"sensor_bias_step": ("at_s", "fx", "fy"), "sensor_drift": ("at_s", "fx", "fy"),
+                "sensor_saturation": ("at_s", "duration_s"),
+                "encoder_glitch": ("at_s", "joint", "counts", "samples"),
+                "obstacle": ("radius_mm", "at_deg")}
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 
 
@@ -181,6 +187,22 @@ SCHEMA: dict[str, dict[str, Field]] = {
                        doc="DBC frame name of a frame fault (corrupt_crc, stale_counter, drop_frame)"),
         "every": Field("int", 1, lo=1, hi=10**6, doc="a frame fault hits every N-th frame"),
         "count": Field("int", 0, lo=0, hi=10**6, doc="frame fault: number of hits (0 = unlimited)"),
+        "fx": Field("float", 0.0, lo=-65, hi=65,
+                    doc="sensor_bias_step: the step [N], sensor_drift: the drift [N/s], on the "
+                        "sensor's x axis (the force ON the probe), from at_s"),
+        "fy": Field("float", 0.0, lo=-65, hi=65, doc="see fx, the y axis"),
+        "duration_s": Field("float", 0.0, lo=0, hi=1e5, unit="s",
+                            doc="sensor_saturation: how long the x output is stuck at +full scale (0: to the end)"),
+        "joint": Field("int", 1, lo=1, hi=2, doc="encoder_glitch: the joint"),
+        "counts": Field("int", 0, lo=-10**6, hi=10**6,
+                        doc="encoder_glitch: counts added to the reported motor encoder"),
+        "samples": Field("int", 1, lo=1, hi=10**6, doc="encoder_glitch: samples it lasts (1: one wrong sample)"),
+        "radius_mm": Field("float", 5.0, lo=0, hi=50, lo_open=True, unit="mm",
+                           doc="obstacle: a hidden disc of this radius (the workpiece's material), "
+                               "there from the start, centred on the contour"),
+        "at_deg": Field("float", 0.0, lo=-360, hi=360, unit="deg",
+                        doc="obstacle: where: the contour point nearest the ray from the workpiece "
+                            "centre in this direction (frame 0)"),
     },
     "limits": {
         "max_rms_fn_last_n": Field("float", FIRMWARE_DEFAULT, lo=0, unit="N",
@@ -392,6 +414,9 @@ def _check_workpiece(chk: _Checker, wp: dict, base_dir: str) -> dict:
     return wp
 
 
+_BUS_FAULT_KEYS = ("kind", "at_s", "frame", "every", "count")  # process and frame faults
+
+
 def _check_faults(chk: _Checker, faults: Any, frames: set[str] | None) -> list:
     if not isinstance(faults, list):
         chk.fail("faults", f"must be an array of tables ([[faults]]), got {_fmt(faults)}")
@@ -419,6 +444,11 @@ def _check_faults(chk: _Checker, faults: Any, frames: set[str] | None) -> list:
             if frames is not None and ff["frame"] not in frames:
                 chk.fail(f"{name}.frame", f"value {_fmt(ff['frame'])} is not a frame of the DBC; "
                                           f"allowed: {', '.join(sorted(frames))}")
+        elif ff["kind"] in PLANT_FAULTS:
+            for k in f:
+                if k != "kind" and k not in PLANT_FAULTS[ff["kind"]]:
+                    chk.fail(f"{name}.{k}", f"not allowed for kind = {ff['kind']!r}; its keys: "
+                                            f"{', '.join(PLANT_FAULTS[ff['kind']])}")
         else:
             for k in ("frame",):
                 if ff[k] is not None:
@@ -426,7 +456,44 @@ def _check_faults(chk: _Checker, faults: Any, frames: set[str] | None) -> list:
             for k in ("every", "count"):
                 if k in f:
                     chk.fail(f"{name}.{k}", f"not allowed for kind = {ff['kind']!r} (a process fault happens once, at at_s)")
+        if ff["kind"] not in PLANT_FAULTS:
+            for k in f:
+                if k not in _BUS_FAULT_KEYS:
+                    chk.fail(f"{name}.{k}", f"not allowed for kind = {ff['kind']!r} (a key of the "
+                                            f"plant faults: {', '.join(PLANT_FAULTS)})")
+            ff = {k: v for k, v in ff.items() if k in _BUS_FAULT_KEYS}
+        else:
+            ff = {k: v for k, v in ff.items() if k == "kind" or k in PLANT_FAULTS[ff["kind"]]}
         out.append(ff)
+    # one plant parameter set per fault: a kind once (bias step and drift share the bias keys)
+    seen: dict[str, int] = {}
+    for i, ff in enumerate(out):
+        k = ff["kind"]
+        if k in PLANT_FAULTS:
+            g = "sensor_bias" if k in ("sensor_bias_step", "sensor_drift") else k
+            if g in seen:
+                chk.fail(f"faults[{i}].kind", f"value {k!r}: a second {g} fault (faults[{seen[g]}] is "
+                                              f"one); the plant takes one of each")
+            seen[g] = i
+    return out
+
+
+def plant_fault_lines(faults: list) -> list[str]:
+    """The plant parameter lines (fault.* keys, docs/plant.md) of a scenario's plant faults."""
+    out = []
+    for f in faults:
+        k = f["kind"]
+        if k in ("sensor_bias_step", "sensor_drift"):
+            what = "step" if k == "sensor_bias_step" else "drift"
+            out += [f"fault.bias_at_s = {f['at_s']:g}", f"fault.bias_{what}_x = {f['fx']:g}",
+                    f"fault.bias_{what}_y = {f['fy']:g}"]
+        elif k == "sensor_saturation":
+            out += [f"fault.sat_at_s = {f['at_s']:g}", f"fault.sat_for_s = {f['duration_s']:g}"]
+        elif k == "encoder_glitch":
+            out += [f"fault.enc_at_s = {f['at_s']:g}", f"fault.enc_joint = {f['joint']}",
+                    f"fault.enc_counts = {f['counts']}", f"fault.enc_ticks = {f['samples']}"]
+        elif k == "obstacle":
+            out += [f"fault.obstacle_r = {f['radius_mm'] / 1000.0:g}", f"fault.obstacle_deg = {f['at_deg']:g}"]
     return out
 
 
