@@ -408,7 +408,8 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
     gain_check(sc, out, say)
     roles = ["sil"] if sc.transport_kind == "loopback" else ["plant", "firmware"]
     cmds = {r: procs.command(r, build_dir) for r in roles}
-    targets = sorted({t for _, t in cmds.values() if t} | {t for _, t in inputs.tools(sc, build_dir) if t})
+    targets = sorted({t for _, t in cmds.values() if t} | {t for _, t in inputs.tools(sc, build_dir) if t} |
+                     ({os.path.join(build_dir, procs.PIL_IMAGE)} if sc.controller.get("target") == "pil" else set()))
     if not no_build:
         build(targets, build_dir, os.path.join(out, "build.log"), quiet)
     # the plant's and the firmware's own checks of the input files, before any process starts:
@@ -441,7 +442,7 @@ def run_session(sc, out: str, build_dir: str, no_build: bool, force: bool, quiet
         if r in ("plant", "sil"):
             argv += procs.plant_args(sc, out)
         if r in ("firmware", "sil"):
-            argv += procs.firmware_args(sc, out)
+            argv += procs.firmware_args(sc, out, build_dir)
         argv += procs.fault_args(sc, frame_senders(), r)
         argv += procs.rt_args(sc, r)
         argv += procs.live_args(sc, r, live, live_every)

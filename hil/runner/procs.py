@@ -163,13 +163,32 @@ def rt_args(sc, role: str) -> list[str]:
     return ["--rt-priority", str(max(1, p - 1) if role == "plant" else p)]
 
 
-def firmware_args(sc, session: str) -> list[str]:
+def firmware_args(sc, session: str, build: str = "build") -> list[str]:
     a = ["--params", os.path.join(session, F_PARAMS),
          "--repetitions", str(sc.task["repetitions"]),
          "--ilc-table", os.path.join(session, F_ILC),
          "--telemetry-log", os.path.join(session, F_TELEMETRY),
          "--candump", os.path.join(session, F_CANDUMP)]
+    if sc.controller.get("target") == "pil":
+        a += ["--pil", pil_command(build), "--pil-stats", os.path.join(session, F_PIL)]
     return a
+
+
+# processor-in-the-loop (controller.target = "pil", docs/pil.md): the target image and the
+# emulator; the image's UART0 is QEMU's stdio (no monitor, no mux: the link is binary), the
+# semihosting console goes to stderr (the firmware's log)
+PIL_IMAGE = "cortex-m/scara-fc-pil.elf"
+F_PIL = "pil.json"
+
+
+def pil_command(build: str) -> str:
+    """The target's command line; SCARA_PIL_CMD overrides it (IMAGE in it = the image's path)."""
+    image = os.path.join(ROOT, build, PIL_IMAGE)
+    if os.environ.get("SCARA_PIL_CMD"):
+        return os.environ["SCARA_PIL_CMD"].replace("IMAGE", shlex.quote(image))
+    return ("qemu-system-arm -M mps2-an386 -display none -monitor none -chardev stdio,id=pil,signal=off "
+            "-serial chardev:pil -semihosting-config enable=on,target=native -icount shift=0 "
+            f"-kernel {shlex.quote(image)}")
 
 
 def plant_config_file(sc, session: str) -> str | None:

@@ -128,6 +128,12 @@ SCHEMA: dict[str, dict[str, Field]] = {
                                 "The conditions are sufficient, not necessary (docs/modes5.md)"),
         "params": Field("table", {}, doc="overrides of the firmware's parameter table: "
                                           "name = number; checked by the firmware's loader"),
+        "target": Field("choice", "host", choices=("host", "pil"),
+                        doc="where the control core runs: `host` = in the firmware process; `pil` = "
+                            "processor-in-the-loop, on an emulated Cortex-M4 (qemu-system-arm -M "
+                            "mps2-an386 -icount shift=0) behind its serial port, the bus node staying "
+                            "on the host (scara-fc --pil); lockstep only; the instruction counts per "
+                            "tick go to pil.json (docs/pil.md)"),
     },
     "task": {
         "force_n": Field("float", 20.0, lo=0, hi=60, lo_open=True, unit="N",
@@ -607,6 +613,9 @@ def parse(text: str, path: str = "<scenario>", frames: set[str] | None = None,
     if sec["controller"]["mode"] != "hybrid" and ilc["enabled"] and "ilc" in raw and "enabled" in raw["ilc"]:
         chk.fail("ilc.enabled", f"value true is not allowed with controller.mode = "
                                 f"{sec['controller']['mode']!r}; the ILC runs with mode 'hybrid' only")
+    if sec["controller"]["target"] == "pil" and sec["timing"]["mode"] != "lockstep":
+        chk.fail("controller.target", f"value 'pil' is not allowed with timing.mode = "
+                                      f"{sec['timing']['mode']!r}; processor-in-the-loop runs in lockstep only")
     if sec["controller"]["mode"] != "hybrid":
         ilc["enabled"] = False
     faults = _check_faults(chk, raw.get("faults", []), frames)

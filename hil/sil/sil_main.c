@@ -24,7 +24,7 @@ static const char *const plant_only[] = {"--workpiece", "--workpiece-pose", "--s
 static const char *const fw_only[] = {"--params", "--repetitions", "--ilc-table",
                                       "--telemetry-log", "--publish", "--candump", "--log-epoch-us",
                                       "--rt-deadline-us", "--rep-timeout-s", "--max-ticks", "--wait-ms",
-                                      "--mode", NULL}; /* --rt-priority: both threads */
+                                      "--mode", "--pil", "--pil-stats", NULL}; /* --rt-priority: both threads */
 static const char *const embedded[] = {NULL}; /* non-NULL: no signal handlers of their own */
 
 static int in_list(const char *a, const char *const *l)

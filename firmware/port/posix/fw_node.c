@@ -33,6 +33,7 @@
 #include "ilc_file.h"
 #include "params_file.h"
 #include "params_gen.h"
+#include "pil_link.h"
 #include "rtsched.h"
 #include "scara_telemetry_t.h"
 #include "transport.h"
@@ -83,6 +84,7 @@ typedef struct {
     int64_t log_epoch_us; /* --log-epoch-us: lockstep candump time base, or -1 (the start) */
     int lockstep;
     int check_params; /* --check-params: validate the parameter file and exit */
+    const char *pil, *pil_stats; /* --pil CMD: ctl_step on a target (pil_link.h), --pil-stats */
     hil_fault_t faults[HIL_MAX_FAULTS];
     int n_faults;
 } opts_t;
@@ -132,6 +134,7 @@ typedef struct {
     double exec_us, jitter_us, exec_max_us, jitter_max_us;
     double exec_sum_us;
     hil_lat_t wake; /* real time: wake-up latency of each tick against its ideal instant */
+    pil_link_t *pil; /* --pil: the control core runs on the target (docs/pil.md) */
 } node_t;
 
 /* ---- command line ---------------------------------------------------------------------------- */
@@ -182,6 +185,10 @@ static void usage(FILE *f, const char *prog)
             "                        context switch, not a wake-up on another CPU (docs/bus.md)\n"
             "  --rep-timeout-s S     simulated seconds one run may take before giving up (600)\n"
             "  --max-ticks N         stop after N ticks (0 = no limit)\n"
+            "  --pil CMD             processor-in-the-loop: the control core runs on a target\n"
+            "                        started as /bin/sh -c CMD, its serial link on CMD's\n"
+            "                        stdin/stdout (docs/pil.md); the bus stays here\n"
+            "  --pil-stats FILE      with --pil: the target's instruction counts as JSON\n"
             "  --help                this text\n"
             "Exit status: 0 normal end, 1 failure, 2 bad command line or configuration.\n",
             prog, hil_transport_usage());
@@ -354,6 +361,10 @@ static int parse_args(int argc, char **argv, const char *const *foreign, opts_t 
                 return 2;
             }
             o->rep_timeout_s = d;
+        } else if (strcmp(a, "--pil") == 0) {
+            o->pil = v;
+        } else if (strcmp(a, "--pil-stats") == 0) {
+            o->pil_stats = v;
         } else if (strcmp(a, "--max-ticks") == 0) {
             if (parse_u64(v, UINT64_MAX, &o->max_ticks) != 0) {
                 fprintf(stderr, "%s: --max-ticks '%s': expected a non-negative integer\n", prog, v);
@@ -953,6 +964,15 @@ static int bring_up(node_t *n)
 
 /* ---- the ILC table file ------------------------------------------------------------------------ */
 
+/* --pil: the learner's state (ctl_state_t's union) travels to and from the target */
+#define LEARNER_SIZE(st) (sizeof (st)->ilc > sizeof (st)->ilc_path ? sizeof (st)->ilc : sizeof (st)->ilc_path)
+
+/* ctl_ilc_committing, of the target's state under --pil */
+static bool committing(const node_t *n, const ctl_config_t *cfg, const ctl_state_t *st)
+{
+    return n->pil != NULL ? pil_committing(n->pil) : ctl_ilc_committing(cfg, st);
+}
+
 /* At start, after ctl_init: an absent file → learning starts from zero; a refused one is moved
  * aside by ilc_file_load (state left empty, learning starts from zero) and the reason printed. */
 static void ilc_table_load(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
@@ -977,13 +997,22 @@ static void ilc_table_load(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
     }
     fflush(stdout);
     n->ilc_io = 1;
+    if (n->pil != NULL && pil_learner_put(n->pil, &st->ilc, LEARNER_SIZE(st), msg, sizeof msg) != 0) {
+        fprintf(stderr, "scara-fc: ILC table %s: %s\n", n->o.ilc_table, msg);
+        n->ilc_io = 0;
+    }
 }
 
 /* After a repetition, once its end is merged (never while ilc_committing). */
-static void ilc_table_save(node_t *n, const ctl_config_t *cfg, const ctl_state_t *st, uint32_t rep)
+static void ilc_table_save(node_t *n, const ctl_config_t *cfg, ctl_state_t *st, uint32_t rep)
 {
     char msg[1024];
     n->ilc_save_pending = 0;
+    if (n->pil != NULL && pil_learner_get(n->pil, &st->ilc, LEARNER_SIZE(st), msg, sizeof msg) != 0) {
+        fprintf(stderr, "scara-fc: repetition %u: ILC table not saved: %s\n", rep, msg);
+        n->ilc_save_errors++;
+        return;
+    }
     const bool path = cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH;
     const ilc_file_status_t s =
         path ? ilc_path_file_save(n->o.ilc_table, &cfg->ilc_path, &st->ilc_path, msg, sizeof msg)
@@ -1064,6 +1093,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
     }
     const long period_us = (long)cfg->tick_us;
     int rc = 0;
+    char err[512];
     for (n->tick = 0;; n->tick++) {
         if (g_stop) {
             fprintf(stderr, "scara-fc: stopped by signal at tick %" PRIu64 "\n", n->tick);
@@ -1190,7 +1220,13 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
             fflush(stdout);
         }
         ctl_outputs_t out;
-        ctl_step(cfg, st, &in, &out);
+        if (n->pil == NULL) {
+            ctl_step(cfg, st, &in, &out);
+        } else if (pil_step(n->pil, &in, &out, err, sizeof err) != 0) {
+            fprintf(stderr, "scara-fc: tick %" PRIu64 ": %s\n", n->tick, err);
+            rc = 1;
+            break;
+        }
         n->exec_us = (double)(now_mono_us() - t_step);
         n->exec_sum_us += n->exec_us;
         if (n->exec_us > n->exec_max_us) {
@@ -1264,7 +1300,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         }
         last_phase = out.phase;
         /* the ILC table after each repetition, once its end is merged into the tables */
-        const int save_now = n->ilc_save_pending && !ctl_ilc_committing(cfg, st);
+        const int save_now = n->ilc_save_pending && !committing(n, cfg, st);
         /* after the last repetition: as soon as its table is saved (the merge of its end takes
          * a few idle ticks when it ended in a fault) */
         const int last = quit || (finishing && (!n->ilc_save_pending || save_now)) ||
@@ -1320,7 +1356,7 @@ static int run(node_t *n, const ctl_config_t *cfg, ctl_state_t *st)
         }
     }
     if (n->ilc_save_pending) {
-        if (!ctl_ilc_committing(cfg, st)) {
+        if (!committing(n, cfg, st)) {
             ilc_table_save(n, cfg, st, rep);
         } else {
             fprintf(stderr, "scara-fc: ILC table %s not saved: the end of repetition %u was still "
@@ -1430,6 +1466,15 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
     /* the controller, and the ILC tables it learned before */
     static ctl_state_t st; /* large (the ILC tables) */
     ctl_init(&cfg, &st);
+    if (n->o.pil != NULL) {
+        /* the control core on the target, configured from the same parameters (docs/pil.md) */
+        if ((n->pil = pil_open(n->o.pil, &p, err, sizeof err)) == NULL) {
+            fprintf(stderr, "scara-fc: %s\n", err);
+            return 1;
+        }
+        printf("scara-fc: PIL: ctl_step on the target (%s)\n", n->o.pil);
+        fflush(stdout);
+    }
     ilc_table_load(n, &cfg, &st);
     /* bus */
     n->bus = hil_transport_open(n->o.transport, err, sizeof err);
@@ -1493,6 +1538,10 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
     printf("\n");
     if (!n->o.lockstep) {
         hil_lat_print(stdout, "scara-fc", "wake-up latency", &n->wake);
+    }
+    if (n->pil != NULL && pil_close(n->pil, stdout, n->o.pil_stats, cfg.tick_us) != 0) {
+        fprintf(stderr, "scara-fc: PIL: the target did not end cleanly\n");
+        rc = rc == 0 ? 1 : rc;
     }
     hil_candump_close(n->candump);
     hil_lcmlog_close(n->tlog);

@@ -2,6 +2,7 @@
 #   fw_node.c (the bus node around ctl_step), main.c; params_file.c (ctl's) and ilc_file.c
 #   (ilc's) are linked in; the transports and logs come from $(BUILD)/host/libhil.a.
 FW_POSIX_SRCS := firmware/port/posix/fw_node.c firmware/port/posix/params_file.c \
+                 firmware/port/posix/pil_link.c \
                  firmware/port/posix/ilc_file.c
 FW_POSIX_OBJS := $(patsubst %.c,$(BUILD)/host/posix/%.o,$(FW_POSIX_SRCS))
 FW_POSIX_CFLAGS := -std=gnu11 $(WARN) -O2 -g -MMD -MP -Ifirmware/core -Ifirmware/port/posix \
