@@ -157,6 +157,17 @@ ILC_REFUSED = re.compile(r"^scara-fc: (ILC table .* refused: .*)$", re.M)
 CANDUMP_BASE = re.compile(r"^scara-fc: candump .*: time base (\d+) us since the epoch", re.M)
 
 
+def pil_stats(out: str) -> dict | None:
+    """Processor-in-the-loop (controller.target = "pil", docs/pil.md): the target's instruction
+    counts per tick and the speed, as scara-fc --pil-stats wrote them (pil.json), or None."""
+    p = os.path.join(out, procs.F_PIL)
+    try:
+        with open(p, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
 def candump_time_base(out: str) -> int | None:
     """The lockstep candump's time base the firmware printed (docs/bus.md "Logs"), or None."""
     for name in ("firmware.log", "sil.log"):
@@ -308,6 +319,7 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
     tot["log_bytes"] = {os.path.basename(p): os.path.getsize(p) for p in logs}
     tot["ilc_table"] = ilc_table_status(sc, out)
     tot["realtime"] = realtime.summary(sc, out, tr, tot["deadline_misses"])
+    tot["pil"] = pil_stats(out)
     tot["candump_time_base_us"] = candump_time_base(out)
     chk = analyze.checks(rows, sc.limits, failure, tot, n)
     files = {"scenario": procs.F_SCENARIO, "telemetry_log": procs.F_TELEMETRY}

@@ -103,6 +103,7 @@ def build(*, scenario, rows, summary, checks, failure, totals, sim_time_s, wall_
                       "candump_time_base_us": totals.get("candump_time_base_us")},
         "ilc_table": totals.get("ilc_table"),
         "realtime": totals.get("realtime"),  # None in lockstep (hil/runner/realtime.py)
+        "pil": totals.get("pil"),  # processor-in-the-loop figures (docs/pil.md), else None
         "processes": processes,
         "files": files,
         "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -182,6 +183,7 @@ def markdown(doc: dict) -> str:
                       f"HP {_f(s['rms_fn_hp_ratio'])}, tangential velocity {_f(s['rms_vt_ratio'])}."]
     from . import realtime
     lines += realtime.markdown(doc.get("realtime"))
+    lines += pil_markdown(doc.get("pil"))
     lines += ["", "## Checks", "", "| check | value | limit | result |", "|---|---|---|---|"]
     for c in doc["checks"]:
         v = c["value"]
@@ -191,6 +193,21 @@ def markdown(doc: dict) -> str:
     for k, v in doc["files"].items():
         lines.append(f"- {k}: `{v}`")
     return "\n".join(lines) + "\n"
+
+
+def pil_markdown(p: dict | None) -> list[str]:
+    """The processor-in-the-loop section (docs/pil.md): Cortex-M4 instructions per ctl_step."""
+    if not p:
+        return []
+    lines = ["", "## Processor-in-the-loop (Cortex-M4 in QEMU)", "",
+             f"{p['steps']} steps on the target, {p['simulated_s']:.1f} s simulated in {p['wall_s']:.1f} s wall "
+             f"({p['real_time_factor']:.3f}x real time); instructions per ctl_step counted by SysTick under "
+             f"-icount shift=0 ({p['instructions_per_count']} per count).", "",
+             "| ticks | steps | worst | tick of the worst | p99 | median | mean |", "|---|---|---|---|---|---|---|"]
+    for k, r in p.get("instructions", {}).items():
+        lines.append(f"| {k} | {r['steps']} | {r['worst']} | {r['worst_tick']} | {r['p99']} | {r['median']} | "
+                     f"{r['mean']:.0f} |")
+    return lines
 
 
 def junit(doc: dict) -> bytes:

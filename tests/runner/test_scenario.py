@@ -39,7 +39,8 @@ def test_minimal_file_gets_documented_defaults():
     # one lap of disk C (radius 45 mm) is the ball-centre circle of radius 49 mm
     assert sc.task["length_mm"] == pytest.approx(2 * math.pi * 49.0, abs=1e-3)
     assert sc.ilc["enabled"] is True and sc.ilc["gain"] == 0.5 and sc.ilc["memory"] is None
-    assert sc.faults == [] and sc.controller == {"mode": "hybrid", "gain_check": "warn", "params": {}}
+    assert sc.faults == [] and sc.controller == {"mode": "hybrid", "gain_check": "warn", "params": {},
+                                                 "target": "host"}
     assert sc.plant == {"config": None}
 
 
@@ -331,3 +332,10 @@ def test_the_examples_in_the_docs_are_valid():
     frames = scenario.dbc_frame_names(os.path.join(ROOT, "hil", "scara.dbc"))
     for b in blocks:
         parse(b, "docs-example.toml", frames=frames)
+
+
+def test_pil_target_needs_lockstep():
+    """controller.target = "pil" (docs/pil.md) runs in lockstep only: real time is refused by name."""
+    assert parse(MIN + '[controller]\ntarget = "pil"\n', "my.toml").controller["target"] == "pil"
+    bad(MIN + '[controller]\ntarget = "pil"\n[timing]\nmode = "realtime"\n', "controller.target", "lockstep only")
+    bad(MIN + '[controller]\ntarget = "qemu"\n', "controller.target")
