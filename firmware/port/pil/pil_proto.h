@@ -34,8 +34,8 @@
 #define PIL_CHUNK 1024U /* learner-state bytes per 'W' / 'R' */
 
 typedef struct {
-    int32_t rc;           /* ctl_config_from_params: 0 or -1 */
-    int32_t param;        /* ctl_cfg_error_t */
+    int32_t rc;    /* ctl_config_from_params: 0 or -1 */
+    int32_t param; /* ctl_cfg_error_t */
     int32_t param2;
     int32_t value;
     uint32_t size_params; /* the target's sizeof of each structure */
@@ -46,7 +46,7 @@ typedef struct {
 } pil_cfg_reply_t;
 
 typedef struct {
-    uint32_t counts;   /* SysTick counts of this ctl_step (24-bit down-counter, processor clock) */
+    uint32_t counts;    /* SysTick counts of this ctl_step (24-bit down-counter, processor clock) */
     uint8_t committing; /* ctl_ilc_committing after the step */
     uint8_t pad[3];
 } pil_step_extra_t;

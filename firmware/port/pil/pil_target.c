@@ -205,10 +205,10 @@ static void on_learner(uint8_t type, uint32_t n)
     }
     uint8_t *base = (uint8_t *)&st.ilc;
     const uint32_t off = rd_u32(&rx[PIL_HDR_LEN]);
-    const uint32_t len = (type == (uint8_t)'W') ? n - 4U
-                         : (n >= 6U) ? ((uint32_t)rx[PIL_HDR_LEN + 4U] |
-                                        ((uint32_t)rx[PIL_HDR_LEN + 5U] << 8))
-                                     : PIL_MAX_PAYLOAD + 1U;
+    const uint32_t len =
+        (type == (uint8_t)'W') ? n - 4U
+        : (n >= 6U) ? ((uint32_t)rx[PIL_HDR_LEN + 4U] | ((uint32_t)rx[PIL_HDR_LEN + 5U] << 8))
+                    : PIL_MAX_PAYLOAD + 1U;
     if (len > PIL_CHUNK || off > LEARNER_SIZE || len > LEARNER_SIZE - off) {
         send_err("learner range outside the state or longer than PIL_CHUNK");
         return;

@@ -28,11 +28,11 @@
 #define ROW_MERGE 7U
 #define ROW_ALL 8U
 #define NROWS 9U
-static const char *const k_row_names[NROWS] = {"idle",  "approach", "track",
-                                               "retract", "fault", "return",
-                                               "track, ILC correcting", "ILC merge", "all"};
-static const char *const k_row_keys[NROWS] = {"idle", "approach", "track", "retract", "fault",
-                                              "return", "track_ilc", "ilc_merge", "all"};
+static const char *const k_row_names[NROWS] = {
+    "idle",      "approach", "track", "retract", "fault", "return", "track, ILC correcting",
+    "ILC merge", "all"};
+static const char *const k_row_keys[NROWS] = {
+    "idle", "approach", "track", "retract", "fault", "return", "track_ilc", "ilc_merge", "all"};
 
 typedef struct {
     uint64_t n, sum, worst, worst_tick;
@@ -228,8 +228,8 @@ pil_link_t *pil_open(const char *cmd, const params_t *p, char *err, size_t errle
     }
     pil_cfg_reply_t r;
     if ((size_t)n < sizeof r) {
-        snprintf(err, errlen, "--pil '%s': configuration reply of %d bytes, expected >= %zu", cmd, n,
-                 sizeof r);
+        snprintf(err, errlen, "--pil '%s': configuration reply of %d bytes, expected >= %zu", cmd,
+                 n, sizeof r);
         kill_target(l);
         free(l);
         return NULL;
@@ -238,11 +238,12 @@ pil_link_t *pil_open(const char *cmd, const params_t *p, char *err, size_t errle
     l->buf[PIL_HDR_LEN + (size_t)n - 1] = 0;
     const char *reason = (const char *)(l->buf + PIL_HDR_LEN + sizeof r);
     ctl_state_t *dummy = NULL;
-    const size_t learner = sizeof dummy->ilc > sizeof dummy->ilc_path ? sizeof dummy->ilc
-                                                                       : sizeof dummy->ilc_path;
+    const size_t learner =
+        sizeof dummy->ilc > sizeof dummy->ilc_path ? sizeof dummy->ilc : sizeof dummy->ilc_path;
     if (r.size_params != sizeof(params_t) || r.size_inputs != sizeof(ctl_inputs_t) ||
         r.size_outputs != sizeof(ctl_outputs_t) || r.size_learner != learner) {
-        snprintf(err, errlen, "--pil '%s': the target's structures differ from the host's: "
+        snprintf(err, errlen,
+                 "--pil '%s': the target's structures differ from the host's: "
                  "params_t %" PRIu32 "/%zu, ctl_inputs_t %" PRIu32 "/%zu, ctl_outputs_t %" PRIu32
                  "/%zu, learner %" PRIu32 "/%zu bytes (target/host): rebuild both from one tree",
                  cmd, r.size_params, sizeof(params_t), r.size_inputs, sizeof(ctl_inputs_t),
@@ -253,8 +254,10 @@ pil_link_t *pil_open(const char *cmd, const params_t *p, char *err, size_t errle
     }
     if (r.rc != 0) {
         const param_meta_t *m = r.param >= 0 ? params_meta((unsigned)r.param) : NULL;
-        snprintf(err, errlen, "--pil: the target refused the parameters: parameter '%s' (stored "
-                 "value %" PRId32 "): %s", m ? m->name : "?", r.value, reason);
+        snprintf(err, errlen,
+                 "--pil: the target refused the parameters: parameter '%s' (stored "
+                 "value %" PRId32 "): %s",
+                 m ? m->name : "?", r.value, reason);
         kill_target(l);
         free(l);
         return NULL;
@@ -279,18 +282,19 @@ int pil_step(pil_link_t *l, const ctl_inputs_t *in, ctl_outputs_t *out, char *er
     pil_step_extra_t x;
     uint8_t whole[sizeof l->prev_out];
     if (pil_unpack(l->buf + PIL_HDR_LEN, (size_t)n, l->prev_out, sizeof l->prev_out, whole) != 0) {
-        snprintf(err, errlen, "PIL: step reply of %d bytes does not decode to ctl_outputs_t + "
-                 "pil_step_extra_t (%zu bytes)", n, sizeof whole);
+        snprintf(err, errlen,
+                 "PIL: step reply of %d bytes does not decode to ctl_outputs_t + "
+                 "pil_step_extra_t (%zu bytes)",
+                 n, sizeof whole);
         return -1;
     }
     memcpy(out, whole, sizeof *out);
     memcpy(&x, whole + sizeof *out, sizeof x);
     l->committing = x.committing != 0;
     const unsigned ph = out->phase < 6u ? out->phase : 4u;
-    const unsigned rows[4] = {ph, ROW_ALL,
-                              (out->phase == CTL_PHASE_TRACK && out->tm.fn_ilc != 0) ? ROW_ILC
-                                                                                      : NROWS,
-                              merging ? ROW_MERGE : NROWS};
+    const unsigned rows[4] = {
+        ph, ROW_ALL, (out->phase == CTL_PHASE_TRACK && out->tm.fn_ilc != 0) ? ROW_ILC : NROWS,
+        merging ? ROW_MERGE : NROWS};
     for (unsigned k = 0; k < 4; k++) {
         if (rows[k] >= NROWS) {
             continue;
@@ -332,8 +336,8 @@ int pil_learner_get(pil_link_t *l, void *buf, size_t len, char *err, size_t errl
     uint8_t *b = buf;
     for (size_t off = 0; off < len; off += PIL_CHUNK) {
         const size_t k = len - off < PIL_CHUNK ? len - off : PIL_CHUNK;
-        uint8_t q[6] = {(uint8_t)off, (uint8_t)(off >> 8), (uint8_t)(off >> 16),
-                        (uint8_t)(off >> 24), (uint8_t)k, (uint8_t)(k >> 8)};
+        uint8_t q[6] = {(uint8_t)off,         (uint8_t)(off >> 8), (uint8_t)(off >> 16),
+                        (uint8_t)(off >> 24), (uint8_t)k,          (uint8_t)(k >> 8)};
         int n;
         if (request(l, 'R', q, sizeof q, NULL, 0, err, errlen) != 0 ||
             (n = reply(l, 'r', err, errlen)) < 0) {
@@ -390,22 +394,26 @@ int pil_close(pil_link_t *l, FILE *f, const char *json_path, uint32_t tick_us)
     /* one SysTick count = 1e9 / cpu_hz instructions under -icount shift=0 (1 instruction = 1 ns) */
     const uint64_t ipc = 1000000000ull / l->cpu_hz;
     if (f != NULL) {
-        fprintf(f, "scara-fc: PIL: %" PRIu64 " steps on the target, %.1f s simulated in %.1f s wall "
-                   "(%.3fx real time; round trips %.1f s, mean %.0f us, %.1f bytes to and %.1f from "
-                   "the target per step); target exit %d\n",
+        fprintf(f,
+                "scara-fc: PIL: %" PRIu64 " steps on the target, %.1f s simulated in %.1f s wall "
+                "(%.3fx real time; round trips %.1f s, mean %.0f us, %.1f bytes to and %.1f from "
+                "the target per step); target exit %d\n",
                 l->steps, sim, wall, wall > 0 ? sim / wall : 0.0, (double)l->io_ns * 1e-9,
                 l->steps ? (double)l->io_ns * 1e-3 / (double)l->steps : 0.0,
                 l->steps ? (double)l->bytes_in / (double)l->steps : 0.0,
                 l->steps ? (double)l->bytes_out / (double)l->steps : 0.0, status);
-        fprintf(f, "scara-fc: PIL: Cortex-M4 instructions per ctl_step (SysTick, %" PRIu64
-                   " per count):\n", ipc);
+        fprintf(f,
+                "scara-fc: PIL: Cortex-M4 instructions per ctl_step (SysTick, %" PRIu64
+                " per count):\n",
+                ipc);
         for (unsigned i = 0; i < NROWS; i++) {
             const row_t *r = &l->rows[i];
             if (r->n == 0) {
                 continue;
             }
-            fprintf(f, "scara-fc: PIL:   %-22s steps %7" PRIu64 "  worst %6" PRIu64 " (tick %" PRIu64
-                       ")  p99 %6" PRIu64 "  median %6" PRIu64 "  mean %6.0f\n",
+            fprintf(f,
+                    "scara-fc: PIL:   %-22s steps %7" PRIu64 "  worst %6" PRIu64 " (tick %" PRIu64
+                    ")  p99 %6" PRIu64 "  median %6" PRIu64 "  mean %6.0f\n",
                     k_row_names[i], r->n, r->worst * ipc, r->worst_tick, pct(r, 99) * ipc,
                     pct(r, 50) * ipc, (double)r->sum * (double)ipc / (double)r->n);
         }
@@ -417,11 +425,13 @@ int pil_close(pil_link_t *l, FILE *f, const char *json_path, uint32_t tick_us)
         if (j == NULL) {
             rc = -1;
         } else {
-            fprintf(j, "{\n  \"steps\": %" PRIu64 ",\n  \"simulated_s\": %.3f,\n  \"wall_s\": %.3f,\n"
-                       "  \"real_time_factor\": %.4f,\n  \"round_trip_mean_us\": %.1f,\n  \"bytes_to_target_per_step\": %.1f,\n"
-                       "  \"bytes_from_target_per_step\": %.1f,\n"
-                       "  \"instructions_per_count\": %" PRIu64 ",\n  \"target_exit\": %d,\n"
-                       "  \"instructions\": {",
+            fprintf(j,
+                    "{\n  \"steps\": %" PRIu64 ",\n  \"simulated_s\": %.3f,\n  \"wall_s\": %.3f,\n"
+                    "  \"real_time_factor\": %.4f,\n  \"round_trip_mean_us\": %.1f,\n  "
+                    "\"bytes_to_target_per_step\": %.1f,\n"
+                    "  \"bytes_from_target_per_step\": %.1f,\n"
+                    "  \"instructions_per_count\": %" PRIu64 ",\n  \"target_exit\": %d,\n"
+                    "  \"instructions\": {",
                     l->steps, sim, wall, wall > 0 ? sim / wall : 0.0,
                     l->steps ? (double)l->io_ns * 1e-3 / (double)l->steps : 0.0,
                     l->steps ? (double)l->bytes_in / (double)l->steps : 0.0,
@@ -432,9 +442,10 @@ int pil_close(pil_link_t *l, FILE *f, const char *json_path, uint32_t tick_us)
                 if (r->n == 0) {
                     continue;
                 }
-                fprintf(j, "%s\n    \"%s\": {\"steps\": %" PRIu64 ", \"worst\": %" PRIu64
-                           ", \"worst_tick\": %" PRIu64 ", \"p99\": %" PRIu64 ", \"median\": %" PRIu64
-                           ", \"mean\": %.1f}",
+                fprintf(j,
+                        "%s\n    \"%s\": {\"steps\": %" PRIu64 ", \"worst\": %" PRIu64
+                        ", \"worst_tick\": %" PRIu64 ", \"p99\": %" PRIu64 ", \"median\": %" PRIu64
+                        ", \"mean\": %.1f}",
                         first ? "" : ",", k_row_keys[i], r->n, r->worst * ipc, r->worst_tick,
                         pct(r, 99) * ipc, pct(r, 50) * ipc,
                         (double)r->sum * (double)ipc / (double)r->n);
