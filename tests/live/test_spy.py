@@ -75,7 +75,10 @@ def test_make_spy_starts_with_the_types():
                          "plugins", env=env, start_new_session=True)  # "Found N plugins": started
         spy.ready.wait(90)
         alive = spy.p.poll() is None
-        os.killpg(spy.p.pid, 15)  # make, its shell and lcm-spy's JVM: this test's own process group
+        try:
+            os.killpg(spy.p.pid, 15)  # make, its shell and lcm-spy's JVM: this test's own process group
+        except ProcessLookupError:
+            pass  # it exited early: reported by the assertion below
         spy.finish(20)
         lines = spy.lines
     found = [ln for ln in lines if ln.startswith("Found") and "LCM types" in ln]
