@@ -61,6 +61,16 @@ static uint32_t get32(const uint8_t *p)
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 
+/* the scratch folder goes at exit (a crash leaves it) */
+static void remove_scratch(void)
+{
+    char rej[160];
+    (void)snprintf(rej, sizeof rej, "%s.rejected.1", g_path);
+    (void)unlink(rej);
+    (void)unlink(g_path);
+    (void)rmdir(g_dir);
+}
+
 int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc;
@@ -80,6 +90,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
         abort();
     }
     (void)snprintf(g_path, sizeof g_path, "%s/t.ilc", g_dir);
+    (void)atexit(remove_scratch);
     return 0;
 }
 

@@ -2,7 +2,14 @@
 #include "fuzz_util.h"
 
 #include <cstring>
+#include <filesystem>
 #include <unistd.h>
+
+static std::string g_scratch;  // removed at exit (a crash leaves it, with the input that crashed)
+static void remove_scratch() {
+  std::error_code ec;
+  std::filesystem::remove_all(g_scratch, ec);
+}
 
 std::string fuzz_scratch_dir(const char* name) {
   const char* tmp = std::getenv("TMPDIR");
@@ -12,6 +19,8 @@ std::string fuzz_scratch_dir(const char* name) {
     std::perror("mkdtemp");
     std::abort();
   }
+  g_scratch = buf;
+  std::atexit(remove_scratch);
   return buf;
 }
 
