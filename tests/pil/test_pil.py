@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 
@@ -24,6 +25,7 @@ sys.path.insert(0, ROOT)
 
 
 def run(scenario, out, build):
+    shutil.rmtree(out, ignore_errors=True)  # this test's own folder: no figures of an earlier run
     cmd = [os.path.join(ROOT, "hil", "run"), scenario, "--build", build, "--no-build", "--out", out,
            "--force", "--quiet"]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
@@ -72,6 +74,17 @@ def main():
     with open(host, "w", encoding="utf-8") as fh:
         fh.write(re.sub(r'^target\s*=\s*"pil"', 'target = "host"', text, flags=re.M))
     fails = []
+    # a target that is not one is refused at start-up, naming the command and what went wrong
+    fw = os.path.join(ROOT, a.build, "bin", "scara-fc")
+    # (a target that exits at once: the write or the read fails first, whichever the race gives)
+    for cmd, want in (("false", ("the target's output ended", "writing request 'C' to the target failed")),
+                      ("cat /dev/zero", ("reply starts with 0x00 0x00",))):
+        r = subprocess.run([fw, "--transport", "lcm", "--pil", cmd], capture_output=True, text=True, timeout=120)
+        if r.returncode != 1 or f"--pil '{cmd}'" not in r.stderr or not any(w in r.stderr for w in want):
+            fails.append(f"scara-fc --pil '{cmd}': exit {r.returncode}, stderr {r.stderr.strip()!r}: expected exit 1 "
+                         f"naming the command and {want!r}")
+        else:
+            print(f"refused as expected: {r.stderr.strip()}")
     rc_p, pil = run(a.scenario, os.path.join(out, "pil"), a.build)
     rc_h, ref = run(host, os.path.join(out, "host"), a.build)
     if rc_p != 0 or pil is None:
