@@ -229,7 +229,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     cfg->sup.stale_ticks = (uint32_t)p->sup_stale_ticks;
     cfg->sup.wd_ticks = (uint32_t)p->sup_wd_ticks;
     cfg->sup.drive_off_ticks = (uint32_t)p->sup_drive_off_ticks;
-    cfg->sup.fs_sat = p->sup_fs_sat;
+    cfg->sup.fs_sat = (uint16_t)p->sup_fs_sat;
     {
         /* enc_jump = sup_enc_jump · qd_max · tick as a binary angle (2^31 / π per rad) */
         const int64_t bang_per_tick =
@@ -238,7 +238,7 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
         cfg->sup.enc_jump = (j > (int64_t)INT32_MAX) ? (uint32_t)INT32_MAX : (uint32_t)j;
     }
     cfg->sup.rate_max = per_tick(p->sup_fn_rate_max, cfg->tick_us);
-    cfg->sup.rate_shift = (uint8_t)p->sup_fn_rate_shift;
+    cfg->sup.rate_shift = (uint16_t)p->sup_fn_rate_shift;
     cfg->sup.rate_settle = (uint32_t)p->sup_fn_rate_settle;
     cfg->sup.horizon = (uint32_t)p->sup_f_horizon;
     cfg->sup.lost_dist = p->sup_lost_dist;
@@ -864,8 +864,8 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     sup_check_force_rate(&cfg->sup, &st->sup, in->tick, fmag,
                          st->phase == CTL_PHASE_TRACK || st->phase == CTL_PHASE_RETRACT ||
                              st->phase == CTL_PHASE_RETURN);
-    sup_check_contact(&cfg->sup, &st->sup, in->tick, st->phase == CTL_PHASE_TRACK,
-                      st->tf.contact, fix_mul(fix_hypot(v[0], v[1]), (int32_t)(cfg->dt_q32 >> 1), 31U));
+    sup_check_contact(&cfg->sup, &st->sup, in->tick, st->phase == CTL_PHASE_TRACK, st->tf.contact,
+                      fix_mul(fix_hypot(v[0], v[1]), (int32_t)(cfg->dt_q32 >> 1), 31U));
 
     /* 6. control law of the phase */
     q30_t sn;

@@ -184,8 +184,7 @@ void sup_check_force_rate(const sup_config_t *cfg, sup_state_t *st, uint32_t tic
         (void)sup_trip(st, SUP_FAULT_COLLISION, 0U, st->rate, tick);
     }
     if (cfg->horizon > 0U && st->rate > 0) {
-        const int32_t pred =
-            fix_sat32((int64_t)fmag + (int64_t)st->rate * (int64_t)cfg->horizon);
+        const int32_t pred = fix_sat32((int64_t)fmag + (int64_t)st->rate * (int64_t)cfg->horizon);
         if (pred > cfg->f_max) {
             (void)sup_trip(st, SUP_FAULT_FORCE_PRED, 0U, pred, tick);
         }

@@ -26,9 +26,9 @@ typedef enum {
     SUP_FAULT_MODE_SINGULAR =
         10, /* book mode: J⁻¹ damped / |sin q2| < kin_sing_s2 (MODE_ST_SINGULAR);
                                      value = the law's MODE_ST_* bits */
-    SUP_FAULT_MODE_SAT = 11,  /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
+    SUP_FAULT_MODE_SAT = 11,   /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
                                      τ is not the law's; value = MODE_ST_* bits */
-    SUP_FAULT_DRIVE_OFF = 12, /* a drive commanded on reports Enabled = 0 in more than
+    SUP_FAULT_DRIVE_OFF = 12,  /* a drive commanded on reports Enabled = 0 in more than
                                  drive_off_ticks consecutive fresh samples (lost commands: the
                                  drive's own watchdog switched it off); joint j; value = ticks */
     SUP_FAULT_FORCE_SAT = 13,  /* a raw force count at or beyond fs_sat (the sensor's full scale:
@@ -54,13 +54,13 @@ typedef struct {
     uint32_t drive_off_ticks; /* ≥ 1: fresh drive samples reporting Enabled = 0 while commanded
                                  on that are tolerated (the drive's answer lags the command by
                                  one tick; a late command may cost one more) */
-    int32_t fs_sat;       /* raw force counts: |raw| ≥ this trips FORCE_SAT (1..32768) */
-    uint32_t enc_jump;    /* largest joint step between two fresh samples (2^31 = π) */
-    q16_t rate_max;       /* largest filtered d|F|/dt [N/tick] Q15.16 */
-    uint8_t rate_shift;   /* the rate filter: first-order, time constant 2^rate_shift ticks */
-    uint32_t rate_settle; /* watched ticks before the rate and the prediction are armed */
-    uint32_t horizon;     /* prediction horizon [ticks] (0: no prediction) */
-    q24_t lost_dist;      /* tracking travel without contact that trips CONTACT_LOST [m] */
+    uint32_t enc_jump;        /* largest joint step between two fresh samples (2^31 = π) */
+    q16_t rate_max;           /* largest filtered d|F|/dt [N/tick] Q15.16 */
+    uint16_t fs_sat;          /* raw force counts: |raw| ≥ this trips FORCE_SAT (1..32768) */
+    uint16_t rate_shift;      /* the rate filter: first-order, time constant 2^rate_shift ticks */
+    uint32_t rate_settle;     /* watched ticks before the rate and the prediction are armed */
+    uint32_t horizon;         /* prediction horizon [ticks] (0: no prediction) */
+    q24_t lost_dist;          /* tracking travel without contact that trips CONTACT_LOST [m] */
 } sup_config_t;
 
 typedef struct {
@@ -75,12 +75,12 @@ typedef struct {
                               it was commanded on */
     bang_t q_prev[2];      /* the last fresh joint angle (enc_jump) */
     bool have_q[2];
-    q16_t f_prev;          /* |F| of the previous tick */
+    q16_t f_prev; /* |F| of the previous tick */
     bool have_f;
-    int32_t rate_acc;      /* the rate filter's state: rate · 2^rate_shift [N/tick] Q15.16 */
-    q16_t rate;            /* filtered d|F|/dt [N/tick] Q15.16 (0 while not watched) */
-    uint32_t watched;      /* consecutive ticks watched (saturates) */
-    q24_t lost;            /* tracking travel without contact so far [m] */
+    int32_t rate_acc; /* the rate filter's state: rate · 2^rate_shift [N/tick] Q15.16 */
+    q16_t rate;       /* filtered d|F|/dt [N/tick] Q15.16 (0 while not watched) */
+    uint32_t watched; /* consecutive ticks watched (saturates) */
+    q24_t lost;       /* tracking travel without contact so far [m] */
 } sup_state_t;
 
 void sup_reset(sup_state_t *st);       /* clears the latch and the counters */

@@ -17,17 +17,11 @@ import sys
 import tempfile
 
 import busenv
+import test_drive_off
 import test_nodes
 
-SIL = os.path.join(busenv.BUILD, 'bin', 'scara-sil')
-PARAMS = """app_dir = -48.576
-fn_set = 20
-ilc_enable = 1
-start_x = 0.260964
-start_y = -0.29576
-trk_len = 0.03
-vt_set = 0.03
-"""
+# the disk C set-up of the lost-command test (30 mm of contour at 30 mm/s, ILC on)
+SIL, PARAMS = test_drive_off.SIL, test_drive_off.PARAMS
 TRACK, FAULT = 2, 4  # ctl_phase_t
 FORCE, FORCE_SAT, ENC_JUMP, COLLISION, FORCE_PRED = 1, 13, 14, 15, 16  # sup_fault_t
 F_MAX = 60.0  # sup_f_max [N]

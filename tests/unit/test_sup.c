@@ -13,11 +13,21 @@
 
 static sup_config_t cfg(void)
 {
-    sup_config_t c = {fixconv_q16(60), {fixconv_q16(80), fixconv_q16(36)}, fixconv_q24(3),
-                      {(int32_t)fixconv_bang(-2.9), (int32_t)fixconv_bang(0.17)},
-                      {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)}, 3U, 2U, 2U,
-                      32440, (uint32_t)fixconv_bang(0.012), fixconv_q16(1.5), 3U, 300U, 20U,
-                      fixconv_q24(0.005)};
+    sup_config_t c = {.f_max = fixconv_q16(60),
+                      .tau_max = {fixconv_q16(80), fixconv_q16(36)},
+                      .qd_max = fixconv_q24(3),
+                      .q_min = {(int32_t)fixconv_bang(-2.9), (int32_t)fixconv_bang(0.17)},
+                      .q_max = {(int32_t)fixconv_bang(2.9), (int32_t)fixconv_bang(2.88)},
+                      .stale_ticks = 3U,
+                      .wd_ticks = 2U,
+                      .drive_off_ticks = 2U,
+                      .enc_jump = (uint32_t)fixconv_bang(0.012),
+                      .rate_max = fixconv_q16(1.5),
+                      .fs_sat = 32440U,
+                      .rate_shift = 3U,
+                      .rate_settle = 300U,
+                      .horizon = 20U,
+                      .lost_dist = fixconv_q24(0.005)};
     return c;
 }
 
@@ -147,7 +157,8 @@ static void drive_on(void **state)
 static q16_t contour_force(unsigned k)
 {
     const double t = k * 1e-3;
-    return fixconv_q16(20.0 + 3.0 * sin(2 * 3.14159265358979 * 2.0 * t) + ((k % 7U) < 3U ? 0.05 : -0.05));
+    return fixconv_q16(20.0 + 3.0 * sin(2 * 3.14159265358979 * 2.0 * t) +
+                       ((k % 7U) < 3U ? 0.05 : -0.05));
 }
 
 static void force_sensor(void **state)
@@ -326,14 +337,9 @@ static void contact_lost(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(limits),
-        cmocka_unit_test(inputs),
-        cmocka_unit_test(drive_on),
-        cmocka_unit_test(force_sensor),
-        cmocka_unit_test(enc_jump),
-        cmocka_unit_test(collision),
-        cmocka_unit_test(prediction),
-        cmocka_unit_test(contact_lost),
+        cmocka_unit_test(limits),       cmocka_unit_test(inputs),       cmocka_unit_test(drive_on),
+        cmocka_unit_test(force_sensor), cmocka_unit_test(enc_jump),     cmocka_unit_test(collision),
+        cmocka_unit_test(prediction),   cmocka_unit_test(contact_lost),
     };
     return cmocka_run_group_tests_name("sup", tests, NULL, NULL);
 }
