@@ -239,9 +239,10 @@ int ctl_config_from_params(const params_t *p, ctl_config_t *cfg, ctl_cfg_error_t
     }
     cfg->sup.rate_max = per_tick(p->sup_fn_rate_max, cfg->tick_us);
     cfg->sup.rate_shift = (uint16_t)p->sup_fn_rate_shift;
-    cfg->sup.rate_settle = (uint32_t)p->sup_fn_rate_settle;
-    cfg->sup.horizon = (uint32_t)p->sup_f_horizon;
+    cfg->sup.rate_settle = (uint16_t)p->sup_fn_rate_settle;
+    cfg->sup.horizon = (uint16_t)p->sup_f_horizon;
     cfg->sup.lost_dist = p->sup_lost_dist;
+    cfg->sup.ret_f_max = p->sup_ret_f_max;
     /* set-points and phases */
     cfg->vt_set = p->vt_set;
     cfg->vt_step = per_tick(p->vt_acc, cfg->tick_us);
@@ -864,6 +865,7 @@ void ctl_step(const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in, 
     sup_check_force_rate(&cfg->sup, &st->sup, in->tick, fmag,
                          st->phase == CTL_PHASE_TRACK || st->phase == CTL_PHASE_RETRACT ||
                              st->phase == CTL_PHASE_RETURN);
+    sup_check_return_force(&cfg->sup, &st->sup, in->tick, st->phase == CTL_PHASE_RETURN, fmag);
     sup_check_contact(&cfg->sup, &st->sup, in->tick, st->phase == CTL_PHASE_TRACK, st->tf.contact,
                       fix_mul(fix_hypot(v[0], v[1]), (int32_t)(cfg->dt_q32 >> 1), 31U));
 

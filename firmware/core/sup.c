@@ -203,3 +203,11 @@ void sup_check_contact(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, 
         (void)sup_trip(st, SUP_FAULT_CONTACT_LOST, 0U, st->lost, tick);
     }
 }
+
+void sup_check_return_force(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, bool in_return,
+                            q16_t fmag)
+{
+    if (in_return && fmag > cfg->ret_f_max) {
+        (void)sup_trip(st, SUP_FAULT_RETURN_FORCE, 0U, fmag, tick);
+    }
+}

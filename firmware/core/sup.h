@@ -41,6 +41,8 @@ typedef enum {
                                   the horizon; value = the predicted |F| [N] Q15.16 */
     SUP_FAULT_CONTACT_LOST = 17, /* tracking: the tip travelled more than lost_dist without
                                     contact; value = that distance [m] Q7.24 */
+    SUP_FAULT_RETURN_FORCE = 18, /* |F| > ret_f_max during the return (it keeps off the part: any
+                                    force there is a collision); value = |F| [N] Q15.16 */
 } sup_fault_t;
 
 typedef struct {
@@ -58,9 +60,10 @@ typedef struct {
     q16_t rate_max;           /* largest filtered d|F|/dt [N/tick] Q15.16 */
     uint16_t fs_sat;          /* raw force counts: |raw| ≥ this trips FORCE_SAT (1..32768) */
     uint16_t rate_shift;      /* the rate filter: first-order, time constant 2^rate_shift ticks */
-    uint32_t rate_settle;     /* watched ticks before the rate and the prediction are armed */
-    uint32_t horizon;         /* prediction horizon [ticks] (0: no prediction) */
+    uint16_t rate_settle;     /* watched ticks before the rate and the prediction are armed */
+    uint16_t horizon;         /* prediction horizon [ticks] (0: no prediction) */
     q24_t lost_dist;          /* tracking travel without contact that trips CONTACT_LOST [m] */
+    q16_t ret_f_max;          /* largest |F| during the return [N] */
 } sup_config_t;
 
 typedef struct {
@@ -147,5 +150,9 @@ void sup_check_force_rate(const sup_config_t *cfg, sup_state_t *st, uint32_t tic
  */
 void sup_check_contact(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, bool tracking,
                        bool contact, q24_t step);
+
+/* sup_check_return_force: in the return (in_return) |F| above ret_f_max trips RETURN_FORCE. */
+void sup_check_return_force(const sup_config_t *cfg, sup_state_t *st, uint32_t tick, bool in_return,
+                            q16_t fmag);
 
 #endif /* SCARA_SUP_H */

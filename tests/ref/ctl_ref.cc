@@ -187,7 +187,7 @@ struct ctl_ref {
     unsigned stale_max, wd_max, drive_off_max;
     // the physical-fault checks (sup.h): saturation, encoder jump, collision, prediction, contact
     int fs_sat = 32768;
-    double enc_jump = 1e9, rate_max = 1e9, lost_max = 1e9;  // [rad], [N/tick], [m]
+    double enc_jump = 1e9, rate_max = 1e9, lost_max = 1e9, ret_f_max = 1e9;  // [rad], [N/tick], [m], [N]
     unsigned rate_shift = 0, rate_settle = 0, horizon = 0;
     double vt_set, vt_step, fn_set, fn_step;
     double app_dir, app_speed, app_max_dist, app_f_contact;
@@ -378,6 +378,7 @@ extern "C" ctl_ref_t *ctl_ref_new(const params_t *p)
     r->rate_settle = unsigned(p->sup_fn_rate_settle);
     r->horizon = unsigned(p->sup_f_horizon);
     r->lost_max = pv(p, PARAM_SUP_LOST_DIST);
+    r->ret_f_max = pv(p, PARAM_SUP_RET_F_MAX);
     r->retrace = p->ret_retrace != 0;
     r->vt_set = pv(p, PARAM_VT_SET);
     // the set-point ramps advance by the configuration's per-tick steps (rounded to Q7.24 and
@@ -681,6 +682,7 @@ extern "C" void ctl_ref_step(ctl_ref_t *r, const ctl_inputs_t *in, ctl_ref_out_t
             r->rate_acc = 0;
             r->watched = 0;
         }
+        if (r->phase == CTL_PHASE_RETURN && fmag > r->ret_f_max) r->trip(SUP_FAULT_RETURN_FORCE);
         if (r->phase != CTL_PHASE_TRACK || r->contact) {
             r->lost = 0;
         } else {

@@ -143,17 +143,44 @@ def test_return_after_a_partial_contour_never_presses_into_the_part(tmp_path, na
     assert (tr["phase"] == 0).any() and tr["phase"][-1] == 0
 
 
-def test_the_joint_space_return_after_a_partial_contour_presses_into_the_part(tmp_path):
-    # the same partial contour with the old return (ret_retrace = 0): the check above can fail
+def _quintic_return(tmp_path, tag, params):
+    """The partial contour with the old return (ret_retrace = 0) and more parameters: (peak true
+    force in the returns, trace)."""
     src = open(os.path.join(SCEN, "partial-return.toml")).read()
-    scen = tmp_path / "partial-return-quintic.toml"
-    scen.write_text(src.replace('name = "test-partial-return"', 'name = "test-partial-return-quintic"')
-                    .replace("[ilc]", "[controller]\nparams = { ret_retrace = 0 }\n[limits]\nfaults_allowed = true\n[ilc]"))
-    out = tmp_path / "q"
+    scen = tmp_path / f"partial-return-{tag}.toml"
+    scen.write_text(src.replace('name = "test-partial-return"', f'name = "test-partial-return-{tag}"')
+                    .replace("[ilc]", f"[controller]\nparams = {{ ret_retrace = 0{params} }}\n[limits]\n"
+                                      "faults_allowed = true\n[ilc]"))
+    out = tmp_path / tag
     require("plant", "firmware")
     r = subprocess.run([os.path.join(ROOT, "hil", "run"), str(scen), "--out", str(out), "--build", BUILD],
                        capture_output=True, text=True, timeout=900,
                        env=dict(os.environ, HIL_PYTHON=os.path.join(ROOT, ".venv", "bin", "python")))
     assert (out / "report.json").is_file(), r.stderr[-3000:]
-    peak, _ = _return_truth(out)
+    return _return_truth(out)
+
+
+def test_the_joint_space_return_after_a_partial_contour_presses_into_the_part(tmp_path):
+    # the same partial contour with the old return (ret_retrace = 0): the check above can fail
+    # (with the supervisor's collision, prediction and return-force checks off: with them the
+    # return phase ends in a fault first, the test below)
+    peak, _ = _quintic_return(tmp_path, "quintic",
+                              ", sup_fn_rate_max = 30000, sup_f_horizon = 0, sup_ret_f_max = 200")
     assert peak is not None and peak > 60.0, peak
+
+
+def test_the_supervisor_trips_in_the_joint_space_return(tmp_path):
+    # issue 18 point 2: the old return pressing into the part trips RETURN_FORCE (or COLLISION,
+    # FORCE_PRED) in the return phase, in its first ticks of contact. It does not keep the true
+    # force below the limit: the probe meets the part at the return's speed, the measured force
+    # lags (9.8 N seen with 30.7 N true at the trip) and the arm coasts on with its drives off
+    # (71.9 N true); only the retracing return keeps off the part (docs/safety.md)
+    import numpy as np
+    from hil.runner import trace
+    _, tr = _quintic_return(tmp_path, "quintic-sup", "")
+    f = tr["fault"]
+    first = int(np.argmax(f > 0))
+    assert f[first] in (15, 16, 18), f[first]
+    assert tr["phase"][first - 1] == trace.PHASE_RETURN
+    print(f"joint-space return: fault {f[first]} at tick {tr['tick'][first]}, true fn "
+          f"{tr['fn_true'][first]:.1f} N then, peak {np.nanmax(tr['fn_true']):.1f} N")

@@ -27,7 +27,8 @@ static sup_config_t cfg(void)
                       .rate_shift = 3U,
                       .rate_settle = 300U,
                       .horizon = 20U,
-                      .lost_dist = fixconv_q24(0.005)};
+                      .lost_dist = fixconv_q24(0.005),
+                      .ret_f_max = fixconv_q16(5)};
     return c;
 }
 
@@ -334,12 +335,31 @@ static void contact_lost(void **state)
     assert_true(st.value > c.lost_dist);
 }
 
+static void return_force(void **state)
+{
+    (void)state;
+    const sup_config_t c = cfg();
+    sup_state_t st;
+    sup_reset(&st);
+    /* tracking at 20 N and the sensor's noise in the return: nothing */
+    for (unsigned k = 0; k < 1000U; k++) {
+        sup_check_return_force(&c, &st, k, false, contour_force(k));
+        sup_check_return_force(&c, &st, k, true, (k % 2U) ? fixconv_q16(0.3) : fixconv_q16(-0.3));
+    }
+    assert_int_equal(st.fault, SUP_FAULT_NONE);
+    sup_check_return_force(&c, &st, 1000, true, fixconv_q16(5.01));
+    assert_int_equal(st.fault, SUP_FAULT_RETURN_FORCE);
+    assert_int_equal(st.value, fixconv_q16(5.01));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(limits),       cmocka_unit_test(inputs),       cmocka_unit_test(drive_on),
-        cmocka_unit_test(force_sensor), cmocka_unit_test(enc_jump),     cmocka_unit_test(collision),
+        cmocka_unit_test(limits),       cmocka_unit_test(inputs),
+        cmocka_unit_test(drive_on),     cmocka_unit_test(force_sensor),
+        cmocka_unit_test(enc_jump),     cmocka_unit_test(collision),
         cmocka_unit_test(prediction),   cmocka_unit_test(contact_lost),
+        cmocka_unit_test(return_force),
     };
     return cmocka_run_group_tests_name("sup", tests, NULL, NULL);
 }

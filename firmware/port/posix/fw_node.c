@@ -837,7 +837,7 @@ static const char *fault_name(uint8_t f)
                                         "tare",        "mode singular", "mode saturation",
                                         "drive off",   "force sensor saturated",
                                         "encoder jump", "collision",  "force predicted",
-                                        "contact lost"};
+                                        "contact lost",  "return force"};
     /* the values of sup_fault_t (sup.h) */
     return f < sizeof names / sizeof names[0] ? names[f] : "?";
 }
