@@ -22,7 +22,7 @@ import test_nodes
 
 # the disk C set-up of the lost-command test (30 mm of contour at 30 mm/s, ILC on)
 SIL, PARAMS = test_drive_off.SIL, test_drive_off.PARAMS
-TRACK, FAULT = 2, 4  # ctl_phase_t
+TRACK, RETRACT, FAULT, RETURN = 2, 3, 4, 5  # ctl_phase_t
 FORCE, FORCE_SAT, ENC_JUMP, COLLISION, FORCE_PRED = 1, 13, 14, 15, 16  # sup_fault_t
 F_MAX = 60.0  # sup_f_max [N]
 
@@ -134,3 +134,36 @@ def test_hidden_obstacle_true_force_stays_below_the_limit():
         print(f'hidden obstacle: true fn max {off:.1f} N without the checks, {on:.1f} N with them '
               f'(fault {code})')
         assert on < F_MAX, on
+
+
+def test_sensor_drift_is_caught_in_the_return():
+    # 5 N/s on the sensor's x from 2.0 s: during tracking no check sees it (far below any rate
+    # limit; docs/safety.md section 5); in the return, where the probe keeps off the part, the
+    # drift since the tare shows as a force and trips RETURN_FORCE (sup_ret_f_max 5 N), in each
+    # repetition (the next tare takes the bias up again)
+    with tempfile.TemporaryDirectory() as tmp:
+        table = os.path.join(tmp, 'drift.ilc')
+        params = os.path.join(tmp, 'drift.params')
+        with open(params, 'w') as f:
+            f.write(PARAMS)
+        cfg = os.path.join(tmp, 'drift.cfg')
+        with open(cfg, 'w') as f:
+            f.write('fault.bias_at_s = 2.0\nfault.bias_drift_x = -5\n')
+        tlog = os.path.join(tmp, 'drift.tlog')
+        r = subprocess.run([SIL, '--transport', 'loopback', '--workpiece', 'C',
+                            '--start', '0.260964,-0.29576', '--params', params,
+                            '--repetitions', '2', '--ilc-table', table,
+                            '--telemetry-log', tlog, '--plant-config', cfg],
+                           capture_output=True, text=True, timeout=300)
+        out = r.stdout + r.stderr
+        trips = re.findall(r'repetition (\d): FAULT return force \(joint 0, value (\d+)\) at tick (\d+)', out)
+        assert [t[0] for t in trips] == ['1', '2'], out[-2000:]
+        at = {t.tick: t for t in test_nodes.telemetry(tlog)}
+        for _, value, tick in trips:
+            # in the return (or in its first tick, entered from the retract in the same step)
+            assert at[int(tick) - 1].phase in (RETRACT, RETURN), (tick, at[int(tick) - 1].phase)
+            assert at[int(tick)].drive_enable == 0, (tick, at[int(tick)].drive_enable, at[int(tick)].phase)
+            assert int(value) / 65536 > 5.0
+        print(f'sensor drift: RETURN_FORCE at ticks {[int(t[2]) for t in trips]}, '
+              f'{[round(int(t[1]) / 65536, 1) for t in trips]} N '
+              f'(drift from tick 2000)')
