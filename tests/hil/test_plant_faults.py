@@ -139,8 +139,8 @@ def test_hidden_obstacle_true_force_stays_below_the_limit():
 def test_sensor_drift_is_caught_in_the_return():
     # 5 N/s on the sensor's x from 2.0 s: during tracking no check sees it (far below any rate
     # limit; docs/safety.md section 5); in the return, where the probe keeps off the part, the
-    # drift since the tare shows as a force and trips RETURN_FORCE (sup_ret_f_max 5 N), in each
-    # repetition (the next tare takes the bias up again)
+    # drift since the tare shows as a force and trips RETURN_FORCE (sup_ret_f_max 10 N); the next
+    # repetition's tare then finds the bias above fs_tare_max (TARE)
     with tempfile.TemporaryDirectory() as tmp:
         table = os.path.join(tmp, 'drift.ilc')
         params = os.path.join(tmp, 'drift.params')
@@ -156,14 +156,15 @@ def test_sensor_drift_is_caught_in_the_return():
                             '--telemetry-log', tlog, '--plant-config', cfg],
                            capture_output=True, text=True, timeout=300)
         out = r.stdout + r.stderr
-        trips = re.findall(r'repetition (\d): FAULT return force \(joint 0, value (\d+)\) at tick (\d+)', out)
-        assert [t[0] for t in trips] == ['1', '2'], out[-2000:]
+        m = re.search(r'repetition 1: FAULT return force \(joint 0, value (\d+)\) at tick (\d+)', out)
+        assert m, out[-2000:]
+        tick = int(m.group(2))
         at = {t.tick: t for t in test_nodes.telemetry(tlog)}
-        for _, value, tick in trips:
-            # in the return (or in its first tick, entered from the retract in the same step)
-            assert at[int(tick) - 1].phase in (RETRACT, RETURN), (tick, at[int(tick) - 1].phase)
-            assert at[int(tick)].drive_enable == 0, (tick, at[int(tick)].drive_enable, at[int(tick)].phase)
-            assert int(value) / 65536 > 5.0
-        print(f'sensor drift: RETURN_FORCE at ticks {[int(t[2]) for t in trips]}, '
-              f'{[round(int(t[1]) / 65536, 1) for t in trips]} N '
-              f'(drift from tick 2000)')
+        # in the return (or in its first tick, entered from the retract in the same step)
+        assert at[tick - 1].phase in (RETRACT, RETURN), at[tick - 1].phase
+        assert at[tick].drive_enable == 0 and list(at[tick].duty) == [0, 0]
+        assert int(m.group(1)) / 65536 > 10.0
+        t = re.search(r'repetition 2: FAULT tare \(joint 0, value (\d+)\)', out)
+        assert t, out[-2000:]
+        print(f'sensor drift: RETURN_FORCE at tick {tick} ({int(m.group(1)) / 65536:.1f} N), '
+              f'then TARE ({int(t.group(1)) / 65536:.1f} N of bias; drift from tick 2000)')

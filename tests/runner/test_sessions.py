@@ -173,8 +173,8 @@ def test_the_supervisor_trips_in_the_joint_space_return(tmp_path):
     # issue 18 point 2: the old return pressing into the part trips RETURN_FORCE (or COLLISION,
     # FORCE_PRED) in the return phase, in its first ticks of contact. It does not keep the true
     # force below the limit: the probe meets the part at the return's speed, the measured force
-    # lags (9.8 N seen with 30.7 N true at the trip) and the arm coasts on with its drives off
-    # (71.9 N true); only the retracing return keeps off the part (docs/safety.md)
+    # lags (COLLISION with 44.6 N true at the trip) and the arm coasts on with its drives off
+    # (72.7 N true); only the retracing return keeps off the part (docs/safety.md)
     import numpy as np
     from hil.runner import trace
     _, tr = _quintic_return(tmp_path, "quintic-sup", "")
