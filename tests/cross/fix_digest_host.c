@@ -3,6 +3,7 @@
  * (firmware/port/cortex-m/tick.c, the same file the target runs) for TICKS ticks and prints the
  * same report as the emulator image (tests/cross/qemu_report.c), then the fixed-point digest.
  * Usage: fix_digest_host TICKS
+ *        fix_digest_host --reload CPU_HZ TICK_US   (port_systick_reload: the value, or "refused")
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,6 +16,16 @@ static ctl_state_t ctl;
 
 int main(int argc, char **argv)
 {
+    if (argc == 4 && argv[1][0] == '-') {
+        uint32_t reload = 0xDEADBEEFU;
+        if (port_systick_reload((uint32_t)strtoul(argv[2], NULL, 10), (int32_t)strtol(argv[3], NULL, 10),
+                                &reload) != 0) {
+            printf("refused 0x%08x\n", (unsigned)reload);
+            return 1;
+        }
+        printf("reload %u\n", (unsigned)reload);
+        return 0;
+    }
     if (argc != 2) {
         fprintf(stderr, "usage: %s TICKS\n", argv[0]);
         return 2;

@@ -17,6 +17,8 @@ int semihost_report(const port_state_t *st)
     semihost_write_hex("status ", st->out.status);
     semihost_write_hex("drives ", st->out.drive_enable);
     semihost_write_hex("outhash ", st->out_hash);
+    semihost_write_hex("tickus ", (uint32_t)st->params.tick_us);
+    semihost_write_hex("reload ", st->systick_reload);
     semihost_write_hex("digest ", fix_digest(FIX_DIGEST_ROUNDS));
     semihost_write0("done\n");
     return st->ready ? 0 : 1;

@@ -136,6 +136,39 @@ def parse_report(text):
     return dict(re.findall(r"^(%s) (0x[0-9a-f]{8})$" % "|".join(REPORT_KEYS), text, re.M))
 
 
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+with open(os.path.join(ROOT, "mk", "cross.mk"), encoding="utf-8") as _f:  # QEMU_DEFS' clock
+    QEMU_CPU_HZ = int(re.search(r"^QEMU_DEFS :=.*-DPORT_CPU_HZ=(\d+)U", _f.read(), re.M).group(1))
+
+
+def params_default(name):
+    """The default of a parameter in firmware/params/params.csv (name,unit,type,kind,min,max,default,...)."""
+    with open(os.path.join(ROOT, "firmware", "params", "params.csv"), encoding="utf-8") as f:
+        for line in f:
+            cols = line.split(",")
+            if cols[0] == name:
+                return int(cols[6])
+    raise KeyError(name)
+
+
+def test_systick_reload(host_digest):
+    """port_systick_reload on the host: the period of tick_us, refused when SysTick cannot make it."""
+    c = Case("SysTick reload from tick_us: exact periods, refusals named")
+    cases = [((16000000, 1000), 15999), ((25000000, 250), 6249), ((16000000, 10000), 159999),
+             ((170000000, 100000), None),  # 17 M cycles: over the 24-bit counter
+             ((16500001, 1), None),       # 16.500001 cycles: not a whole number
+             ((25000000, 0), None), ((25000000, -1000), None)]
+    problems = []
+    for (hz, us), want in cases:
+        r = subprocess.run([host_digest, "--reload", str(hz), str(us)], capture_output=True, text=True)
+        got = int(r.stdout.split()[1]) if r.returncode == 0 and r.stdout.startswith("reload ") else None
+        if got != want or (want is None and not r.stdout.startswith("refused 0xdeadbeef")):
+            problems.append(f"{hz} Hz, {us} us: got {r.stdout.strip()!r} (exit {r.returncode}), expected "
+                            f"{want if want is not None else 'refused, reload untouched'}")
+    c.failure = "; ".join(problems) or None
+    return c
+
+
 def test_qemu(build, host_digest, ticks):
     c = Case("qemu mps2-an386: SysTick runs ctl_step, results bit-identical to the host")
     rc, out = make(build, f"{build}/cortex-m/scara-fc-qemu.elf", f"QEMU_TICKS={ticks}")
@@ -173,6 +206,15 @@ def test_qemu(build, host_digest, ticks):
     for k in REPORT_KEYS:
         if target.get(k) != host.get(k):
             problems.append(f"{k}: target {target.get(k)} != host {host.get(k)}")
+    # the SysTick period comes from the parameter table's tick_us (issue 16 point 5)
+    m = dict(re.findall(r"^(tickus|reload) (0x[0-9a-f]{8})$", target_out, re.M))
+    want_us = params_default("tick_us")
+    if int(m.get("tickus", "0x0"), 16) != want_us:
+        problems.append(f"tick_us {m.get('tickus')} on the target, expected the table's default {want_us}")
+    want_rvr = QEMU_CPU_HZ * want_us // 1000000 - 1
+    if int(m.get("reload", "0x0"), 16) != want_rvr:
+        problems.append(f"SysTick reload {m.get('reload')} on the target, expected {want_rvr} "
+                        f"({QEMU_CPU_HZ} Hz x {want_us} us)")
     if problems:
         c.failure = "; ".join(problems) + f"\n--- target output:\n{target_out[-2000:]}"
     else:
@@ -207,6 +249,7 @@ def main(argv):
     steps += [lambda case=case: test_scratch(args.build, *case) for case in SCRATCH_CASES]
     steps += [lambda n=n, a=a, pat=pat: test_source_rules(n, a, pat) for n, a, pat in SOURCE_CASES]
     steps.append(lambda: test_global_rule(args.build))
+    steps.append(lambda: test_systick_reload(args.host_digest))
     steps.append(lambda: test_qemu(args.build, args.host_digest, args.qemu_ticks))
     for step in steps:
         t0 = time.monotonic()

@@ -1,5 +1,5 @@
 /*
- * main.c — the Cortex-M4F firmware: SysTick at 1 kHz calls port_tick (the control core's
+ * main.c — the Cortex-M4F firmware: SysTick every tick_us (1 kHz by default) calls port_tick (the control core's
  * ctl_step). Built twice: the product image for an STM32F4-class part (stm32f4.ld) and, with
  * PORT_QEMU_TICKS defined, an emulator image for qemu-system-arm -M mps2-an386 that runs that
  * many ticks, reports over semihosting and exits (tests/cross).
@@ -19,13 +19,18 @@ port_state_t port_state;
  * (the ILC union alone is 61.5 KB); .ccmram stays available for other CPU-only data */
 static ctl_state_t ctl_state;
 
-void port_systick_start(void)
+int port_systick_start(port_state_t *st)
 {
     SYST_CSR = 0U;
-    SYST_RVR = (PORT_CPU_HZ / PORT_TICK_HZ) - 1U; /* 24-bit: fine up to 16.7 GHz / 1 kHz */
+    /* the period is the parameter table's tick_us, as on every port (issue 16 point 5) */
+    if (port_systick_reload(PORT_CPU_HZ, st->params.tick_us, &st->systick_reload) != 0) {
+        return -1;
+    }
+    SYST_RVR = st->systick_reload;
     SYST_CVR = 0U;
     SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFU) | (0x80U << 24); /* mid priority */
     SYST_CSR = SYST_CSR_CLKSOURCE | SYST_CSR_TICKINT | SYST_CSR_ENABLE;
+    return 0;
 }
 
 void SysTick_Handler(void)
@@ -36,8 +41,9 @@ void SysTick_Handler(void)
 
 int main(void)
 {
-    if (port_init(&port_state, &ctl_state) != 0) {
-        /* refused parameters: never run the controller, never enable a drive */
+    if (port_init(&port_state, &ctl_state) != 0 || port_systick_start(&port_state) != 0) {
+        /* refused parameters (or a period SysTick cannot make): never run the controller,
+         * never enable a drive */
 #ifdef PORT_QEMU_TICKS
         semihost_exit((uint32_t)semihost_report(&port_state));
 #else
@@ -46,7 +52,6 @@ int main(void)
         }
 #endif
     }
-    port_systick_start();
 #ifdef PORT_QEMU_TICKS
     while (port_state.tick < (uint32_t)PORT_QEMU_TICKS) {
         cm4_wfi();

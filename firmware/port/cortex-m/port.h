@@ -1,5 +1,5 @@
 /*
- * port.h — the Cortex-M4F port: the 1 kHz SysTick, the step it calls (the control core's
+ * port.h — the Cortex-M4F port: SysTick every tick_us (the parameter table's control period, 1 kHz by default), the step it calls (the control core's
  * ctl_step), and the board parameters.
  */
 #ifndef SCARA_PORT_CM4_H
@@ -15,7 +15,6 @@
 #ifndef PORT_CPU_HZ
 #define PORT_CPU_HZ 16000000U
 #endif
-#define PORT_TICK_HZ 1000U /* control rate */
 
 /* State of the port (the port may keep globals; the core never does). The controller's own
  * state (ctl_state_t, 58 KB with the ILC tables) is kept apart: main.c puts it in CCM RAM. */
@@ -28,6 +27,7 @@ typedef struct {
     ctl_outputs_t out;  /* outputs of the last step */
     uint32_t out_hash;  /* FNV-1a over the outputs of every step (host = target check) */
     uint32_t max_steps; /* steps run */
+    uint32_t systick_reload; /* SysTick reload of the tick_us parameter (port_systick_reload) */
 } port_state_t;
 
 extern port_state_t port_state;
@@ -37,8 +37,15 @@ extern port_state_t port_state;
  * (then the drives are never enabled). */
 int port_init(port_state_t *st, ctl_state_t *ctl);
 
-/* Start SysTick at PORT_TICK_HZ from a PORT_CPU_HZ processor clock. */
-void port_systick_start(void);
+/* The SysTick reload value for a control period of tick_us microseconds (the parameter
+ * table's tick_us, the same parameter the posix port and the G4 timer use) from a cpu_hz
+ * processor clock: cpu_hz * tick_us / 1e6 - 1. Returns 0, or -1 when the period is not a whole
+ * number of clock cycles or does not fit SysTick's 24-bit counter (then *reload is untouched). */
+int port_systick_reload(uint32_t cpu_hz, int32_t tick_us, uint32_t *reload);
+
+/* Start SysTick with the period of st->params.tick_us from a PORT_CPU_HZ processor clock.
+ * Returns 0, or -1 when port_systick_reload refuses the period (SysTick is left off). */
+int port_systick_start(port_state_t *st);
 
 /*
  * The 1 kHz step, called from SysTick_Handler: gather the inputs of this tick, ctl_step, write

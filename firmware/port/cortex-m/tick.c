@@ -19,6 +19,23 @@ int port_init(port_state_t *st, ctl_state_t *ctl)
     return 0;
 }
 
+int port_systick_reload(uint32_t cpu_hz, int32_t tick_us, uint32_t *reload)
+{
+    if (tick_us <= 0) {
+        return -1;
+    }
+    const uint64_t cycles = (uint64_t)cpu_hz * (uint64_t)(uint32_t)tick_us;
+    if (cycles % 1000000U != 0U) {
+        return -1; /* not a whole number of cycles: the period would drift from tick_us */
+    }
+    const uint64_t n = cycles / 1000000U;
+    if (n < 2U || n > 0x1000000U) {
+        return -1; /* SysTick counts 24 bits: RVR = n - 1 in 1 .. 0xFFFFFF */
+    }
+    *reload = (uint32_t)(n - 1U);
+    return 0;
+}
+
 static uint32_t fnv32(uint32_t h, uint32_t v)
 {
     for (unsigned i = 0; i < 4U; ++i) {
