@@ -1,6 +1,6 @@
 /*
- * port.h — the Cortex-M4F port: SysTick every tick_us (the parameter table's control period, 1 kHz by default), the step it calls (the control core's
- * ctl_step), and the board parameters.
+ * port.h — the Cortex-M4F port: SysTick every tick_us (the parameter table's control period,
+ * 1 kHz by default), the step it calls (the control core's ctl_step), and the board parameters.
  */
 #ifndef SCARA_PORT_CM4_H
 #define SCARA_PORT_CM4_H
