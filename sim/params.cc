@@ -115,6 +115,11 @@ const std::vector<Entry>& entries() {
       INT("fault.enc_ticks", "tick", 1, 1000000, 1, "fault injection", "samples the glitch lasts (1: one wrong sample)", c.fault_enc_ticks),
       NUM("fault.obstacle_r", "m", 0, 0.05, 0, "fault injection", "hidden obstacle: disc of this radius centred on the workpiece surface (0: none; the workpiece's material)", c.fault_obstacle_r),
       NUM("fault.obstacle_deg", "deg", -360, 360, 0, "fault injection", "the obstacle's surface point: the nearest to the ray from the workpiece centre in this direction (frame 0)", c.fault_obstacle_deg),
+      NUM("fault.drive_at_s", "s", -1, 1e5, -1, "fault injection", "drive fault from this plant time (< 0: off): the drive reports Fault and applies no torque", c.fault_drive_at_s),
+      INT("fault.drive_joint", "-", 1, 2, 1, "fault injection", "joint of the drive fault", c.fault_drive_joint),
+      NUM("fault.move_at_s", "s", -1, 1e5, -1, "fault injection", "workpiece moved from this plant time (< 0: off), e.g. between two repetitions", c.fault_move_at_s),
+      NUM("fault.move_x", "m", -0.02, 0.02, 0, "fault injection", "workpiece displacement, frame 0 x (the obstacle moves with it)", c.fault_move[0]),
+      NUM("fault.move_y", "m", -0.02, 0.02, 0, "fault injection", "workpiece displacement, frame 0 y", c.fault_move[1]),
   };
   return t;
 }

@@ -138,6 +138,11 @@ void Plant::link_inertia(const double q[2], double M[4]) const {
     for (int c = 0; c < 2; ++c) M[2 * r + c] = full[2 * impl_->dadr[r] + impl_->dadr[c]];
 }
 
+bool Plant::drive_fault(int j) const {
+  return cfg_.fault_drive_at_s >= 0 && cfg_.fault_drive_joint == j + 1 &&
+         static_cast<double>(sample_.tick) * 1e-3 + 1e-12 >= cfg_.fault_drive_at_s;
+}
+
 void Plant::reset(uint64_t seed, const double q_start[2]) {
   for (int j = 0; j < 2; ++j)
     if (!(q_start[j] >= geom_.q_min[j] && q_start[j] <= geom_.q_max[j]))
@@ -220,15 +225,25 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
     F = {0, 0};
     pen_max = 0;
     I.contacts.clear();
-    if (wp_) wp_->contacts(tip, rb, I.contacts, &I.wp_bounds);
+    // the workpiece moved (fault.move_*): its contacts at the tip are those of the unmoved one at
+    // the tip less the displacement, shifted back
+    const bool moved = cfg_.fault_move_at_s >= 0 && I.t + 1e-12 >= cfg_.fault_move_at_s;
+    const Vec2 mv{moved ? cfg_.fault_move[0] : 0.0, moved ? cfg_.fault_move[1] : 0.0};
+    const Vec2 tip_wp{tip.x - mv.x, tip.y - mv.y};
+    if (wp_) wp_->contacts(tip_wp, rb, I.contacts, &I.wp_bounds);
     if (I.obstacle) {
-      const double ox = tip.x - I.obstacle_c.x, oy = tip.y - I.obstacle_c.y;
+      const double ox = tip_wp.x - I.obstacle_c.x, oy = tip_wp.y - I.obstacle_c.y;
       const double od = std::sqrt(ox * ox + oy * oy);
       const double dist = od - cfg_.fault_obstacle_r;
       if (dist < rb && od > 1e-9)
         I.contacts.push_back({{I.obstacle_c.x + ox / od * cfg_.fault_obstacle_r, I.obstacle_c.y + oy / od * cfg_.fault_obstacle_r},
                               {ox / od, oy / od}, dist});
     }
+    if (moved)
+      for (Workpiece::Contact& ct : I.contacts) {
+        ct.point.x += mv.x;
+        ct.point.y += mv.y;
+      }
     for (const Workpiece::Contact& ct : I.contacts) {
       double pen = rb - ct.distance;
       double pen_rate = -(tipv.x * ct.normal.x + tipv.y * ct.normal.y);
@@ -281,7 +296,10 @@ const SensorSample& Plant::step_1ms(const DriveCommand cmd[2]) {
       const DriveParams& p = cfg_.drive[j];
       DriveState& s = I.drv[j];
       const double N = p.gear_ratio;
-      if (!c[j].enable) {
+      // a drive fault (fault.drive_*): the drive's bridge is off, whatever is commanded
+      const bool drive_fault = cfg_.fault_drive_at_s >= 0 && cfg_.fault_drive_joint == j + 1 &&
+                               I.t + 1e-12 >= cfg_.fault_drive_at_s;
+      if (!c[j].enable || drive_fault) {
         s.i = 0;  // bridge off
       } else {
         const double step = I.duty_step[j];

@@ -108,6 +108,10 @@ struct PlantConfig {
   int fault_enc_ticks;           // [tick] samples affected (1: one wrong sample)
   double fault_obstacle_r;       // [m] hidden obstacle: a disc of this radius (0: none) centred on
   double fault_obstacle_deg;     // [deg] the surface point in this direction from the workpiece centre
+  double fault_drive_at_s;       // [s] drive fault: from this time the drive reports Fault and its
+  int fault_drive_joint;         // [-] bridge is off (no torque) on joint 1 or 2, whatever is commanded
+  double fault_move_at_s;        // [s] workpiece moved: from this time the workpiece (and the
+  double fault_move[2];          // [m] obstacle) lie displaced by this much, frame 0 x, y
 
   static PlantConfig defaults();
 };
@@ -300,6 +304,9 @@ class Plant {
   const PlantConfig& config() const { return cfg_; }
   const ArmGeometry& geometry() const { return geom_; }
   const Workpiece* workpiece() const { return wp_.get(); }
+  // fault.drive_*: drive j (0, 1) is in its Fault state at the current SYNC (bridge off; the node
+  // reports Fault = 1, Enabled = 0)
+  bool drive_fault(int j) const;
   // Joint-space inertia matrix of the links at q (MuJoCo, without rotor inertia) [kg·m²].
   void link_inertia(const double q[2], double M[4]) const;
 

@@ -468,15 +468,17 @@ class Node {
     for (int j = 0; j < 2; j++) {
       double ma = g.current[j] * 1000.0;
       ma = ma > 32767 ? 32767 : ma < -32768 ? -32768 : ma;
-      const uint8_t enabled = (uint8_t)(applied_[j].enable ? 1 : 0);
+      // a faulted drive (plant fault.drive_*) reports Fault and is not enabled
+      const uint8_t dfault = (uint8_t)(plant_.drive_fault(j) ? 1 : 0);
+      const uint8_t enabled = (uint8_t)(applied_[j].enable && !dfault ? 1 : 0);
       const uint8_t ilim = (uint8_t)(std::fabs(g.current[j]) >= c.drive[j].i_limit * 0.999 ? 1 : 0);
       if (j == 0) {
-        canmsg_drive1_feedback_t m{0, alive, enabled, 0, ilim, 0, s.enc[0], (int16_t)std::lround(ma)};
+        canmsg_drive1_feedback_t m{0, alive, enabled, dfault, ilim, 0, s.enc[0], (int16_t)std::lround(ma)};
         if (canmsg_drive1_feedback_encode(b, sizeof b, &m) != CANMSG_OK ||
             send(CANMSG_DRIVE1_FEEDBACK_ID, b, CANMSG_DRIVE1_FEEDBACK_LEN) != 0)
           return -1;
       } else {
-        canmsg_drive2_feedback_t m{0, alive, enabled, 0, ilim, 0, s.enc[1], (int16_t)std::lround(ma)};
+        canmsg_drive2_feedback_t m{0, alive, enabled, dfault, ilim, 0, s.enc[1], (int16_t)std::lround(ma)};
         if (canmsg_drive2_feedback_encode(b, sizeof b, &m) != CANMSG_OK ||
             send(CANMSG_DRIVE2_FEEDBACK_ID, b, CANMSG_DRIVE2_FEEDBACK_LEN) != 0)
           return -1;

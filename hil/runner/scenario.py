@@ -37,14 +37,17 @@ CH5_MODES = ("passivity", "adaptive", "output_feedback", "regulator", "output_fe
 TIMING_MODES = ("lockstep", "realtime")
 FAULT_KINDS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware",
                "corrupt_crc", "stale_counter", "drop_frame",
-               "sensor_bias_step", "sensor_drift", "sensor_saturation", "encoder_glitch", "obstacle")
+               "sensor_bias_step", "sensor_drift", "sensor_saturation", "encoder_glitch", "obstacle",
+               "drive_fault", "workpiece_moved")
 PROCESS_FAULTS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware")
 FRAME_FAULTS = ("corrupt_crc", "stale_counter", "drop_frame")
 # physical faults of the plant (its fault.* parameters, docs/plant.md), and the keys each takes
 PLANT_FAULTS = {"sensor_bias_step": ("at_s", "fx", "fy"), "sensor_drift": ("at_s", "fx", "fy"),
                 "sensor_saturation": ("at_s", "duration_s"),
                 "encoder_glitch": ("at_s", "joint", "counts", "samples"),
-                "obstacle": ("radius_mm", "at_deg")}
+                "obstacle": ("radius_mm", "at_deg"),
+                "drive_fault": ("at_s", "joint"),
+                "workpiece_moved": ("at_s", "dx_mm", "dy_mm")}
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 
 
@@ -199,7 +202,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "fy": Field("float", 0.0, lo=-65, hi=65, doc="see fx, the y axis"),
         "duration_s": Field("float", 0.0, lo=0, hi=1e5, unit="s",
                             doc="sensor_saturation: how long the x output is stuck at +full scale (0: to the end)"),
-        "joint": Field("int", 1, lo=1, hi=2, doc="encoder_glitch: the joint"),
+        "joint": Field("int", 1, lo=1, hi=2, doc="encoder_glitch, drive_fault: the joint (drive_fault: "
+                                                      "from at_s that drive reports Fault and applies no torque)"),
         "counts": Field("int", 0, lo=-10**6, hi=10**6,
                         doc="encoder_glitch: counts added to the reported motor encoder"),
         "samples": Field("int", 1, lo=1, hi=10**6, doc="encoder_glitch: samples it lasts (1: one wrong sample)"),
@@ -209,6 +213,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "at_deg": Field("float", 0.0, lo=-360, hi=360, unit="deg",
                         doc="obstacle: where: the contour point nearest the ray from the workpiece "
                             "centre in this direction (frame 0)"),
+        "dx_mm": Field("float", 0.0, lo=-20, hi=20, unit="mm",
+                       doc="workpiece_moved: from at_s (e.g. between two repetitions) the workpiece lies "
+                           "this much further in x (frame 0)"),
+        "dy_mm": Field("float", 0.0, lo=-20, hi=20, unit="mm", doc="workpiece_moved: see dx_mm, in y"),
     },
     "limits": {
         "max_rms_fn_last_n": Field("float", FIRMWARE_DEFAULT, lo=0, unit="N",
@@ -500,6 +508,11 @@ def plant_fault_lines(faults: list) -> list[str]:
                     f"fault.enc_counts = {f['counts']}", f"fault.enc_ticks = {f['samples']}"]
         elif k == "obstacle":
             out += [f"fault.obstacle_r = {f['radius_mm'] / 1000.0:g}", f"fault.obstacle_deg = {f['at_deg']:g}"]
+        elif k == "drive_fault":
+            out += [f"fault.drive_at_s = {f['at_s']:g}", f"fault.drive_joint = {f['joint']}"]
+        elif k == "workpiece_moved":
+            out += [f"fault.move_at_s = {f['at_s']:g}", f"fault.move_x = {f['dx_mm'] / 1000.0:g}",
+                    f"fault.move_y = {f['dy_mm'] / 1000.0:g}"]
     return out
 
 

@@ -23,18 +23,18 @@ import test_nodes
 # the disk C set-up of the lost-command test (30 mm of contour at 30 mm/s, ILC on)
 SIL, PARAMS = test_drive_off.SIL, test_drive_off.PARAMS
 TRACK, RETRACT, FAULT, RETURN = 2, 3, 4, 5  # ctl_phase_t
-FORCE, FORCE_SAT, ENC_JUMP, COLLISION, FORCE_PRED = 1, 13, 14, 15, 16  # sup_fault_t
+FORCE, DRIVE, FORCE_SAT, ENC_JUMP, COLLISION, FORCE_PRED = 1, 8, 13, 14, 15, 16  # sup_fault_t
 F_MAX = 60.0  # sup_f_max [N]
 
 
-def session(tmp, tag, table, cfg_text=None, extra_params=''):
+def session(tmp, tag, table, cfg_text=None, extra_params='', repetitions=1):
     params = os.path.join(tmp, tag + '.params')
     with open(params, 'w') as f:
         f.write(PARAMS + extra_params)
     tlog = os.path.join(tmp, tag + '.tlog')
     truth = os.path.join(tmp, tag + '.truth')
     argv = [SIL, '--transport', 'loopback', '--workpiece', 'C', '--start', '0.260964,-0.29576',
-            '--params', params, '--repetitions', '1', '--ilc-table', table,
+            '--params', params, '--repetitions', str(repetitions), '--ilc-table', table,
             '--telemetry-log', tlog, '--truth-log', truth]
     if cfg_text is not None:
         cfg = os.path.join(tmp, tag + '.cfg')
@@ -112,6 +112,12 @@ def test_plant_faults_are_detected_and_teach_nothing():
         # a bias step of -15 N on the sensor's x axis: |F| seen 10 N higher within a few ms
         check_fault(tmp, clean, t0, 'bias', f'fault.bias_at_s = {at_s}\nfault.bias_step_x = -15\n',
                     {COLLISION, FORCE_PRED}, 10)
+        # drive 2 reports Fault (and applies no torque): DRIVE on joint 2 in the tick it is seen
+        check_fault(tmp, clean, t0, 'drive', f'fault.drive_at_s = {at_s}\nfault.drive_joint = 2\n',
+                    {DRIVE}, 0)
+        r, _, _ = session(tmp, 'drive-joint', os.path.join(tmp, 'dj.ilc'),
+                          f'fault.drive_at_s = {at_s}\nfault.drive_joint = 2\n')
+        assert re.search(r'FAULT drive \(joint 1, value 0\) at tick ' + str(t0), r.stderr), r.stderr[-2000:]
 
 
 def test_hidden_obstacle_true_force_stays_below_the_limit():
@@ -168,3 +174,41 @@ def test_sensor_drift_is_caught_in_the_return():
         assert t, out[-2000:]
         print(f'sensor drift: RETURN_FORCE at tick {tick} ({int(m.group(1)) / 65536:.1f} N), '
               f'then TARE ({int(t.group(1)) / 65536:.1f} N of bias; drift from tick 2000)')
+
+
+def test_workpiece_moved_between_repetitions_is_followed():
+    # disk C moved 3 mm towards the start pose (against the approach direction app_dir) and, in
+    # a second session, 3 mm away, at the tick the first repetition ends (the probe is back at
+    # the start, 10 mm off the part).  Not a machine fault: the guarded approach finds the
+    # surface where it now is (300 ticks earlier or later at 10 mm/s), the force loop follows it,
+    # no check trips and the true force stays far below the limit; the ILC learns the moved
+    # repetition (docs/safety.md: tolerated by design)
+    import math
+    a = math.radians(-48.576)  # test_drive_off.PARAMS app_dir
+    with tempfile.TemporaryDirectory() as tmp:
+        r, tm, _ = session(tmp, 'clean2', os.path.join(tmp, 'clean2.ilc'), repetitions=2)
+        assert r.returncode == 0, r.stdout + r.stderr
+        end1 = int(re.search(r'repetition 1/2 ended at tick (\d+)', r.stdout).group(1))
+
+        def contacts(tm):  # the first tracking tick of each repetition
+            return [t.tick for p, t in zip([None] + tm[:-1], tm)
+                    if t.phase == TRACK and (p is None or p.phase != TRACK)]
+        c_clean = contacts(tm)
+        assert len(c_clean) == 2, c_clean
+        for sign, tag in ((-1, 'towards'), (1, 'away')):
+            dx, dy = sign * 0.003 * math.cos(a), sign * 0.003 * math.sin(a)
+            r, tm, truth = session(tmp, tag, os.path.join(tmp, tag + '.ilc'),
+                                   f'fault.move_at_s = {end1 / 1000:g}\nfault.move_x = {dx:.6f}\n'
+                                   f'fault.move_y = {dy:.6f}\n', repetitions=2)
+            out = r.stdout + r.stderr
+            assert r.returncode == 0 and 'FAULT' not in out, out[-2000:]
+            assert not any(t.fault for t in tm) and max(t.tick for t in tm) > end1 + 2000, tag
+            c = contacts(tm)
+            assert c[0] == c_clean[0], (c, c_clean)  # the first repetition is the clean one
+            shift_mm = (c[1] - c_clean[1]) * 0.010  # 10 mm/s approach: 0.01 mm per tick
+            assert abs(shift_mm - sign * 3.0) < 0.3, (tag, shift_mm)
+            assert '2 repetitions learned, 0 faulted' in out, out[-2000:]
+            fmax = true_fn_max(truth)
+            assert fmax < 0.75 * F_MAX, fmax
+            print(f'workpiece moved 3 mm {tag}: contact {c[1] - c_clean[1]:+d} ticks '
+                  f'({shift_mm:+.2f} mm), no fault, true fn max {fmax:.1f} N')

@@ -351,3 +351,34 @@ TEST(drive_command_delay) {
     CHECK_NEAR(p.truth().current[0], expect, 1e-9);
   }
 }
+
+// fault.drive_*: from fault.drive_at_s the faulted drive carries no current whatever is
+// commanded, and Plant::drive_fault says so from the SYNC at that time; the other drive and the
+// time before are untouched.
+TEST(drive_fault_removes_the_torque_from_its_time) {
+  scara::PlantConfig cfg = scara::PlantConfig::defaults();
+  cfg.fault_drive_at_s = 0.050;
+  cfg.fault_drive_joint = 2;
+  scara::Plant p(cfg, nullptr);
+  double q0[2] = {0.0, 1.2};
+  p.reset(3, q0);
+  const int16_t duty = 8000;  // ~0.24 of full scale: well above friction
+  double i_before = 0;
+  for (int k = 1; k <= 100; ++k) {
+    scara::DriveCommand c[2] = {{duty, true}, {duty, true}};
+    p.step_1ms(c);
+    if (k == 49) {
+      i_before = p.truth().current[1];
+      CHECK(!p.drive_fault(1));
+    }
+    if (k >= 50) {
+      CHECK(p.drive_fault(1));
+      CHECK(!p.drive_fault(0));
+    }
+  }
+  note(fmt("joint 2 current %.3f A before the fault, %.3f A 50 ms after; joint 1 %.3f A", i_before,
+           p.truth().current[1], p.truth().current[0]));
+  CHECK(i_before > 0.5);
+  CHECK_NEAR(p.truth().current[1], 0.0, 1e-12);
+  CHECK(p.truth().current[0] > 0.5);
+}
