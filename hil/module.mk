@@ -111,9 +111,11 @@ $(BUILD)/bin/scara-plant: $(BUILD)/host/node/plant_node.o $(BUILD)/sim/libplant.
 	@mkdir -p $(@D)
 	$(CXX) -o $@ $< $(BUILD)/sim/libplant.a $(HIL_LIBS) -lmujoco -lm
 $(BUILD)/bin/scara-sil: $(BUILD)/host/node/sil_main.o $(BUILD)/host/node/plant_node_sil.o \
-                        $(FW_POSIX_OBJS) $(BUILD)/sim/libplant.a $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+                        $(FW_POSIX_OBJS) $(BUILD)/sim/libplant.a $(BUILD)/host/libhil.a \
+                        $(BUILD)/host/libnode.a $(BUILD)/host/libcore.a
 	@mkdir -p $(@D)
-	$(CXX) -o $@ $(filter %.o,$^) $(BUILD)/sim/libplant.a $(HIL_LIBS) -lmujoco -lm
+	$(CXX) -o $@ $(filter %.o,$^) $(BUILD)/sim/libplant.a $(BUILD)/host/libnode.a $(HIL_LIBS) \
+	  -lmujoco -lm
 -include $(BUILD)/host/node/plant_node.d $(BUILD)/host/node/plant_node_sil.d $(BUILD)/host/node/sil_main.d
 ALL_TARGETS += $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-sil
 
