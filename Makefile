@@ -34,9 +34,9 @@ all: deps ## host build: deps, generated files, then the core library per config
 	@$(MAKE) --no-print-directory gen && $(MAKE) --no-print-directory build-all
 build-all: $(ALL_TARGETS) ## the build without deps and gen (make all runs it)
 # GEN_HDRS: generated files (headers, sources) a fragment wants made before anything compiles.
-# HIL_LCM_H / HIL_GEN_CODEC: hil/module.mk's generated LCM and codec files (included here so that
-# firmware/port/posix, included before hil/, finds them).
-gen: $(sort $(CORE_GEN_HDRS) $(CORE_GEN_SRCS) $(GEN_HDRS) $(HIL_LCM_H) $(HIL_GEN_CODEC)) ## every generated header and source (codec, LCM types, parameter table, model)
+# (hil/bus/module.mk adds its generated codec to GEN_HDRS.)  HIL_LCM_H: hil/module.mk's generated
+# LCM types (included here so that firmware/port/posix, included before hil/, finds them).
+gen: $(sort $(CORE_GEN_HDRS) $(CORE_GEN_SRCS) $(GEN_HDRS) $(HIL_LCM_H)) ## every generated header and source (codec, LCM types, parameter table, model)
 
 # `make test` builds what it can (-k) and runs every test target even if an earlier one failed
 # (-k); JUnit XML of this run only (the folder is emptied first); the summary says what failed

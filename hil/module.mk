@@ -1,26 +1,14 @@
-# hil/: the bus (DBC → generated codec, LCM types), the transports, and their tests.
-# See docs/bus.md.
+# hil/: the LCM types, the HIL's test and debugging programs, the plant as a bus node and the
+# software-in-the-loop program.  The bus itself (DBC, codec, E2E, transports, bus log, fault
+# injection) is the library in hil/bus/ (hil/bus/module.mk, docs/bus-library.md); the real-time
+# helpers are hil/rt/ (hil/rt/module.mk).  See docs/bus.md.
 #
-#   $(BUILD)/gen/canmsg.[ch]           codec generated from hil/scara.dbc (part of libcore.a)
-#   $(BUILD)/gen/canmsg_dispatch.[ch]  by-index front end for tools/tests (in libhil.a)
 #   $(BUILD)/gen/lcm/scara_*.[ch]      LCM types (C), $(BUILD)/gen/py/scara/ (Python)
-#   $(BUILD)/host/libhil.a             transports (socketcan, lcm, loopback) + the above
+#   $(BUILD)/host/libhil.a             the LCM types, compiled
 #   $(BUILD)/host/hil/canpeer          send/receive/probe frames on any transport (tests, debugging)
 #   $(BUILD)/host/hil/codec_helper     drives the generated codec from stdin (cantools cross-check)
 
-GEN_PY ?= python3
 LCM_GEN ?= lcm-gen
-HIL_DBC := hil/scara.dbc
-HIL_GEN_CODEC := $(BUILD)/gen/canmsg.h $(BUILD)/gen/canmsg.c \
-                 $(BUILD)/gen/canmsg_dispatch.h $(BUILD)/gen/canmsg_dispatch.c
-
-$(HIL_GEN_CODEC) &: $(HIL_DBC) tools/gen_codec.py
-	@mkdir -p $(BUILD)/gen
-	$(GEN_PY) tools/gen_codec.py $(HIL_DBC) --out-dir $(BUILD)/gen
-	@touch $(HIL_GEN_CODEC)
-
-CORE_GEN_SRCS += $(BUILD)/gen/canmsg.c
-CORE_GEN_HDRS += $(BUILD)/gen/canmsg.h
 
 # LCM types: C for the processes, Python for the analysis
 HIL_LCM_TYPES := $(sort $(wildcard hil/lcm/*.lcm))
@@ -35,41 +23,40 @@ $(HIL_LCM_PY_STAMP): $(HIL_LCM_TYPES)
 	$(LCM_GEN) -p --ppath $(BUILD)/gen/py $(HIL_LCM_TYPES)
 	touch $@
 
-HIL_CFLAGS := -std=gnu11 $(WARN) -O2 -g -Ihil/transport -I$(BUILD)/gen -I$(BUILD)/gen/lcm \
+# the C programs of hil/ and tests/hil/: the bus library's headers (hil/bus/module.mk, read
+# before this file), the real-time helpers, the LCM types, the core's and the generated headers
+HIL_CFLAGS := -std=gnu11 $(WARN) -O2 -g $(BUS_CPPFLAGS) -Ihil/rt -I$(BUILD)/gen -I$(BUILD)/gen/lcm \
               -Ifirmware/core -MMD -MP
-HIL_SRCS := $(sort $(wildcard hil/transport/*.c))
-HIL_OBJS := $(patsubst %.c,$(BUILD)/host/%.o,$(HIL_SRCS)) \
-            $(patsubst $(BUILD)/gen/lcm/%.c,$(BUILD)/host/gen/lcm/%.o,$(HIL_LCM_C)) \
-            $(BUILD)/host/gen/canmsg_dispatch.o
-$(BUILD)/host/hil/%.o: hil/%.c $(HIL_LCM_H) $(HIL_GEN_CODEC)
-	@mkdir -p $(@D)
-	$(CC) $(HIL_CFLAGS) -c $< -o $@
+HIL_OBJS := $(patsubst $(BUILD)/gen/lcm/%.c,$(BUILD)/host/gen/lcm/%.o,$(HIL_LCM_C))
 # lcm-gen's C is not written for -Wconversion
 $(BUILD)/host/gen/lcm/%.o: $(BUILD)/gen/lcm/%.c $(HIL_LCM_H)
 	@mkdir -p $(@D)
 	$(CC) $(HIL_CFLAGS) -Wno-conversion -Wno-unused-parameter -c $< -o $@
-$(BUILD)/host/gen/canmsg_dispatch.o: $(BUILD)/gen/canmsg_dispatch.c $(HIL_GEN_CODEC)
-	@mkdir -p $(@D)
-	$(CC) $(HIL_CFLAGS) -c $< -o $@
 $(BUILD)/host/libhil.a: $(HIL_OBJS)
 	rm -f $@ && ar rcs $@ $^
-HIL_LIBS := $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a -llcm -lpthread
+# what a host program of the HIL links: real time, the bus library (with the LCM types), the core
+HIL_LIB_FILES := $(BUILD)/host/libhilrt.a $(BUS_HOST_LIBS) $(BUILD)/host/libcore.a
+HIL_LIBS := $(HIL_LIB_FILES) -llcm -lpthread
 
 # test and debugging programs (sources in tests/hil/)
-$(BUILD)/host/tests/hil/%.o: tests/hil/%.c $(HIL_LCM_H) $(HIL_GEN_CODEC)
+$(BUILD)/host/tests/hil/%.o: tests/hil/%.c $(HIL_LCM_H) $(BUS_GEN_CODEC)
 	@mkdir -p $(@D)
 	$(CC) $(HIL_CFLAGS) -c $< -o $@
-$(BUILD)/host/hil/canpeer: $(BUILD)/host/tests/hil/canpeer.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+$(BUILD)/host/hil/canpeer: $(BUILD)/host/tests/hil/canpeer.o $(HIL_LIB_FILES)
+	@mkdir -p $(@D)
 	$(CC) -o $@ $< $(HIL_LIBS)
-$(BUILD)/host/hil/codec_helper: $(BUILD)/host/tests/hil/codec_helper.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+$(BUILD)/host/hil/codec_helper: $(BUILD)/host/tests/hil/codec_helper.o $(HIL_LIB_FILES)
+	@mkdir -p $(@D)
 	$(CC) -o $@ $< $(HIL_LIBS)
-$(BUILD)/host/hil/candump_format_check: $(BUILD)/host/tests/hil/candump_format_check.o $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+$(BUILD)/host/hil/candump_format_check: $(BUILD)/host/tests/hil/candump_format_check.o $(HIL_LIB_FILES)
+	@mkdir -p $(@D)
 	$(CC) -o $@ $< $(HIL_LIBS)
 # the ILC correction a table file gives (tests/hil/test_ilc_session.py)
 $(BUILD)/host/tests/hil/ilc_probe.o: tests/hil/ilc_probe.c $(CORE_GEN_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(HIL_CFLAGS) -Ifirmware/port/posix -c $< -o $@
 $(BUILD)/host/hil/ilc_probe: $(BUILD)/host/tests/hil/ilc_probe.o $(BUILD)/host/posix/firmware/port/posix/params_file.o $(BUILD)/host/libcore.a
+	@mkdir -p $(@D)
 	$(CC) -o $@ $^ -lm
 -include $(HIL_OBJS:.o=.d) $(BUILD)/host/tests/hil/canpeer.d $(BUILD)/host/tests/hil/codec_helper.d \
          $(BUILD)/host/tests/hil/ilc_probe.d $(BUILD)/host/tests/hil/candump_format_check.d
@@ -79,40 +66,32 @@ HIL_TOOLS := $(BUILD)/host/hil/canpeer $(BUILD)/host/hil/codec_helper $(BUILD)/h
 ALL_TARGETS += $(BUILD)/host/libhil.a $(HIL_TOOLS) $(HIL_LCM_PY_STAMP)
 
 # Python bus tests (tests/hil/test_*.py), run by a small stdlib harness that writes JUnit XML
-.PHONY: test-bus test-busload bus-docs
+.PHONY: test-bus
 test-bus: $(HIL_TOOLS) $(HIL_LCM_PY_STAMP) $(BUILD)/bin/scara-fc $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-sil
 	@mkdir -p $(BUILD)/junit
 	BUILD=$(BUILD) $(PY) tests/hil/run_tests.py --junit $(BUILD)/junit/hil-bus.xml tests/hil
-# the schedule's bus load from the DBC (fails above 60 %)
-test-busload:
-	@mkdir -p $(BUILD)/junit
-	$(PY) tools/busload.py $(HIL_DBC) --limit 60 --check-doc docs/bus.md --junit $(BUILD)/junit/busload.xml
-# regenerate the frame table in docs/bus.md from the DBC
-bus-docs:
-	$(PY) tools/busload.py $(HIL_DBC) --update-doc docs/bus.md
-TEST_TARGETS += test-busload test-bus
+TEST_TARGETS += test-bus
 .SECONDARY: $(HIL_LCM_C) $(HIL_LCM_H)
 
 # The plant as a bus node ($(BUILD)/bin/scara-plant, sim/plant_node.cc) and the
 # software-in-the-loop program ($(BUILD)/bin/scara-sil: plant nodes + firmware in one process).
 # (sim/module.mk is included after this file: its variables are spelled out here.)
-NODE_CXXFLAGS := $(CXX_STD) $(WARN) -O2 -g -MMD -MP -Isim -I/usr/include/eigen3 -Ihil/transport \
+NODE_CXXFLAGS := $(CXX_STD) $(WARN) -O2 -g -MMD -MP -Isim -I/usr/include/eigen3 $(BUS_CPPFLAGS) -Ihil/rt \
                  -I$(BUILD)/gen -I$(BUILD)/gen/lcm -Ifirmware/core
-$(BUILD)/host/node/plant_node.o: sim/plant_node.cc $(HIL_LCM_H) $(HIL_GEN_CODEC)
+$(BUILD)/host/node/plant_node.o: sim/plant_node.cc $(HIL_LCM_H) $(BUS_GEN_CODEC)
 	@mkdir -p $(@D)
 	$(CXX) $(NODE_CXXFLAGS) -c $< -o $@
-$(BUILD)/host/node/plant_node_sil.o: sim/plant_node.cc $(HIL_LCM_H) $(HIL_GEN_CODEC)
+$(BUILD)/host/node/plant_node_sil.o: sim/plant_node.cc $(HIL_LCM_H) $(BUS_GEN_CODEC)
 	@mkdir -p $(@D)
 	$(CXX) $(NODE_CXXFLAGS) -DSCARA_SIL -c $< -o $@
-$(BUILD)/host/node/sil_main.o: hil/sil/sil_main.c $(HIL_LCM_H) $(HIL_GEN_CODEC) $(CORE_GEN_HDRS)
+$(BUILD)/host/node/sil_main.o: hil/sil/sil_main.c $(HIL_LCM_H) $(BUS_GEN_CODEC) $(CORE_GEN_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(HIL_CFLAGS) -Ifirmware/port/posix -c $< -o $@
-$(BUILD)/bin/scara-plant: $(BUILD)/host/node/plant_node.o $(BUILD)/sim/libplant.a $(BUILD)/host/libhil.a $(BUILD)/host/libcore.a
+$(BUILD)/bin/scara-plant: $(BUILD)/host/node/plant_node.o $(BUILD)/sim/libplant.a $(HIL_LIB_FILES)
 	@mkdir -p $(@D)
 	$(CXX) -o $@ $< $(BUILD)/sim/libplant.a $(HIL_LIBS) -lmujoco -lm
 $(BUILD)/bin/scara-sil: $(BUILD)/host/node/sil_main.o $(BUILD)/host/node/plant_node_sil.o \
-                        $(FW_POSIX_OBJS) $(BUILD)/sim/libplant.a $(BUILD)/host/libhil.a \
-                        $(BUILD)/host/libnode.a $(BUILD)/host/libcore.a
+                        $(FW_POSIX_OBJS) $(BUILD)/sim/libplant.a $(BUILD)/host/libnode.a $(HIL_LIB_FILES)
 	@mkdir -p $(@D)
 	$(CXX) -o $@ $(filter %.o,$^) $(BUILD)/sim/libplant.a $(BUILD)/host/libnode.a $(HIL_LIBS) \
 	  -lmujoco -lm
@@ -127,7 +106,7 @@ bench-bus: $(BUILD)/host/hil/canpeer
 	  $(BUILD)/host/hil/canpeer pong "$$url" --count 0 >/dev/null 2>&1 & pid=$$!; sleep 0.5; \
 	  $(BUILD)/host/hil/canpeer ping "$$url" --count 5000; rc=$$?; kill $$pid; wait $$pid 2>/dev/null; \
 	  echo "load average: $$(cut -d' ' -f1-3 /proc/loadavg)"; exit $$rc
-	@$(PY) tools/busload.py $(HIL_DBC) | tail -1
+	@$(PY) tools/busload.py $(BUS_DBC) | tail -1
 BENCH_TARGETS += bench-bus
 
 # Lockstep speed (figures, not a test): simulated time / wall time in process (scara-sil on

@@ -23,7 +23,7 @@ help: ## this list: every target, one line each
 ## vm: the vcan guest's kernel and initramfs under $(BUILD)/vm
 ## test-bus: the bus tests (tests/hil: codec vs cantools, transports, sessions over each transport)
 ## test-busload: the schedule's bus load from the DBC (fails above 60 %)
-## bus-docs: regenerate the frame table of docs/bus.md from hil/scara.dbc
+## bus-docs: regenerate the frame table of docs/bus.md from hil/bus/scara.dbc
 ## bench-bus: the bus's share of a lockstep tick over the LCM tunnel, and the bus load (figures)
 ## bench-hil-speed: lockstep speed, simulated / wall time, in process and over the LCM tunnel (figures)
 ## test-campaign: the campaign engine's tests (tests/campaign: local pool, localhost Dask, resume, rerun)

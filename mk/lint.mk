@@ -5,6 +5,8 @@
 #   - clang-format --dry-run with the checked-in .clang-format (`make format` fixes it).
 # Plus, for firmware/core and the generated core code: tools/cross/check_core_source.py (no
 # float/double, no heap, only <stdint.h> <stddef.h> <stdbool.h> <string.h>, no writable globals).
+# Fragments add headers to format-check with LINT_HDRS and stamps of their own checks with
+# LINT_EXTRA_STAMPS (hil/bus/module.mk: the bus library's portable half under the core's rules).
 LINT_DIR := $(BUILD)/lint
 LINT_CPPFLAGS = -std=c11 -Ifirmware/core -I$(BUILD)/gen
 CORE_HDRS := $(sort $(wildcard firmware/core/*.h))
@@ -14,11 +16,11 @@ CPPCHECK_FLAGS := --quiet --enable=warning,style,performance,portability --std=c
 
 # deferred: fragments included before this file may still append to LINT_SRCS
 LINT_FILES = $(sort $(LINT_SRCS))
-LINT_FORMAT_FILES = $(sort $(filter-out $(BUILD)/%,$(LINT_SRCS) $(CORE_HDRS)))
+LINT_FORMAT_FILES = $(sort $(filter-out $(BUILD)/%,$(LINT_SRCS) $(CORE_HDRS) $(LINT_HDRS)))
 LINT_STAMPS = $(patsubst %,$(LINT_DIR)/%.tidy,$(LINT_FILES)) \
               $(patsubst %,$(LINT_DIR)/%.cppcheck,$(LINT_FILES)) \
               $(patsubst %,$(LINT_DIR)/%.format,$(LINT_FORMAT_FILES)) \
-              $(LINT_DIR)/core-source.ok
+              $(LINT_DIR)/core-source.ok $(LINT_EXTRA_STAMPS)
 
 $(LINT_DIR)/%.tidy: % .clang-tidy $(CORE_HDRS) $(CORE_GEN_HDRS)
 	@mkdir -p $(@D)

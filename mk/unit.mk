@@ -3,24 +3,26 @@
 # and the double-precision references (tests/ref/*.cc, C++/Eigen).  Tests run in the host
 # configuration (console output, then JUnit XML under $(BUILD)/junit) and under ASan+UBSan.
 # A test may add objects with TEST_<module>_EXTRA (paths relative to $(BUILD)/<cfg>/).
+# Every test also links the portable half of the bus library of its configuration
+# ($(BUILD)/<cfg>/libbus.a: E2E and the generated codec, hil/bus/module.mk).
 UNIT_SRCS := $(sort $(wildcard tests/unit/test_*.c))
 UNIT_NAMES := $(patsubst tests/unit/%.c,%,$(UNIT_SRCS))
 SUPPORT_SRCS := $(sort $(wildcard tests/support/*.c))
 REF_SRCS := $(sort $(wildcard tests/ref/*.cc))
 UNIT_CFGS := host asan o0
-TEST_CPPFLAGS := $(CPPFLAGS_COMMON) -Ifirmware/node -Itests/support -Itests/ref -I/usr/include/eigen3
+TEST_CPPFLAGS := $(CPPFLAGS_COMMON) $(BUS_CPPFLAGS) -Ifirmware/node -Itests/support -Itests/ref -I/usr/include/eigen3
 
 define unit_cfg
 SUPPORT_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)/%.o,$$(SUPPORT_SRCS))
 REF_OBJS_$(1) := $$(patsubst %.cc,$(BUILD)/$(1)/%.o,$$(REF_SRCS))
-$(BUILD)/$(1)/tests/%.o: tests/%.c $$(CORE_GEN_HDRS)
+$(BUILD)/$(1)/tests/%.o: tests/%.c $$(CORE_GEN_HDRS) $(BUS_GEN_CODEC)
 	@mkdir -p $$(@D)
 	$$(CC) -std=c11 $$(WARN) -Wno-conversion $$(CFG_$(1)_CFLAGS) $$(TEST_CPPFLAGS) -c $$< -o $$@
 $(BUILD)/$(1)/tests/%.o: tests/%.cc $$(CORE_GEN_HDRS)
 	@mkdir -p $$(@D)
 	$$(CXX) $$(CXX_STD) $$(WARN) -Wno-conversion $$(CFG_$(1)_CFLAGS) $$(TEST_CPPFLAGS) -c $$< -o $$@
-$(BUILD)/$(1)/tests/test_%: $(BUILD)/$(1)/tests/unit/test_%.o $(BUILD)/$(1)/libnode.a $(BUILD)/$(1)/libcore.a $$(SUPPORT_OBJS_$(1)) $$(REF_OBJS_$(1))
-	$$(CXX) $$(CFG_$(1)_LDFLAGS) -o $$@ $$< $$(addprefix $(BUILD)/$(1)/,$$(TEST_$$*_EXTRA)) $$(SUPPORT_OBJS_$(1)) $$(REF_OBJS_$(1)) $(BUILD)/$(1)/libnode.a $(BUILD)/$(1)/libcore.a -lcmocka -lm
+$(BUILD)/$(1)/tests/test_%: $(BUILD)/$(1)/tests/unit/test_%.o $(BUILD)/$(1)/libnode.a $(BUILD)/$(1)/libcore.a $(BUILD)/$(1)/libbus.a $$(SUPPORT_OBJS_$(1)) $$(REF_OBJS_$(1))
+	$$(CXX) $$(CFG_$(1)_LDFLAGS) -o $$@ $$< $$(addprefix $(BUILD)/$(1)/,$$(TEST_$$*_EXTRA)) $$(SUPPORT_OBJS_$(1)) $$(REF_OBJS_$(1)) $(BUILD)/$(1)/libnode.a $(BUILD)/$(1)/libbus.a $(BUILD)/$(1)/libcore.a -lcmocka -lm
 -include $$(SUPPORT_OBJS_$(1):.o=.d) $$(REF_OBJS_$(1):.o=.d) $$(patsubst %,$(BUILD)/$(1)/tests/unit/%.d,$$(UNIT_NAMES))
 UNIT_BINS_$(1) := $$(patsubst %,$(BUILD)/$(1)/tests/%,$$(UNIT_NAMES))
 # keep the objects (they are intermediate files of the pattern chain)

@@ -1,5 +1,5 @@
 // plant_node.cc — scara-plant: the MuJoCo plant (sim/plant.h) as the machine's CAN nodes
-// (Drive1, Drive2, FTSensor) on the bus of hil/scara.dbc.  Protocol: docs/bus.md; command line:
+// (Drive1, Drive2, FTSensor) on the bus of hil/bus/scara.dbc.  Protocol: docs/bus.md; command line:
 // docs/scenarios.md ("the process contract") and `scara-plant --help`.
 //
 // On SYNC k the nodes advance the plant from SYNC k-1 to SYNC k with the Drive_Command of tick

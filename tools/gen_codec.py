@@ -1,15 +1,16 @@
 #!/usr/bin/env python3
 """gen_codec.py — generate the allocation-free C codec of the scara-fc CAN bus from its DBC.
 
-    tools/gen_codec.py hil/scara.dbc --out-dir build/gen
+    tools/gen_codec.py hil/bus/scara.dbc --out-dir build/gen/bus
 
 writes, into the output folder:
-  canmsg.h / canmsg.c    the codec, part of the firmware core (C11, no heap, no float, no
+  canmsg.h / canmsg.c    the codec, the bus library's portable half with can_e2e.c (hil/bus,
+                         libbus.a; C11 under the core's rules: no heap, no float, no
                          globals except static const tables): per message a struct of raw
                          signal values, pack / unpack with length and range checks, encode
                          (pack + E2E CRC) and decode (E2E check + unpack), a message table.
   canmsg_dispatch.h / .c a generic by-index front end (raw values as int64 arrays) for tools
-                         and tests; not part of the core.
+                         and tests; not portable (the bus library's host half, libbusio.a).
 
 The DBC parser here is deliberately independent of cantools: tests/hil/test_codec_cantools.py
 checks the generated C against cantools' reading of the same file, so a bug in either shows.
@@ -691,8 +692,8 @@ def _write_if_changed(path, text):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description='Generate the C codec (canmsg.[ch]) from the DBC.')
-    ap.add_argument('dbc', help='the DBC file (hil/scara.dbc)')
-    ap.add_argument('--out-dir', required=True, help='output folder ($(BUILD)/gen)')
+    ap.add_argument('dbc', help='the DBC file (hil/bus/scara.dbc)')
+    ap.add_argument('--out-dir', required=True, help='output folder ($(BUILD)/gen/bus)')
     try:
         args = ap.parse_args(argv)
     except SystemExit as e:

@@ -1,7 +1,7 @@
 /*
  * node.h — the controller's bus protocol as a pure state machine (docs/node.md, docs/bus.md):
  * CANopen start-up (NMT start, heartbeats), SYNC, the sensor frames' E2E bookkeeping (CRC,
- * alive counter, lost frames), stale-input detection, and the frames of hil/scara.dbc decoded
+ * alive counter, lost frames), stale-input detection, and the frames of hil/bus/scara.dbc decoded
  * into ctl_inputs_t and encoded from ctl_outputs_t.  Portable C11 with the core's rules: no
  * heap, no float, no globals, no recursion, bounded loops.  It knows no transport, no clock and
  * no file: the port hands it each received frame (node_rx), the time where the start-up needs

@@ -31,7 +31,7 @@ from .params import ROOT
 from .supervise import Proc, Supervisor
 from .trace import PHASE_NAMES, PHASE_TRACK
 
-DBC_PATH = os.path.join(ROOT, "hil", "scara.dbc")
+DBC_PATH = os.path.join(ROOT, "hil", "bus", "scara.dbc")
 SESSION_FILES = ("report.json", "report.md", "report.html", "junit.xml", "force_first_last.png",
                  "force_error.png", "velocity.png", "rms_vs_repetition.png", "path.png", "ilc_table.png",
                  "session.csv", "session.parquet", "session.npz", procs.F_SCENARIO, procs.F_PARAMS, procs.F_ILC,

@@ -4,7 +4,7 @@ why not; the wake-up latency of every firmware tick against its ideal instant (f
 telemetry's jitter_us) and of every SYNC's arrival at the plant (the plant's log); the deadline
 misses, from the telemetry and from the firmware's own log (they must agree).
 
-The processes print (hil/transport/rtsched.h):
+The processes print (hil/rt/rtsched.h):
   <prog>: realtime: requested policy=P priority=N mlock=0|1 cpu=C; granted policy=... [; not granted: WHY]
   <prog>: wake-up latency: n=N p50_us=A p99_us=B max_us=C late=L      (scara-fc)
   <prog>: SYNC latency: n=N p50_us=A p99_us=B max_us=C late=L         (scara-plant)

@@ -1,5 +1,5 @@
 /* fuzz_burst.c — libFuzzer harness: the LCM tunnel's strict burst decoder (decode_burst and the
- * receive callback on_burst of hil/transport/transport_lcm.c, included here to reach its static
+ * receive callback on_burst of hil/bus/transport_lcm.c, included here to reach its static
  * functions; nothing of liblcm's networking runs).
  *
  * Input: one received LCM message (a scara.can_burst_t image).
@@ -11,7 +11,7 @@
  *    11-bit id and a valid (classic or FD) length, counts each other frame as malformed, and
  *    clears the payload bytes past each frame's length; our own messages deliver nothing.
  */
-#include "../../hil/transport/transport_lcm.c"
+#include "../../hil/bus/transport_lcm.c"
 
 #include "fuzz_check.h"
 

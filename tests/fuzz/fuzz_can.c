@@ -1,5 +1,5 @@
-/* fuzz_can.c — libFuzzer harness: the generated CAN codec (build/gen/canmsg.c, from hil/scara.dbc)
- * with its E2E check (firmware/core/can_e2e.c), as the firmware and the plant node decode frames.
+/* fuzz_can.c — libFuzzer harness: the generated CAN codec (build/gen/bus/canmsg.c, from hil/bus/scara.dbc)
+ * with its E2E check (hil/bus/can_e2e.c), as the firmware and the plant node decode frames.
  *
  * Input: byte 0 selects the message (mod CANMSG_COUNT), byte 1 the E2E state before the first
  * frame (bit 4: synced, bits 3..0: last counter), then frames of the message's length one after

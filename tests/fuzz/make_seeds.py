@@ -33,7 +33,7 @@ def crc8_j1850(data: bytes, reg: int = 0xFF) -> int:
 
 def codec_table(build: Path):
     """(index, id, len, data id) of every message, from the generated codec header."""
-    h = (build / "gen" / "canmsg.h").read_text()
+    h = (build / "gen" / "bus" / "canmsg.h").read_text()
     out = []
     for m in re.finditer(r"CANMSG_IDX_(\w+) = (\d+)", h):
         name, idx = m.group(1), int(m.group(2))

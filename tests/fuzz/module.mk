@@ -24,20 +24,22 @@ FUZZ_DIR := $(BUILD)/fuzz
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 FUZZ_COV := -fsanitize=fuzzer-no-link $(FUZZ_SAN)
 FUZZ_CFLAGS := -std=gnu11 -O1 -g $(FUZZ_COV) -Ifirmware/core -Ifirmware/port/posix \
-               -Ihil/transport -I$(BUILD)/gen -I$(BUILD)/gen/lcm -MMD -MP
+               $(BUS_CPPFLAGS) -Ihil/rt -I$(BUILD)/gen -I$(BUILD)/gen/lcm -MMD -MP
 FUZZ_CXXFLAGS := $(CXX_STD) -O1 -g $(FUZZ_COV) -Isim -Itests/fuzz -I/usr/include/eigen3 \
                  -DPLANT_MODEL_DIR='"$(CURDIR)/sim/models"' -MMD -MP
-FUZZ_GEN_DEPS := $(CORE_GEN_HDRS) $(HIL_LCM_H) $(HIL_GEN_CODEC)
+FUZZ_GEN_DEPS := $(CORE_GEN_HDRS) $(HIL_LCM_H) $(BUS_GEN_CODEC)
 
-# the code under test, instrumented: the firmware core (with the generated codec and
-# parameter table), the posix port's file layers, the transports (but transport_lcm.c, which
-# fuzz_burst.c includes), the LCM types, the plant library
+# the code under test, instrumented: the firmware core (with the generated parameter table), the
+# bus library's portable half (E2E, the generated codec and its by-index front end), the posix
+# port's file layers, the bus library's host half (but transport_lcm.c, which fuzz_burst.c
+# includes) with the real-time helpers and the LCM types, the plant library
 # (mk/core.mk, read after the fragments, sets CORE_SRCS: the same wildcard here; the generated
 # headers are made first by `make gen`, as `make all` does, since fragments read after this one
 # may still add to CORE_GEN_HDRS)
-FUZZ_CORE_C := $(sort $(wildcard firmware/core/*.c)) $(CORE_GEN_SRCS) $(BUILD)/gen/canmsg_dispatch.c \
+FUZZ_CORE_C := $(sort $(wildcard firmware/core/*.c)) $(CORE_GEN_SRCS) \
+               hil/bus/can_e2e.c $(BUS_GEN)/canmsg.c $(BUS_GEN)/canmsg_dispatch.c \
                firmware/port/posix/params_file.c firmware/port/posix/ilc_file.c
-FUZZ_HIL_C := $(filter-out hil/transport/transport_lcm.c,$(HIL_SRCS)) $(HIL_LCM_C)
+FUZZ_HIL_C := $(filter-out hil/bus/transport_lcm.c,$(BUS_IO_SRCS)) $(HIL_RT_SRCS) $(HIL_LCM_C)
 fuzz_obj = $(patsubst %,$(FUZZ_DIR)/obj/%.o,$(subst $(BUILD)/,,$(1)))
 FUZZ_CORE_OBJS := $(call fuzz_obj,$(FUZZ_CORE_C))
 FUZZ_HIL_OBJS := $(call fuzz_obj,$(FUZZ_HIL_C))

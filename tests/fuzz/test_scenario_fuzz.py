@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 from hil.runner import params, scenario  # noqa: E402
 
 BUILD = os.environ.get("FUZZ_BUILD", "build")
-FRAMES = scenario.dbc_frame_names(str(ROOT / "hil" / "scara.dbc"))
+FRAMES = scenario.dbc_frame_names(str(ROOT / "hil" / "bus" / "scara.dbc"))
 TABLE = params.load_table()
 SEEDS = sorted((ROOT / "hil" / "scenarios").rglob("*.toml"))
 SEED_TEXT = [p.read_bytes() for p in SEEDS]

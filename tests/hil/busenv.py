@@ -3,7 +3,7 @@ import os
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BUILD = os.path.join(ROOT, os.environ.get('BUILD', 'build'))
-DBC = os.path.join(ROOT, 'hil', 'scara.dbc')
+DBC = os.path.join(ROOT, 'hil', 'bus', 'scara.dbc')
 CANPEER = os.path.join(BUILD, 'host', 'hil', 'canpeer')
 CODEC_HELPER = os.path.join(BUILD, 'host', 'hil', 'codec_helper')
 LCM_URL = 'udpm://239.255.76.67:7667?ttl=0'

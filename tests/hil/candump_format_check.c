@@ -1,5 +1,5 @@
 /*
- * candump_format_check — hil_candump_format (hand-formatted, hil/transport/transport.c) against
+ * candump_format_check — hil_candump_format (hand-formatted, hil/bus/transport.c) against
  * the printf definition of a candump -L line, for random frames (classic and FD, 11- and
  * 29-bit ids, every length, times up to 10^7 s).  Exit 0 when all agree; prints the first
  * mismatch otherwise.  Run by tests/hil/test_transport.py.

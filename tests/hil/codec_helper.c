@@ -1,5 +1,5 @@
 /*
- * codec_helper — drives the generated codec ($(BUILD)/gen/canmsg.[ch]) from stdin, one
+ * codec_helper — drives the generated codec ($(BUILD)/gen/bus/canmsg.[ch]) from stdin, one
  * command per line, one answer per line; for tests/hil/test_codec_cantools.py.
  *
  *   T                       the message table: "M idx id name len fd cycle_ms delay_ms data_id

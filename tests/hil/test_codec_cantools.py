@@ -1,4 +1,4 @@
-"""The generated C codec ($(BUILD)/gen/canmsg.[ch]) against cantools' reading of hil/scara.dbc.
+"""The generated C codec ($(BUILD)/gen/bus/canmsg.[ch]) against cantools' reading of hil/bus/scara.dbc.
 
 Encode with cantools, decode with C and vice versa, over random values and the range edges of
 every signal of every message; random frames decoded by both; the E2E CRC against crccheck's

@@ -1,4 +1,4 @@
-"""--cpu N of scara-fc and scara-plant (hil/transport/affinity.c): every thread of the process on
+"""--cpu N of scara-fc and scara-plant (hil/rt/affinity.c): every thread of the process on
 one CPU, liblcm's receive thread included; the same session bits as without it; bad values
 refused with the value and what is allowed.
 """

@@ -1,4 +1,4 @@
-"""The LCM tunnel's wire format (hil/transport/transport_lcm.c, hil/lcm/can_burst_t.lcm), seen
+"""The LCM tunnel's wire format (hil/bus/transport_lcm.c, hil/lcm/can_burst_t.lcm), seen
 from outside: a peer written with the PyPI `lcm` package and the Python code lcm-gen made from the
 same .lcm files publishes bursts to a `canpeer recv` (the C transport).
 

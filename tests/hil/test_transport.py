@@ -1,4 +1,4 @@
-"""The transports (hil/transport/) between real processes, through $(BUILD)/host/hil/canpeer.
+"""The transports (hil/bus/) between real processes, through $(BUILD)/host/hil/canpeer.
 
 - LCM tunnel: two processes, 10 000 E2E-protected frames, none lost, in order, within a bounded
   time; the receiver's candump log decodes with cantools and the DBC.

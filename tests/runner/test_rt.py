@@ -103,7 +103,7 @@ def test_realtime_report_has_scheduling_jitter_and_the_logs_miss_count(tmp_path)
     assert late.sum() >= 25
     assert np.all(inc[late] == 1), np.nonzero(late & (inc != 1))[0][:10]
     assert set(np.unique(inc)) <= {0, 1}
-    # the logs, written by their writer threads in real time (hil/transport/logwriter.h), are whole
+    # the logs, written by their writer threads in real time (hil/bus/logwriter.h), are whole
     assert doc["telemetry"]["gaps"] == 0 and doc["telemetry"]["truncated_logs"] == []
     assert len(tr) == rt["processes"]["firmware"]["log_latency_us"]["n"]
     assert (out / "bus.candump").read_text().count("\n") >= 3 * len(tr)

@@ -277,7 +277,7 @@ def scenario_files():
 def test_shipped_scenarios_are_valid():
     files = scenario_files()
     assert len(files) >= 8, files
-    frames = scenario.dbc_frame_names(os.path.join(ROOT, "hil", "scara.dbc"))
+    frames = scenario.dbc_frame_names(os.path.join(ROOT, "hil", "bus", "scara.dbc"))
     names = set()
     for f in files:
         sc = scenario.load(f, frames=frames)
@@ -329,7 +329,7 @@ def test_the_examples_in_the_docs_are_valid():
     with open(os.path.join(ROOT, "docs", "scenarios.md"), encoding="utf-8") as fh:
         blocks = re.findall(r"```toml\n(.*?)```", fh.read(), flags=re.S)
     assert len(blocks) >= 2
-    frames = scenario.dbc_frame_names(os.path.join(ROOT, "hil", "scara.dbc"))
+    frames = scenario.dbc_frame_names(os.path.join(ROOT, "hil", "bus", "scara.dbc"))
     for b in blocks:
         parse(b, "docs-example.toml", frames=frames)
 

@@ -1,5 +1,5 @@
 /*
- * test_can_e2e.c — CRC-8 SAE J1850 and the alive-counter check (firmware/core/can_e2e.h).
+ * test_can_e2e.c — CRC-8 SAE J1850 and the alive-counter check (hil/bus/can_e2e.h).
  *
  * Oracles: the published check value 0x4B for "123456789"; a bitwise (table-free) CRC written
  * here from the polynomial; frame CRCs computed independently with Python's crccheck

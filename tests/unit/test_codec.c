@@ -1,5 +1,5 @@
 /*
- * test_codec.c — the codec generated from hil/scara.dbc ($(BUILD)/gen/canmsg.[ch]).
+ * test_codec.c — the codec generated from hil/bus/scara.dbc ($(BUILD)/gen/bus/canmsg.[ch]).
  *
  * Oracle: byte vectors encoded by cantools 45.1 from the same DBC (raw values), with the CRC
  * byte computed by crccheck's Crc8SaeJ1850 over data id + payload.  The random cross-check

@@ -59,7 +59,7 @@ sleep 0.5
 canplayer -I "$OUT/lcm/bus.candump" vcan0=lcm0 > "$OUT/replay-lcm.out" 2>&1
 echo "replay-lcm $?" >> "$OUT/status"
 wait $cpid 2> /dev/null
-"${HIL_PYTHON:-python3}" tests/vcan/replay_check.py replay hil/scara.dbc "$OUT/lcm/bus.candump" \
+"${HIL_PYTHON:-python3}" tests/vcan/replay_check.py replay hil/bus/scara.dbc "$OUT/lcm/bus.candump" \
 	"$OUT/replay-lcm.candump" > "$OUT/replay-lcm.check" 2>&1
 echo "replay-lcm-check $?" >> "$OUT/status"
 exit 0

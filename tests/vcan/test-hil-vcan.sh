@@ -10,7 +10,7 @@
 #   same-as-lcm  the same scenario over the LCM tunnel, on the same machine (in the guest when the
 #                session ran there), gives the same telemetry and truth content hash (bit for bit,
 #                without wall-clock fields and log timestamps)
-#   decode       `cantools decode` with hil/scara.dbc decodes every frame of the session's
+#   decode       `cantools decode` with hil/bus/scara.dbc decodes every frame of the session's
 #                candump log and of the parallel capture
 #   malformed    the session again with a bad-CRC FT_Data frame and an unknown-id frame injected with
 #                cansend once SYNCs flow: both are counted (CRC error, malformed), no fault latches,
@@ -105,7 +105,7 @@ LOG=$OUT/decode.log st=PASS
 : > "$LOG"
 for f in "$OUT/can/bus.candump" "$OUT/vcan0.candump"; do
 	n=$(grep -c . "$f" 2> /dev/null)
-	"$PY" -m cantools decode --single-line "$PROJECT/hil/scara.dbc" < "$f" > "$f.decoded" 2>> "$LOG"
+	"$PY" -m cantools decode --single-line "$PROJECT/hil/bus/scara.dbc" < "$f" > "$f.decoded" 2>> "$LOG"
 	ok=$(grep -cE ' :: [A-Za-z_][A-Za-z0-9_]*\(' "$f.decoded")
 	echo "$f: $n frames, $ok decoded" >> "$LOG"
 	[ "${n:-0}" -gt 100 ] && [ "$ok" = "$n" ] || {

@@ -5,7 +5,7 @@
 #                  environment, cwd and the read-write project share work; the path is printed;
 #                  (vm) writes outside the shares work in the guest and never reach the host
 #   exit-status    a failing command's exit status (7) comes back, with its stdout and stderr
-#   dbc-decode     DBC-encoded frames of every message of hil/scara.dbc, sent with cansend during the
+#   dbc-decode     DBC-encoded frames of every message of hil/bus/scara.dbc, sent with cansend during the
 #                  exchange run, are read from the candump -L log by python-can and decoded by cantools
 #   native-path    (vm path) run-on-vcan inside the guest takes the native path: adds vcan1, sets
 #                  vcan0's MTU, brings both up, RUN_ON_VCAN=native
@@ -57,7 +57,7 @@ fail_in() { echo "FAILED: $*" >> "$LOG"; st=FAIL; }
 # ---- exchange
 LOG=$OUT/exchange.log st=PASS t0=$(now)
 rm -f "$OUT/exchange.txt" "$OUT/candump.log" "$OUT/candump.all" "$OUT/dbc-frames.txt"
-"$PY" "$HERE/dbc_frames.py" gen "$PROJECT/hil/scara.dbc" "$OUT/dbc-frames.txt" "$OUT/dbc-expected.json" > "$OUT/dbc-gen.log" 2>&1 ||
+"$PY" "$HERE/dbc_frames.py" gen "$PROJECT/hil/bus/scara.dbc" "$OUT/dbc-frames.txt" "$OUT/dbc-expected.json" > "$OUT/dbc-gen.log" 2>&1 ||
 	echo "dbc_frames.py gen failed: $(cat "$OUT/dbc-gen.log")" >&2
 token="tok-$$-$RANDOM"
 (cd "$OUT" && VCAN_TEST_TOKEN=$token VCAN_TEST_EXPECT=$token VCAN_TEST_CWD=$OUT \
@@ -81,7 +81,7 @@ record exchange $st "$(elapsed "$t0")" "$LOG"
 # ---- dbc-decode: the frames recorded on vcan0, read by python-can and decoded by cantools
 LOG=$OUT/dbc-decode.log st=PASS t0=$(now)
 cat "$OUT/dbc-gen.log" > "$LOG"
-"$PY" "$HERE/dbc_frames.py" check "$PROJECT/hil/scara.dbc" "$OUT/candump.all" "$OUT/dbc-expected.json" >> "$LOG" 2>&1 ||
+"$PY" "$HERE/dbc_frames.py" check "$PROJECT/hil/bus/scara.dbc" "$OUT/candump.all" "$OUT/dbc-expected.json" >> "$LOG" 2>&1 ||
 	fail_in "the DBC frames in $OUT/candump.all were not all decoded as sent"
 grep -q ', 0 problems$' "$LOG" || fail_in "no clean decode summary"
 record dbc-decode $st "$(elapsed "$t0")" "$LOG"

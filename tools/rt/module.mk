@@ -7,12 +7,13 @@
 #                          load and the CPU time the hypervisor took (steal).  BENCH_RT_ARGS: e.g.
 #                          --only hog, --baseline-s 0, --out DIR.
 RT_CYCLIC := $(BUILD)/bin/rt-cyclic
-$(BUILD)/host/tools/rt/cyclic.o: tools/rt/cyclic.c hil/transport/rtsched.h
+$(BUILD)/host/tools/rt/cyclic.o: tools/rt/cyclic.c
 	@mkdir -p $(@D)
-	$(CC) $(HIL_CFLAGS) -c $< -o $@
-$(RT_CYCLIC): $(BUILD)/host/tools/rt/cyclic.o $(BUILD)/host/libhil.a
+	$(CC) $(HIL_RT_CFLAGS) -c $< -o $@
+$(RT_CYCLIC): $(BUILD)/host/tools/rt/cyclic.o $(BUILD)/host/libhilrt.a $(BUILD)/host/libbusio.a
 	@mkdir -p $(@D)
-	$(CC) -o $@ $< $(BUILD)/host/libhil.a -lpthread
+	$(CC) -o $@ $< $(BUILD)/host/libhilrt.a $(BUILD)/host/libbusio.a -lpthread
+-include $(BUILD)/host/tools/rt/cyclic.d
 
 ALL_TARGETS += $(RT_CYCLIC)
 

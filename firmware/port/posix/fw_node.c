@@ -1,5 +1,5 @@
 /*
- * fw_node.c — the firmware process: ctl_step on the bus of hil/scara.dbc.  See fw_node.h,
+ * fw_node.c — the firmware process: ctl_step on the bus of hil/bus/scara.dbc.  See fw_node.h,
  * docs/bus.md (protocol, counters) and docs/scenarios.md (the process contract).
  *
  * One tick k:
@@ -116,7 +116,7 @@ static void usage(FILE *f, const char *prog)
 {
     fprintf(f,
             "usage: %s --transport SPEC [options]\n"
-            "The scara-fc firmware as a Linux process on the CAN bus of hil/scara.dbc.\n\n"
+            "The scara-fc firmware as a Linux process on the CAN bus of hil/bus/scara.dbc.\n\n"
             "  --transport SPEC      bus transport (required), one of:\n%s"
             "  --timing MODE         lockstep (default: SYNC k+1 as soon as tick k is done) or\n"
             "                        realtime (1 kHz wall clock, deadline misses counted)\n"

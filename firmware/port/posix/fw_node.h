@@ -1,6 +1,6 @@
 /*
  * fw_node.h — the firmware as a bus node on Linux: ctl_step around the CAN protocol of
- * hil/scara.dbc (docs/bus.md), lockstep or real-time 1 kHz timing, parameter file, telemetry
+ * hil/bus/scara.dbc (docs/bus.md), lockstep or real-time 1 kHz timing, parameter file, telemetry
  * log, candump log, E2E counters.  main.c is `return fw_node_main(argc, argv, NULL);`; the
  * software-in-the-loop program runs it in a thread next to the plant node.
  */

@@ -66,7 +66,7 @@ void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram);
 void g4_node_tick_start(g4_node_t *n);
 void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, ctl_outputs_t *out);
 
-/* The ids the controller receives: the frames of hil/scara.dbc (the generated codec's table)
+/* The ids the controller receives: the frames of hil/bus/scara.dbc (the generated codec's table)
  * whose sender is not the controller; every_tick ≠ 0: those sent every tick (the sensor frames,
  * for RX FIFO 0), else the others (the heartbeats, for RX FIFO 1: on the G4 each FIFO has only
  * 3 elements, and a heartbeat tick brings 6 frames). Writes at most max ids, returns how many. */

@@ -64,7 +64,7 @@ int hil_fault_parse(const char *spec, hil_fault_t *f, char *err, size_t errlen)
                 strncat(names, ", ", sizeof names - strlen(names) - 1);
             }
         }
-        snprintf(err, errlen, "fault '%s': frame '%s' is not in hil/scara.dbc (expected one "
+        snprintf(err, errlen, "fault '%s': frame '%s' is not in hil/bus/scara.dbc (expected one "
                               "of %s)", spec, frame, names);
         return -1;
     }

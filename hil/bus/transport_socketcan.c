@@ -20,6 +20,7 @@
 #include <linux/can.h>
 #include <linux/can/raw.h>
 
+#include "transport_backends.h"
 #include "transport_impl.h"
 
 #define RCVBUF_BYTES (4 * 1024 * 1024)

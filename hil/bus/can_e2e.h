@@ -1,7 +1,7 @@
 /*
  * can_e2e.h — end-to-end protection of the scara-fc CAN frames (CRC-8 + alive counter).
  *
- * Frame layout shared by every frame of hil/scara.dbc (the codec generator refuses a DBC
+ * Frame layout shared by every frame of hil/bus/scara.dbc (the codec generator refuses a DBC
  * that breaks it):
  *   byte 0        CRC-8 SAE J1850 over: data id low byte, data id high byte, bytes 1..n-1
  *   byte 1 [3:0]  alive counter, 0..15, wraps

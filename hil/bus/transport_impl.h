@@ -1,4 +1,7 @@
-/* transport_impl.h — what each transport implementation provides (internal to hil/transport). */
+/* transport_impl.h — the contract between the factory (transport.c) and the backends
+ * (transport_socketcan.c, transport_lcm.c, transport_loopback.c): the operations table, the
+ * endpoint struct and the shared helpers.  Internal to hil/bus; includes only transport.h and
+ * knows no backend (their constructors are in transport_backends.h).  See bus.h for the tree. */
 #ifndef SCARA_HIL_TRANSPORT_IMPL_H
 #define SCARA_HIL_TRANSPORT_IMPL_H
 
@@ -22,11 +25,6 @@ struct hil_transport {
     hil_transport_stats_t stats;
     void *impl;
 };
-
-/* constructors: fill t->ops, t->impl, t->iface and return 0, or write err and return -1 */
-int hil_socketcan_open(hil_transport_t *t, const char *ifname, char *err, size_t errlen);
-int hil_lcm_open(hil_transport_t *t, const char *url, char *err, size_t errlen);
-int hil_loopback_open(hil_transport_t *t, char *err, size_t errlen);
 
 void hil_set_error(hil_transport_t *t, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));

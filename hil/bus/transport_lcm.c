@@ -31,6 +31,7 @@
 #include <lcm/lcm.h>
 
 #include "scara_can_burst_t.h"
+#include "transport_backends.h"
 #include "transport_impl.h"
 
 #define HIL_LCM_CHANNEL "SCARA_CAN"

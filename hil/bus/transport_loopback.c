@@ -10,6 +10,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "transport_backends.h"
 #include "transport_impl.h"
 
 #define LB_RING 4096u

@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "transport_backends.h"
 #include "transport_impl.h"
 
 const char *hil_transport_usage(void)
