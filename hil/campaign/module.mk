@@ -14,7 +14,7 @@ CAMPAIGN_OUT ?= sessions/campaign-$(basename $(notdir $(CAMPAIGN)))
 CAMPAIGN_ARGS ?=
 CAMPAIGN_BINS := $(BUILD)/bin/scara-sil $(BUILD)/bin/scara-plant $(BUILD)/bin/scara-fc $(BUILD)/sim/plant_info
 
-.PHONY: test-campaign bench-campaign bench-force-loop campaign
+.PHONY: test-campaign bench-campaign bench-force-loop bench-faults campaign
 test-campaign: $(CAMPAIGN_BINS) | deps
 	@mkdir -p $(BUILD)/junit
 	BUILD=$(BUILD) PYTHONPATH=$(CURDIR) $(PY) -m pytest -q -p no:cacheprovider tests/campaign \
@@ -26,8 +26,12 @@ bench-campaign: $(CAMPAIGN_BINS) | deps
 bench-force-loop: $(CAMPAIGN_BINS) | deps
 	PYTHONPATH=$(CURDIR) $(PY) -m hil.campaign.forceloop --build $(BUILD)
 
+# the fault campaign of issue 18 point 4 (hil/campaign/faults.py, docs/faults.md, docs/safety.md section 6)
+bench-faults: $(CAMPAIGN_BINS) | deps ## issue 18's fault campaign: every fault kind x A-F x ILC on (186 short sessions, ~5 min on 2 workers), targets met / not met, into docs/faults.md
+	PYTHONPATH=$(CURDIR) $(PY) -m hil.campaign.faults --build $(BUILD)
+
 campaign: $(CAMPAIGN_BINS) | deps
 	PYTHONPATH=$(CURDIR) $(PY) -m hil.campaign run $(CAMPAIGN) --out $(CAMPAIGN_OUT) --build $(BUILD) --no-build $(CAMPAIGN_ARGS)
 
 TEST_TARGETS += test-campaign
-BENCH_TARGETS += bench-campaign bench-force-loop
+BENCH_TARGETS += bench-campaign bench-force-loop bench-faults

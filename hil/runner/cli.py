@@ -357,6 +357,8 @@ def analyse_folder(sc, out: str, failure, procs_report: dict, wall_s: float, qui
 
 
 def plots_safe(tr, rows, sc, out) -> dict:
+    if os.environ.get("SCARA_HIL_NO_PLOTS") == "1":
+        return {}  # campaigns that read only the figures (make bench-faults: 95 % of a row's time)
     from . import plots
     table = params.load_table() or {}
     q2 = []
