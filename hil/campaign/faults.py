@@ -50,7 +50,7 @@ FRAMES = ("SYNC", "Drive_Command", "Drive1_Feedback", "Drive2_Feedback", "FT_Dat
 BURST = 30  # frames of a bus-fault burst (the issue's 30 lost Drive_Command frames)
 INJECT_TICKS = 400  # into tracking
 MOVE_MM = 3.0
-# not run: no injector exists for them (hil/transport/fault_inject.h has drop, corrupt, repeat)
+# not run: no injector exists for them (hil/bus/fault_inject.h has drop, corrupt, repeat)
 NOT_BUILT = ("delay", "reorder")
 CLEAN = os.path.join(ROOT, "hil", "campaigns", "faults.toml")
 
@@ -387,7 +387,7 @@ def main(argv: list[str] | None = None) -> int:
             "each column is measured: docs/safety.md §6.", "",
             f"Wall time {wall:.0f} s on {a.workers} local workers ({fig['runs']} fault sessions + "
             f"{len(facts)} clean ones). Not run: frame {' and '.join(NOT_BUILT)} (no injector: "
-            "hil/transport/fault_inject.h has drop, corrupt and repeat only).", "",
+            "hil/bus/fault_inject.h has drop, corrupt and repeat only).", "",
             "## Targets", ""] + tl + ["", "## Per run", ""] + markdown(results, facts)
     print("\n".join(text))
     with open(a.doc, "w", encoding="utf-8") as fh:
