@@ -6,7 +6,7 @@ G4T_DRV := g4_clock g4_fdcan g4_tim g4_iwdg g4_flash g4_ilcstore g4_node g4_faul
 G4T_MODEL := g4_model g4_model_fdcan
 G4T_NAMES := test_g4_fdcan test_g4_tim test_g4_iwdg test_g4_flash test_g4_clock test_g4_node
 G4T_DEFS := -DG4_REG_MODEL -DG4_WAIT_READS=2000U
-G4T_INC := -Ifirmware/port/stm32g4 -Itests/g4 $(BUS_CPPFLAGS)
+G4T_INC := -Ifirmware/node -Ifirmware/port/stm32g4 -Itests/g4 $(BUS_CPPFLAGS)
 
 define g4t_cfg
 $(BUILD)/$(1)/g4/drv/%.o: firmware/port/stm32g4/%.c $$(CORE_GEN_HDRS) $(BUS_GEN_CODEC) | $(BUILD)/$(1)/libcore.a
@@ -16,8 +16,8 @@ $(BUILD)/$(1)/g4/t/%.o: tests/g4/%.c $$(CORE_GEN_HDRS) $(BUS_GEN_CODEC) | $(BUIL
 	@mkdir -p $$(@D)
 	$$(CC) -std=c11 $$(WARN) -Wno-conversion $$(CFG_$(1)_CFLAGS) $$(CPPFLAGS_COMMON) $(G4T_DEFS) $(G4T_INC) -c $$< -o $$@
 G4T_OBJS_$(1) := $$(patsubst %,$(BUILD)/$(1)/g4/drv/%.o,$(G4T_DRV)) $$(patsubst %,$(BUILD)/$(1)/g4/t/%.o,$(G4T_MODEL))
-$(BUILD)/$(1)/g4/test_g4_%: $(BUILD)/$(1)/g4/t/test_g4_%.o $$(G4T_OBJS_$(1)) $(BUILD)/$(1)/libcore.a $(BUILD)/$(1)/libbus.a
-	$$(CC) $$(CFG_$(1)_LDFLAGS) -o $$@ $$< $$(G4T_OBJS_$(1)) $(BUILD)/$(1)/libcore.a $(BUILD)/$(1)/libbus.a -lcmocka
+$(BUILD)/$(1)/g4/test_g4_%: $(BUILD)/$(1)/g4/t/test_g4_%.o $$(G4T_OBJS_$(1)) $(BUILD)/$(1)/libnode.a $(BUILD)/$(1)/libcore.a $(BUILD)/$(1)/libbus.a
+	$$(CC) $$(CFG_$(1)_LDFLAGS) -o $$@ $$< $$(G4T_OBJS_$(1)) $(BUILD)/$(1)/libnode.a $(BUILD)/$(1)/libcore.a $(BUILD)/$(1)/libbus.a -lcmocka
 G4T_BINS_$(1) := $$(patsubst %,$(BUILD)/$(1)/g4/%,$(G4T_NAMES))
 .SECONDARY: $$(patsubst %,$(BUILD)/$(1)/g4/t/%.o,$(G4T_NAMES)) $$(G4T_OBJS_$(1))
 -include $$(wildcard $(BUILD)/$(1)/g4/*/*.d)

@@ -1,8 +1,8 @@
 /*
- * test_g4_node.c — the minimal bus node and the fault path on the FDCAN register model: a tick
- * sends SYNC, decodes the sensors' frames of that tick (E2E-checked), runs ctl_step and sends
- * Drive_Command; the fault path drives the enable pin low first, cancels pending frames and
- * queues a torque-off command.
+ * test_g4_node.c — the bus node (firmware/node on FDCAN1) and the fault path on the FDCAN
+ * register model: a tick sends SYNC, decodes the sensors' frames of that tick (E2E-checked),
+ * runs ctl_step and sends Drive_Command (and every 100 ticks the heartbeat); the fault path
+ * drives the enable pin low first, cancels pending frames and queues a torque-off command.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -95,12 +95,12 @@ static void test_one_tick(void **state)
     assert_non_null(last_sent(CANMSG_NMT_ID)); /* tick 0: NMT start, nobody answered yet */
     push_sensors(0, 12345, 0);
     g4_node_tick_step(&N, &CFG, &S, &out);
-    assert_int_equal(N.got, CTL_FRESH_ALL);
-    assert_int_equal(N.stale, 0);
-    assert_int_equal(N.enc[0], 12345);
-    assert_int_equal(N.force[0], 100);
-    assert_int_equal(N.force[1], -50);
-    assert_int_equal(N.crc_errors + N.alive_errors + N.malformed, 0);
+    assert_int_equal(N.node.got, CTL_FRESH_ALL);
+    assert_int_equal(N.node.c.stale, 0);
+    assert_int_equal(N.node.enc[0], 12345);
+    assert_int_equal(N.node.force[0], 100);
+    assert_int_equal(N.node.force[1], -50);
+    assert_int_equal(N.node.c.crc_errors + N.node.c.alive_errors + N.node.c.malformed, 0);
     /* the command of tick 0: decodes with the E2E check, drives off while idle */
     const mfd_tx_t *c = last_sent(CANMSG_DRIVE_COMMAND_ID);
     assert_non_null(c);
@@ -114,6 +114,11 @@ static void test_one_tick(void **state)
                      CANMSG_OK);
     assert_int_equal(cmd.alive, 0);
     assert_int_equal(cmd.enable1 | cmd.enable2, 0);
+    /* tick 0 is a heartbeat tick: the controller's operational heartbeat follows the command */
+    const mfd_tx_t *h = last_sent(CANMSG_HEARTBEAT_CONTROLLER_ID);
+    assert_non_null(h);
+    assert_true(h > c);
+    assert_int_equal(h->e[2] & 0xFFU, 5);
     assert_int_equal(N.tick, 1);
 }
 
@@ -124,10 +129,10 @@ static void test_bad_and_late_frames(void **state)
     g4_node_tick_start(&N);
     push_sensors(5, 1, 1); /* another tick's samples, drive 1 with a bad CRC */
     g4_node_tick_step(&N, &CFG, &S, &out);
-    assert_int_equal(N.got, 0);
-    assert_int_equal(N.crc_errors, 1);
-    assert_int_equal(N.alive_errors, 2);
-    assert_int_equal(N.stale, 3);
+    assert_int_equal(N.node.got, 0);
+    assert_int_equal(N.node.c.crc_errors, 1);
+    assert_int_equal(N.node.c.alive_errors, 2);
+    assert_int_equal(N.node.c.stale, 3);
 }
 
 static int run_ticks(int n)
@@ -140,7 +145,7 @@ static int run_ticks(int n)
             push_heartbeats(5); /* Operational */
         }
         g4_node_tick_step(&N, &CFG, &S, &out);
-        if (N.got != CTL_FRESH_ALL) {
+        if (N.node.got != CTL_FRESH_ALL) {
             return -1;
         }
     }
@@ -155,7 +160,7 @@ static void test_start_and_hold(void **state)
     assert_int_equal(run_ticks(G4_NODE_START_TICKS - 1), 0);
     assert_int_equal(N.starts, 0);
     assert_int_equal(g4_node_all_operational(&N), 1);
-    assert_int_equal(N.node_state[2], 5);
+    assert_int_equal(N.node.node_state[4], 5); /* FTSensor, node id 4 */
     N.hold_start = 1;
     assert_int_equal(run_ticks(5), 0);
     assert_int_equal(N.starts, 0);
@@ -169,7 +174,7 @@ static void test_start_and_hold(void **state)
         assert_int_equal(N.hold_start, 1);
     }
     assert_int_equal(N.seen_all, 1);
-    assert_int_equal(N.stale + N.crc_errors + N.alive_errors + N.malformed + N.tx_errors, 0);
+    assert_int_equal(N.node.c.stale + N.node.c.crc_errors + N.node.c.alive_errors + N.node.c.malformed + N.tx_errors, 0);
 }
 
 /* the filters come from the DBC's table: exactly the frames the other nodes send */
@@ -200,9 +205,9 @@ static void test_heartbeat_tick_and_late_frames(void **state)
     push_sensors(0, 5, 0);
     push_heartbeats(127); /* pre-operational */
     g4_node_tick_step(&N, &CFG, &S, &out);
-    assert_int_equal(N.got, CTL_FRESH_ALL);
-    assert_int_equal(N.have_hb, 7);
-    assert_int_equal(N.node_state[0], 127);
+    assert_int_equal(N.node.got, CTL_FRESH_ALL);
+    assert_int_equal(N.node.have_hb[2] + N.node.have_hb[3] + N.node.have_hb[4], 3);
+    assert_int_equal(N.node.node_state[2], 127); /* Drive1, node id 2 */
     assert_int_equal(g4_node_all_operational(&N), 0);
     assert_int_equal(N.health.rx_lost, 0);
     /* a sensor frame after the deadline: dropped at the next tick's start, counted late */
