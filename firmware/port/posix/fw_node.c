@@ -1,6 +1,10 @@
 /*
  * fw_node.c — the firmware process: ctl_step on the bus of hil/bus/scara.dbc.  See fw_node.h,
- * docs/bus.md (protocol, counters) and docs/scenarios.md (the process contract).
+ * docs/bus.md (protocol, counters) and docs/scenarios.md (the process contract).  The bus
+ * protocol itself (start-up, heartbeats, SYNC, E2E, samples, frame counters) is the portable
+ * node of firmware/node (docs/node.md); this file gives it the transport, the clock, the logs
+ * and files, and runs the session (repetitions, the ILC table).  The command line is
+ * fw_cli.c, the telemetry record fw_telemetry.c.
  *
  * One tick k:
  *   send SYNC(k) → collect Drive1_Feedback, Drive2_Feedback, FT_Data answering SYNC k
@@ -14,7 +18,6 @@
 #define _GNU_SOURCE
 #include <errno.h>
 #include <inttypes.h>
-#include <math.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <signal.h>
@@ -29,7 +32,9 @@
 #include "canmsg.h"
 #include "ctl.h"
 #include "fault_inject.h"
+#include "fw_cli.h"
 #include "fw_node.h"
+#include "fw_telemetry.h"
 #include "ilc_file.h"
 #include "node.h"
 #include "params_file.h"
@@ -39,7 +44,6 @@
 #include "scara_telemetry_t.h"
 #include "transport.h"
 
-#define CH_TELEMETRY "SCARA_TELEMETRY"
 #define ANSWER_GRACE_US 20000 /* lockstep: wait for the rest of a tick's answers once one is in */
 #define STOPPED_WAIT_MS 200   /* end: wait this long for the nodes' stopped heartbeats */
 #define FW_BATCH_MAX 8
@@ -50,33 +54,6 @@ static void on_signal(int sig)
 {
     g_stop = sig;
 }
-
-/* Controller modes by name, index = the firmware parameter `mode` (ctl_inputs_t.mode); the same
- * list as the scenario key controller.mode (hil/runner/scenario.py CONTROLLER_MODES).  Which
- * of them the control core implements is the core's business: it refuses the others at START. */
-static const char *const k_mode_names[] = {"hybrid",         "compliance",    "impedance",
-                                           "force_regulation", "parallel",    "force_tracking",
-                                           "passivity",      "adaptive",      "output_feedback",
-                                           "regulator",      "output_feedback_linear"};
-#define N_MODES ((int)(sizeof k_mode_names / sizeof k_mode_names[0]))
-
-typedef struct {
-    const char *transport, *timing, *params, *ilc_table, *telemetry_log, *candump, *publish;
-    int mode; /* --mode: index into k_mode_names, or -1 (parameter file / default) */
-    uint64_t seed;
-    uint32_t reps;
-    long wait_ms, rt_deadline_us, rt_priority;
-    int cpu; /* --cpu: the CPU to run on, or -1 (any) */
-    double rep_timeout_s;
-    uint64_t max_ticks;
-    uint64_t publish_every; /* --publish-every: publish every N-th tick's telemetry (1) */
-    int64_t log_epoch_us; /* --log-epoch-us: lockstep candump time base, or -1 (the start) */
-    int lockstep;
-    int check_params; /* --check-params: validate the parameter file and exit */
-    const char *pil, *pil_stats; /* --pil CMD: ctl_step on a target (pil_link.h), --pil-stats */
-    hil_fault_t faults[HIL_MAX_FAULTS];
-    int n_faults;
-} opts_t;
 
 /* the process around the bus node (firmware/node): transport, logs, files, clock */
 typedef struct {
@@ -109,285 +86,6 @@ typedef struct {
     hil_lat_t wake;  /* real time: wake-up latency of each tick against its ideal instant */
     pil_link_t *pil; /* --pil: the control core runs on the target (docs/pil.md) */
 } fw_t;
-
-/* ---- command line ---------------------------------------------------------------------------- */
-
-static void usage(FILE *f, const char *prog)
-{
-    fprintf(f,
-            "usage: %s --transport SPEC [options]\n"
-            "The scara-fc firmware as a Linux process on the CAN bus of hil/bus/scara.dbc.\n\n"
-            "  --transport SPEC      bus transport (required), one of:\n%s"
-            "  --timing MODE         lockstep (default: SYNC k+1 as soon as tick k is done) or\n"
-            "                        realtime (1 kHz wall clock, deadline misses counted)\n"
-            "  --params FILE         parameter file (name = value; docs/parameters.md)\n"
-            "  --check-params FILE   load FILE as --params does (ranges, the controller's own\n"
-            "                        cross-checks, the mode, tick_us for --timing), print\n"
-            "                        'FILE: ok' and exit 0, or the error and exit 2; no bus\n"
-            "  --repetitions N       tracking runs (approach, track, retract) before the end (1)\n"
-            "  --ilc-table FILE      ILC table file: loaded at start if it exists (a refused file\n"
-            "                        is moved aside, learning starts from zero), saved after\n"
-            "                        each repetition (atomic)\n"
-            "  --mode NAME           controller mode (overrides the parameter 'mode'), one of:\n"
-            "                        hybrid (default), compliance, impedance, force_regulation,\n"
-            "                        parallel, force_tracking, passivity, adaptive,\n"
-            "                        output_feedback, regulator, output_feedback_linear, or\n"
-            "                        its index 0..10; latched at each start\n"
-            "                        (idle), refused by the controller if it lacks the mode\n"
-            "  --telemetry-log FILE  LCM log of the per-tick telemetry (channel " CH_TELEMETRY ")\n"
-            "  --publish URL         also publish the telemetry live on this LCM URL (channel\n"
-            "                        " CH_TELEMETRY "; the log keeps every tick)\n"
-            "  --publish-every N     publish only the ticks that are multiples of N (1; lockstep\n"
-            "                        runs faster than real time: docs/live-view.md)\n"
-            "  --candump FILE        candump -L log of every frame sent and received\n"
-            "  --log-epoch-us US     lockstep: the candump's time base, microseconds since the\n"
-            "                        epoch (default: the wall clock at start); tick k's frames\n"
-            "                        are stamped US + k ms (+ 1 us per frame in the tick)\n"
-            "  --fault SPEC          inject KIND:FRAME:every=N:count=M:from=T_S into sent frames\n"
-            "  --seed N              accepted for the common command line (the firmware is\n"
-            "                        deterministic and uses no randomness)\n"
-            "  --wait-ms MS          lockstep: wait this long for a tick's sensor frames (2000)\n"
-            "  --rt-deadline-us US   realtime: sensor frames later than this after SYNC are stale\n"
-            "                        (600)\n"
-            "  --rt-priority P       realtime: run under SCHED_FIFO priority P (1..99) where the\n"
-            "                        system grants it (root or CAP_SYS_NICE); real time always\n"
-            "                        locks memory and pins --cpu where granted, and prints what\n"
-            "                        was requested and granted (docs/realtime.md)\n"
-            "  --cpu N               run on CPU N only (as taskset -c N); give the plant the\n"
-            "                        same one in lockstep: the hand-over of each tick is then a\n"
-            "                        context switch, not a wake-up on another CPU (docs/bus.md)\n"
-            "  --rep-timeout-s S     simulated seconds one run may take before giving up (600)\n"
-            "  --max-ticks N         stop after N ticks (0 = no limit)\n"
-            "  --pil CMD             processor-in-the-loop: the control core runs on a target\n"
-            "                        started as /bin/sh -c CMD, its serial link on CMD's\n"
-            "                        stdin/stdout (docs/pil.md); the bus stays here\n"
-            "  --pil-stats FILE      with --pil: the target's instruction counts as JSON\n"
-            "  --help                this text\n"
-            "Exit status: 0 normal end, 1 failure, 2 bad command line or configuration.\n",
-            prog, hil_transport_usage());
-}
-
-static int parse_u64(const char *s, uint64_t max, uint64_t *out)
-{
-    char *end;
-    errno = 0;
-    if (s[0] == '-' || s[0] == '\0') {
-        return -1;
-    }
-    const unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end != '\0' || v > max) {
-        return -1;
-    }
-    *out = v;
-    return 0;
-}
-
-static int is_foreign(const char *a, const char *const *foreign)
-{
-    for (int i = 0; foreign != NULL && foreign[i] != NULL; i++) {
-        if (strcmp(a, foreign[i]) == 0) {
-            return 1;
-        }
-    }
-    return 0;
-}
-
-/* 0 ok, 1 --help printed, 2 usage error (message printed) */
-/* the options that name things (files, transport, timing, mode); 0 taken, 1 not one of them,
- * 2 a bad value (printed) */
-static int parse_option_names(const char *prog, const char *a, const char *v, opts_t *o)
-{
-    uint64_t u = 0;
-    if (strcmp(a, "--transport") == 0) {
-        o->transport = v;
-    } else if (strcmp(a, "--timing") == 0) {
-        if (strcmp(v, "lockstep") && strcmp(v, "realtime")) {
-            fprintf(stderr, "%s: --timing '%s': expected lockstep or realtime\n", prog, v);
-            return 2;
-        }
-        o->timing = v;
-    } else if (strcmp(a, "--check-params") == 0) {
-        o->params = v;
-        o->check_params = 1;
-    } else if (strcmp(a, "--params") == 0) {
-        o->params = v;
-    } else if (strcmp(a, "--ilc-table") == 0) {
-        o->ilc_table = v;
-    } else if (strcmp(a, "--mode") == 0) {
-        o->mode = -1;
-        for (int m = 0; m < N_MODES; m++) {
-            if (strcmp(v, k_mode_names[m]) == 0) {
-                o->mode = m;
-            }
-        }
-        if (o->mode < 0 && parse_u64(v, (uint64_t)N_MODES - 1u, &u) == 0) {
-            o->mode = (int)u;
-        }
-        if (o->mode < 0) {
-            fprintf(stderr, "%s: --mode '%s': expected one of hybrid, compliance, impedance, "
-                            "force_regulation, parallel, force_tracking, passivity, adaptive, "
-                            "output_feedback, regulator, output_feedback_linear "
-                            "(or 0..%d)\n", prog, v, N_MODES - 1);
-            return 2;
-        }
-    } else if (strcmp(a, "--telemetry-log") == 0) {
-        o->telemetry_log = v;
-    } else if (strcmp(a, "--publish") == 0) {
-        o->publish = v;
-    } else {
-        return 1;
-    }
-    return 0;
-}
-
-/* the options with numbers (and --fault); 0 taken, 1 not one of them, 2 a bad value (printed) */
-static int parse_option_numbers(const char *prog, const char *a, const char *v, opts_t *o)
-{
-    uint64_t u = 0;
-    if (strcmp(a, "--publish-every") == 0) {
-        if (parse_u64(v, 1000000, &o->publish_every) != 0 || o->publish_every == 0) {
-            fprintf(stderr, "%s: --publish-every '%s': expected an integer 1..1000000\n", prog, v);
-            return 2;
-        }
-    } else if (strcmp(a, "--candump") == 0) {
-        o->candump = v;
-    } else if (strcmp(a, "--log-epoch-us") == 0) {
-        /* up to the year 2100 */
-        if (parse_u64(v, 4102444800000000ULL, &u) != 0 || u < 1000000u) {
-            fprintf(stderr, "%s: --log-epoch-us '%s': expected microseconds since the epoch "
-                            "(1000000..4102444800000000)\n", prog, v);
-            return 2;
-        }
-        o->log_epoch_us = (int64_t)u;
-    } else if (strcmp(a, "--fault") == 0) {
-        char err[512];
-        if (o->n_faults >= HIL_MAX_FAULTS) {
-            fprintf(stderr, "%s: more than %d --fault options\n", prog, HIL_MAX_FAULTS);
-            return 2;
-        }
-        if (hil_fault_parse(v, &o->faults[o->n_faults], err, sizeof err) != 0) {
-            fprintf(stderr, "%s: --fault: %s\n", prog, err);
-            return 2;
-        }
-        const int idx = canmsg_find(o->faults[o->n_faults].can_id);
-        if (strcmp(canmsg_info((uint32_t)idx)->sender, "Controller") != 0) {
-            fprintf(stderr, "%s: --fault %s: frame %s is sent by %s, not by the controller\n",
-                    prog, v, canmsg_info((uint32_t)idx)->name, canmsg_info((uint32_t)idx)->sender);
-            return 2;
-        }
-        o->n_faults++;
-    } else if (strcmp(a, "--seed") == 0) {
-        if (parse_u64(v, UINT64_MAX, &o->seed) != 0) {
-            fprintf(stderr, "%s: --seed '%s': expected a non-negative integer\n", prog, v);
-            return 2;
-        }
-    } else if (strcmp(a, "--repetitions") == 0) {
-        if (parse_u64(v, 100000, &u) != 0 || u == 0) {
-            fprintf(stderr, "%s: --repetitions '%s': expected an integer 1..100000\n", prog, v);
-            return 2;
-        }
-        o->reps = (uint32_t)u;
-    } else if (strcmp(a, "--wait-ms") == 0) {
-        if (parse_u64(v, 600000, &u) != 0 || u == 0) {
-            fprintf(stderr, "%s: --wait-ms '%s': expected an integer 1..600000\n", prog, v);
-            return 2;
-        }
-        o->wait_ms = (long)u;
-    } else if (strcmp(a, "--rt-deadline-us") == 0) {
-        if (parse_u64(v, 950, &u) != 0 || u < 50) {
-            fprintf(stderr, "%s: --rt-deadline-us '%s': expected an integer 50..950\n", prog, v);
-            return 2;
-        }
-        o->rt_deadline_us = (long)u;
-    } else if (strcmp(a, "--rt-priority") == 0) {
-        if (parse_u64(v, 99, &u) != 0 || u < 1) {
-            fprintf(stderr, "%s: --rt-priority '%s': expected an integer 1..99\n", prog, v);
-            return 2;
-        }
-        o->rt_priority = (long)u;
-    } else if (strcmp(a, "--cpu") == 0) {
-        char msg[128];
-        if (hil_parse_cpu(v, &o->cpu, msg, sizeof msg) != 0) {
-            fprintf(stderr, "%s: %s\n", prog, msg);
-            return 2;
-        }
-    } else if (strcmp(a, "--rep-timeout-s") == 0) {
-        char *end;
-        errno = 0;
-        const double d = strtod(v, &end);
-        if (errno || *end != '\0' || !(d >= 1.0 && d <= 1e6)) {
-            fprintf(stderr, "%s: --rep-timeout-s '%s': expected seconds 1..1e6\n", prog, v);
-            return 2;
-        }
-        o->rep_timeout_s = d;
-    } else if (strcmp(a, "--pil") == 0) {
-        o->pil = v;
-    } else if (strcmp(a, "--pil-stats") == 0) {
-        o->pil_stats = v;
-    } else if (strcmp(a, "--max-ticks") == 0) {
-        if (parse_u64(v, UINT64_MAX, &o->max_ticks) != 0) {
-            fprintf(stderr, "%s: --max-ticks '%s': expected a non-negative integer\n", prog, v);
-            return 2;
-        }
-    } else {
-        return 1;
-    }
-    return 0;
-}
-
-static int parse_args(int argc, char **argv, const char *const *foreign, opts_t *o)
-{
-    memset(o, 0, sizeof *o);
-    o->timing = "lockstep";
-    o->reps = 1;
-    o->wait_ms = 2000;
-    o->cpu = -1;
-    o->publish_every = 1;
-    o->rt_deadline_us = 600;
-    o->rep_timeout_s = 600.0;
-    o->mode = -1;
-    o->log_epoch_us = -1;
-    const char *prog = "scara-fc";
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout, prog);
-            return 1;
-        }
-        if (strncmp(a, "--", 2) != 0) {
-            fprintf(stderr, "%s: unexpected argument '%s' (see --help)\n", prog, a);
-            return 2;
-        }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "%s: option %s needs a value (see --help)\n", prog, a);
-            return 2;
-        }
-        const char *v = argv[++i];
-        int r = parse_option_names(prog, a, v, o);
-        if (r == 1) {
-            r = parse_option_numbers(prog, a, v, o);
-        }
-        if (r == 2) {
-            return 2;
-        }
-        if (r == 1 && !is_foreign(a, foreign)) {
-            /* (a foreign option: one of the other program's on a shared command line) */
-            fprintf(stderr, "%s: unknown option '%s' (see --help)\n", prog, a);
-            return 2;
-        }
-    }
-    if (o->transport == NULL && !o->check_params) {
-        fprintf(stderr, "%s: --transport is required (see --help)\n", prog);
-        return 2;
-    }
-    o->lockstep = strcmp(o->timing, "lockstep") == 0;
-    if (o->log_epoch_us >= 0 && !o->lockstep) {
-        fprintf(stderr, "%s: --log-epoch-us applies to --timing lockstep (real-time logs carry "
-                        "the wall clock)\n", prog);
-        return 2;
-    }
-    return 0;
-}
 
 /* ---- bus I/O ----------------------------------------------------------------------------------- */
 
@@ -542,111 +240,6 @@ static void handle_frame(fw_t *n, const hil_can_frame_t *f)
 
 /* ---- telemetry --------------------------------------------------------------------------------- */
 
-static double q16d(int32_t v) { return (double)v / 65536.0; }
-static double q24d(int32_t v) { return (double)v / 16777216.0; }
-static double bangd(uint32_t v)
-{
-    /* signed interpretation without implementation-defined conversion */
-    const int64_t s = v >= 0x80000000u ? (int64_t)v - 4294967296LL : (int64_t)v;
-    return (double)s * (M_PI / 2147483648.0);
-}
-
-/* ctl_telemetry_t → telemetry_t: the fields converted one to one, as a table (LCM field, ctl
- * field, format) rather than one assignment per field. TEL checks at compile time that the ctl
- * field has one 32-bit value per double of the LCM field (a negative array size otherwise). */
-enum { TEL_Q16, TEL_Q24, TEL_BANG };
-typedef struct {
-    size_t dst;  /* offsetof(scara_telemetry_t, …): double[n] */
-    size_t src;  /* offsetof(ctl_telemetry_t, …): int32_t / bang_t [n] */
-    uint8_t n;   /* values */
-    uint8_t fmt; /* TEL_* */
-} tel_copy_t;
-#define TEL_N(lcm) (sizeof(((scara_telemetry_t *)0)->lcm) / sizeof(double))
-#define TEL_SAME(lcm, ctl)                                                                         \
-    (sizeof(char[(sizeof(((ctl_telemetry_t *)0)->ctl) == 4U * TEL_N(lcm)) ? 1 : -1]) - 1U)
-#define TEL(lcm, ctl, fmt)                                                                         \
-    {offsetof(scara_telemetry_t, lcm), offsetof(ctl_telemetry_t, ctl),                             \
-     (uint8_t)(TEL_N(lcm) + TEL_SAME(lcm, ctl)), fmt}
-static const tel_copy_t k_tel_copy[] = {
-    TEL(q, q, TEL_BANG),          TEL(qd, qd, TEL_Q24),           TEL(qd_raw, qd_raw, TEL_Q24),
-    TEL(x, x, TEL_Q24),           TEL(y, y, TEL_Q24),             TEL(vx, vx, TEL_Q24),
-    TEL(vy, vy, TEL_Q24),         TEL(fx, fx, TEL_Q16),           TEL(fy, fy, TEL_Q16),
-    TEL(fmag, fmag, TEL_Q16),     TEL(theta, theta, TEL_BANG),    TEL(theta_r, theta_r, TEL_BANG),
-    TEL(ft, ft, TEL_Q16),         TEL(fn, fn, TEL_Q16),           TEL(vt, vt, TEL_Q24),
-    TEL(vn, vn, TEL_Q24),         TEL(vt_ref, vt_ref, TEL_Q24),   TEL(vn_ref, vn_ref, TEL_Q24),
-    TEL(fn_ref, fn_ref, TEL_Q16), TEL(fn_ilc, fn_ilc, TEL_Q16),   TEL(uv_p, uv_p, TEL_Q16),
-    TEL(uv_i, uv_i, TEL_Q16),     TEL(uv_d, uv_d, TEL_Q16),       TEL(uv, uv, TEL_Q16),
-    TEL(uf_p, uf_p, TEL_Q16),     TEL(uf_i, uf_i, TEL_Q16),       TEL(uf, uf, TEL_Q16),
-    TEL(un_vfb, un_vfb, TEL_Q16), TEL(un_app, un_app, TEL_Q16),   TEL(ff_t, ff_t, TEL_Q16),
-    TEL(ff_n, ff_n, TEL_Q16),     TEL(u_t, u_t, TEL_Q16),         TEL(u_n, u_n, TEL_Q16),
-    TEL(f_cmd, f_cmd, TEL_Q16),   TEL(tau_task, tau_task, TEL_Q16),
-    TEL(tau_fric, tau_fric, TEL_Q16), TEL(tau, tau, TEL_Q16),     TEL(gs_t, gs_t, TEL_Q16),
-    TEL(gs_n, gs_n, TEL_Q16),     TEL(path, path, TEL_Q24),
-    /* the book modes (ctl_modes_tm_t, mode_tm_t) */
-    TEL(md_pd, md.pd, TEL_Q24),   TEL(md_pd_d, md.pd_d, TEL_Q24), TEL(md_fd, md.fd, TEL_Q16),
-    TEL(md_s, md.s, TEL_Q24),     TEL(md_vhat, md.vhat, TEL_Q24), TEL(md_pe, md.law.pe, TEL_Q24),
-    TEL(md_ve, md.law.ve, TEL_Q24), TEL(md_dp, md.law.dp, TEL_Q24), TEL(md_pc, md.law.pc, TEL_Q24),
-    TEL(md_pcd, md.law.pcd, TEL_Q24), TEL(md_df, md.law.df, TEL_Q16),
-    TEL(md_fi, md.law.fi, TEL_Q16), TEL(md_ucmd, md.law.ucmd, TEL_Q16),
-    TEL(md_tau, md.law.tau, TEL_Q16), TEL(md_psi, md.law.psi, TEL_Q16),
-    TEL(md_fc, md.law.fc, TEL_Q16), TEL(md_pi, md.pi, TEL_Q24),
-    TEL(exc, exc, TEL_Q16), /* loop-analysis excitation (excite.h) */
-};
-
-static void fill_telemetry(const fw_t *n, uint32_t rep, const ctl_inputs_t *in,
-                           const ctl_outputs_t *out, scara_telemetry_t *t)
-{
-    const ctl_telemetry_t *m = &out->tm;
-    memset(t, 0, sizeof *t);
-    for (size_t i = 0; i < sizeof k_tel_copy / sizeof k_tel_copy[0]; i++) {
-        const tel_copy_t *c = &k_tel_copy[i];
-        for (size_t k = 0; k < c->n; k++) {
-            uint32_t raw;
-            memcpy(&raw, (const char *)m + c->src + 4U * k, sizeof raw);
-            const double v = c->fmt == TEL_BANG ? bangd(raw)
-                             : c->fmt == TEL_Q24 ? q24d((int32_t)raw)
-                                                 : q16d((int32_t)raw);
-            memcpy((char *)t + c->dst + sizeof(double) * k, &v, sizeof v);
-        }
-    }
-    t->utime = n->o.lockstep ? (int64_t)n->tick * 1000 : now_real_us();
-    t->tick = (int64_t)n->tick;
-    t->rep = (int32_t)rep;
-    t->phase = (int8_t)out->phase;
-    t->fault = (int8_t)out->fault;
-    t->fault_joint = (int8_t)m->fault_joint;
-    t->fault_value = m->fault_value;
-    t->fault_tick = m->fault_tick;
-    t->status = out->status;
-    t->drive_enable = (int8_t)out->drive_enable;
-    for (int j = 0; j < 2; j++) {
-        t->duty[j] = (double)out->duty[j] / 32768.0;
-        t->enc_raw[j] = in->enc_raw[j];
-        t->force_raw[j] = in->force_raw[j];
-    }
-    t->fresh = (int8_t)in->fresh;
-    t->reapproaches = (int8_t)m->reapproaches;
-    t->sub = (int8_t)m->sub;
-    t->mode = (int8_t)m->mode;
-    t->md_status = (int32_t)m->md.mstat;
-    /* S20: ε̂ [m/N] Q40 and the stiffness estimate 1/ε̂ */
-    t->md_eps_hat = (double)m->md.law.eps_hat / 1099511627776.0;
-    t->md_k_hat = m->md.law.eps_hat > 0 ? 1.0 / t->md_eps_hat : 0.0;
-    /* the bus and timing counters, published as they are */
-    const node_counters_t *bc = &n->node.c;
-    t->frames_rx = bc->rx;
-    t->frames_tx = n->tx;
-    t->crc_errors = bc->crc_errors;
-    t->alive_errors = bc->alive_errors;
-    t->stale_frames = bc->stale;
-    t->frames_lost = bc->lost;
-    t->malformed = bc->malformed;
-    t->deadline_misses = n->deadline_misses;
-    /* timing figures are wall-clock: only in real time, so lockstep logs stay reproducible */
-    t->exec_us = n->o.lockstep ? 0.0 : n->exec_us;
-    t->jitter_us = n->o.lockstep ? 0.0 : n->jitter_us;
-}
-
 static int write_telemetry(fw_t *n, const scara_telemetry_t *t)
 {
     static uint8_t buf[4096];
@@ -656,13 +249,13 @@ static int write_telemetry(fw_t *n, const scara_telemetry_t *t)
         return -1;
     }
     if (n->tlog != NULL &&
-        hil_lcmlog_write(n->tlog, CH_TELEMETRY, buf, len, (int64_t)n->tick * 1000) != 0) {
+        hil_lcmlog_write(n->tlog, FW_CH_TELEMETRY, buf, len, (int64_t)n->tick * 1000) != 0) {
         fprintf(stderr, "scara-fc: %s: write failed: %s\n", n->o.telemetry_log, strerror(errno));
         return -1;
     }
     /* live view: the bytes just encoded, every publish_every-th tick */
     if (n->pub != NULL && n->tick % n->o.publish_every == 0U) {
-        (void)lcm_publish((lcm_t *)n->pub, CH_TELEMETRY, buf, (unsigned)len);
+        (void)lcm_publish((lcm_t *)n->pub, FW_CH_TELEMETRY, buf, (unsigned)len);
     }
     return 0;
 }
@@ -1042,7 +635,7 @@ static int session_outputs(fw_t *n, session_t *s, const ctl_inputs_t *in,
             fprintf(stderr, "scara-fc: repetition %u: the controller refused mode '%s' "
                             "(parameter mode = %u) at the start command: this control core "
                             "does not implement it (ctl.h ctl_mode_t)\n",
-                    s->rep, k_mode_names[n->node.cfg.mode], (unsigned)n->node.cfg.mode);
+                    s->rep, fw_mode_name(n->node.cfg.mode), (unsigned)n->node.cfg.mode);
             rc = 2;
             s->quit = 1;
         } else if (!s->seen_active && ++s->idle_after_start > 10) {
@@ -1149,7 +742,9 @@ static int tick(fw_t *n, session_t *s, const ctl_config_t *cfg, ctl_state_t *st,
     }
     /* telemetry of this tick (filled now: its frame counters are this tick's) */
     scara_telemetry_t tm;
-    fill_telemetry(n, s->rep, &in, &out, &tm);
+    const fw_tm_ctx_t x = {n->o.lockstep, n->tick, s->rep, n->o.lockstep ? 0 : now_real_us(),
+                           &n->node.c, n->tx, n->deadline_misses, n->exec_us, n->jitter_us};
+    fw_telemetry_fill(&x, &in, &out, &tm);
     const int r = session_outputs(n, s, &in, &out);
     if (r != 0) {
         *rc = r;
@@ -1249,11 +844,11 @@ static int configure(fw_t *n, params_t *p, ctl_config_t *cfg, const char **mode_
         mode = (int)params_get(p, (unsigned)pm);
         *mode_from = n->o.params != NULL ? n->o.params : "default parameters";
     }
-    if (mode < 0 || mode >= N_MODES) {
+    if (mode < 0 || mode >= FW_N_MODES) {
         fprintf(stderr, "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (hybrid, compliance, "
                         "impedance, force_regulation, parallel, force_tracking, passivity, "
                         "adaptive, output_feedback, regulator, output_feedback_linear)\n",
-                *mode_from, mode, N_MODES - 1);
+                *mode_from, mode, FW_N_MODES - 1);
         return 2;
     }
     const node_config_t ncfg = {.mode = (uint8_t)mode};
@@ -1265,7 +860,7 @@ static int configure(fw_t *n, params_t *p, ctl_config_t *cfg, const char **mode_
         fprintf(stderr, "scara-fc: %s: parameter '%s' (stored value %" PRId32 "%s%s): %s\n",
                 by_option ? "--mode" : n->o.params ? n->o.params : "default parameters",
                 m ? m->name : "?", ce.value, by_option ? " = " : "",
-                by_option ? k_mode_names[mode] : "", ce.reason ? ce.reason : "refused");
+                by_option ? fw_mode_name(mode) : "", ce.reason ? ce.reason : "refused");
         return 2;
     }
     if (n->o.lockstep && cfg->tick_us != 1000u) {
@@ -1381,7 +976,7 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
     static fw_t node; /* large; one per process (the SIL runs one firmware) */
     fw_t *n = &node;
     memset(n, 0, sizeof *n);
-    const int pa = parse_args(argc, argv, foreign, &n->o);
+    const int pa = fw_parse_args(argc, argv, foreign, &n->o);
     if (pa != 0) {
         return pa == 1 ? 0 : 2;
     }
@@ -1405,7 +1000,7 @@ int fw_node_main(int argc, char **argv, const char *const *foreign)
     if (configure(n, &p, &cfg, &mode_from) != 0) {
         return 2;
     }
-    const char *mode_name = k_mode_names[n->node.cfg.mode];
+    const char *mode_name = fw_mode_name(n->node.cfg.mode);
     if (n->o.check_params) {
         printf("%s: ok (mode %s, tick_us %" PRIu32 ")\n", n->o.params, mode_name, cfg.tick_us);
         return 0;

@@ -1,10 +1,12 @@
 # firmware/port/posix: the firmware as a Linux process, $(BUILD)/bin/scara-fc.
-#   fw_node.c (transport, clock, files, command line and telemetry around the bus node of
-#   firmware/node and ctl_step), main.c; params_file.c (ctl's) and ilc_file.c
-#   (ilc's) are linked in; the codec, E2E, transports, bus log and fault injection come from the
-#   bus library (hil/bus: libbusio.a, libbus.a; the LCM types from libhil.a), the real-time set-up
-#   from hil/rt (libhilrt.a).  (hil/bus/module.mk is read after this file: paths spelled out.)
-FW_POSIX_SRCS := firmware/port/posix/fw_node.c firmware/port/posix/params_file.c \
+#   fw_node.c (transport, clock, files and the session around the bus node of firmware/node
+#   and ctl_step), fw_cli.c (the command line), fw_telemetry.c (the telemetry record),
+#   main.c; params_file.c (ctl's) and ilc_file.c (ilc's) are linked in; the codec, E2E,
+#   transports, bus log and fault injection come from the bus library (hil/bus: libbusio.a,
+#   libbus.a; the LCM types from libhil.a), the real-time set-up from hil/rt (libhilrt.a).
+#   (hil/bus/module.mk is read after this file: paths spelled out.)
+FW_POSIX_SRCS := firmware/port/posix/fw_node.c firmware/port/posix/fw_cli.c \
+                 firmware/port/posix/fw_telemetry.c firmware/port/posix/params_file.c \
                  firmware/port/posix/pil_link.c \
                  firmware/port/posix/ilc_file.c
 FW_POSIX_OBJS := $(patsubst %.c,$(BUILD)/host/posix/%.o,$(FW_POSIX_SRCS))
