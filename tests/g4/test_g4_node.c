@@ -42,7 +42,7 @@ static int setup(void **state)
     const fdcan_config_t c = {
         170000000U, CANMSG_BITRATE, CANMSG_DATA_BITRATE, 800, 750, k_ids0, 3, k_ids1, 3};
     assert_int_equal(fdcan_init(&M.regs, M.mram, &c, NULL, NULL), FDCAN_OK);
-    g4_node_init(&N, &M.regs, M.mram);
+    g4_node_init(&N, &M.regs, M.mram, 1000U);
     params_defaults(&P);
     ctl_cfg_error_t err;
     assert_int_equal(ctl_config_from_params(&P, &CFG, &err), 0);
@@ -86,13 +86,48 @@ static const mfd_tx_t *last_sent(uint32_t id)
     return NULL;
 }
 
+static int count_sent(uint32_t id)
+{
+    int k = 0;
+    for (int i = 0; i < M.n_sent; ++i) {
+        k += ((M.sent[i].e[0] >> 18) & 0x7FF) == id;
+    }
+    return k;
+}
+
+/* the start-up (node_startup on the tick clock): listening while the nodes are pre-operational
+ * is short, then NMT start with the pre-operational heartbeat; no SYNC, no ctl_step until all
+ * three are operational */
+static void bring_up(void)
+{
+    ctl_outputs_t out;
+    g4_node_tick_start(&N); /* listening: nothing sent */
+    assert_int_equal(M.n_sent, 0);
+    push_heartbeats(127);
+    g4_node_tick_step(&N, &CFG, &S, &out);
+    assert_int_equal(out.drive_enable, 0);
+    g4_node_tick_start(&N); /* all pre-operational: NMT start (node 0) + our heartbeat */
+    const mfd_tx_t *nmt = last_sent(CANMSG_NMT_ID);
+    assert_non_null(nmt);
+    assert_int_equal(nmt->e[2] & 0xFFFFU, CANMSG_NMT_COMMAND_START);
+    assert_non_null(last_sent(CANMSG_HEARTBEAT_CONTROLLER_ID));
+    assert_null(last_sent(CANMSG_SYNC_ID));
+    push_heartbeats(5);
+    g4_node_tick_step(&N, &CFG, &S, &out);
+    assert_int_equal(N.operational, 0);
+    assert_int_equal(N.tick, 0);
+    M.n_sent = 0;
+}
+
 static void test_one_tick(void **state)
 {
     (void)state;
     ctl_outputs_t out;
-    g4_node_tick_start(&N);
+    bring_up();
+    g4_node_tick_start(&N); /* operational: tick 0's SYNC, no NMT start any more */
+    assert_int_equal(N.operational, 1);
     assert_non_null(last_sent(CANMSG_SYNC_ID));
-    assert_non_null(last_sent(CANMSG_NMT_ID)); /* tick 0: NMT start, nobody answered yet */
+    assert_null(last_sent(CANMSG_NMT_ID));
     push_sensors(0, 12345, 0);
     g4_node_tick_step(&N, &CFG, &S, &out);
     assert_int_equal(N.node.got, CTL_FRESH_ALL);
@@ -126,6 +161,7 @@ static void test_bad_and_late_frames(void **state)
 {
     (void)state;
     ctl_outputs_t out;
+    bring_up();
     g4_node_tick_start(&N);
     push_sensors(5, 1, 1); /* another tick's samples, drive 1 with a bad CRC */
     g4_node_tick_step(&N, &CFG, &S, &out);
@@ -157,6 +193,7 @@ static int run_ticks(int n)
 static void test_start_and_hold(void **state)
 {
     (void)state;
+    bring_up();
     assert_int_equal(run_ticks(G4_NODE_START_TICKS - 1), 0);
     assert_int_equal(N.starts, 0);
     assert_int_equal(g4_node_all_operational(&N), 1);
@@ -173,7 +210,7 @@ static void test_start_and_hold(void **state)
         assert_int_equal(N.reps_done, 1);
         assert_int_equal(N.hold_start, 1);
     }
-    assert_int_equal(N.seen_all, 1);
+    assert_int_equal(count_sent(CANMSG_NMT_ID), 0); /* none after the start-up */
     assert_int_equal(N.node.c.stale + N.node.c.crc_errors + N.node.c.alive_errors + N.node.c.malformed + N.tx_errors, 0);
 }
 
@@ -201,6 +238,7 @@ static void test_heartbeat_tick_and_late_frames(void **state)
 {
     (void)state;
     ctl_outputs_t out;
+    bring_up();
     g4_node_tick_start(&N);
     push_sensors(0, 5, 0);
     push_heartbeats(127); /* pre-operational */
@@ -227,6 +265,27 @@ static void test_heartbeat_tick_and_late_frames(void **state)
         g4_node_tick_step(&N, &CFG, &S, &out);
     }
     assert_int_equal(N.starts, 0);
+}
+
+/* nodes that never answer: the start-up listens 8 s, sends NMT start every 100 ms, times out
+ * at 10 s and begins again; no SYNC, no ctl_step, drives off all along */
+static void test_startup_timeout_restarts(void **state)
+{
+    (void)state;
+    ctl_outputs_t out;
+    memset(&out, 0xFF, sizeof out);
+    for (uint32_t k = 0; k < 10002U; ++k) {
+        g4_node_tick_start(&N);
+        g4_node_tick_step(&N, &CFG, &S, &out);
+    }
+    assert_int_equal(out.drive_enable, 0);
+    assert_int_equal(N.operational, 0);
+    assert_int_equal(N.startup_timeouts, 1);
+    assert_int_equal(N.tick, 0);
+    assert_int_equal(count_sent(CANMSG_SYNC_ID), 0);
+    assert_int_equal(count_sent(CANMSG_DRIVE_COMMAND_ID), 0);
+    /* NMT from 8.0 s to 10.0 s every 100 ms: 21 */
+    assert_int_equal(count_sent(CANMSG_NMT_ID), 21);
 }
 
 static void test_fault_torque_off(void **state)
@@ -269,6 +328,7 @@ int main(void)
         cmocka_unit_test_setup(test_start_and_hold, setup),
         cmocka_unit_test_setup(test_accept_ids_from_dbc, setup),
         cmocka_unit_test_setup(test_heartbeat_tick_and_late_frames, setup),
+        cmocka_unit_test_setup(test_startup_timeout_restarts, setup),
         cmocka_unit_test_setup(test_fault_torque_off, setup),
     };
     return cmocka_run_group_tests_name("g4_node", tests, NULL, NULL);

@@ -256,11 +256,11 @@ int main(void)
     if (g4.can != FDCAN_OK) {
         halt(G4_BOOT_FDCAN);
     }
-    g4_node_init(&g4.node, FDCAN1, FDCAN1_MRAM);
+    const uint32_t tick_us = (uint32_t)g4.params.tick_us;
+    g4_node_init(&g4.node, FDCAN1, FDCAN1_MRAM, tick_us);
     g4.fault.can = FDCAN1;
     g4.fault.mram = FDCAN1_MRAM;
 
-    const uint32_t tick_us = (uint32_t)g4.params.tick_us;
     if (iwdg_start(IWDG, G4_LSI_HZ, tick_us * G4_IWDG_TICKS) != IWDG_OK) {
         halt(G4_BOOT_IWDG);
     }

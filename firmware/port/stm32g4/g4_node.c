@@ -5,13 +5,15 @@
 
 #include <string.h>
 
-void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram)
+void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram, uint32_t tick_us)
 {
     memset(n, 0, sizeof *n);
     n->can = can;
     n->mram = mram;
+    n->tick_us = tick_us;
     const node_config_t cfg = {.mode = (uint8_t)CTL_MODE_HYBRID};
     node_init(&cfg, &n->node);
+    node_startup_begin(&n->node, 0);
 }
 
 static void send(g4_node_t *n, const node_frame_t *f)
@@ -30,6 +32,26 @@ static void send_encoded(g4_node_t *n, int encoded, const node_frame_t *f)
     }
 }
 
+/* The start-up of firmware/node (docs/bus.md "Start-up") on the tick's clock: listen for the
+ * pre-operational heartbeats, NMT start with the heartbeat every 100 ms and at once for a node
+ * that is not operational yet; after a time-out it starts again (a board keeps trying). 1 once
+ * all three nodes are operational. */
+static int startup(g4_node_t *n)
+{
+    node_frame_t tx[2];
+    uint32_t k = 0U;
+    const node_su_t su = node_startup(&n->node, n->su_now_us, tx, 2U, &k);
+    for (uint32_t i = 0U; i < k; ++i) {
+        send(n, &tx[i]);
+    }
+    if (su == NODE_SU_TIMEOUT) {
+        n->startup_timeouts++;
+        node_startup_begin(&n->node, n->su_now_us);
+    }
+    n->operational = su == NODE_SU_DONE;
+    return n->operational;
+}
+
 void g4_node_tick_start(g4_node_t *n)
 {
     /* what is still in RX FIFO 0 came after the last step's deadline: too late for its tick
@@ -39,8 +61,8 @@ void g4_node_tick_start(g4_node_t *n)
         n->late++;
     }
     node_frame_t tx;
-    if (n->tick % G4_NODE_HEARTBEAT_TICKS == 0U && !n->seen_all) {
-        send_encoded(n, node_tx_nmt((uint8_t)CANMSG_NMT_COMMAND_START, &tx), &tx);
+    if (!n->operational && !startup(n)) {
+        return; /* no SYNC before the nodes are operational */
     }
     send_encoded(n, node_tx_sync(n->tick, &tx), &tx);
     node_tick_begin(&n->node, n->tick);
@@ -117,11 +139,14 @@ void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, 
             (void)node_rx(&n->node, f.id, f.data, (uint8_t)f.len);
         }
     }
+    if (!n->operational) {
+        /* the start-up: the heartbeats only, no ctl_step, drives off */
+        n->su_now_us += (int64_t)n->tick_us;
+        memset(out, 0, sizeof *out);
+        return;
+    }
     ctl_inputs_t in;
     node_tick(&n->node, &in);
-    if (in.fresh == CTL_FRESH_ALL) {
-        n->seen_all = 1U;
-    }
     session_start(n, &in);
     ctl_step(cfg, ctl, &in, out);
     session_end(n, out);

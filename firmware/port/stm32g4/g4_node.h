@@ -4,19 +4,19 @@
  * FDCAN1, around ctl_step. Plain C on top of the FDCAN driver, so the host tests run it against
  * the FDCAN register model.
  *
- * Per tick k (two TIM2 events, g4_tim.h):
+ * Start-up: node_startup on the tick's clock (tick_us per TIM2 tick): each tick start sends
+ * what it asks for (NMT start to node 0 with the pre-operational heartbeat), each tick step
+ * takes the heartbeats; no SYNC and no ctl_step (drives off) until all three nodes are
+ * operational; a start-up that times out (10 s) begins again. Then, per tick k (two TIM2
+ * events, g4_tim.h):
  *   g4_node_tick_start (update):   RX FIFO 0 emptied (frames after the last deadline: late);
- *                                  NMT start (node 0) every 100 ticks until all three sensors
- *                                  answered one tick; SYNC k;
+ *                                  SYNC k;
  *   g4_node_tick_step (deadline):  bus health; drain RX FIFO 0 (sensor frames) and RX FIFO 1
  *                                  (heartbeats: the nodes' NMT states) into node_rx; node_tick
  *                                  → ctl_inputs_t; ctl_step; node_tx: Drive_Command and, every
  *                                  100 ticks, the heartbeat.
- * The port's own, not yet the portable node's (docs/node.md): the start-up (NMT start every
- * 100 ticks from the first tick, not node_startup's listen / retry / time-out, which needs the
- * image to hold SYNC until the nodes are operational), heartbeat timeouts (a node's state is
- * its last heartbeat's), the 20 ms grace for rejected frames, telemetry, the repetition
- * bookkeeping of a HIL session. START is issued after G4_NODE_START_TICKS consecutive ticks
+ * Not here (docs/node.md): heartbeat timeouts (a node's state is its last heartbeat's), the
+ * 20 ms grace for rejected frames, telemetry, the repetition bookkeeping of a HIL session. START is issued after G4_NODE_START_TICKS consecutive ticks
  * with all samples fresh, the drives ready and all three nodes Operational by their
  * heartbeats, and again after each repetition ended in idle once the port has cleared
  * hold_start; a fault stays latched (no RESET from the node: a person resets the board).
@@ -38,10 +38,13 @@
 typedef struct {
     fdcan_regs_t *can;
     uint32_t *mram;
-    node_state_t node; /* the bus protocol: samples, E2E, NMT states, counters (node.h) */
-    uint32_t tick;     /* k */
-    uint8_t seen_all;  /* all three sensors answered once: NMT start no longer sent */
-    uint8_t running;   /* a repetition is in progress (START given, not yet idle) */
+    node_state_t node;         /* the bus protocol: samples, E2E, NMT states, counters (node.h) */
+    uint32_t tick;             /* k */
+    uint32_t tick_us;          /* the tick's period (parameter tick_us): the start-up's clock */
+    int64_t su_now_us;         /* start-up: time since g4_node_init */
+    uint8_t operational;       /* the start-up is done: ticks (SYNC, ctl_step) run */
+    uint32_t startup_timeouts; /* start-ups that timed out (begun again) */
+    uint8_t running;           /* a repetition is in progress (START given, not yet idle) */
     uint8_t seen_active;
     uint32_t fresh_run; /* consecutive ticks with everything fresh and ready */
     uint32_t starts;    /* START commands given */
@@ -56,7 +59,7 @@ typedef struct {
     uint8_t last_alive; /* alive counter of the last Drive_Command (fault handler) */
 } g4_node_t;
 
-void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram);
+void g4_node_init(g4_node_t *n, fdcan_regs_t *can, uint32_t *mram, uint32_t tick_us);
 void g4_node_tick_start(g4_node_t *n);
 void g4_node_tick_step(g4_node_t *n, const ctl_config_t *cfg, ctl_state_t *ctl, ctl_outputs_t *out);
 
