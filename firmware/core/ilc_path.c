@@ -1,5 +1,6 @@
 /*
- * ilc_path.c — ILC indexed by the position along the traced contour. See ilc_path.h.
+ * ilc_path.c — ILC indexed by the position along the traced contour. See ilc_path.h; where the
+ * probe is on the path (ilc_path_locate): ilc_path_search.c.
  */
 #include "ilc_path.h"
 
@@ -7,7 +8,6 @@
 
 #define E_Q12_MAX 4095u           /* samples summed per cell and repetition */
 #define E_Q16_LIM ((1 << 23) - 1) /* |e| ≤ 128 N in Q16 */
-#define D_LIM (1 << 30)           /* position offsets saturate at 64 m (Q24) */
 
 static int32_t clamp32(int32_t v, int32_t lo, int32_t hi)
 {
@@ -17,26 +17,6 @@ static int32_t clamp32(int32_t v, int32_t lo, int32_t hi)
 static int64_t abs64(int64_t v)
 {
     return (v < 0) ? -v : v;
-}
-
-/* p − q per axis, saturated to ±2^30 so that squares and dot products fit int64 */
-static int64_t delta(q24_t p, q24_t q)
-{
-    const int64_t d = (int64_t)p - q;
-    return (d > D_LIM) ? D_LIM : ((d < -D_LIM) ? -D_LIM : d);
-}
-
-static int64_t dist2(const ilc_path_cell_t *c, q24_t x, q24_t y)
-{
-    const int64_t dx = delta(x, c->x);
-    const int64_t dy = delta(y, c->y);
-    return dx * dx + dy * dy;
-}
-
-/* (p − A)·(B − A) */
-static int64_t dot_seg(const ilc_path_cell_t *a, const ilc_path_cell_t *b, q24_t x, q24_t y)
-{
-    return delta(x, a->x) * delta(b->x, a->x) + delta(y, a->y) * delta(b->y, a->y);
 }
 
 static ilc_status_t fail(ilc_path_cfg_error_t *err, const char *f, int64_t v, int64_t lo,
@@ -138,152 +118,6 @@ void ilc_path_run_start(ilc_path_state_t *st)
     }
     st->cur = 0u;
     st->scanning = false;
-}
-
-static void lay_cell(ilc_path_state_t *st, q24_t x, q24_t y)
-{
-    ilc_path_cell_t *c = &st->cell[st->n_cells];
-    c->x = x;
-    c->y = y;
-    c->a = 0;
-    c->esum = 0;
-    c->cnt = 0u;
-    c->dprev = ILC_PATH_D_NONE;
-    st->n_cells++;
-}
-
-/* one tick of the full re-search */
-static ilc_path_where_t scan_step(const ilc_path_config_t *cfg, ilc_path_state_t *st, q24_t x,
-                                  q24_t y)
-{
-    const uint32_t n = st->n_cells;
-    const uint32_t end = (n - st->scan_pos > ILC_PATH_SCAN) ? st->scan_pos + ILC_PATH_SCAN : n;
-    for (uint32_t i = st->scan_pos; i < end; ++i) {
-        const int64_t d2 = dist2(&st->cell[i], x, y);
-        if (d2 < st->scan_best_d2) {
-            st->scan_best_d2 = d2;
-            st->scan_best = i;
-        }
-    }
-    st->scan_pos = end;
-    if (end >= n) {
-        const int64_t tol2 = (int64_t)cfg->tol_m * cfg->tol_m;
-        if (st->scan_best_d2 <= tol2) {
-            st->cur = st->scan_best;
-            st->scanning = false;
-        } else {
-            st->scan_pos = 0u;
-            st->scan_best_d2 = INT64_MAX;
-        }
-    }
-    return ILC_PATH_SCANNING;
-}
-
-ilc_path_where_t ilc_path_locate(const ilc_path_config_t *cfg, ilc_path_state_t *st, q24_t x,
-                                 q24_t y, int32_t *s_q16)
-{
-    *s_q16 = -1;
-    if (st->n_cells == 0u) {
-        lay_cell(st, x, y); /* the contact start */
-        st->cur = 0u;
-        *s_q16 = 0;
-        return ILC_PATH_ON;
-    }
-    if (st->scanning) {
-        return scan_step(cfg, st, x, y);
-    }
-    uint32_t n = st->n_cells;
-    if (st->cur >= n) {
-        st->cur = n - 1u;
-    }
-    const uint32_t lo = (st->cur > ILC_PATH_WINDOW) ? st->cur - ILC_PATH_WINDOW : 0u;
-    const uint32_t hi = (st->cur + ILC_PATH_WINDOW < n) ? st->cur + ILC_PATH_WINDOW : n - 1u;
-    uint32_t best = lo;
-    int64_t best_d2 = INT64_MAX;
-    for (uint32_t i = lo; i <= hi; ++i) {
-        const int64_t d2 = dist2(&st->cell[i], x, y);
-        if (d2 < best_d2) {
-            best_d2 = d2;
-            best = i;
-        }
-    }
-    const int64_t tol2 = (int64_t)cfg->tol_m * cfg->tol_m;
-    /* the nearest point at an edge of the window that is not an end of the path: the probe is
-     * farther along than the window reaches (a start a few mm late). Within tol_m: move the
-     * window there, off path this tick; farther: lost (the full re-search below) */
-    if ((best == lo && lo > 0u) || (best == hi && hi < n - 1u)) {
-        if (best_d2 <= tol2) {
-            st->cur = best;
-            return ILC_PATH_SEEKING;
-        }
-        st->scanning = true;
-        st->scan_pos = 0u;
-        st->scan_best = 0u;
-        st->scan_best_d2 = INT64_MAX;
-        return ILC_PATH_LOST;
-    }
-    /* past the stored end: extend the path (laying), or the rest is uncorrected */
-    if (best == n - 1u &&
-        (n == 1u || dot_seg(&st->cell[n - 2u], &st->cell[n - 1u], x, y) -
-                            dist2(&st->cell[n - 1u], st->cell[n - 2u].x, st->cell[n - 2u].y) >=
-                        0)) {
-        /* one cell a tick (vt_set ≤ 0.2 m/s moves less than a 0.25 mm cell a tick) */
-        for (uint32_t k = 0u; k < 1u; ++k) {
-            const ilc_path_cell_t *last = &st->cell[st->n_cells - 1u];
-            const int32_t dx = (int32_t)delta(x, last->x);
-            const int32_t dy = (int32_t)delta(y, last->y);
-            const int32_t d = fix_hypot(dx, dy);
-            if (d < cfg->cell_m) {
-                break;
-            }
-            if (st->n_cells >= ILC_PATH_CELLS) {
-                st->cur = st->n_cells - 1u;
-                return ILC_PATH_BEYOND;
-            }
-            const q24_t nx =
-                fix_sat32((int64_t)last->x + fix_div_round64((int64_t)dx * cfg->cell_m, d));
-            const q24_t ny =
-                fix_sat32((int64_t)last->y + fix_div_round64((int64_t)dy * cfg->cell_m, d));
-            lay_cell(st, nx, ny);
-        }
-        n = st->n_cells;
-        const ilc_path_cell_t *last = &st->cell[n - 1u];
-        const int32_t d = fix_hypot((int32_t)delta(x, last->x), (int32_t)delta(y, last->y));
-        const int64_t f = ((int64_t)d << 16) / cfg->cell_m;
-        st->cur = n - 1u;
-        *s_q16 = fix_sat32(((int64_t)(n - 1u) << 16) + ((f > 65535) ? 65535 : f));
-        return ILC_PATH_ON;
-    }
-    if (best_d2 > tol2) {
-        if (best == 0u) {
-            return ILC_PATH_BEFORE; /* approaching the start from afar: wait for it */
-        }
-        st->scanning = true;
-        st->scan_pos = 0u;
-        st->scan_best = 0u;
-        st->scan_best_d2 = INT64_MAX;
-        return ILC_PATH_LOST;
-    }
-    /* the segment that holds the probe: (best, best+1) or (best−1, best) */
-    uint32_t j = best;
-    int64_t dot = dot_seg(&st->cell[best], &st->cell[best + 1u], x, y);
-    if (dot < 0) {
-        if (best == 0u) {
-            return ILC_PATH_BEFORE;
-        }
-        j = best - 1u;
-        dot = dot_seg(&st->cell[j], &st->cell[best], x, y);
-    }
-    const int64_t seg2 = dist2(&st->cell[j + 1u], st->cell[j].x, st->cell[j].y);
-    int64_t f = 0;
-    if (dot >= seg2) {
-        f = 65535;
-    } else if (dot > 0 && seg2 > 0) {
-        f = (dot << 16) / seg2;
-    }
-    st->cur = best;
-    *s_q16 = fix_sat32(((int64_t)j << 16) + f);
-    return ILC_PATH_ON;
 }
 
 q16_t ilc_path_cell_mean(const ilc_path_cell_t *c)

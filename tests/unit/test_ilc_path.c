@@ -12,11 +12,13 @@
  *  - the repeatability weight: a disturbance that changes sign every repetition is not learned;
  *  - the commit spread over ticks gives the same bits; the end of the store (uncorrected);
  *  - bad configurations refused naming the field;
+ *  - the search's fast arithmetic (ilc_path_search.c) gives the general functions' results on
+ *    edge and random inputs (the same bits);
  *  - persistence: round trip, the index mismatch refused both ways (image loaders and the
  *    POSIX file layer, with its message), another learner or geometry or a corrupt image
  *    refused, the state left empty.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* POSIX 2008 and mrand48 */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -659,6 +661,73 @@ static void test_file_index_mismatch_message(void **unused)
     free(st);
 }
 
+/* ---- the search's exact arithmetic (ilc_path_search.c) --------------------------------------- */
+
+/* 64 random bits from the POSIX 48-bit generator (seeded in the test: reproducible) */
+static uint64_t rng64(void)
+{
+    return ((uint64_t)(uint32_t)mrand48() << 32) | (uint32_t)mrand48();
+}
+
+/* a random int32 of a random magnitude (2^0 … 2^31), so that both the fast and the general
+ * branch are taken */
+static int32_t rnd_i32(void)
+{
+    const unsigned bits = (unsigned)(rng64() % 32u);
+    const int64_t m = (int64_t)(rng64() & ((((uint64_t)1) << bits) - 1u));
+    return (int32_t)((rng64() & 1u) ? -m : m);
+}
+
+static void test_search_arith_exact(void **unused)
+{
+    (void)unused;
+    srand48(20261222);
+    /* the root: every offset pair around the 32-bit limit and the extremes, then random ones */
+    const int32_t edge[] = {0, 1, -1, 2, 4193, 4194, 46339, -46339, 46340, -46340, 65535, 1 << 30,
+                            -(1 << 30), INT32_MAX, INT32_MIN};
+    const size_t ne = sizeof edge / sizeof edge[0];
+    for (size_t i = 0; i < ne; ++i) {
+        for (size_t j = 0; j < ne; ++j) {
+            assert_int_equal(ilc_path_hypot(edge[i], edge[j]), fix_hypot(edge[i], edge[j]));
+        }
+    }
+    for (int32_t a = -300; a <= 300; ++a) {
+        for (int32_t b = -300; b <= 300; b += 7) {
+            assert_int_equal(ilc_path_hypot(a, b), fix_hypot(a, b));
+        }
+    }
+    for (int k = 0; k < 200000; ++k) {
+        const int32_t a = rnd_i32();
+        const int32_t b = rnd_i32();
+        assert_int_equal(ilc_path_hypot(a, b), fix_hypot(a, b));
+    }
+    /* the Q16 fraction: ⌊num·2^16/den⌋ for 0 ≤ num < den (< 2^47), den below and above 2^31 */
+    for (int k = 0; k < 200000; ++k) {
+        const unsigned bits = 1u + (unsigned)(rng64() % 46u);
+        const uint64_t den = 1u + (rng64() & ((((uint64_t)1) << bits) - 1u));
+        const uint64_t num = (k % 10 == 0) ? den - 1u : rng64() % den;
+        assert_int_equal(ilc_path_frac_q16(num, den), (uint32_t)((num << 16) / den));
+    }
+    assert_int_equal(ilc_path_frac_q16(0u, 1u), 0u);
+    assert_int_equal(ilc_path_frac_q16(((uint64_t)1 << 46) - 1u, (uint64_t)1 << 46), 65535u);
+    assert_int_equal(ilc_path_frac_q16(((uint64_t)1 << 30) - 1u, (uint64_t)1 << 30), 65535u);
+    /* the rounded division: signs, den ≤ 0, operands at and past 32 bits */
+    const int64_t nums[] = {0, 1, -1, 7, -7, (int64_t)UINT32_MAX, -(int64_t)UINT32_MAX,
+                            (int64_t)1 << 40, INT64_MIN + 1, INT64_MAX / 2};
+    const int64_t dens[] = {-5, 0, 1, 2, 3, 4194, INT32_MAX, (int64_t)INT32_MAX + 1};
+    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; ++i) {
+        for (size_t j = 0; j < sizeof dens / sizeof dens[0]; ++j) {
+            assert_int_equal(ilc_path_div_round(nums[i], dens[j]),
+                             fix_div_round64(nums[i], dens[j]));
+        }
+    }
+    for (int k = 0; k < 200000; ++k) {
+        const int64_t num = (int64_t)rnd_i32() * (int64_t)(rng64() % 40000u);
+        const int64_t den = (int64_t)(rng64() % 70000u) - 10;
+        assert_int_equal(ilc_path_div_round(num, den), fix_div_round64(num, den));
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -672,6 +741,7 @@ int main(void)
         cmocka_unit_test(test_config_refused),
         cmocka_unit_test(test_persist_round_trip_and_index_mismatch),
         cmocka_unit_test(test_file_index_mismatch_message),
+        cmocka_unit_test(test_search_arith_exact),
     };
     return cmocka_run_group_tests_name("ilc_path", tests, NULL, NULL);
 }

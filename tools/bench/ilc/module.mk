@@ -52,8 +52,9 @@ bench-ilc: $(BENCH_ILC)
 	@if command -v arm-none-eabi-gcc >/dev/null; then \
 	  mkdir -p $(BUILD)/m4-ilc; \
 	  arm-none-eabi-gcc $(ILC_M4_FLAGS) -c firmware/core/ilc.c -o $(BUILD)/m4-ilc/ilc.o && \
+	  arm-none-eabi-gcc $(ILC_M4_FLAGS) -c firmware/core/ilc_front.c -o $(BUILD)/m4-ilc/ilc_front.o && \
 	  arm-none-eabi-gcc $(ILC_M4_FLAGS) -c firmware/core/ilc_persist.c -o $(BUILD)/m4-ilc/ilc_persist.o && \
-	  arm-none-eabi-size $(BUILD)/m4-ilc/ilc.o $(BUILD)/m4-ilc/ilc_persist.o && \
+	  arm-none-eabi-size $(BUILD)/m4-ilc/ilc.o $(BUILD)/m4-ilc/ilc_front.o $(BUILD)/m4-ilc/ilc_persist.o && \
 	  printf '#include "ilc.h"\nilc_state_t ilc_bench_state;\n' > $(BUILD)/m4-ilc/sz.c && \
 	  arm-none-eabi-gcc $(ILC_M4_FLAGS) -fno-common -c $(BUILD)/m4-ilc/sz.c -o $(BUILD)/m4-ilc/sz.o && \
 	  hex=$$(arm-none-eabi-nm -S $(BUILD)/m4-ilc/sz.o | awk '/ilc_bench_state/ {print $$2}'); \
