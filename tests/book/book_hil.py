@@ -463,12 +463,12 @@ def check_s20_vs_fixed(s: Session) -> tuple[bool, str]:
 # 1/s^2, K_Dp = 90 1/s) oscillate at about 2 Hz, +-5 N, over a part of C's arc (measured:
 # docs/modes-contour.md §4): 25 % of f_d instead of 10 % for them, a measured bound, not a
 # derived one. Not cases: S1 (no stiffness of its own, k_eq = k: it loses contact), S14/S15
-# (no motion reference by the book's law), S25 (its default gains fault at the contact of C:
-# torque limit), for the measured reasons in docs/modes-contour.md.
+# (no motion reference by the book's law), for the measured reasons in docs/modes-contour.md.
+# S25 runs its iron set (k_Fp 0.5: its default k_Fp 3 faults at the contact of C).
 CT_SCEN = os.path.join(ROOT, "hil", "scenarios", "modes", "ct-C-short")
 CT_K = 2.5e5
 CT_ROWS = {"s8": "s8_kp", "s10": "imp_kp", "s11": "imp_kp", "s16": None, "s17": None, "s18": None,
-           "s20": None, "s21": None, "s23": None, "s24": None, "s26": None}
+           "s20": None, "s21": None, "s23": None, "s24": None, "s25": None, "s26": None}
 
 
 CT_ID_LOOP = ("s11", "s17", "s18")

@@ -6,8 +6,9 @@ The set: the default session (`make hil`), the project-default paper experiment 
 paper's literal configuration on C (repetitions cut to 2 so that the ILC's update and the second
 repetition's correction are in the hash), and one contour session of every book mode on C (the
 comparison's scenarios).  A change that is meant to change behaviour re-records the table
-(`python tests/runner/test_same_bits.py --record`) and says so in its commit; a redesign must
-not.  Each case can fail on its own: a hash differs, the session failed, or it logged nothing.
+(`python tests/runner/test_same_bits.py --record`, or `--record --only CASE ...` for the cases it
+changes: the other hashes are kept, the re-recorded ones listed under "rerecorded" with their
+commit) and says so in its commit; a redesign must not.  Each case can fail on its own: a hash differs, the session failed, or it logged nothing.
 """
 import json
 import os
@@ -88,8 +89,12 @@ def main():
     import tempfile
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--record", action="store_true", help="write same_bits.json from this tree")
-    ap.add_argument("--only", nargs="*", help="case names")
+    ap.add_argument("--only", nargs="*", help="case names (with --record: only these are re-recorded, "
+                    "the other hashes are kept)")
     a = ap.parse_args()
+    unknown = [n for n in a.only or () if n not in CASES]
+    if unknown:
+        ap.error(f"--only: unknown case(s) {' '.join(unknown)}; expected some of: {' '.join(sorted(CASES))}")
     commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip()
     dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "firmware", "sim", "hil"],
@@ -103,7 +108,15 @@ def main():
                 sys.exit(f"{name}: no hash (exit {r.returncode}): {r.stderr[-2000:]}")
             hashes[name] = h
     if a.record:
-        table = {"commit": commit + (" (dirty)" if dirty else ""), "build": BUILD, "hashes": hashes}
+        stamp = commit + (" (dirty)" if dirty else "")
+        if a.only:
+            # re-record only the named cases: the other cases keep their hashes (and the commit
+            # they were recorded at); the re-recorded ones are listed with their own commit
+            table = recorded()
+            table["hashes"].update(hashes)
+            table.setdefault("rerecorded", {}).update({n: stamp for n in hashes})
+        else:
+            table = {"commit": stamp, "build": BUILD, "hashes": hashes}
         with open(TABLE, "w") as f:
             json.dump(table, f, indent=1, sort_keys=True)
             f.write("\n")

@@ -133,25 +133,36 @@ CONTOUR_SPEED_MM_S = 20.0
 #    sweep (hil/campaigns/contour-gains.toml); k_Pp = 100 ((k_Pp + k_O) T = 0.3 < 1) allows
 #    k_Ip < 3 k_Pp^2 / (4 k): 0.03 iron, 0.05 aluminium, 0.19 wood; m5_kip 3/4 of it (wood: the
 #    default 0.06);
+#  - S24: the S23 set with the adaptation 50x (inertia, m5_gamma_pi 0.2) and 10x (viscous friction,
+#    m5_gamma_f 2) slower than the default: with 10 / 20 the estimates drift while joint 2 sticks
+#    at its velocity reversal (its Coulomb/static friction is not in the regressor) until a torque
+#    fault (B, E, C degraded); the sweep hil/campaigns/contour-s24s25-*.toml (§3);
+#  - S25 by the book's design order: k_Pp 20000, k_Dp 1200 (the defaults) hold (5.103); k_Fp from
+#    the sweep (k_Fp k at most ~1.5e5 N/m: k_Fp 1 on iron faulted at the contact of C), k_Ip 3/4
+#    of the (5.102) bound k_Pp (1 + k_Fp) B_m / (alpha1 B_M^2); wood keeps the defaults (k_Fp 3,
+#    k_Ip 1.5, the best k_Fp of its sweep);
 #  - S20: the design stiffness s20_k0 = the material's k (bounds widened to hold it);
 #  - position laws (S8, S10, S11, S1): the lead and the stiffness from the sweep (§3).
 M5_IRON = {"m5_kpp": 100, "m5_kip": 0.0225}
 M5_ALU = {"m5_kpp": 100, "m5_kip": 0.0375}
 M5_WOOD = {"m5_kpp": 100, "m5_kip": 0.06}
+S24_GAMMA = {"m5_gamma_pi": 0.2, "m5_gamma_f": 2}
 CONTOUR_GAINS = {
     "iron": {
         "s15": {"id_kip": 8.0}, "s17": {"id_kip": 8.0},
-        "s23": M5_IRON, "s24": M5_IRON, "s26": M5_IRON,
+        "s23": M5_IRON, "s24": {**M5_IRON, **S24_GAMMA}, "s26": M5_IRON,
+        "s25": {"m25_kfp": 0.5, "m25_kip": 0.45},
         "s20": {"s20_k0": 250000, "s20_kmax": 1000000},
     },
     "aluminium": {
         "s15": {"id_kip": 8.5}, "s17": {"id_kip": 8.5},
-        "s23": M5_ALU, "s24": M5_ALU, "s26": M5_ALU,
+        "s23": M5_ALU, "s24": {**M5_ALU, **S24_GAMMA}, "s26": M5_ALU,
+        "s25": {"m25_kfp": 1, "m25_kip": 0.6},
         "s20": {"s20_k0": 150000, "s20_kmax": 1000000},
     },
     "wood": {
         "s15": {"id_kip": 11.0}, "s17": {"id_kip": 11.0},
-        "s23": M5_WOOD, "s24": M5_WOOD, "s26": M5_WOOD,
+        "s23": M5_WOOD, "s24": {**M5_WOOD, **S24_GAMMA}, "s26": M5_WOOD,
         "s20": {"s20_k0": 40000},
     },
 }
