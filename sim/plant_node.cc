@@ -382,13 +382,18 @@ class Node {
     f.len = len;
     f.flags = HIL_CAN_FD | HIL_CAN_BRS;
     std::memcpy(f.data, data, len);
-    if (!hil_fault_apply(faults_, o_.n_faults, &f, tick_)) return 0;
-    if (batching_ && n_batch_ < kBatchMax) {
-      batch_[n_batch_++] = f;
+    // through the frame faults (dropped, spoiled, held and sent later: hil/bus/fault_inject.h)
+    return hil_fault_send(faults_, o_.n_faults, &f, tick_, &Node::emit_frame, this);
+  }
+
+  static int emit_frame(void* ctx, const hil_can_frame_t* f) {
+    Node* p = static_cast<Node*>(ctx);
+    if (p->batching_ && p->n_batch_ < kBatchMax) {
+      p->batch_[p->n_batch_++] = *f;
       return 0;
     }
-    if (hil_transport_send(bus_, &f) != 0) {
-      std::fprintf(stderr, "scara-plant: %s\n", hil_transport_error(bus_));
+    if (hil_transport_send(p->bus_, f) != 0) {
+      std::fprintf(stderr, "scara-plant: %s\n", hil_transport_error(p->bus_));
       return -1;
     }
     return 0;

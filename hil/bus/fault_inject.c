@@ -45,9 +45,14 @@ int hil_fault_parse(const char *spec, hil_fault_t *f, char *err, size_t errlen)
         f->kind = HIL_FAULT_STALE_COUNTER;
     } else if (strcmp(kind, "drop_frame") == 0) {
         f->kind = HIL_FAULT_DROP;
+    } else if (strcmp(kind, "delay_frame") == 0) {
+        f->kind = HIL_FAULT_DELAY;
+        f->delay = 1;
+    } else if (strcmp(kind, "reorder_frame") == 0) {
+        f->kind = HIL_FAULT_REORDER;
     } else {
         snprintf(err, errlen, "fault '%s': kind '%s' unknown (expected corrupt_crc, "
-                              "stale_counter or drop_frame)", spec, kind);
+                              "stale_counter, drop_frame, delay_frame or reorder_frame)", spec, kind);
         return -1;
     }
     int idx = -1;
@@ -114,10 +119,68 @@ int hil_fault_parse(const char *spec, hil_fault_t *f, char *err, size_t errlen)
             } else {
                 f->count = (uint32_t)u;
             }
+        } else if (strcmp(kv, "delay") == 0 && f->kind == HIL_FAULT_DELAY) {
+            if (parse_u64(v, &u) != 0 || u < 1 || u > HIL_FAULT_HOLD) {
+                snprintf(err, errlen, "fault '%s': delay=%s: expected an integer 1..%d (ticks)",
+                         spec, v, HIL_FAULT_HOLD);
+                return -1;
+            }
+            f->delay = (uint32_t)u;
         } else {
-            snprintf(err, errlen, "fault '%s': key '%s' unknown (expected every, count, from)",
-                     spec, kv);
+            snprintf(err, errlen, "fault '%s': key '%s' unknown (expected every, count, from%s)",
+                     spec, kv, f->kind == HIL_FAULT_DELAY ? ", delay" : "");
             return -1;
+        }
+    }
+    return 0;
+}
+
+static void hold(hil_fault_t *f, const hil_can_frame_t *frame, uint64_t tick)
+{
+    if (f->n_held >= HIL_FAULT_HOLD) {
+        f->overflow++; /* dropped: the header's rule */
+        return;
+    }
+    hil_fault_held_t *h = &f->held[f->n_held++];
+    h->frame = *frame;
+    h->due_tick = tick + (f->kind == HIL_FAULT_DELAY ? f->delay : 0u);
+    h->armed = 0;
+}
+
+int hil_fault_take(hil_fault_t *faults, int n, uint64_t tick, hil_can_frame_t *out)
+{
+    for (int i = 0; i < n; i++) {
+        hil_fault_t *f = &faults[i];
+        for (uint32_t k = 0; k < f->n_held; k++) {
+            const hil_fault_held_t *h = &f->held[k];
+            if (f->kind == HIL_FAULT_DELAY ? tick >= h->due_tick : h->armed) {
+                *out = h->frame;
+                memmove(&f->held[k], &f->held[k + 1], (f->n_held - k - 1u) * sizeof f->held[0]);
+                f->n_held--;
+                return 1;
+            }
+        }
+    }
+    return 0;
+}
+
+int hil_fault_send(hil_fault_t *faults, int n, const hil_can_frame_t *frame, uint64_t tick,
+                   hil_fault_emit_fn emit, void *ctx)
+{
+    hil_can_frame_t f;
+    int rc;
+    while (hil_fault_take(faults, n, tick, &f)) {
+        if ((rc = emit(ctx, &f)) != 0) {
+            return rc;
+        }
+    }
+    f = *frame;
+    if (hil_fault_apply(faults, n, &f, tick) && (rc = emit(ctx, &f)) != 0) {
+        return rc;
+    }
+    while (hil_fault_take(faults, n, tick, &f)) {
+        if ((rc = emit(ctx, &f)) != 0) {
+            return rc;
         }
     }
     return 0;
@@ -126,6 +189,12 @@ int hil_fault_parse(const char *spec, hil_fault_t *f, char *err, size_t errlen)
 int hil_fault_apply(hil_fault_t *faults, int n, hil_can_frame_t *frame, uint64_t tick)
 {
     int send = 1;
+    /* a frame sent after a held reorder frame releases it (hil_fault_take, after this one) */
+    for (int i = 0; i < n; i++) {
+        for (uint32_t k = 0; k < faults[i].n_held; k++) {
+            faults[i].held[k].armed = 1;
+        }
+    }
     for (int i = 0; i < n; i++) {
         hil_fault_t *f = &faults[i];
         const int e2e = f->data_id != 0u;
@@ -154,6 +223,13 @@ int hil_fault_apply(hil_fault_t *faults, int n, hil_can_frame_t *frame, uint64_t
                 }
                 break;
             case HIL_FAULT_DROP:
+                send = 0;
+                break;
+            case HIL_FAULT_DELAY:
+            case HIL_FAULT_REORDER:
+                if (send) {
+                    hold(f, frame, tick);
+                }
                 send = 0;
                 break;
             }

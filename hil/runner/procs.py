@@ -41,11 +41,13 @@ def command(role: str, build: str) -> tuple[list[str], str | None]:
 def fault_args(sc, frame_senders: dict[str, str] | None, role: str) -> list[str]:
     """--fault SPEC for the frame faults whose frame this process sends.
 
-    SPEC = KIND:FRAME:every=N:count=M:from=T   (count 0 = unlimited, T in simulated seconds)
+    SPEC = KIND:FRAME:every=N:count=M:from=T[:delay=K]   (count 0 = unlimited, T in simulated
+    seconds, K ticks for delay_frame)
     """
+    from hil.runner.scenario import FRAME_FAULTS
     out = []
     for f in sc.faults:
-        if f["kind"] not in ("corrupt_crc", "stale_counter", "drop_frame"):
+        if f["kind"] not in FRAME_FAULTS:
             continue
         sender = (frame_senders or {}).get(f["frame"])
         mine = (role == "sil" or
@@ -53,7 +55,10 @@ def fault_args(sc, frame_senders: dict[str, str] | None, role: str) -> list[str]
                 (role == "plant" and sender not in (None, "Controller")) or
                 (sender is None and role == "plant"))
         if mine:
-            out += ["--fault", f"{f['kind']}:{f['frame']}:every={f['every']}:count={f['count']}:from={f['at_s']:g}"]
+            spec = f"{f['kind']}:{f['frame']}:every={f['every']}:count={f['count']}:from={f['at_s']:g}"
+            if f["kind"] == "delay_frame":
+                spec += f":delay={f.get('delay_ticks', 1)}"
+            out += ["--fault", spec]
     return out
 
 

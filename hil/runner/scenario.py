@@ -36,11 +36,11 @@ CONTROLLER_MODES = (
 CH5_MODES = ("passivity", "adaptive", "output_feedback", "regulator", "output_feedback_linear")
 TIMING_MODES = ("lockstep", "realtime")
 FAULT_KINDS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware",
-               "corrupt_crc", "stale_counter", "drop_frame",
+               "corrupt_crc", "stale_counter", "drop_frame", "delay_frame", "reorder_frame",
                "sensor_bias_step", "sensor_drift", "sensor_saturation", "encoder_glitch", "obstacle",
                "drive_fault", "workpiece_moved")
 PROCESS_FAULTS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware")
-FRAME_FAULTS = ("corrupt_crc", "stale_counter", "drop_frame")
+FRAME_FAULTS = ("corrupt_crc", "stale_counter", "drop_frame", "delay_frame", "reorder_frame")
 # physical faults of the plant (its fault.* parameters, docs/plant.md), and the keys each takes
 PLANT_FAULTS = {"sensor_bias_step": ("at_s", "fx", "fy"), "sensor_drift": ("at_s", "fx", "fy"),
                 "sensor_saturation": ("at_s", "duration_s"),
@@ -193,8 +193,12 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "at_s": Field("float", 0.0, lo=0, hi=1e5, unit="s",
                       doc="simulated time of a process fault, or first affected frame of a frame fault"),
         "frame": Field("str", FIRMWARE_DEFAULT,
-                       doc="DBC frame name of a frame fault (corrupt_crc, stale_counter, drop_frame)"),
+                       doc="DBC frame name of a frame fault (corrupt_crc, stale_counter, drop_frame, "
+                           "delay_frame, reorder_frame)"),
         "every": Field("int", 1, lo=1, hi=10**6, doc="a frame fault hits every N-th frame"),
+        "delay_ticks": Field("int", 1, lo=1, hi=8, unit="tick",
+                             doc="delay_frame: the frame goes out this many ticks late (its own counter "
+                                 "and CRC: the sample of another tick); at most 8 held at once"),
         "count": Field("int", 0, lo=0, hi=10**6, doc="frame fault: number of hits (0 = unlimited)"),
         "fx": Field("float", 0.0, lo=-65, hi=65,
                     doc="sensor_bias_step: the step [N], sensor_drift: the drift [N/s], on the "
@@ -428,7 +432,7 @@ def _check_workpiece(chk: _Checker, wp: dict, base_dir: str) -> dict:
     return wp
 
 
-_BUS_FAULT_KEYS = ("kind", "at_s", "frame", "every", "count")  # process and frame faults
+_BUS_FAULT_KEYS = ("kind", "at_s", "frame", "every", "count", "delay_ticks")  # process and frame faults
 
 
 def _check_faults(chk: _Checker, faults: Any, frames: set[str] | None) -> list:
@@ -450,6 +454,8 @@ def _check_faults(chk: _Checker, faults: Any, frames: set[str] | None) -> list:
                 chk.fail(f"{name}.{k}", f"missing; expected {_allowed(fld)}")
             else:
                 ff[k] = fld.default
+        if "delay_ticks" in f and ff["kind"] != "delay_frame":
+            chk.fail(f"{name}.delay_ticks", f"not allowed for kind = {ff['kind']!r} (only delay_frame)")
         if ff["kind"] in FRAME_FAULTS:
             if ff["frame"] is None:
                 chk.fail(f"{name}.frame", f"missing; a {ff['kind']} fault names the DBC frame it corrupts")
@@ -475,7 +481,8 @@ def _check_faults(chk: _Checker, faults: Any, frames: set[str] | None) -> list:
                 if k not in _BUS_FAULT_KEYS:
                     chk.fail(f"{name}.{k}", f"not allowed for kind = {ff['kind']!r} (a key of the "
                                             f"plant faults: {', '.join(PLANT_FAULTS)})")
-            ff = {k: v for k, v in ff.items() if k in _BUS_FAULT_KEYS}
+            ff = {k: v for k, v in ff.items() if k in _BUS_FAULT_KEYS
+                  and (k != "delay_ticks" or ff["kind"] == "delay_frame")}
         else:
             ff = {k: v for k, v in ff.items() if k == "kind" or k in PLANT_FAULTS[ff["kind"]]}
         out.append(ff)

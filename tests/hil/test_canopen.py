@@ -249,6 +249,47 @@ def test_lockstep_grace_on_dropped_and_stale_frames():
         assert 'stopped answering' not in r.stderr
 
 
+def test_delayed_and_reordered_frames():
+    """delay_frame and reorder_frame (issue 18 point 3): a sensor frame one tick late is the sample
+    of another tick (stale at its own tick, an alive error when it comes); reordered within its
+    burst it changes nothing but the order on the bus; a burst of late frames trips the
+    supervisor; bad delays are refused, named."""
+    with tempfile.TemporaryDirectory() as tmp:
+        r, _, _ = sil(tmp, 'delay1', '--fault', 'delay_frame:FT_Data:every=7:count=10:from=0.2:delay=1')
+        s = summary(r.stdout)
+        assert (s['stale'], s['alive'], s['lost'], s['ticks']) == (10, 10, 0, 600), s
+        # two ticks late: the next sample has come first, the late one is older still: lost too
+        r, _, _ = sil(tmp, 'delay2', '--fault', 'delay_frame:FT_Data:every=7:count=10:from=0.2:delay=2')
+        s = summary(r.stdout)
+        assert (s['stale'], s['alive'], s['lost']) == (10, 10, 10), s
+        # FT_Data is the last answer of the burst: moved behind the next frame, it is a tick late
+        r, _, _ = sil(tmp, 'reft', '--fault', 'reorder_frame:FT_Data:every=7:count=10:from=0.2')
+        s = summary(r.stdout)
+        assert (s['stale'], s['alive'], s['lost']) == (10, 10, 0), s
+        # Drive1's answer behind Drive2's, within the burst: nothing stale, only the order differs
+        epoch = ('--log-epoch-us', str(EPOCH_US))
+        r0, clean, _ = sil(tmp, 'clean', *epoch, ticks=300)
+        r1, moved, _ = sil(tmp, 'redrv', *epoch, '--fault', 'reorder_frame:Drive1_Feedback:every=1:count=0:from=0.2',
+                           ticks=300)
+        s = summary(r1.stdout)
+        assert (s['stale'], s['alive'], s['lost'], s['crc']) == (0, 0, 0, 0), s
+        a = open(clean).read().splitlines()
+        b = open(moved).read().splitlines()
+        assert len(a) == len(b) and a != b
+        i = next(k for k, (x, y) in enumerate(zip(a, b)) if x != y)
+        assert ' 182#' in a[i] and ' 183#' in a[i + 1], a[i:i + 2]  # Drive1 (0x182), then Drive2
+        assert ' 183#' in b[i] and ' 182#' in b[i + 1], b[i:i + 2]
+        # six late in a row: stale force on the 4th, drives off
+        r, _, _ = sil(tmp, 'burst', '--fault', 'delay_frame:FT_Data:every=1:count=6:from=0.2:delay=1')
+        assert 'FAULT stale force' in r.stderr, r.stderr
+    for spec, what in (('delay_frame:FT_Data:delay=0', 'delay=0: expected an integer 1..8'),
+                       ('delay_frame:FT_Data:delay=9', 'delay=9: expected an integer 1..8'),
+                       ('drop_frame:FT_Data:delay=1', "key 'delay' unknown")):
+        r = subprocess.run([FW, '--transport', 'loopback', '--fault', spec], capture_output=True,
+                           text=True, timeout=10)
+        assert r.returncode == 2 and what in r.stderr, (spec, r.stderr)
+
+
 def test_fault_specs_on_canopen_frames():
     # no CRC to corrupt on SYNC / NMT / heartbeats, no counter on NMT / heartbeats
     for spec, what in (('corrupt_crc:SYNC', 'no E2E CRC'), ('corrupt_crc:NMT', 'no E2E CRC'),

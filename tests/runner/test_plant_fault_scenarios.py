@@ -80,3 +80,17 @@ def test_hidden_obstacle_session_stops_before_the_true_force_reaches_the_limit(t
     faults = set(int(f) for f in tr["fault"] if f)
     assert faults and faults <= {15, 16}, faults  # COLLISION, FORCE_PRED
     assert np.nanmax(tr["fn_true"]) < 60.0, np.nanmax(tr["fn_true"])
+
+
+def test_delay_and_reorder_frame_faults_reach_the_sender():
+    """delay_frame carries its delay_ticks to the sending process (the plant sends FT_Data, the
+    firmware SYNC); reorder_frame has none; delay_ticks is refused on any other kind."""
+    senders = {"FT_Data": "FTSensor", "SYNC": "Controller"}
+    sc = parse(MIN + '[[faults]]\nkind = "delay_frame"\nframe = "FT_Data"\nat_s = 0.5\ndelay_ticks = 3\n'
+               '[[faults]]\nkind = "reorder_frame"\nframe = "SYNC"\nevery = 7\n', "my.toml",
+               resolve_geometry=False)
+    assert procs.fault_args(sc, senders, "plant") == ["--fault", "delay_frame:FT_Data:every=1:count=0:from=0.5:delay=3"]
+    assert procs.fault_args(sc, senders, "firmware") == ["--fault", "reorder_frame:SYNC:every=7:count=0:from=0"]
+    bad(MIN + '[[faults]]\nkind = "drop_frame"\nframe = "FT_Data"\ndelay_ticks = 2\n',
+        "`faults[0].delay_ticks`", "only delay_frame")
+    bad(MIN + '[[faults]]\nkind = "delay_frame"\nframe = "FT_Data"\ndelay_ticks = 9\n', "`faults[0].delay_ticks`")

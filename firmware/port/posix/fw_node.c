@@ -116,6 +116,8 @@ static int64_t log_time_us(fw_t *n)
     return now_real_us();
 }
 
+static int emit_frame(void *ctx, const hil_can_frame_t *fp);
+
 static int send_frame(fw_t *n, const node_frame_t *nf)
 {
     hil_can_frame_t f;
@@ -124,9 +126,14 @@ static int send_frame(fw_t *n, const node_frame_t *nf)
     f.len = nf->len;
     f.flags = HIL_CAN_FD | HIL_CAN_BRS;
     memcpy(f.data, nf->data, nf->len);
-    if (!hil_fault_apply(n->o.faults, n->o.n_faults, &f, n->tick)) {
-        return 0;
-    }
+    /* through the frame faults (dropped, spoiled, held and sent later: fault_inject.h) */
+    return hil_fault_send(n->o.faults, n->o.n_faults, &f, n->tick, emit_frame, n);
+}
+
+static int emit_frame(void *ctx, const hil_can_frame_t *fp)
+{
+    fw_t *n = ctx;
+    const hil_can_frame_t f = *fp;
     if (n->batching && n->n_batch < FW_BATCH_MAX) {
         n->batch[n->n_batch++] = f; /* sent by flush_frames */
     } else if (hil_transport_send(n->bus, &f) != 0) {
