@@ -79,13 +79,21 @@ def fault_names() -> dict[int, str]:
 
 def fault_value_text(code: int, value: int) -> str:
     # formats of sup.h's value per fault
-    if code in (1, 9):
+    if code in (1, 9, 16, 18):  # |F|, tare bias, predicted |F|, |F| in the return
         return f"{value / 65536:.1f} N"
+    if code == 15:  # the force rate [N/tick] Q15.16 at the 1 ms tick
+        return f"{value / 65536:.2f} kN/s"
+    if code == 17:  # distance without contact [m] Q7.24
+        return f"{value / 2 ** 24 * 1e3:.1f} mm"
+    if code in (5, 6, 7, 12):
+        return f"{value} ticks"
+    if code == 13:
+        return f"raw count {value}"
     if code == 2:
         return f"{value / 65536:.1f} N·m"
     if code == 3:
         return f"{value / 2 ** 24:.2f} rad/s"
-    if code == 4:
+    if code in (4, 14):  # a joint angle / a joint's step (2^31 = π)
         return f"{value * math.pi / 2 ** 31:.3f} rad"
     if code in (10, 11):
         return f"status 0x{value & 0xFFFFFFFF:X}"

@@ -234,3 +234,15 @@ def test_replay_names_the_first_tick_that_differs(wall_session, tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 1
     assert f"line {k + 1} (tick {f[0]})" in r.stderr
+
+
+def test_fault_values_in_their_units():
+    """Each supervisor code's value in sup.h's format: the COLLISION the S24 report printed raw
+    (110012 = 1.68 kN/s), the predicted force, the distance without contact, the ticks."""
+    t = compare.fault_value_text
+    assert t(15, 110012) == "1.68 kN/s"
+    assert t(16, 62 * 65536) == "62.0 N" and t(18, 655360) == "10.0 N"
+    assert t(17, int(0.0125 * 2 ** 24)) == "12.5 mm"
+    assert t(12, 13) == "13 ticks" and t(5, 4) == "4 ticks"
+    assert t(14, 2 ** 29) == "0.785 rad"
+    assert t(13, 32767) == "raw count 32767"
