@@ -3,8 +3,8 @@
  * ctl_step: their configuration from the parameter table, the trajectory p_d(t) and force
  * set-point f_d(t) they need in the tracking phase, and one law step per tick.
  *
- * ctl_step (ctl.c) keeps the phase machine, the supervisor and the tick order of the hybrid
- * controller: every mode approaches out of contact with ctl's guarded move (velocity control
+ * ctl_step (ctl.c, phase.c) keeps the phase machine, the supervisor and the tick order of the
+ * hybrid controller: every mode approaches out of contact with ctl's guarded move (velocity control
  * along app_dir), and retracts with ctl's retract move; only the TRACK phase runs the mode's law
  * (docs/modes.md §7, §10). In TRACK, with p0 = p_e and n0 = (cos θ, sin θ) (the task-frame
  * estimate) latched at the contact, t0 = (sin θ0, −cos θ0) (ctl's tangent, vt_set > 0 along it):

@@ -141,6 +141,69 @@ static void jsolve(const kin_pose_t *pose, q24_t det_min, const int32_t b[2], in
     }
 }
 
+/* S24: dπ̂/dt = Γ Yᵀ (ϱ − q̇), with ϱ (vr24, Q24) optionally delayed like q̇ (adapt_match);
+ * returns MODE_ST_INT_SAT if an integrator clamped. */
+static uint32_t pb_adapt(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const mode_in_t *in,
+                         const q16_t y[2][MODE5_NPI], const q24_t vr24[2])
+{
+    uint32_t status = 0U;
+    const mode5_pb_tm_t *t5 = &st->t5;
+    q16_t ref[2] = {t5->vrho[0], t5->vrho[1]};
+    if (cfg->adapt_match) {
+        for (unsigned i = 0; i < 2U; ++i) {
+            /* ½(ϱ(k) + ϱ(k−1)): the backward difference's half-tick delay, Q24 */
+            const int64_t sum = (int64_t)vr24[i] + st->vrho_prev[i];
+            const q24_t half = fix_sat32(fix_rshift_round64(sum, 1U));
+            st->vrho_prev[i] = vr24[i];
+            const q24_t f = lpf2_step(&cfg->adapt_lp, &st->elp[i], half);
+            ref[i] = fix_shift_sat(f, -8); /* Q24 → Q16 */
+            st->vrho_f[i] = ref[i];
+        }
+    }
+    const q16_t e[2] = {fix_sub_sat(ref[0], in->qd[0]), fix_sub_sat(ref[1], in->qd[1])};
+    for (unsigned j = 0; j < MODE5_NPI; ++j) {
+        const q16_t yte = dot2_q16(y[0][j], e[0], y[1][j], e[1]);
+        const q16_t rate = fix_mul(cfg->gamma[j], yte, 16U);
+        if (mode_integ(&st->pihat[j], rate, 16U, cfg->arm.dt_q32, MODE_ACC_LIM)) {
+            status |= MODE_ST_INT_SAT;
+        }
+    }
+    return status;
+}
+
+/* S26: observer update, κ̇ = ṙ_ν + λ2 B_p⁻¹ (ρ − p̃) − k_Pp k_O p̃; returns MODE_ST_INT_SAT if an
+ * integrator clamped. */
+static uint32_t pb_observer(const mode5_pb_config_t *cfg, mode5_pb_state_t *st,
+                            const kin_pose_t *pose)
+{
+    uint32_t status = 0U;
+    mode5_pb_tm_t *t5 = &st->t5;
+    const q24_t(*jm)[2] = (const q24_t(*)[2])pose->j;
+    q24_t b[2][2];
+    q24_t binv[2][2];
+    q24_t bpi[2][2];
+    dyn_mass(&cfg->arm.dyn, pose->s2, pose->c2, b);
+    (void)dyn_minv((const q24_t(*)[2])b, binv);
+    dyn_bp_inv(jm, (const q24_t(*)[2])binv, bpi);
+    int32_t l2f[2];
+    for (unsigned i = 0; i < 2U; ++i) {
+        l2f[i] = fix_mul(cfg->lambda2, fix_sub_sat(t5->rho[i], t5->ptil[i]), 24U); /* [N] */
+    }
+    int32_t bl[2];
+    mode_kx((const int32_t(*)[2])bpi, 24U, l2f, 16U, 16U, bl); /* [m/s²] */
+    const q16_t kk = fix_mul(cfg->kpp, cfg->ko, 16U);          /* k_Pp k_O [1/s²] */
+    for (unsigned i = 0; i < 2U; ++i) {
+        const int64_t kd = (int64_t)t5->rd[i] + bl[i] - fix_mul(kk, t5->ptil[i], 24U);
+        t5->kappa_d[i] = fix_sat32(kd);
+        bool sat = mode_integ(&st->phat[i], t5->phat_d[i], 24U, cfg->arm.dt_q32, MODE_ACC_LIM);
+        sat = mode_integ(&st->kappa[i], t5->kappa_d[i], 16U, cfg->arm.dt_q32, MODE_ACC_LIM) || sat;
+        if (sat) {
+            status |= MODE_ST_INT_SAT;
+        }
+    }
+    return status;
+}
+
 uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const mode_in_t *in,
                        q16_t tau[2])
 {
@@ -246,55 +309,11 @@ uint32_t mode5_pb_step(const mode5_pb_config_t *cfg, mode5_pb_state_t *st, const
         tm->tau[i] = tau[i];
     }
 
-    /* S24: dπ̂/dt = Γ Yᵀ (ϱ − q̇) */
     if (cfg->variant == MODE5_S24) {
-        q16_t ref[2] = {t5->vrho[0], t5->vrho[1]};
-        if (cfg->adapt_match) {
-            for (unsigned i = 0; i < 2U; ++i) {
-                /* ½(ϱ(k) + ϱ(k−1)): the backward difference's half-tick delay, Q24 */
-                const int64_t sum = (int64_t)vr24[i] + st->vrho_prev[i];
-                const q24_t half = fix_sat32(fix_rshift_round64(sum, 1U));
-                st->vrho_prev[i] = vr24[i];
-                const q24_t f = lpf2_step(&cfg->adapt_lp, &st->elp[i], half);
-                ref[i] = fix_shift_sat(f, -8); /* Q24 → Q16 */
-                st->vrho_f[i] = ref[i];
-            }
-        }
-        const q16_t e[2] = {fix_sub_sat(ref[0], in->qd[0]), fix_sub_sat(ref[1], in->qd[1])};
-        for (unsigned j = 0; j < MODE5_NPI; ++j) {
-            const q16_t yte = dot2_q16(y[0][j], e[0], y[1][j], e[1]);
-            const q16_t rate = fix_mul(cfg->gamma[j], yte, 16U);
-            if (mode_integ(&st->pihat[j], rate, 16U, cfg->arm.dt_q32, MODE_ACC_LIM)) {
-                status |= MODE_ST_INT_SAT;
-            }
-        }
+        status |= pb_adapt(cfg, st, in, (const q16_t(*)[MODE5_NPI])y, vr24);
     }
-
-    /* S26: observer update, κ̇ = ṙ_ν + λ2 B_p⁻¹ (ρ − p̃) − k_Pp k_O p̃ */
     if (s26) {
-        q24_t b[2][2];
-        q24_t binv[2][2];
-        q24_t bpi[2][2];
-        dyn_mass(&cfg->arm.dyn, pose->s2, pose->c2, b);
-        (void)dyn_minv((const q24_t(*)[2])b, binv);
-        dyn_bp_inv(jm, (const q24_t(*)[2])binv, bpi);
-        int32_t l2f[2];
-        for (unsigned i = 0; i < 2U; ++i) {
-            l2f[i] = fix_mul(cfg->lambda2, fix_sub_sat(t5->rho[i], t5->ptil[i]), 24U); /* [N] */
-        }
-        int32_t bl[2];
-        mode_kx((const int32_t(*)[2])bpi, 24U, l2f, 16U, 16U, bl); /* [m/s²] */
-        const q16_t kk = fix_mul(cfg->kpp, cfg->ko, 16U);          /* k_Pp k_O [1/s²] */
-        for (unsigned i = 0; i < 2U; ++i) {
-            const int64_t kd = (int64_t)t5->rd[i] + bl[i] - fix_mul(kk, t5->ptil[i], 24U);
-            t5->kappa_d[i] = fix_sat32(kd);
-            bool sat = mode_integ(&st->phat[i], t5->phat_d[i], 24U, cfg->arm.dt_q32, MODE_ACC_LIM);
-            sat = mode_integ(&st->kappa[i], t5->kappa_d[i], 16U, cfg->arm.dt_q32, MODE_ACC_LIM) ||
-                  sat;
-            if (sat) {
-                status |= MODE_ST_INT_SAT;
-            }
-        }
+        status |= pb_observer(cfg, st, pose);
     }
     tm->status = status;
     return status;
