@@ -19,3 +19,13 @@ endef
 $(foreach c,$(CORE_CFGS),$(eval $(call core_cfg,$(c))))
 ALL_TARGETS += $(BUILD)/host/libcore.a
 LINT_SRCS += $(CORE_SRCS)
+
+# `make test-core-size`: the core's size rules of issue 16 (tools/check_core_size.py: no file in
+# firmware/core over 500 lines, no function over 120), run by the tool's own tests, which also
+# make it fail on files built to break each rule (tests/tools/test_check_core_size.py).
+.PHONY: test-core-size
+test-core-size: | deps ## the core's size rules: no file in firmware/core over 500 lines, no function over 120 (tools/check_core_size.py)
+	@mkdir -p $(BUILD)/junit
+	$(PY) -m pytest -q -p no:cacheprovider tests/tools/test_check_core_size.py \
+	  --junitxml=$(BUILD)/junit/core-size.xml -o junit_suite_name=core-size
+TEST_TARGETS += test-core-size
