@@ -21,16 +21,12 @@ from check_core_source import strip_comments_and_strings  # noqa: E402  (the cor
 MAX_FILE = 500
 MAX_FUNC = 120
 
-# TEMPORARY allow-list (issue 16). ilc.c (565 lines) and ilc_path.c (502) are over the file
-# limit; they belong to the ILC's engineer, who splits them in issue 16 and then REMOVES these
-# two entries (the tick's split, ctl.c and the modes, does not touch them). An entry excuses the
-# file's length and its functions' ("file:function" would excuse one function only). A stale
-# entry (the file no longer over any limit) is itself reported as a breach, so the list cannot
-# outlive its reason.
-ALLOW = {
-    "ilc.c",
-    "ilc_path.c",
-}
+# The allow-list: files ("file.c") or single functions ("file.c:function") that may stay over
+# their limit for a while, each with a comment saying why and who removes it. Empty: ilc.c and
+# ilc_path.c, over the file limit when this checker came, were split by their owner (issue 16).
+# A stale entry (its file no longer over any limit) is itself reported as a breach, so that an
+# entry cannot outlive its reason.
+ALLOW = set()
 
 
 def functions(text):
