@@ -2,8 +2,8 @@
 """bench_pil.py — the PIL's Cortex-M4 instructions per tick and its speed (docs/pil.md).
 
 Runs a PIL session (default hil/scenarios/pil/short.toml: disk C, the ILC on, 2 repetitions) and
-prints, from the session's pil.json (firmware/port/posix/pil_link.c), the instructions per
-ctl_step on the target — counted by SysTick under `qemu-system-arm -icount shift=0`, one count
+prints, from the session's pil.json (firmware/port/posix/pil_link.c), the instructions per tick
+(the bus node of firmware/node and ctl_step) on the target — counted by SysTick under `qemu-system-arm -icount shift=0`, one count
 = 40 instructions, so every figure is a multiple of 40 (± 40) — per phase, on the tracking ticks
 with a non-zero ILC correction, on the ticks merging a repetition's end into the tables, and
 overall: steps, worst (and its tick), p99, median, mean; then the speed against real time.
@@ -40,7 +40,7 @@ def main():
             return 1
         path = os.path.join(out, "pil.json")
     s = json.load(open(path))
-    print(f"\nCortex-M4 instructions per ctl_step under PIL ({path}):")
+    print(f"\nCortex-M4 instructions per tick under PIL (the bus node of firmware/node + ctl_step) ({path}):")
     print("| ticks | steps | worst | tick of the worst | p99 | median | mean |")
     print("|---|---|---|---|---|---|---|")
     for k, r in s["instructions"].items():

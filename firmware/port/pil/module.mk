@@ -1,17 +1,19 @@
 # firmware/port/pil: processor-in-the-loop (docs/pil.md, issue 17 points 4-5).
-#   $(BUILD)/cortex-m/scara-fc-pil.elf: the control core as a serial step server on the
-#   emulated Cortex-M4 (qemu-system-arm -M mps2-an386, UART0); the host side is
+#   $(BUILD)/cortex-m/scara-fc-pil.elf: the bus node's tick (firmware/node) and the control core
+#   as a serial step server on the emulated Cortex-M4 (qemu-system-arm -M mps2-an386, UART0),
+#   linked with the bus library's portable half (libbus.a); the host side is
 #   firmware/port/posix/pil_link.c, linked into scara-fc (--pil CMD).
 PIL_IMAGE := $(BUILD)/cortex-m/scara-fc-pil.elf
 PIL_TARGET_OBJS := $(BUILD)/cortex-m/pil/pil_target.o $(BUILD)/cortex-m/port-qemu/startup.o \
-                   $(BUILD)/cortex-m/port-qemu/semihost.o
+                   $(BUILD)/cortex-m/port-qemu/semihost.o $(NODE_CROSS_OBJS)
 $(BUILD)/cortex-m/pil/pil_target.o: firmware/port/pil/pil_target.c firmware/port/pil/pil_proto.h \
-    | deps $(BUILD)/cortex-m/libcore.a
+    | deps $(BUILD)/cortex-m/libcore.a $(BUILD)/cortex-m/libbus.a
 	@mkdir -p $(@D)
-	$(ARM_CC) $(CROSS_CFLAGS) $(CROSS_INC) -Ifirmware/port/pil -DPORT_CPU_HZ=25000000U -c $< -o $@
-$(PIL_IMAGE): $(PIL_TARGET_OBJS) $(BUILD)/cortex-m/libcore.a
+	$(ARM_CC) $(CROSS_CFLAGS) $(CROSS_INC) -Ifirmware/node $(BUS_CPPFLAGS) -Ifirmware/port/pil \
+	  -DPORT_CPU_HZ=25000000U -c $< -o $@
+$(PIL_IMAGE): $(PIL_TARGET_OBJS) $(BUILD)/cortex-m/libcore.a $(BUILD)/cortex-m/libbus.a
 	$(ARM_CC) $(CROSS_LDFLAGS) -T mps2-an386.ld -Wl,-Map=$@.map -o $@ $(PIL_TARGET_OBJS) \
-	  $(BUILD)/cortex-m/libcore.a
+	  $(BUILD)/cortex-m/libcore.a $(BUILD)/cortex-m/libbus.a
 -include $(BUILD)/cortex-m/pil/pil_target.d
 .PHONY: pil-image
 pil-image: $(PIL_IMAGE) ## the PIL target image (docs/pil.md)

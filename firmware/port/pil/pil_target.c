@@ -3,7 +3,8 @@
  * processor-in-the-loop (qemu-system-arm -M mps2-an386; protocol: pil_proto.h; docs/pil.md).
  *
  * CMSDK APB UART0 (0x40004000, QEMU's first -serial), polled: configure once from the host's
- * params_t (ctl_config_from_params + ctl_init), then one ctl_step per 'S' request, timed by
+ * params_t (ctl_config_from_params + ctl_init, node_init with the parameter `mode`), then one
+ * tick of the portable bus node (firmware/node) and ctl_step per 'N' request, timed by
  * SysTick from the processor clock (free-running 24-bit down-counter; under `-icount shift=0`
  * one instruction is 1 ns, so one count at 25 MHz is 40 instructions, as tests/bench/bench_ctl_m4.c).
  * Port code, not core: static storage, no heap, bounded loops except the wait for the host's
@@ -16,6 +17,8 @@
 #include "cm4.h"
 #include "ctl.h"
 #include "ilc_persist.h"
+#include "node.h"
+#include "params_gen.h"
 #include "pil_codec.h"
 #include "pil_proto.h"
 #include "semihost.h"
@@ -36,6 +39,7 @@
 static ctl_config_t cfg;
 static ctl_state_t st;
 static params_t prm;
+static node_state_t node;
 static uint8_t rx[PIL_HDR_LEN + PIL_MAX_PAYLOAD + PIL_CRC_LEN];
 static uint8_t tx[PIL_HDR_LEN + PIL_MAX_PAYLOAD + PIL_CRC_LEN];
 static int configured;
@@ -159,6 +163,10 @@ static void on_config(uint32_t n)
             reason = e.reason != NULL ? e.reason : "refused";
         } else {
             ctl_init(&cfg, &st);
+            const int pm = params_find("mode");
+            const node_config_t nc = {.mode = pm >= 0 ? (uint8_t)params_get(&prm, (unsigned)pm)
+                                                      : (uint8_t)CTL_MODE_HYBRID};
+            node_init(&nc, &node);
             configured = 1;
         }
     }
@@ -166,33 +174,52 @@ static void on_config(uint32_t n)
 }
 
 /* the previous structures of each direction (pil_codec.h) */
-static uint8_t prev_in[sizeof(ctl_inputs_t)];
-static uint8_t prev_out[sizeof(ctl_outputs_t) + sizeof(pil_step_extra_t)];
+static uint8_t prev_req[sizeof(pil_node_req_t)];
+static uint8_t prev_out[sizeof(ctl_outputs_t) + sizeof(ctl_inputs_t) + sizeof(pil_step_extra_t)];
 static uint8_t step_reply[sizeof prev_out];
 static uint8_t step_coded[2U * sizeof prev_out];
 
-static void on_step(uint32_t n)
+/* 'N': tick k of the bus node on the frames the host received in it, ctl_step, the frames to
+ * send; the SysTick counts cover all of it */
+static void on_node(uint32_t n)
 {
+    static pil_node_req_t req;
     static ctl_inputs_t in;
     static ctl_outputs_t out;
     if (!configured) {
         send_err("step before a successful configuration");
         return;
     }
-    if (pil_unpack(&rx[PIL_HDR_LEN], n, prev_in, sizeof prev_in, (uint8_t *)&in) != 0) {
-        send_err("step payload does not decode to a ctl_inputs_t");
+    if (pil_unpack(&rx[PIL_HDR_LEN], n, prev_req, sizeof prev_req, (uint8_t *)&req) != 0 ||
+        req.n_rx > PIL_NODE_MAX_RX) {
+        send_err("step payload does not decode to a pil_node_req_t");
         return;
     }
-    const uint32_t t0 = SYST_CVR;
-    ctl_step(&cfg, &st, &in, &out);
-    const uint32_t t1 = SYST_CVR;
     pil_step_extra_t x;
     memset(&x, 0, sizeof x);
+    node_frame_t f[PIL_NODE_MAX_TX];
+    const uint32_t t0 = SYST_CVR;
+    node_tick_begin(&node, req.tick);
+    for (uint32_t i = 0U; i < req.n_rx; ++i) {
+        (void)node_rx(&node, req.rx[i].id, req.rx[i].data, req.rx[i].len);
+    }
+    node_tick(&node, &in);
+    in.cmd = req.cmd;
+    ctl_step(&cfg, &st, &in, &out);
+    const uint32_t k = node_tx(&node, &in, &out, f, PIL_NODE_MAX_TX);
+    const uint32_t t1 = SYST_CVR;
     x.counts = (t0 - t1) & 0x00FFFFFFU; /* counts down */
     x.committing = ctl_ilc_committing(&cfg, &st) ? 1U : 0U;
+    x.n_tx = (uint8_t)k;
+    for (uint32_t i = 0U; i < k; ++i) {
+        x.tx[i].id = f[i].id;
+        x.tx[i].len = f[i].len;
+        memcpy(x.tx[i].data, f[i].data, f[i].len);
+    }
     memcpy(step_reply, &out, sizeof out);
-    memcpy(&step_reply[sizeof out], &x, sizeof x);
-    send('s', step_coded, pil_pack(step_reply, prev_out, sizeof prev_out, step_coded), NULL, 0U);
+    memcpy(&step_reply[sizeof out], &in, sizeof in);
+    memcpy(&step_reply[sizeof out + sizeof in], &x, sizeof x);
+    send('n', step_coded, pil_pack(step_reply, prev_out, sizeof prev_out, step_coded), NULL, 0U);
 }
 
 /* 'W' offset | bytes, 'R' offset | len: the learner's state (the ILC tables) */
@@ -237,7 +264,7 @@ int main(void)
         const uint8_t type = rx[2];
         switch (type) {
         case 'C': on_config((uint32_t)n); break;
-        case 'S': on_step((uint32_t)n); break;
+        case 'N': on_node((uint32_t)n); break;
         case 'W':
         case 'R': on_learner(type, (uint32_t)n); break;
         case 'Q': semihost_exit(0U);

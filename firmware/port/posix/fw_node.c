@@ -84,7 +84,12 @@ typedef struct {
     double exec_us, jitter_us, exec_max_us, jitter_max_us;
     double exec_sum_us;
     hil_lat_t wake;  /* real time: wake-up latency of each tick against its ideal instant */
-    pil_link_t *pil; /* --pil: the control core runs on the target (docs/pil.md) */
+    pil_link_t *pil; /* --pil: the tick's bus node and ctl_step run on the target (docs/pil.md) */
+    int in_tick;     /* --pil: the frames received now belong to the tick (forwarded) */
+    unsigned pil_n_rx;
+    hil_can_frame_t pil_rx[PIL_LINK_MAX_RX];
+    node_frame_t pil_tx[2]; /* --pil: the frames the target's node sends after its step */
+    uint32_t pil_n_tx;
 } fw_t;
 
 /* ---- bus I/O ----------------------------------------------------------------------------------- */
@@ -238,6 +243,13 @@ static void handle_frame(fw_t *n, const hil_can_frame_t *f)
         hold_bringup_frame(n, f);
     } else if (n->candump != NULL) {
         hil_candump_write(n->candump, f, log_time_us(n));
+    }
+    if (n->pil != NULL && n->in_tick) {
+        /* the target's node takes the tick's frames too (pil_node_step refuses too many) */
+        if (n->pil_n_rx < PIL_LINK_MAX_RX) {
+            n->pil_rx[n->pil_n_rx] = *f;
+        }
+        n->pil_n_rx++;
     }
     const node_rx_result_t r = node_rx(&n->node, f->id, f->data, f->len);
     if (node_rx_rejected(r)) {
@@ -515,6 +527,8 @@ static int tick_start(fw_t *n, session_t *s)
         s->t_sync = now_mono_us();
     }
     node_tick_begin(&n->node, (uint32_t)n->tick);
+    n->in_tick = 1;
+    n->pil_n_rx = 0;
     if (s->sync_sent) {
         n->frame_in_tick = s->sync_fit;
         s->sync_sent = 0;
@@ -605,13 +619,25 @@ static int tick_inputs(fw_t *n, session_t *s, ctl_inputs_t *in)
 static int tick_step(fw_t *n, const ctl_config_t *cfg, ctl_state_t *st, const ctl_inputs_t *in,
                      ctl_outputs_t *out)
 {
+    n->in_tick = 0;
     const int64_t t_step = now_mono_us();
     char err[512];
     if (n->pil == NULL) {
         ctl_step(cfg, st, in, out);
-    } else if (pil_step(n->pil, in, out, err, sizeof err) != 0) {
-        fprintf(stderr, "scara-fc: tick %" PRIu64 ": %s\n", n->tick, err);
-        return -1;
+    } else {
+        /* the target's node on the same frames: its inputs must be the host's node's */
+        ctl_inputs_t tin;
+        if (pil_node_step(n->pil, (uint32_t)n->tick, in->cmd, n->pil_rx, n->pil_n_rx, &tin, out,
+                          n->pil_tx, &n->pil_n_tx, err, sizeof err) != 0) {
+            fprintf(stderr, "scara-fc: tick %" PRIu64 ": %s\n", n->tick, err);
+            return -1;
+        }
+        if (memcmp(&tin, in, sizeof tin) != 0) {
+            fprintf(stderr, "scara-fc: tick %" PRIu64 ": PIL: the target's bus node made other "
+                            "inputs of the tick than the host's (fresh 0x%02X vs 0x%02X)\n",
+                    n->tick, (unsigned)tin.fresh, (unsigned)in->fresh);
+            return -1;
+        }
     }
     n->exec_us = (double)(now_mono_us() - t_step);
     n->exec_sum_us += n->exec_us;
@@ -731,6 +757,16 @@ static int tick_end(fw_t *n, session_t *s, const ctl_config_t *cfg, ctl_state_t 
     return 0;
 }
 
+static int same_frames(const node_frame_t *a, uint32_t na, const node_frame_t *b, uint32_t nb)
+{
+    for (uint32_t i = 0; i < na && na == nb; i++) {
+        if (a[i].id != b[i].id || a[i].len != b[i].len || memcmp(a[i].data, b[i].data, a[i].len)) {
+            return 0;
+        }
+    }
+    return na == nb;
+}
+
 /* one tick k; 0 go on, 1 the session is over (rc says how), -1 failure (rc = 1) */
 static int tick(fw_t *n, session_t *s, const ctl_config_t *cfg, ctl_state_t *st, int *rc)
 {
@@ -743,8 +779,18 @@ static int tick(fw_t *n, session_t *s, const ctl_config_t *cfg, ctl_state_t *st,
     /* actuation for the next tick: Drive_Command, the heartbeat every 100 ticks */
     n->batching = 1;
     node_frame_t tx[2];
-    if (send_frames(n, tx, node_tx(&n->node, &in, &out, tx, 2),
-                    n->tick % NODE_HEARTBEAT_TICKS == 0 ? 2u : 1u) != 0) {
+    uint32_t k = node_tx(&n->node, &in, &out, tx, 2);
+    if (n->pil != NULL) {
+        /* under PIL the target's node's frames go out; the host's must be the same */
+        if (!same_frames(tx, k, n->pil_tx, n->pil_n_tx)) {
+            fprintf(stderr, "scara-fc: tick %" PRIu64 ": PIL: the target's bus node sent other "
+                            "frames than the host's\n", n->tick);
+            return -1;
+        }
+        memcpy(tx, n->pil_tx, sizeof tx);
+        k = n->pil_n_tx;
+    }
+    if (send_frames(n, tx, k, n->tick % NODE_HEARTBEAT_TICKS == 0 ? 2u : 1u) != 0) {
         return -1;
     }
     /* telemetry of this tick (filled now: its frame counters are this tick's) */

@@ -20,6 +20,8 @@
 #include "../pil/pil_proto.h"
 #include "ilc_persist.h"
 
+_Static_assert(PIL_LINK_MAX_RX == PIL_NODE_MAX_RX, "pil_link.h and pil_proto.h: the frames of a tick");
+
 #define REPLY_TIMEOUT_MS 30000 /* a reply not begun within this is a dead target */
 #define HBINS 4096U            /* histogram of SysTick counts per step */
 /* rows of the statistics: the six phases, then tracking with a non-zero ILC correction, the
@@ -48,9 +50,9 @@ struct pil_link {
     int64_t t_open_ns, io_ns;
     row_t rows[NROWS];
     /* the previous structures of each direction (pil_codec.h) */
-    uint8_t prev_in[sizeof(ctl_inputs_t)];
-    uint8_t prev_out[sizeof(ctl_outputs_t) + sizeof(pil_step_extra_t)];
-    uint8_t coded[2 * sizeof(ctl_outputs_t) + 2 * sizeof(pil_step_extra_t)];
+    uint8_t prev_req[sizeof(pil_node_req_t)];
+    uint8_t prev_out[sizeof(ctl_outputs_t) + sizeof(ctl_inputs_t) + sizeof(pil_step_extra_t)];
+    uint8_t coded[2 * sizeof(pil_node_req_t)];
     uint8_t buf[PIL_HDR_LEN + PIL_MAX_PAYLOAD + PIL_CRC_LEN];
 };
 
@@ -266,31 +268,10 @@ pil_link_t *pil_open(const char *cmd, const params_t *p, char *err, size_t errle
     return l;
 }
 
-int pil_step(pil_link_t *l, const ctl_inputs_t *in, ctl_outputs_t *out, char *err, size_t errlen)
+/* the statistics rows of one step */
+static void count_step(pil_link_t *l, uint32_t tick, const ctl_outputs_t *out, uint32_t counts,
+                       uint8_t merging)
 {
-    const uint8_t merging = l->committing;
-    const int64_t t0 = now_ns();
-    int n;
-    const size_t nc = pil_pack((const uint8_t *)in, l->prev_in, sizeof l->prev_in, l->coded);
-    if (request(l, 'S', l->coded, nc, NULL, 0, err, errlen) != 0 ||
-        (n = reply(l, 's', err, errlen)) < 0) {
-        return -1;
-    }
-    l->io_ns += now_ns() - t0;
-    l->bytes_in += nc + PIL_HDR_LEN + PIL_CRC_LEN;
-    l->bytes_out += (uint64_t)n + PIL_HDR_LEN + PIL_CRC_LEN;
-    pil_step_extra_t x;
-    uint8_t whole[sizeof l->prev_out];
-    if (pil_unpack(l->buf + PIL_HDR_LEN, (size_t)n, l->prev_out, sizeof l->prev_out, whole) != 0) {
-        snprintf(err, errlen,
-                 "PIL: step reply of %d bytes does not decode to ctl_outputs_t + "
-                 "pil_step_extra_t (%zu bytes)",
-                 n, sizeof whole);
-        return -1;
-    }
-    memcpy(out, whole, sizeof *out);
-    memcpy(&x, whole + sizeof *out, sizeof x);
-    l->committing = x.committing != 0;
     const unsigned ph = out->phase < 6u ? out->phase : 4u;
     const unsigned rows[4] = {
         ph, ROW_ALL, (out->phase == CTL_PHASE_TRACK && out->tm.fn_ilc != 0) ? ROW_ILC : NROWS,
@@ -301,14 +282,72 @@ int pil_step(pil_link_t *l, const ctl_inputs_t *in, ctl_outputs_t *out, char *er
         }
         row_t *r = &l->rows[rows[k]];
         r->n++;
-        r->sum += x.counts;
-        r->hist[x.counts < HBINS ? x.counts : HBINS - 1]++;
-        if (x.counts > r->worst) {
-            r->worst = x.counts;
-            r->worst_tick = in->tick;
+        r->sum += counts;
+        r->hist[counts < HBINS ? counts : HBINS - 1]++;
+        if (counts > r->worst) {
+            r->worst = counts;
+            r->worst_tick = tick;
         }
     }
     l->steps++;
+}
+
+int pil_node_step(pil_link_t *l, uint32_t tick, uint8_t cmd, const hil_can_frame_t *rx,
+                  unsigned n_rx, ctl_inputs_t *in, ctl_outputs_t *out, node_frame_t *tx,
+                  uint32_t *n_tx, char *err, size_t errlen)
+{
+    const uint8_t merging = l->committing;
+    static pil_node_req_t req;
+    memset(&req, 0, sizeof req);
+    if (n_rx > PIL_NODE_MAX_RX) {
+        snprintf(err, errlen, "PIL: %u frames received in tick %" PRIu32 ": the link carries at "
+                 "most %u a tick (PIL_NODE_MAX_RX)", n_rx, tick, PIL_NODE_MAX_RX);
+        return -1;
+    }
+    req.tick = tick;
+    req.cmd = cmd;
+    req.n_rx = (uint8_t)n_rx;
+    for (unsigned i = 0; i < n_rx; i++) {
+        const size_t len = rx[i].len < PIL_FRAME_DATA ? rx[i].len : PIL_FRAME_DATA;
+        req.rx[i].id = rx[i].id;
+        req.rx[i].len = rx[i].len;
+        memcpy(req.rx[i].data, rx[i].data, len);
+    }
+    const int64_t t0 = now_ns();
+    int n;
+    const size_t nc = pil_pack((const uint8_t *)&req, l->prev_req, sizeof l->prev_req, l->coded);
+    if (request(l, 'N', l->coded, nc, NULL, 0, err, errlen) != 0 ||
+        (n = reply(l, 'n', err, errlen)) < 0) {
+        return -1;
+    }
+    l->io_ns += now_ns() - t0;
+    l->bytes_in += nc + PIL_HDR_LEN + PIL_CRC_LEN;
+    l->bytes_out += (uint64_t)n + PIL_HDR_LEN + PIL_CRC_LEN;
+    pil_step_extra_t x;
+    static uint8_t whole[sizeof l->prev_out];
+    if (pil_unpack(l->buf + PIL_HDR_LEN, (size_t)n, l->prev_out, sizeof l->prev_out, whole) != 0) {
+        snprintf(err, errlen,
+                 "PIL: step reply of %d bytes does not decode to ctl_outputs_t + ctl_inputs_t + "
+                 "pil_step_extra_t (%zu bytes)",
+                 n, sizeof whole);
+        return -1;
+    }
+    memcpy(out, whole, sizeof *out);
+    memcpy(in, whole + sizeof *out, sizeof *in);
+    memcpy(&x, whole + sizeof *out + sizeof *in, sizeof x);
+    if (x.n_tx > PIL_NODE_MAX_TX) {
+        snprintf(err, errlen, "PIL: the target's node sent %u frames (at most %u)",
+                 (unsigned)x.n_tx, PIL_NODE_MAX_TX);
+        return -1;
+    }
+    *n_tx = x.n_tx;
+    for (unsigned i = 0; i < x.n_tx; i++) {
+        tx[i].id = x.tx[i].id;
+        tx[i].len = x.tx[i].len <= CANMSG_MAX_LEN ? x.tx[i].len : (uint8_t)CANMSG_MAX_LEN;
+        memcpy(tx[i].data, x.tx[i].data, tx[i].len);
+    }
+    l->committing = x.committing != 0;
+    count_step(l, tick, out, x.counts, merging);
     return 0;
 }
 

@@ -13,17 +13,26 @@
 #include <stdio.h>
 
 #include "ctl.h"
+#include "node.h"
+#include "transport.h"
 #include "params_gen.h"
 
 typedef struct pil_link pil_link_t;
+
+#define PIL_LINK_MAX_RX 16u /* frames of one tick the link forwards (pil_proto.h PIL_NODE_MAX_RX) */
 
 /* Starts CMD and configures the target with p (ctl_config_from_params on the target).
  * NULL on failure with err filled: the command, the target's refusal (parameter, value, reason
  * as ctl_cfg_error_t), a size mismatch of the shared structures, or a timeout. */
 pil_link_t *pil_open(const char *cmd, const params_t *p, char *err, size_t errlen);
 
-/* One ctl_step on the target: 0, or -1 with err filled (the link is then unusable). */
-int pil_step(pil_link_t *l, const ctl_inputs_t *in, ctl_outputs_t *out, char *err, size_t errlen);
+/* One tick on the target: the bus node of firmware/node takes the n_rx frames received in tick
+ * `tick` (node_tick_begin, node_rx each, node_tick), ctl_step with the session's command `cmd`,
+ * node_tx. Returns the target's inputs and outputs of the step and the frames to send (*n_tx of
+ * them, at most 2): 0, or -1 with err filled (the link is then unusable). */
+int pil_node_step(pil_link_t *l, uint32_t tick, uint8_t cmd, const hil_can_frame_t *rx,
+                  unsigned n_rx, ctl_inputs_t *in, ctl_outputs_t *out, node_frame_t *tx,
+                  uint32_t *n_tx, char *err, size_t errlen);
 
 /* ctl_ilc_committing on the target, as of the last step (false before the first). */
 bool pil_committing(const pil_link_t *l);
