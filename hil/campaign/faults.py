@@ -68,16 +68,13 @@ def kinds(t_s: float, obstacle_deg: float, move: tuple[float, float], n: tuple[f
             out.append(dict(name=f"{what} {fr} x{BURST}", group="bus", safety=True, outcome="fault",
                             faults=[{"kind": kind, "frame": fr, "at_s": t_s, "count": BURST}]))
         # a frame held back: one tick late (delay), or behind the next frame its node sends
-        # (reorder: inside the burst, unless it is the burst's last: then it is a tick late too)
-        late_ok = fr == "Drive_Command"  # the drive holds a command 10 ticks: one tick late is absorbed
-        out.append(dict(name=f"delay {fr} x{BURST} (1 tick)", group="bus", safety=True,
-                        outcome="pass" if late_ok else "fault",
-                        **({"why": "a command one tick late is within the drive's 10-tick hold: the loop "
-                                   "runs with one more tick of delay for 30 ms: tolerated by design"}
-                           if late_ok else {}),
+        # (reorder: inside the burst, unless that puts it behind the tick's SYNC or it is the
+        # burst's last: then it is a tick late too). A late command is what issue 18 point 1
+        # asks the supervisor to see (from the drive's status): a fault is expected.
+        out.append(dict(name=f"delay {fr} x{BURST} (1 tick)", group="bus", safety=True, outcome="fault",
                         faults=[{"kind": "delay_frame", "frame": fr, "at_s": t_s, "count": BURST,
                                  "delay_ticks": 1}]))
-        in_burst = fr in ("Drive_Command", "Drive1_Feedback", "Drive2_Feedback")
+        in_burst = fr in ("Drive1_Feedback", "Drive2_Feedback")
         out.append(dict(name=f"reorder {fr} x{BURST}", group="bus", safety=not in_burst,
                         outcome="pass" if in_burst else "fault",
                         **({"why": "moved behind the next frame of the same burst: the tick's frames all "
