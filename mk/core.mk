@@ -29,3 +29,12 @@ test-core-size: | deps ## the core's size rules: no file in firmware/core over 5
 	$(PY) -m pytest -q -p no:cacheprovider tests/tools/test_check_core_size.py \
 	  --junitxml=$(BUILD)/junit/core-size.xml -o junit_suite_name=core-size
 TEST_TARGETS += test-core-size
+
+# `make test-layers`: what may include what (tools/check_layers.py, docs/architecture.md
+# "Layers"), and the checker itself on trees built to break each rule.
+.PHONY: test-layers
+test-layers: | deps ## the folders' layers: every #include resolves to a folder the includer may use (tools/check_layers.py)
+	@mkdir -p $(BUILD)/junit
+	$(PY) -m pytest -q -p no:cacheprovider tests/tools/test_check_layers.py \
+	  --junitxml=$(BUILD)/junit/layers.xml -o junit_suite_name=layers
+TEST_TARGETS += test-layers
