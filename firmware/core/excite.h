@@ -17,7 +17,7 @@
  *
  * Periodic, so an analysis over whole periods has no leakage; a pure function of the tick count
  * (no state): the same n gives the same bits on every target. Off (EXC_OFF), exc_value is 0 and
- * ctl.c adds nothing: the controller's bits are exactly those without the module.
+ * law_hybrid.c adds nothing: the controller's bits are exactly those without the module.
  */
 #ifndef SCARA_EXCITE_H
 #define SCARA_EXCITE_H

@@ -19,7 +19,7 @@
  *                      plant's negative damping near q̇ = 0: anti-damping (docs/tuning.md §1).
  *   FRIC_SRC_COMMANDED the joint velocity the controller is commanding, q̇_c = J⁻¹ v̄ with v̄ the
  *                      task-space velocity reference (v̄t t + v̄n n), or the joint trajectory's
- *                      q̇_ref in the return phase, J⁻¹ ṗ_d in the book modes (ctl.c): a
+ *                      q̇_ref in the return phase, J⁻¹ ṗ_d in the book modes (law_hybrid.c, law_return.c, law_book.c): a
  *                      feedforward that does not feed the measured velocity back, so it adds no
  *                      damping of either sign.
  */
