@@ -7,6 +7,8 @@
 
 #include <string.h>
 
+#include "ilc_arith.h"
+
 #define Q16_ONE 65536u
 
 /* ---- configuration -------------------------------------------------------------------------- */
@@ -107,9 +109,10 @@ void ilc_locate(const ilc_config_t *cfg, bang_t q2, bang_t thetar, ilc_where_t *
         out->cj[c] = dj ? j1 : out->j;
         const int32_t dx = (int32_t)(di ? Q16_ONE - out->fx : out->fx);
         const int32_t dy = (int32_t)(dj ? Q16_ONE - out->fy : out->fy);
-        /* eq. 10; a corner at distance ≥ 1 needs no square root: its p⁺ is 0 either way */
+        /* eq. 10 (fix_hypot's rounding, by the 32-bit root: sq < 2^32); a corner at distance
+         * ≥ 1 needs no square root: its p⁺ is 0 either way */
         const uint64_t sq = (uint64_t)((int64_t)dx * dx) + (uint64_t)((int64_t)dy * dy);
-        out->d[c] = (sq >= ((uint64_t)1 << 32)) ? Q16_ONE : (uint32_t)fix_hypot(dx, dy);
+        out->d[c] = (sq >= ((uint64_t)1 << 32)) ? Q16_ONE : ilc_root_round32((uint32_t)sq);
         /* eq. 6: p⁺(1 − d) */
         p[c] = (out->d[c] < Q16_ONE) ? Q16_ONE - out->d[c] : 0u;
         psum += p[c];
@@ -120,7 +123,9 @@ void ilc_locate(const ilc_config_t *cfg, bang_t q2, bang_t thetar, ilc_where_t *
     /* eq. 11; psum ≥ 65536 − 46341 > 0 */
     uint32_t wsum = 0u;
     for (uint32_t c = 0u; c < 4u; ++c) {
-        out->w[c] = (uint32_t)(((uint64_t)p[c] << 16) / psum);
+        /* the 32-bit divide unless p = 1 (2^32 does not fit): the same quotient */
+        out->w[c] =
+            (p[c] < Q16_ONE) ? (p[c] << 16) / psum : (uint32_t)(((uint64_t)p[c] << 16) / psum);
         wsum += out->w[c];
     }
     out->w[best] += Q16_ONE - wsum;

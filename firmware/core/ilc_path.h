@@ -210,18 +210,6 @@ ilc_status_t ilc_path_end_repetition(const ilc_path_config_t *cfg, ilc_path_stat
 /* The per-cell mean error of this repetition [N] Q15.16 (0 when no sample); tests. */
 q16_t ilc_path_cell_mean(const ilc_path_cell_t *c);
 
-/*
- * The search's exact arithmetic (ilc_path_search.c; exported for tests/unit/test_ilc_path.c,
- * which checks each against the general function on random and edge inputs):
- *   ilc_path_hypot(a, b)        = fix_hypot(a, b), a 32-bit root when a² + b² < 2^32;
- *   ilc_path_frac_q16(num, den) = ⌊num·2^16 / den⌋ for 0 ≤ num < den, num < 2^47 (32-bit shift
- *                                 and subtract when den < 2^31);
- *   ilc_path_div_round(num, den) = fix_div_round64(num, den), the 32-bit divide when it fits.
- */
-int32_t ilc_path_hypot(int32_t a, int32_t b);
-uint32_t ilc_path_frac_q16(uint64_t num, uint64_t den);
-int64_t ilc_path_div_round(int64_t num, int64_t den);
-
 #ifdef __cplusplus
 }
 #endif

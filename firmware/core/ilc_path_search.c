@@ -13,12 +13,12 @@
  *   - the fractions and the laid cells' offsets take the M4's 32-bit divide or a 16-step
  *     shift-subtract division instead of the 64-bit division library call (__aeabi_ldivmod).
  * Both square roots and all divisions are exact integer operations, so any algorithm gives the
- * same result; tests/unit/test_ilc_path.c checks the helpers against the general ones.
+ * same result (the helpers: ilc_arith.h, checked against the general ones by tests/unit/test_ilc_path.c).
  */
+#include "ilc_arith.h"
 #include "ilc_path.h"
 
 #define D_LIM (1 << 30)      /* position offsets saturate at 64 m (Q24) */
-#define ROOT32_MAX 46340u    /* |a|, |b| below this: a² + b² < 2^32 */
 #define SMALL_LIM (1u << 29) /* |v| below this: v − w fits int32, unsaturated */
 
 /* p − q per axis, saturated to ±2^30 so that squares and dot products fit int64 */
@@ -42,73 +42,6 @@ static int64_t dot_seg(const ilc_path_cell_t *a, const ilc_path_cell_t *b, q24_t
 {
     return (int64_t)(int32_t)delta(x, a->x) * (int32_t)delta(b->x, a->x) +
            (int64_t)(int32_t)delta(y, a->y) * (int32_t)delta(b->y, a->y);
-}
-
-static uint32_t mag32(int32_t v)
-{
-    return (v < 0) ? 0u - (uint32_t)v : (uint32_t)v;
-}
-
-/* fix_hypot(a, b) (√(a² + b²) rounded to nearest), the root in 32 bits when a² + b² < 2^32;
- * the same digit-by-digit floor root, so the same result */
-int32_t ilc_path_hypot(int32_t a, int32_t b)
-{
-    const uint32_t ua = mag32(a);
-    const uint32_t ub = mag32(b);
-    if (ua >= ROOT32_MAX || ub >= ROOT32_MAX) {
-        return fix_hypot(a, b);
-    }
-    const uint32_t sq = ua * ua + ub * ub; /* ≤ 2·46339² < 2^32 */
-    uint32_t rem = sq;
-    uint32_t root = 0u;
-    uint32_t bit = 1u << 30;
-    while (bit > rem) { /* ≤ 15 steps */
-        bit >>= 2;
-    }
-    while (bit != 0u) { /* ≤ 16 steps */
-        const uint32_t t = root + bit;
-        root >>= 1;
-        if (rem >= t) {
-            rem -= t;
-            root += bit;
-        }
-        bit >>= 2;
-    }
-    /* root = ⌊√sq⌋ and rem = sq − root²: round up iff sq − root² > root */
-    return (int32_t)((rem > root) ? root + 1u : root);
-}
-
-/* ⌊num·2^16 / den⌋ for 0 ≤ num < den, num < 2^47: when den < 2^31, the 16 quotient bits by
- * shift and subtract in 32 bits (r < den, so 2r fits); else the 64-bit division */
-uint32_t ilc_path_frac_q16(uint64_t num, uint64_t den)
-{
-    if (den >= ((uint64_t)1 << 31)) {
-        return (uint32_t)((num << 16) / den);
-    }
-    uint32_t r = (uint32_t)num;
-    const uint32_t d = (uint32_t)den;
-    uint32_t q = 0u;
-    for (uint32_t k = 0u; k < 16u; ++k) {
-        r <<= 1;
-        q <<= 1;
-        if (r >= d) {
-            r -= d;
-            q |= 1u;
-        }
-    }
-    return q;
-}
-
-/* fix_div_round64(num, den) (ties away from zero), by the 32-bit divide when |num| + den/2 and
- * den fit 32 bits */
-int64_t ilc_path_div_round(int64_t num, int64_t den)
-{
-    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
-    if (den <= 0 || den > INT32_MAX || n > (uint64_t)UINT32_MAX - (uint64_t)den / 2u) {
-        return fix_div_round64(num, den);
-    }
-    const uint32_t q = ((uint32_t)n + (uint32_t)den / 2u) / (uint32_t)den;
-    return (num < 0) ? -(int64_t)q : (int64_t)q;
 }
 
 /* |v| < 2^29 (32 m in Q24): the offset of two such values fits int32 and needs no saturation */
@@ -204,24 +137,22 @@ static ilc_path_where_t extend(const ilc_path_config_t *cfg, ilc_path_state_t *s
     const ilc_path_cell_t *last = &st->cell[st->n_cells - 1u];
     const int32_t dx = (int32_t)delta(x, last->x);
     const int32_t dy = (int32_t)delta(y, last->y);
-    int32_t d = ilc_path_hypot(dx, dy);
+    int32_t d = ilc_hypot(dx, dy);
     if (d >= cfg->cell_m) {
         if (st->n_cells >= ILC_PATH_CELLS) {
             st->cur = st->n_cells - 1u;
             return ILC_PATH_BEYOND;
         }
-        const q24_t nx =
-            fix_sat32((int64_t)last->x + ilc_path_div_round((int64_t)dx * cfg->cell_m, d));
-        const q24_t ny =
-            fix_sat32((int64_t)last->y + ilc_path_div_round((int64_t)dy * cfg->cell_m, d));
+        const q24_t nx = fix_sat32((int64_t)last->x + ilc_div_round((int64_t)dx * cfg->cell_m, d));
+        const q24_t ny = fix_sat32((int64_t)last->y + ilc_div_round((int64_t)dy * cfg->cell_m, d));
         lay_cell(st, nx, ny);
         last = &st->cell[st->n_cells - 1u];
-        d = ilc_path_hypot((int32_t)delta(x, last->x), (int32_t)delta(y, last->y));
+        d = ilc_hypot((int32_t)delta(x, last->x), (int32_t)delta(y, last->y));
     }
     const uint32_t n = st->n_cells;
     /* ⌊d·2^16 / cell_m⌋, at most 65535 */
     const int64_t f =
-        (d >= cfg->cell_m) ? 65535 : ilc_path_frac_q16((uint32_t)d, (uint32_t)cfg->cell_m);
+        (d >= cfg->cell_m) ? 65535 : ilc_frac((uint32_t)d, (uint32_t)cfg->cell_m, 16u);
     st->cur = n - 1u;
     *s_q16 = fix_sat32(((int64_t)(n - 1u) << 16) + f);
     return ILC_PATH_ON;
@@ -245,7 +176,7 @@ static ilc_path_where_t project(const ilc_path_state_t *st, uint32_t best, q24_t
     if (dot >= seg2) {
         f = 65535;
     } else if (dot > 0 && seg2 > 0) {
-        f = ilc_path_frac_q16((uint64_t)dot, (uint64_t)seg2); /* ⌊dot·2^16 / seg2⌋ */
+        f = ilc_frac((uint64_t)dot, (uint64_t)seg2, 16u); /* ⌊dot·2^16 / seg2⌋ */
     }
     *s_q16 = fix_sat32(((int64_t)j << 16) + f);
     return ILC_PATH_ON;

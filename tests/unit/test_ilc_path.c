@@ -12,7 +12,7 @@
  *  - the repeatability weight: a disturbance that changes sign every repetition is not learned;
  *  - the commit spread over ticks gives the same bits; the end of the store (uncorrected);
  *  - bad configurations refused naming the field;
- *  - the search's fast arithmetic (ilc_path_search.c) gives the general functions' results on
+ *  - the learners' fast arithmetic (ilc_arith.h) gives the general functions' results on
  *    edge and random inputs (the same bits);
  *  - persistence: round trip, the index mismatch refused both ways (image loaders and the
  *    POSIX file layer, with its message), another learner or geometry or a corrupt image
@@ -33,6 +33,7 @@
 
 #include "fixconv.h"
 #include "ilc_dense.h"
+#include "ilc_arith.h"
 #include "ilc_file.h"
 #include "ilc_path.h"
 #include "ilc_path_ref.h"
@@ -661,7 +662,7 @@ static void test_file_index_mismatch_message(void **unused)
     free(st);
 }
 
-/* ---- the search's exact arithmetic (ilc_path_search.c) --------------------------------------- */
+/* ---- the learners' exact arithmetic (ilc_arith.h) --------------------------------------- */
 
 /* 64 random bits from the POSIX 48-bit generator (seeded in the test: reproducible) */
 static uint64_t rng64(void)
@@ -683,48 +684,83 @@ static void test_search_arith_exact(void **unused)
     (void)unused;
     srand48(20261222);
     /* the root: every offset pair around the 32-bit limit and the extremes, then random ones */
-    const int32_t edge[] = {0, 1, -1, 2, 4193, 4194, 46339, -46339, 46340, -46340, 65535, 1 << 30,
-                            -(1 << 30), INT32_MAX, INT32_MIN};
+    const int32_t edge[] = {0,     1,      -1,    2,       4193,       4194,      46339,    -46339,
+                            46340, -46340, 65535, 1 << 30, -(1 << 30), INT32_MAX, INT32_MIN};
     const size_t ne = sizeof edge / sizeof edge[0];
     for (size_t i = 0; i < ne; ++i) {
         for (size_t j = 0; j < ne; ++j) {
-            assert_int_equal(ilc_path_hypot(edge[i], edge[j]), fix_hypot(edge[i], edge[j]));
+            assert_int_equal(ilc_hypot(edge[i], edge[j]), fix_hypot(edge[i], edge[j]));
         }
     }
     for (int32_t a = -300; a <= 300; ++a) {
         for (int32_t b = -300; b <= 300; b += 7) {
-            assert_int_equal(ilc_path_hypot(a, b), fix_hypot(a, b));
+            assert_int_equal(ilc_hypot(a, b), fix_hypot(a, b));
         }
     }
     for (int k = 0; k < 200000; ++k) {
         const int32_t a = rnd_i32();
         const int32_t b = rnd_i32();
-        assert_int_equal(ilc_path_hypot(a, b), fix_hypot(a, b));
+        assert_int_equal(ilc_hypot(a, b), fix_hypot(a, b));
     }
+    /* the 32-bit root itself against fix_isqrt64 with fix_hypot's rounding: below 2^20, around
+     * the squares up to 65536² − 1, and random */
+    for (uint32_t sq = 0u; sq < (1u << 20); ++sq) {
+        uint64_t r = fix_isqrt64(sq);
+        r += (sq - r * r > r) ? 1u : 0u;
+        assert_int_equal(ilc_root_round32(sq), r);
+    }
+    for (uint64_t r0 = 1u; r0 < 65536u; r0 += 97u) {
+        for (uint64_t sq = r0 * r0 - 1u; sq <= r0 * r0 + r0 + 1u; sq += 1u) {
+            uint64_t r = fix_isqrt64(sq);
+            r += (sq - r * r > r) ? 1u : 0u;
+            assert_int_equal(ilc_root_round32((uint32_t)sq), r);
+        }
+    }
+    for (int k = 0; k < 200000; ++k) {
+        const uint32_t sq = (uint32_t)rng64();
+        uint64_t r = fix_isqrt64(sq);
+        r += (sq - r * r > r) ? 1u : 0u;
+        assert_int_equal(ilc_root_round32(sq), r);
+    }
+    assert_int_equal(ilc_root_round32(UINT32_MAX), 65536u);
     /* the Q16 fraction: ⌊num·2^16/den⌋ for 0 ≤ num < den (< 2^47), den below and above 2^31 */
     for (int k = 0; k < 200000; ++k) {
         const unsigned bits = 1u + (unsigned)(rng64() % 46u);
         const uint64_t den = 1u + (rng64() & ((((uint64_t)1) << bits) - 1u));
         const uint64_t num = (k % 10 == 0) ? den - 1u : rng64() % den;
-        assert_int_equal(ilc_path_frac_q16(num, den), (uint32_t)((num << 16) / den));
+        assert_int_equal(ilc_frac(num, den, 16u), (uint32_t)((num << 16) / den));
     }
-    assert_int_equal(ilc_path_frac_q16(0u, 1u), 0u);
-    assert_int_equal(ilc_path_frac_q16(((uint64_t)1 << 46) - 1u, (uint64_t)1 << 46), 65535u);
-    assert_int_equal(ilc_path_frac_q16(((uint64_t)1 << 30) - 1u, (uint64_t)1 << 30), 65535u);
+    assert_int_equal(ilc_frac(0u, 1u, 16u), 0u);
+    assert_int_equal(ilc_frac(((uint64_t)1 << 46) - 1u, (uint64_t)1 << 46, 16u), 65535u);
+    assert_int_equal(ilc_frac(((uint64_t)1 << 30) - 1u, (uint64_t)1 << 30, 16u), 65535u);
+    /* Q30 (the paper index's merge weight w·2^30 / total): den to 2^33 */
+    for (int k = 0; k < 200000; ++k) {
+        const unsigned bits = 1u + (unsigned)(rng64() % 33u);
+        const uint64_t den = 1u + (rng64() & ((((uint64_t)1) << bits) - 1u));
+        const uint64_t num = (k % 10 == 0) ? den - 1u : rng64() % den;
+        assert_int_equal(ilc_frac(num, den, 30u), (uint32_t)((num << 30) / den));
+    }
     /* the rounded division: signs, den ≤ 0, operands at and past 32 bits */
-    const int64_t nums[] = {0, 1, -1, 7, -7, (int64_t)UINT32_MAX, -(int64_t)UINT32_MAX,
-                            (int64_t)1 << 40, INT64_MIN + 1, INT64_MAX / 2};
+    const int64_t nums[] = {0,
+                            1,
+                            -1,
+                            7,
+                            -7,
+                            (int64_t)UINT32_MAX,
+                            -(int64_t)UINT32_MAX,
+                            (int64_t)1 << 40,
+                            INT64_MIN + 1,
+                            INT64_MAX / 2};
     const int64_t dens[] = {-5, 0, 1, 2, 3, 4194, INT32_MAX, (int64_t)INT32_MAX + 1};
     for (size_t i = 0; i < sizeof nums / sizeof nums[0]; ++i) {
         for (size_t j = 0; j < sizeof dens / sizeof dens[0]; ++j) {
-            assert_int_equal(ilc_path_div_round(nums[i], dens[j]),
-                             fix_div_round64(nums[i], dens[j]));
+            assert_int_equal(ilc_div_round(nums[i], dens[j]), fix_div_round64(nums[i], dens[j]));
         }
     }
     for (int k = 0; k < 200000; ++k) {
         const int64_t num = (int64_t)rnd_i32() * (int64_t)(rng64() % 40000u);
         const int64_t den = (int64_t)(rng64() % 70000u) - 10;
-        assert_int_equal(ilc_path_div_round(num, den), fix_div_round64(num, den));
+        assert_int_equal(ilc_div_round(num, den), fix_div_round64(num, den));
     }
 }
 
