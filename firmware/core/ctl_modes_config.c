@@ -7,14 +7,6 @@
 
 #include "dyn_model_gen.h"
 
-/* round(num / den), den > 0 (configuration time only). */
-static int64_t cm_div_round(int64_t num, int64_t den)
-{
-    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
-    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
-    return (num < 0) ? -(int64_t)q : (int64_t)q;
-}
-
 static int cm_fail(ctl_modes_err_t *err, int param, int32_t value, const char *reason)
 {
     if (err != NULL) {
@@ -34,7 +26,7 @@ static int32_t q16_to_q12(int32_t x)
 /* 1/k [m/N] in Q40 for k [N/m] ≥ 513 (< 2^31). */
 static int32_t eps_q40(int32_t k)
 {
-    return (int32_t)cm_div_round((int64_t)1 << 40, (int64_t)k);
+    return (int32_t)fix_div_round64((int64_t)1 << 40, (int64_t)k);
 }
 
 /* S8 active compliance */
@@ -228,10 +220,10 @@ static int cm_trajectory(const params_t *p, uint32_t tick_us, ctl_modes_config_t
                          ctl_modes_err_t *err)
 {
     mc->press_ticks =
-        (uint32_t)cm_div_round((int64_t)p->bk_press_s * 1000000, (int64_t)tick_us << 16);
+        (uint32_t)fix_div_round64((int64_t)p->bk_press_s * 1000000, (int64_t)tick_us << 16);
     mc->press = p->bk_press;
     mc->press_speed = p->app_speed;
-    mc->press_step = (q24_t)cm_div_round((int64_t)p->app_speed * tick_us, 1000000);
+    mc->press_step = (q24_t)fix_div_round64((int64_t)p->app_speed * tick_us, 1000000);
     if (mc->press_step < 1) {
         mc->press_step = 1;
     }
@@ -247,7 +239,7 @@ static int cm_trajectory(const params_t *p, uint32_t tick_us, ctl_modes_config_t
     }
     mc->fn_set = p->fn_set;
     mc->stall_ticks =
-        (uint32_t)cm_div_round((int64_t)p->ct_stall_s * 1000000, (int64_t)tick_us << 16);
+        (uint32_t)fix_div_round64((int64_t)p->ct_stall_s * 1000000, (int64_t)tick_us << 16);
     return 0;
 }
 

@@ -173,7 +173,9 @@ static inline int64_t fix_rshift_round64(int64_t x, unsigned shift)
 /*
  * fix_div_round64: num / den rounded to nearest, ties away from zero (f(−a) = −f(a)), for
  * den > 0; returns 0 for den ≤ 0 (a caller's guard, never a value). Works on |num| as uint64,
- * so INT64_MIN is exact. For configuration-time scaling and per-segment set-up, not per tick.
+ * so INT64_MIN is exact. The core's one rounding division (a 64-bit division: a library call
+on Cortex-M4, so mostly configuration time and per-segment set-up; vel.c, fric.c, fsens.c and
+ilc_front.c call it in the tick).
  */
 static inline int64_t fix_div_round64(int64_t num, int64_t den)
 {

@@ -35,7 +35,10 @@ q16_t fric_torque(const fric_config_t *cfg, int32_t qd_q24)
     return fix_add_sat(fix_mul(level, r, 24U), fix_mul(cfg->fv, qd_q24, 24U));
 }
 
-/* num / den rounded to nearest (ties away from zero), den ≠ 0, |num| < 2^62. */
+/* num / den for den ≠ 0, |num| < 2^62: rounded to nearest (ties away from zero) when num and den
+ * have the same sign; with opposite signs the half is added toward zero, so e.g. −5/4 gives 0,
+ * not −1 (not fix_div_round64: changing it changes the friction compensation's bits; issue 16
+ * keeps them: docs/facts.md). */
 static int64_t div_round(int64_t num, int64_t den)
 {
     const int64_t half = ((den < 0) ? -den : den) / 2;

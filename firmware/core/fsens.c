@@ -50,10 +50,7 @@ bool fsens_step(const fsens_config_t *cfg, fsens_state_t *st, const int16_t raw[
             for (unsigned i = 0; i < 2U; i++) {
                 const int64_t num = (int64_t)st->sum[i] * cfg->n_per_count_q30; /* Q30 · count */
                 const int64_t den = (int64_t)st->count << 14;
-                /* round(num / den) on magnitudes (den > 0) */
-                const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
-                const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
-                st->bias[i] = (q16_t)((num < 0) ? -(int64_t)q : (int64_t)q);
+                st->bias[i] = (q16_t)fix_div_round64(num, den); /* den > 0 */
             }
             st->taring = false;
             done = true;

@@ -30,8 +30,7 @@ static const ilc_tick_t *front_at(const ilc_front_t *f, uint32_t age)
 /* round(num/den) for den > 0, |num/den| < 2^31 */
 static int32_t div_round(int64_t num, int64_t den)
 {
-    const int64_t q = (num >= 0) ? (num + den / 2) / den : -((-num + den / 2) / den);
-    return fix_sat32(q);
+    return fix_sat32(fix_div_round64(num, den));
 }
 
 /* ±(128 N − 1 LSB) in Q16: ×256 to Q24 cannot overflow */

@@ -5,14 +5,6 @@
 
 #define LPF2_IN_MAX ((int32_t)1 << 30) /* ±64 in Q24 */
 
-static int64_t div_round64(int64_t num, int64_t den)
-{
-    /* den > 0 here; rounding ties away from zero, on magnitudes */
-    const uint64_t n = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
-    const uint64_t q = (n + (uint64_t)den / 2U) / (uint64_t)den;
-    return (num < 0) ? -(int64_t)q : (int64_t)q;
-}
-
 bool lpf2_design(lpf2_config_t *cfg, int32_t fc_hz_q16, int32_t zeta_q16, uint32_t tick_us)
 {
     if (tick_us == 0U || fc_hz_q16 <= 0 || zeta_q16 < FIX_Q16_RATIO(1, 10) ||
@@ -25,21 +17,21 @@ bool lpf2_design(lpf2_config_t *cfg, int32_t fc_hz_q16, int32_t zeta_q16, uint32
         return false;
     }
     /* π fc/fs as a binary angle: (fc/fs) · 2^31 */
-    const bang_t w = (bang_t)div_round64(ratio_num * ((int64_t)1 << 15), 1000000);
+    const bang_t w = (bang_t)fix_div_round64(ratio_num * ((int64_t)1 << 15), 1000000);
     q30_t s;
     q30_t c;
     fix_sincos(w, &s, &c);
-    const int64_t k = div_round64((int64_t)s << 30, c);            /* Q30, ≤ 1.38 */
+    const int64_t k = fix_div_round64((int64_t)s << 30, c);        /* Q30, ≤ 1.38 */
     const int64_t k2 = fix_rshift_round64(k * k, 30U);             /* Q30, ≤ 1.9 */
     const int64_t zk2 = fix_rshift_round64(2 * k * zeta_q16, 16U); /* 2ζK, Q30, ≤ 5.5 */
     const int64_t one = (int64_t)1 << 30;
     /* every numerator below is < 2^32 in magnitude, so · 2^30 stays < 2^62 */
     const int64_t d = one + zk2 + k2;
-    cfg->b0 = (int32_t)div_round64(k2 << 30, d);
-    cfg->b1 = (int32_t)div_round64((2 * k2) << 30, d);
+    cfg->b0 = (int32_t)fix_div_round64(k2 << 30, d);
+    cfg->b1 = (int32_t)fix_div_round64((2 * k2) << 30, d);
     cfg->b2 = cfg->b0;
-    cfg->a1 = (int32_t)div_round64((2 * (k2 - one)) * ((int64_t)1 << 30), d);
-    cfg->a2 = (int32_t)div_round64((one - zk2 + k2) * ((int64_t)1 << 30), d);
+    cfg->a1 = (int32_t)fix_div_round64((2 * (k2 - one)) * ((int64_t)1 << 30), d);
+    cfg->a2 = (int32_t)fix_div_round64((one - zk2 + k2) * ((int64_t)1 << 30), d);
     return true;
 }
 
@@ -77,7 +69,7 @@ bool vel_config_init(vel_config_t *cfg, int32_t fc_hz_q16, int32_t zeta_q16, uin
     }
     /* 2π · (1e6 / tick_us) / cpr · 2^32 = 2π in Q28 · 2^4 · 1e6 / (tick_us · cpr) */
     const int64_t num = (int64_t)FIX_TWO_PI_Q28 * 16 * 1000000;
-    const int64_t v = div_round64(num, (int64_t)tick_us * (int64_t)counts_per_rev);
+    const int64_t v = fix_div_round64(num, (int64_t)tick_us * (int64_t)counts_per_rev);
     if (v > INT32_MAX) {
         return false; /* one count per tick would exceed 0.5 rad/s in Q32: too coarse an encoder */
     }
@@ -101,7 +93,7 @@ int32_t vel_step(const vel_config_t *cfg, vel_state_t *st, int32_t delta, bool f
         if (st->gap > 1U) {
             /* counts accumulated over `gap` ticks (bounded by max_gap + 1) */
             const uint32_t g = (st->gap > cfg->max_gap + 1U) ? cfg->max_gap + 1U : st->gap;
-            r = div_round64(r, (int64_t)g);
+            r = fix_div_round64(r, (int64_t)g);
         }
         st->raw_q24 = fix_sat32(r);
         st->gap = 1U;
