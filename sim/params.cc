@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include "kvfile.h"
 #include "plant.h"
 
 #ifndef PLANT_MODEL_DIR
@@ -137,12 +138,6 @@ std::string fmt_num(double v) {
   return os.str();
 }
 
-std::string trim(const std::string& s) {
-  size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
 
 }  // namespace
 
@@ -223,28 +218,12 @@ void param_set(PlantConfig& cfg, const std::string& name, const std::string& val
 }
 
 PlantConfig load_config_file(const std::string& path, const PlantConfig& base) {
-  std::ifstream in(path);
-  if (!in) throw PlantError(path + ": cannot open parameter file");
   PlantConfig c = base;  // work on a copy: all or nothing
-  std::string line;
-  int n = 0;
-  std::map<std::string, int> line_of;  // a key given twice is refused, naming both lines
-  while (std::getline(in, line)) {
-    ++n;
-    size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    line = trim(line);
-    if (line.empty()) continue;
-    size_t eq = line.find('=');
-    std::string where = path + ":" + std::to_string(n);
-    if (eq == std::string::npos)
-      throw PlantError(where + ": '" + line + "': expected 'key = value'");
-    std::string key = trim(line.substr(0, eq)), val = trim(line.substr(eq + 1));
-    auto seen = line_of.find(key);
-    if (seen != line_of.end())
-      throw PlantError(where + ": key '" + key + "' given twice (first on line " +
-                       std::to_string(seen->second) + ", again on line " + std::to_string(n) + ")");
-    line_of[key] = n;
+  // a key given twice is refused, naming both lines
+  for (const KvLine& kv : read_kv_file(path, "parameter file", true)) {
+    const std::string& key = kv.key;
+    const std::string& where = kv.where;
+    std::string val = kv.value;
     const Entry* e = find_entry(key);
     // a relative path in a parameter file is relative to that file
     if (e && e->str && !val.empty() && val[0] != '/') {

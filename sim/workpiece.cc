@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "kvfile.h"
 #include "plant.h"
 
 #ifndef PLANT_MODEL_DIR
@@ -285,12 +286,6 @@ Material parse_material(const std::string& s, const std::string& where) {
                    "': unknown material, expected aluminium, iron or wood");
 }
 
-std::string trim(const std::string& s) {
-  size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
 
 std::vector<double> parse_numbers(const std::string& s, const std::string& where,
                                   const std::string& key) {
@@ -456,32 +451,17 @@ Workpiece Workpiece::mjcf(const std::string& name, Material m, const std::string
 }
 
 Workpiece Workpiece::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw PlantError(path + ": cannot open workpiece file");
-  std::string line, name, shape, material, points, file;
+  std::string name, shape, material, points, file;
   double fillet = 0, radius = -1, a = -1, b = -1;
   bool have_pose = false;
   Pose pose{0, 0, 0};
-  int n = 0;
   auto number = [&](const std::string& key, const std::string& val, const std::string& where) {
     std::vector<double> v = parse_numbers(val, where, key);
     if (v.size() != 1) throw PlantError(where + ": key '" + key + "' = '" + val + "': expected one number");
     return v[0];
   };
-  while (std::getline(in, line)) {
-    ++n;
-    // a NUL would cut every message that quotes the line or the name (what() is a C string),
-    // losing the file and the reason (found by tests/fuzz/fuzz_workpiece)
-    if (line.find('\0') != std::string::npos)
-      throw PlantError(path + ":" + std::to_string(n) + ": contains a NUL byte: not a text file");
-    size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    line = trim(line);
-    if (line.empty()) continue;
-    std::string where = path + ":" + std::to_string(n);
-    size_t eq = line.find('=');
-    if (eq == std::string::npos) throw PlantError(where + ": '" + line + "': expected 'key = value'");
-    std::string key = trim(line.substr(0, eq)), val = trim(line.substr(eq + 1));
+  for (const KvLine& kv : read_kv_file(path, "workpiece file", false)) {
+    const std::string &key = kv.key, &val = kv.value, &where = kv.where;
     if (key == "name") name = val;
     else if (key == "material") { parse_material(val, where); material = val; }
     else if (key == "shape") {
