@@ -15,7 +15,8 @@ import statistics
 import subprocess
 import sys
 
-PHASES = {0: "idle", 1: "approach", 2: "track", 3: "retract", 4: "fault", 5: "return"}
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from hil.facts import PHASE_NAMES as PHASES  # noqa: E402  (firmware/facts/phases.csv)
 
 
 def main(argv):

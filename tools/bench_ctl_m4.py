@@ -11,11 +11,15 @@ not cycles (a 64-bit division is a library call of ~100 instructions; loads and 
 more than one cycle on a real part; docs/benchmarks-fix.md).
 Usage: bench_ctl_m4.py IMAGE_MODE0 IMAGE_MODE1 IMAGE_MODE2
 """
+import os
 import re
 import subprocess
 import sys
 
-PHASES = {0: "idle", 1: "approach", 2: "track", 3: "retract", 4: "fault", 5: "return", 6: "all"}
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from hil.facts import PHASE_NAMES  # noqa: E402  (firmware/facts/phases.csv)
+
+PHASES = {**PHASE_NAMES, len(PHASE_NAMES): "all"}  # bench_ctl_m4.c: one row per phase, then all
 MODES = {0: "ILC on, paper index (ilc_index = 0)", 1: "ILC off", 2: "ILC on, path index (ilc_index = 1)"}
 TICK = 40  # instructions per SysTick count
 LIMIT = 10000  # issue 15: worst instructions per tick with the learner active

@@ -7,7 +7,7 @@ The conditions need bounds of the task-space dynamics over the workspace the run
   C_M        ‖C_p(q, v)‖ ≤ C_M ‖v‖             (5.12), C_p = J⁻ᵀ (C(q, J⁻¹v) − B J⁻¹ J̇(q, J⁻¹v)) J⁻¹
 computed here over the region |q2| ∈ [q2_min, q2_max] (B_p's eigenvalues and ‖C_p‖ do not depend
 on q1: a rotation of the whole arm), from the plant's own arm model: the masses, inertias and
-drive parameters are read from sim/models/scara.xml and sim/params.cc exactly as
+drive parameters are read from sim/models/scara.xml and sim/models/plant.cfg exactly as
 tools/gen_model.py does (it is imported). V_M is the scenario's largest desired speed ‖ṗ_d‖ (v_max, or --scenario: its
 [task] velocity_mm_s).
 
@@ -25,7 +25,7 @@ with the condition named, because the book's guarantee no longer holds for it.
 
 Usage:
   gaincheck.py SET_FILE [--set key=value ...] [--scenario SCENARIO.toml] [--mjcf F]
-               [--plant-source F] [--plant-params F] [--json]
+               [--plant-defaults F] [--plant-params F] [--json]
   gaincheck.py --from-scenario SCENARIO.toml [--set key=value ...] [...]
 The second form checks what a HIL session would run: the scheme from the scenario's
 [controller] mode (passivity 23, adaptive 24, output_feedback 26, regulator 21,
@@ -50,6 +50,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import gen_model  # noqa: E402  (the plant's arm model, same reading as the firmware's constants)
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from hil import facts, kvfile  # noqa: E402  (the controller modes; the key = value reader)
 
 
 class SetError(Exception):
@@ -123,19 +126,7 @@ def scenario_speed(path):
 
 
 def load_set(path, overrides, scenario=None):
-    try:
-        lines = open(path, encoding="utf-8").read().splitlines()
-    except OSError as e:
-        raise SetError(f"{path}: cannot read: {e.strerror}")
-    items = []
-    for n, line in enumerate(lines, 1):
-        s = line.split("#", 1)[0].strip()
-        if not s:
-            continue
-        if "=" not in s:
-            raise SetError(f"{path}:{n}: '{s}': expected 'key = value'")
-        k, v = (t.strip() for t in s.split("=", 1))
-        items.append((k, v, f"{path}:{n}"))
+    items = [(kv.key, kv.value, kv.where) for kv in kvfile.read(path, SetError)]
     if scenario is not None:
         items.append(("v_max", repr(scenario_speed(scenario)), f"{scenario}: [task] velocity_mm_s"))
     vals, given = _parse_items(items, overrides)
@@ -169,8 +160,7 @@ def load_set(path, overrides, scenario=None):
 
 
 # ---- a HIL scenario as a gain set (--from-scenario) ------------------------------------------------
-MODE_SCHEME = {"passivity": 23, "adaptive": 24, "output_feedback": 26, "regulator": 21,
-               "output_feedback_linear": 25}
+MODE_SCHEME = {r["name"]: int(r["book"].lstrip("S")) for r in facts.MODES_TABLE if r["ch5"]}
 # gain-set key ← firmware parameter, per scheme
 PARAM_KEYS = {
     21: {"kpp": "m21_kpp", "kdp": "m21_kdp", "kfp": "m21_kfp", "kip": "m21_kip"},
@@ -411,7 +401,7 @@ def main(argv=None):
     ap.add_argument("--scenario", help="HIL scenario (TOML): V_M = its [task] velocity_mm_s "
                     "(overrides the set file's v_max; --set still overrides it)")
     ap.add_argument("--mjcf", default=os.path.join(root, "sim", "models", "scara.xml"))
-    ap.add_argument("--plant-source", default=os.path.join(root, "sim", "params.cc"))
+    ap.add_argument("--plant-defaults", default=os.path.join(root, "sim", "models", "plant.cfg"))
     ap.add_argument("--plant-params")
     ap.add_argument("--json", action="store_true", help="machine-readable result on stdout")
     a = ap.parse_args(argv)
@@ -428,7 +418,7 @@ def main(argv=None):
             print(note, file=sys.stderr if a.json else sys.stdout)
         else:
             vals = load_set(a.set_file, a.set, a.scenario)
-        drive = gen_model.read_plant_source(a.plant_source)
+        drive = gen_model.read_plant_drive(a.plant_defaults)
         if a.plant_params:
             gen_model.apply_plant_params(a.plant_params, drive)
         arm = Arm(gen_model.derive(a.mjcf, drive))

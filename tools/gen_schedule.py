@@ -23,6 +23,9 @@ import sys
 import xml.etree.ElementTree as ET
 import zlib
 
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from hil import kvfile  # noqa: E402  (the one key = value reader; standard library only)
+
 Q16 = 65536
 RATIO_MIN, RATIO_MAX = 0.25, 4.0  # beyond 4x the loops would excite the drive elasticity
 
@@ -32,19 +35,13 @@ class ModelError(Exception):
 
 
 def read_kv(path):
+    """key -> float (or the text where it is not a number) of a key = value file (hil/kvfile.py)."""
     vals = {}
-    with open(path, encoding="utf-8") as f:
-        for lineno, line in enumerate(f, 1):
-            s = line.split("#", 1)[0].strip()
-            if not s:
-                continue
-            if "=" not in s:
-                raise ModelError(f"{path}:{lineno}: expected 'key = value', got '{s}'")
-            k, v = (x.strip() for x in s.split("=", 1))
-            try:
-                vals[k] = float(v)
-            except ValueError:
-                vals[k] = v
+    for kv in kvfile.read(path, ModelError):
+        try:
+            vals[kv.key] = float(kv.value)
+        except ValueError:
+            vals[kv.key] = kv.value
     return vals
 
 

@@ -50,6 +50,7 @@ extern "C" {
 #include "ctl_modes.h"
 #include "enc.h"
 #include "excite.h"
+#include "facts_gen.h"
 #include "fix.h"
 #include "fric.h"
 #include "fsens.h"
@@ -87,25 +88,14 @@ typedef enum {
     CTL_CMD_RESET = 3, /* fault → idle (clears the latched fault) */
 } ctl_cmd_t;
 
-/* Controller modes (= firmware parameter `mode`; hil/runner/scenario.py CONTROLLER_MODES).
+/* Controller modes (= firmware parameter `mode`; the scenario key controller.mode).
  * The mode is latched by CTL_CMD_START, i.e. only while idle; in any other phase a different
  * ctl_inputs_t.mode is ignored and flagged (CTL_ST_MODE_REFUSED). 1..5 are the book's Ch.3–4
  * controllers (ctl_modes.h: approach and retract as the hybrid mode, the law in TRACK);
  * 6..8 are the Ch.5 passivity-based laws S23, S24, S26, 9 and 10 the Ch.5 regulators S21, S25;
  * START with a mode above 10 is refused (CTL_ST_REFUSED). */
-typedef enum {
-    CTL_MODE_HYBRID = 0,         /* the seed paper's explicit hybrid force/velocity control */
-    CTL_MODE_COMPLIANCE = 1,     /* S8 active compliance */
-    CTL_MODE_IMPEDANCE = 2,      /* S1 / S10 / S11 (imp_variant) */
-    CTL_MODE_FORCEREG = 3,       /* S14 / S15 (freg_variant) */
-    CTL_MODE_PARALLEL = 4,       /* S16 / S17 / S18 (par_variant) */
-    CTL_MODE_TRACKING = 5,       /* S20 force tracking with stiffness adaptation (s20_adapt) */
-    CTL_MODE_PASSIVITY = 6,      /* Ch.5 S23 passivity-based force/position control */
-    CTL_MODE_ADAPTIVE = 7,       /* Ch.5 S24 S23 with parameter adaptation */
-    CTL_MODE_OUTPUT_FB = 8,      /* Ch.5 S26 nonlinear observer, no velocity measurement */
-    CTL_MODE_REGULATOR = 9,      /* Ch.5 S21 task-space force/position regulator */
-    CTL_MODE_OUTPUT_FB_LIN = 10, /* Ch.5 S25 linear observer, no velocity measurement */
-} ctl_mode_t;
+/* ctl_mode_t: CTL_MODE_HYBRID = 0 … CTL_MODE_OUTPUT_FB_LIN = 10, generated from
+ * firmware/facts/modes.csv (facts_gen.h, docs/facts.md). */
 
 typedef struct {
     uint32_t tick;        /* tick counter of this step; must advance by 1 (wraps) */
@@ -121,17 +111,8 @@ typedef struct {
 
 /* ---- outputs --------------------------------------------------------------------------------- */
 
-typedef enum {
-    CTL_PHASE_IDLE = 0,
-    CTL_PHASE_APPROACH = 1, /* tare, then guarded move along app_dir until contact */
-    CTL_PHASE_TRACK = 2,    /* hybrid force/velocity control along the contour */
-    CTL_PHASE_RETRACT = 3,  /* move away from the surface along −n by ret_dist */
-    CTL_PHASE_FAULT = 4,    /* latched: zero torque, drives off, until CTL_CMD_RESET */
-    /* after the retract (home_enable): back to the start pose captured at START, along the
-     * recorded path offset outward (ret_retrace = 1, ret.h) or by the joint-space quintic (0);
-     * joint PID + friction compensation; ends in idle (at the pose, or by timeout) */
-    CTL_PHASE_RETURN = 5,
-} ctl_phase_t;
+/* ctl_phase_t: CTL_PHASE_IDLE = 0, APPROACH, TRACK, RETRACT, FAULT, RETURN = 5, generated from
+ * firmware/facts/phases.csv (facts_gen.h, docs/facts.md). */
 
 /* Bits of ctl_outputs_t.status (this tick). */
 #define CTL_ST_CONTACT 0x0001U       /* task-frame gate: in contact */

@@ -11,39 +11,10 @@
 
 #include "fix.h"
 
-/* Fault codes (the bus carries them as one byte). Keep the values stable. */
-typedef enum {
-    SUP_FAULT_NONE = 0,
-    SUP_FAULT_FORCE = 1,     /* |F| > f_max; value = |F| [N] Q15.16 */
-    SUP_FAULT_TORQUE = 2,    /* |τ_j| > tau_max_j; joint j; value = τ_j [N·m] Q15.16 */
-    SUP_FAULT_VELOCITY = 3,  /* |q̇_j| > qd_max; joint j; value = q̇_j [rad/s] Q7.24 */
-    SUP_FAULT_WORKSPACE = 4, /* q_j outside [min, max]; joint j; value = q_j (2^31 = π) */
-    SUP_FAULT_STALE_ENC = 5, /* no fresh encoder sample for > stale ticks; joint j; value = ticks */
-    SUP_FAULT_STALE_FORCE = 6, /* no fresh force sample for > stale ticks; value = ticks */
-    SUP_FAULT_WATCHDOG = 7,    /* tick did not advance by 1..wd_ticks; value = increment */
-    SUP_FAULT_DRIVE = 8,       /* a drive reported not-ready while enabled; joint j */
-    SUP_FAULT_TARE = 9,        /* |bias| > tare_max at tare; value = |bias| [N] Q15.16 */
-    SUP_FAULT_MODE_SINGULAR =
-        10, /* book mode: J⁻¹ damped / |sin q2| < kin_sing_s2 (MODE_ST_SINGULAR);
-                                     value = the law's MODE_ST_* bits */
-    SUP_FAULT_MODE_SAT = 11,   /* book mode: joint acceleration α beyond Q15.16 (MODE_ST_ACC_SAT):
-                                     τ is not the law's; value = MODE_ST_* bits */
-    SUP_FAULT_DRIVE_OFF = 12,  /* a drive commanded on reports Enabled = 0 in more than
-                                 drive_off_ticks consecutive fresh samples (lost commands: the
-                                 drive's own watchdog switched it off); joint j; value = ticks */
-    SUP_FAULT_FORCE_SAT = 13,  /* a raw force count at or beyond fs_sat (the sensor's full scale:
-                                  the force is not known); axis j (0 x, 1 y); value = raw count */
-    SUP_FAULT_ENC_JUMP = 14,   /* a joint moved more between two fresh samples than enc_jump (a
-                                  multiple of qd_max·tick); joint j; value = the step (2^31 = π) */
-    SUP_FAULT_COLLISION = 15,  /* filtered d|F|/dt > rate_max (faster than any contour at the
-                                  task's speed explains); value = rate [N/tick] Q15.16 */
-    SUP_FAULT_FORCE_PRED = 16, /* |F| + rate·horizon > f_max: the limit would be crossed within
-                                  the horizon; value = the predicted |F| [N] Q15.16 */
-    SUP_FAULT_CONTACT_LOST = 17, /* tracking: the tip travelled more than lost_dist without
-                                    contact; value = that distance [m] Q7.24 */
-    SUP_FAULT_RETURN_FORCE = 18, /* |F| > ret_f_max during the return (it keeps off the part: any
-                                    force there is a collision); value = |F| [N] Q15.16 */
-} sup_fault_t;
+/* Fault codes (the bus carries them as one byte): sup_fault_t, SUP_FAULT_NONE … generated from
+ * firmware/facts/faults.csv, which keeps the values and says each code's tripping value and its
+ * format (docs/facts.md). */
+#include "facts_gen.h"
 
 typedef struct {
     q16_t f_max;      /* [N] */

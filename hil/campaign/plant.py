@@ -13,6 +13,7 @@ import os
 import re
 import subprocess
 
+from hil import kvfile
 from hil.runner.params import ROOT
 
 DEFAULT_CFG = os.path.join(ROOT, "sim", "models", "plant.cfg")
@@ -89,15 +90,10 @@ def read_cfg(path: str) -> dict[str, str]:
     """key -> value text of a plant parameter file (comments dropped; a relative model path
     made absolute against the file's folder, as the plant resolves it)."""
     out = {}
-    with open(path, encoding="utf-8") as fh:
-        for ln in fh:
-            ln = ln.split("#", 1)[0].strip()
-            if not ln or "=" not in ln:
-                continue
-            k, v = (s.strip() for s in ln.split("=", 1))
-            if k.startswith("model.") and not os.path.isabs(v):
-                v = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), v))
-            out[k] = v
+    for k, v in kvfile.as_dict(path, OSError, lenient=True).items():
+        if k.startswith("model.") and not os.path.isabs(v):
+            v = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), v))
+        out[k] = v
     return out
 
 

@@ -29,6 +29,7 @@ import os
 import numpy as np
 
 from hil.runner import lcmlog, params as rparams, telemetry
+from hil import kvfile
 from hil.runner.trace import PHASE_TRACK
 
 from . import ident, model
@@ -107,10 +108,7 @@ def session_plant(folder: str, sc: dict) -> tuple[dict, str | None, str]:
     if not os.path.isfile(wp) and name:
         wp = os.path.join(ROOT, "sim", "models", "workpieces", f"{name}.wp")
     if os.path.isfile(wp):
-        for ln in open(wp, encoding="utf-8"):
-            k, _, v = ln.partition("=")
-            if k.strip() == "material":
-                mat = v.split("#")[0].strip()
+        mat = kvfile.as_dict(wp, OSError, lenient=True).get("material")
     mat = mat or (sc.get("workpiece") or {}).get("material") or "aluminium"
     if f"contact.k_{mat}" not in plant:
         raise SessionError(f"{folder}: material {mat!r}: no contact.k_{mat} in the plant config")

@@ -14,26 +14,17 @@ import re
 import tomllib
 from typing import Any
 
+from hil import facts
+
 REQUIRED = object()  # marker: the key has no default
 FIRMWARE_DEFAULT = None  # the key may be absent: the firmware's parameter default applies
 
 PAPER_WORKPIECES = ("A", "B", "C", "D", "E", "F")
 MATERIALS = ("aluminium", "iron", "wood")
-CONTROLLER_MODES = (
-    "hybrid",  # the paper's explicit hybrid force/velocity law (eq. 2), ILC-capable
-    "compliance",  # book S8
-    "impedance",  # book S11
-    "force_regulation",  # book S14/S15
-    "parallel",  # book S16-S18
-    "force_tracking",  # book S20 (contact-stiffness adaptation)
-    "passivity",  # book S23
-    "adaptive",  # book S24
-    "output_feedback",  # book S26
-    "regulator",  # book S21
-    "output_feedback_linear",  # book S25
-)
-# the modes whose gains have the book's Chapter 5 sufficient conditions (tools/gaincheck.py)
-CH5_MODES = ("passivity", "adaptive", "output_feedback", "regulator", "output_feedback_linear")
+# the controller's modes, index = the firmware parameter `mode`, and those whose gains have the
+# book's Chapter 5 sufficient conditions (tools/gaincheck.py): firmware/facts/modes.csv
+CONTROLLER_MODES = facts.CONTROLLER_MODES
+CH5_MODES = facts.CH5_MODES
 TIMING_MODES = ("lockstep", "realtime")
 FAULT_KINDS = ("kill_plant", "kill_firmware", "hang_plant", "hang_firmware",
                "corrupt_crc", "stale_counter", "drop_frame", "delay_frame", "reorder_frame",

@@ -30,9 +30,8 @@ import dataclasses
 
 import numpy as np
 
-PHASE_IDLE, PHASE_APPROACH, PHASE_TRACK, PHASE_RETRACT, PHASE_FAULT, PHASE_RETURN = 0, 1, 2, 3, 4, 5
-PHASE_NAMES = {PHASE_IDLE: "idle", PHASE_APPROACH: "approach", PHASE_TRACK: "track",
-               PHASE_RETRACT: "retract", PHASE_FAULT: "fault", PHASE_RETURN: "return"}
+from hil.facts import (PHASE_APPROACH, PHASE_FAULT, PHASE_IDLE, PHASE_NAMES,  # noqa: F401
+                       PHASE_RETRACT, PHASE_RETURN, PHASE_TRACK)  # firmware/facts/phases.csv
 
 COLUMNS = ("tick", "rep", "phase", "fn", "fn_ref", "fn_cmd", "vt", "vt_ref", "x", "y", "q1", "q2",
            "theta", "fault", "frames_lost", "crc_errors", "stale_frames", "alive_errors",

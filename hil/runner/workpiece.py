@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 import os
 
+from hil import kvfile
+
 from .params import ROOT
 
 WP_DIR = os.path.join(ROOT, "sim", "models", "workpieces")
@@ -26,20 +28,7 @@ class WorkpieceError(ValueError):
 
 
 def read_wp(path: str) -> dict:
-    d = {}
-    try:
-        with open(path, encoding="utf-8") as fh:
-            for n, ln in enumerate(fh, 1):
-                ln = ln.split("#", 1)[0].strip()
-                if not ln:
-                    continue
-                if "=" not in ln:
-                    raise WorkpieceError(f"{path}:{n}: expected key = value, got {ln!r}")
-                k, v = (x.strip() for x in ln.split("=", 1))
-                d[k] = v
-    except OSError as e:
-        raise WorkpieceError(f"{path}: cannot read workpiece file: {e.strerror}") from None
-    return d
+    return kvfile.as_dict(path, WorkpieceError, what="workpiece file")
 
 
 def outline_of(wp: dict) -> dict:

@@ -49,6 +49,7 @@ except ModuleNotFoundError:  # pragma: no cover
 
 import tomli_w
 
+from hil import kvfile
 from hil.runner import params as rparams
 
 ROOT = rparams.ROOT
@@ -550,23 +551,15 @@ def write_outputs(out, study, space, defaults, m0, req, meta) -> None:
 def read_param_file(path: str, table: dict) -> dict[str, float]:
     """A firmware parameter file (name = value lines, # comments), each value checked by the table."""
     out = {}
-    with open(path, encoding="utf-8") as fh:
-        for i, ln in enumerate(fh, 1):
-            ln = ln.split("#", 1)[0].strip()
-            if not ln:
-                continue
-            k, eq, v = ln.partition("=")
-            if not eq:
-                raise TuneError(f"{path}:{i}: expected name = value")
-            k = k.strip()
-            try:
-                x = float(v)
-            except ValueError:
-                raise TuneError(f"{path}:{i}: {k} = {v.strip()!r}: not a number") from None
-            why = rparams.check_value(table, k, x)
-            if why:
-                raise TuneError(f"{path}:{i}: {why}")
-            out[k] = x
+    for kv in kvfile.read(path, TuneError):
+        try:
+            x = float(kv.value)
+        except ValueError:
+            raise TuneError(f"{kv.where}: {kv.key} = {kv.value!r}: not a number") from None
+        why = rparams.check_value(table, kv.key, x)
+        if why:
+            raise TuneError(f"{kv.where}: {why}")
+        out[kv.key] = x
     return out
 
 

@@ -27,7 +27,7 @@
 #endif
 #define CPR 800000.0
 #define PI 3.14159265358979323846
-#define NPH 7U      /* phases 0..5 and "all" */
+#define NPH (CTL_PHASE_COUNT + 1U) /* the phases (facts_gen.h) and "all" */
 #define HBINS 1024U /* histogram of SysTick counts (40 instructions each) */
 
 static uint64_t s = 0x1234567887654321ULL;
@@ -160,7 +160,8 @@ int main(void)
         const uint32_t t1 = SYST_CVR;
         const uint32_t c = (t0 - t1) & 0x00FFFFFFU; /* counts down */
         phase = out.phase;
-        const unsigned phs[2] = {(phase < 6U) ? phase : 4U, NPH - 1U};
+        const unsigned phs[2] = {(phase < CTL_PHASE_COUNT) ? phase : (unsigned)CTL_PHASE_FAULT,
+                                 NPH - 1U};
         for (unsigned k = 0U; k < 2U; ++k) {
             const unsigned ph = phs[k];
             n_of[ph]++;

@@ -23,11 +23,12 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)
+from hil import kvfile  # noqa: E402
 from hil.runner import lcmlog, telemetry  # noqa: E402
 
 SCEN = os.path.join(ROOT, "hil", "scenarios", "book")
 P_O_X = 0.446  # undeformed wall surface for the ball centre [m]
-PHASE_TRACK = 2
+from hil.facts import PHASE_TRACK  # noqa: E402
 
 
 def _num_or_text(v: str):
@@ -45,9 +46,8 @@ class Session:
         self.params = self.sc["controller"].get("params", {})
         self.plant = {}
         if "plant" in self.sc:  # the contour cases run the plant's defaults
-            with open(os.path.join(SCEN, self.sc["plant"]["config"])) as f:
-                kv = dict(l.split("#")[0].split("=", 1) for l in f if "=" in l.split("#")[0])
-            self.plant = {k.strip(): _num_or_text(v.strip()) for k, v in kv.items()}
+            kv = kvfile.as_dict(os.path.join(SCEN, self.sc["plant"]["config"]), OSError, lenient=True)
+            self.plant = {k: _num_or_text(v) for k, v in kv.items()}
         ev = lcmlog.read(os.path.join(folder, "telemetry.lcmlog"))
         self.a = telemetry._type("telemetry_t").decode(
             [e.data for e in ev if e.channel == telemetry.TELEMETRY_CHANNEL], telemetry.TELEMETRY_CHANNEL)
@@ -222,7 +222,7 @@ def _arm():
     import gaincheck
     import gen_model
     pi = gen_model.derive(os.path.join(ROOT, "sim", "models", "scara.xml"),
-                          gen_model.read_plant_source(os.path.join(ROOT, "sim", "params.cc")))
+                          gen_model.read_plant_drive(os.path.join(ROOT, "sim", "models", "plant.cfg")))
     return gaincheck.Arm(pi)
 
 
@@ -365,7 +365,7 @@ def check_s24_mismatch(s: Session) -> tuple[bool, str]:
     import gen_model
     model = s.plant.get("model.scara", "")
     true = gen_model.derive(os.path.join(SCEN, model) if model else os.path.join(ROOT, "sim", "models", "scara.xml"),
-                            gen_model.read_plant_source(os.path.join(ROOT, "sim", "params.cc")))
+                            gen_model.read_plant_drive(os.path.join(ROOT, "sim", "models", "plant.cfg")))
     pi0, pi1 = s.a["md_pi"][s.i0], s.a["md_pi"][s.i1 - 1]
     est = ", ".join(f"{n} {a:.3f} -> {b:.3f} (plant {true[k]:.3f})"
                     for n, k, a, b in zip(("piA", "piB", "piC", "piD", "piE"), ("pa", "pb", "pc", "pd", "pe"), pi0, pi1))

@@ -17,6 +17,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 
 import busenv
@@ -35,7 +36,8 @@ start_y = -0.29576
 trk_len = 0.03
 vt_set = 0.03
 """
-TRACK = 2  # ctl_phase_t CTL_PHASE_TRACK
+sys.path.insert(0, busenv.ROOT)
+from hil.facts import PHASE_TRACK as TRACK  # noqa: E402  (ctl_phase_t, firmware/facts/phases.csv)
 
 
 def session(tmp, tag, table, reps=1, *extra, expect=0):

@@ -22,8 +22,12 @@ import test_nodes
 
 # the disk C set-up of the lost-command test (30 mm of contour at 30 mm/s, ILC on)
 SIL, PARAMS = test_drive_off.SIL, test_drive_off.PARAMS
-TRACK, RETRACT, FAULT, RETURN = 2, 3, 4, 5  # ctl_phase_t
-FORCE, DRIVE, FORCE_SAT, ENC_JUMP, COLLISION, FORCE_PRED = 1, 8, 13, 14, 15, 16  # sup_fault_t
+sys.path.insert(0, busenv.ROOT)
+from hil.facts import PHASE_TRACK as TRACK, PHASE_RETRACT as RETRACT  # noqa: E402
+from hil.facts import PHASE_FAULT as FAULT, PHASE_RETURN as RETURN  # noqa: E402
+from hil.facts import (FAULT_FORCE as FORCE, FAULT_DRIVE as DRIVE,  # noqa: E402
+                       FAULT_FORCE_SAT as FORCE_SAT, FAULT_ENC_JUMP as ENC_JUMP,
+                       FAULT_COLLISION as COLLISION, FAULT_FORCE_PRED as FORCE_PRED)
 F_MAX = 60.0  # sup_f_max [N]
 
 

@@ -15,7 +15,7 @@ import gen_model  # noqa: E402
 
 DATA = os.path.join(HERE, "data")
 XML = os.path.join(DATA, "two_link.xml")
-DRIVE = os.path.join(DATA, "params_drive.cc")
+DRIVE = os.path.join(DATA, "drive.cfg")
 failures = []
 
 
@@ -67,10 +67,10 @@ def main():
         txt = open(XML).read().replace(' euler="0 0 -15"', "").replace(' pos="0.05 0 0"', "")
         ok_xml = os.path.join(tmp, "ok.xml")
         open(ok_xml, "w").write(txt)
-        drive = gen_model.read_plant_source(DRIVE)
+        drive = gen_model.read_plant_drive(DRIVE)
         check(drive[0] == dict(gear_ratio=50, rotor_inertia=2e-4, viscous=1.5) and
               drive[1] == dict(gear_ratio=80, rotor_inertia=1e-4, viscous=0.25),
-              "DRIVE rows read by the macro's parameter names")
+              "drive parameters read from the plant defaults file")
         pi = gen_model.derive(ok_xml, drive, "ja", "jb")
         cb, ct = (0.2, 0.02), (0.36, 0.0)
         i2 = 0.03 + 2 * (cb[0] ** 2 + cb[1] ** 2) + 0.002 + 0.5 * ct[0] ** 2
@@ -88,7 +88,7 @@ def main():
         # plant parameter file overrides the defaults
         pf = os.path.join(tmp, "plant.cfg")
         open(pf, "w").write("# override\nj2.rotor_inertia = 2e-4\nsim.substeps = 10\n")
-        rc, out, err = run(["--mjcf", ok_xml, "--plant-source", DRIVE, "--plant-params", pf,
+        rc, out, err = run(["--mjcf", ok_xml, "--plant-defaults", DRIVE, "--plant-params", pf,
                             "--joint1", "ja", "--joint2", "jb", "--print",
                             "--out", os.path.join(tmp, "gen", "dyn_model_gen.h")])
         check(rc == 0 and "pi_e   = 1.3" in out, f"--plant-params overrides j2.rotor_inertia ({out.split(chr(10))[5] if rc == 0 else err})")
@@ -106,7 +106,7 @@ def main():
             bx = os.path.join(tmp, "bad.xml")
             open(bx, "w").write(t)
             out_h = os.path.join(tmp, "bad", "x.h")
-            rc, out, err = run(["--mjcf", bx, "--plant-source", DRIVE, "--joint1", "ja",
+            rc, out, err = run(["--mjcf", bx, "--plant-defaults", DRIVE, "--joint1", "ja",
                                 "--joint2", "jb", "--out", out_h])
             check(rc == 1 and msg in err and "bad.xml" in err and not os.path.exists(out_h),
                   f"{name}: refused ({err.strip()})")
@@ -114,11 +114,13 @@ def main():
         open(bp, "w").write("j1.viscous = lots\n")
         rc, out, err = run(["--mjcf", ok_xml, "--plant-params", bp, "--joint1", "ja", "--joint2", "jb"])
         check(rc == 1 and "bad.cfg:1" in err and "j1.viscous" in err, f"bad plant parameter refused ({err.strip()})")
-        rc, out, err = run(["--mjcf", ok_xml, "--plant-source", XML, "--joint1", "ja", "--joint2", "jb"])
-        check(rc == 1 and "DRIVE" in err, f"plant source without DRIVE refused ({err.strip()})")
+        open(bp, "w").write(open(DRIVE).read().replace("j2.viscous", "# j2.viscous"))
+        rc, out, err = run(["--mjcf", ok_xml, "--plant-defaults", bp, "--joint1", "ja", "--joint2", "jb"])
+        check(rc == 1 and "bad.cfg: no key 'j2.viscous'" in err,
+              f"plant defaults without j2.viscous refused ({err.strip()})")
     # the real plant model: accepted, B positive definite at q2 = 0 and π
     pi = gen_model.derive(os.path.join(ROOT, "sim", "models", "scara.xml"),
-                          gen_model.read_plant_source(os.path.join(ROOT, "sim", "params.cc")))
+                          gen_model.read_plant_drive(os.path.join(ROOT, "sim", "models", "plant.cfg")))
     for c2 in (1.0, -1.0):
         u = pi["l1"] * c2 * pi["pc"]
         b11, b12, b22 = pi["pa"] + pi["pb"] + 2 * u, pi["pb"] + u, pi["pb"] + pi["pe"]

@@ -18,8 +18,10 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LIMIT = 10000
-NAMES = {"idle": "idle", "approach": "approach", "track": "track", "retract": "retract",
-         "fault": "fault", "return": "return", "track_ilc": "track, ILC correcting",
+sys.path.insert(0, ROOT)
+from hil.facts import PHASE_NAMES  # noqa: E402  (firmware/facts/phases.csv; pil_link.c's rows)
+
+NAMES = {**{n: n for n in PHASE_NAMES.values()}, "track_ilc": "track, ILC correcting",
          "ilc_merge": "ILC merge (end of a repetition)", "all": "all ticks"}
 
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Tests of the controller's generators: tools/gen_params.py (parameter table) and
-tools/gen_schedule.py (gain schedule from the arm model). Bad inputs must be refused with a
+"""Tests of the controller's generators: tools/gen_params.py (parameter table),
+tools/gen_schedule.py (gain schedule from the arm model) and tools/gen_facts.py with its reader
+hil/facts.py (phases, fault codes, modes). Bad inputs must be refused with a
 message naming the file, the line/field and the value, and nothing written.
 
 Usage: test_ctl_generators.py [--junit FILE]   (make test-ctl-generators)
@@ -16,6 +17,20 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 GEN_PARAMS = os.path.join(ROOT, "tools", "gen_params.py")
 GEN_SCHED = os.path.join(ROOT, "tools", "gen_schedule.py")
 TABLE = os.path.join(ROOT, "firmware", "params", "params.csv")
+GEN_FACTS = os.path.join(ROOT, "tools", "gen_facts.py")
+sys.path.insert(0, ROOT)
+from hil import facts  # noqa: E402
+
+# The wire contract: these values are in every recorded log and on the bus. A table may grow at
+# its end; a row above may never move (docs/facts.md).
+FROZEN = {
+    "phases": ["idle", "approach", "track", "retract", "fault", "return"],
+    "faults": ["none", "force", "torque", "velocity", "workspace", "stale_enc", "stale_force",
+               "watchdog", "drive", "tare", "mode_singular", "mode_sat", "drive_off", "force_sat",
+               "enc_jump", "collision", "force_pred", "contact_lost", "return_force"],
+    "modes": ["hybrid", "compliance", "impedance", "force_regulation", "parallel", "force_tracking",
+              "passivity", "adaptive", "output_feedback", "regulator", "output_feedback_linear"],
+}
 HEADER = "name,unit,ctype,format,min,max,default,description\n"
 
 
@@ -141,7 +156,7 @@ class GenSchedule(unittest.TestCase):
             f.write("l1 = 0.33\nl2 0.33\n")
         r = run(GEN_SCHED, "--out", os.path.join(self.d, "x.h"), "--mjcf", "", "--plant-cfg", "", "--arm", arm)
         self.assertEqual(r.returncode, 1)
-        self.assertIn("arm.cfg:2: expected 'key = value'", r.stderr)
+        self.assertIn("arm.cfg:2: 'l2 0.33': expected 'key = value'", r.stderr)
         with open(arm, "w") as f:
             f.write("l1 = 0.33\nl2 = 0.33\nlink1.mass = -6\n")
         r = run(GEN_SCHED, "--out", os.path.join(self.d, "x.h"), "--mjcf", "", "--plant-cfg", "", "--arm", arm)
@@ -150,6 +165,80 @@ class GenSchedule(unittest.TestCase):
         r = run(GEN_SCHED, "--out", os.path.join(self.d, "x.h"), "--n-q2", "30")
         self.assertEqual(r.returncode, 2)
         self.assertIn("--n-q2 30: expected a power of two", r.stderr)
+
+
+class GenFacts(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.d = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_frozen_values(self):
+        for kind, names in FROZEN.items():
+            rows = facts.read_table(kind)
+            self.assertEqual([r["name"] for r in rows][:len(names)], names, kind)
+            self.assertEqual([r["value"] for r in rows], list(range(len(rows))), kind)
+        self.assertEqual((facts.PHASE_TRACK, facts.FAULT_FORCE_SAT, facts.MODE_VALUES["regulator"]),
+                         (2, 13, 9))
+
+    def refused(self, kind, body, *parts):
+        cols = ",".join(facts.TABLES[kind][0])
+        p = os.path.join(self.d, kind + ".csv")
+        with open(p, "w") as f:
+            f.write("# comment\n" + cols + "\n" + body)
+        with self.assertRaises(facts.FactsError) as cm:
+            facts.read_table(kind, p)
+        for part in (p, *parts):
+            self.assertIn(part, str(cm.exception))
+
+    def test_bad_tables(self):
+        self.refused("phases", "0,idle,x\n2,track,y\n", ":4:", "column value = 2", "expected 1")
+        self.refused("phases", "0,idle,x\n1,idle,y\n", ":4:", "column name = 'idle'", "line 3")
+        self.refused("phases", "0,Idle,x\n", ":3:", "column name = 'Idle'", "lower-case")
+        self.refused("phases", "zero,idle,x\n", ":3:", "column value = 'zero'", "an integer")
+        self.refused("phases", "0,idle\n", ":3:", "2 columns, expected 3")
+        self.refused("phases", "0,idle,\n", ":3:", "description is empty")
+        self.refused("faults", "0,none,none,kg,x\n", ":3:", "column unit = 'kg'", "'N·m'")
+        self.refused("modes", "0,hybrid,hybrid,x,0,y\n", ":3:", "column c_name = 'hybrid'", "upper-case")
+        self.refused("modes", "0,hybrid,HYBRID,x,2,y\n", ":3:", "column ch5 = '2'", "0 or 1")
+        self.refused("modes", "", "no rows")
+
+    def test_header_and_check(self):
+        out = os.path.join(self.d, "facts_gen.h")
+        r = run(GEN_FACTS, "--out", out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(out) as f:
+            h = f.read()
+        self.assertIn("CTL_PHASE_RETURN = 5,", h)
+        self.assertIn("SUP_FAULT_RETURN_FORCE = 18,", h)
+        self.assertIn("CTL_MODE_OUTPUT_FB_LIN = 10,", h)
+        prog = os.path.join(self.d, "t.c")
+        with open(prog, "w") as f:
+            f.write('#include <string.h>\n#include "facts_gen.h"\nint main(void) { return '
+                    'strcmp(ctl_phase_name(CTL_PHASE_TRACK), "track") || '
+                    'strcmp(sup_fault_text(SUP_FAULT_FORCE_SAT), "force sensor saturated") || '
+                    'strcmp(ctl_mode_name(CTL_MODE_COUNT), "?") || CTL_MODE_COUNT != 11U; }\n')
+        r = subprocess.run(["cc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-Wconversion", "-I", self.d,
+                            prog, "-o", os.path.join(self.d, "t")], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(subprocess.run([os.path.join(self.d, "t")]).returncode, 0)
+        doc = os.path.join(self.d, "f.md")
+        with open(os.path.join(ROOT, "docs", "facts.md")) as f:
+            good = f.read()
+        with open(doc, "w") as f:
+            f.write(good.replace("| 2 | `track` |", "| 2 | `trak` |"))
+        r = run(GEN_FACTS, "--check", doc)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("f.md: the generated block differs", r.stderr)
+        self.assertEqual(run(GEN_FACTS, "--update", doc).returncode, 0)
+        self.assertEqual(run(GEN_FACTS, "--check", doc).returncode, 0)
+        with open(doc, "w") as f:
+            f.write("no markers\n")
+        r = run(GEN_FACTS, "--check", doc)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("no generated block", r.stderr)
 
 
 def main(argv):

@@ -25,7 +25,7 @@ SETS = os.path.join(ROOT, "tools", "gaincheck")
 
 @pytest.fixture(scope="module")
 def arm():
-    drive = gen_model.read_plant_source(os.path.join(ROOT, "sim", "params.cc"))
+    drive = gen_model.read_plant_drive(os.path.join(ROOT, "sim", "models", "plant.cfg"))
     pi = gen_model.derive(os.path.join(ROOT, "sim", "models", "scara.xml"), drive)
     return gaincheck.Arm(pi)
 

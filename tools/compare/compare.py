@@ -31,7 +31,6 @@ import hashlib
 import json
 import math
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -44,11 +43,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, HERE)
+from hil import facts, kvfile  # noqa: E402
 from hil.runner import lcmlog, telemetry  # noqa: E402
 import scenarios as scen  # noqa: E402
 
-PHASE_APPROACH, PHASE_TRACK, PHASE_RETRACT, PHASE_FAULT = 1, 2, 3, 4
-PHASES = {0: "idle", 1: "approach", 2: "track", 3: "retract", 4: "fault", 5: "return"}
+from hil.facts import PHASE_APPROACH, PHASE_FAULT, PHASE_RETRACT, PHASE_TRACK  # noqa: E402
+from hil.facts import PHASE_NAMES as PHASES  # noqa: E402
 CMD_START, CMD_RESET = 1, 3
 CONTACT_N = 1.0  # plant-truth normal force above which the probe is in contact [N]
 IMPACT_WIN = (-300, 1000)  # ticks around the first TRACK tick (= contact) for the impact peak
@@ -72,32 +72,11 @@ truth); f_d = 20 N; t = 0 at the first tracking tick (contact detection).
 
 
 def fault_names() -> dict[int, str]:
-    with open(os.path.join(ROOT, "firmware", "core", "sup.h"), encoding="utf-8") as f:
-        txt = f.read()
-    return {int(v): n.lower() for n, v in re.findall(r"SUP_FAULT_(\w+)\s*=\s*(\d+)", txt)}
+    return dict(facts.FAULT_NAMES)
 
 
-def fault_value_text(code: int, value: int) -> str:
-    # formats of sup.h's value per fault
-    if code in (1, 9, 16, 18):  # |F|, tare bias, predicted |F|, |F| in the return
-        return f"{value / 65536:.1f} N"
-    if code == 15:  # the force rate [N/tick] Q15.16 at the 1 ms tick
-        return f"{value / 65536:.2f} kN/s"
-    if code == 17:  # distance without contact [m] Q7.24
-        return f"{value / 2 ** 24 * 1e3:.1f} mm"
-    if code in (5, 6, 7, 12):
-        return f"{value} ticks"
-    if code == 13:
-        return f"raw count {value}"
-    if code == 2:
-        return f"{value / 65536:.1f} N·m"
-    if code == 3:
-        return f"{value / 2 ** 24:.2f} rad/s"
-    if code in (4, 14):  # a joint angle / a joint's step (2^31 = π)
-        return f"{value * math.pi / 2 ** 31:.3f} rad"
-    if code in (10, 11):
-        return f"status 0x{value & 0xFFFFFFFF:X}"
-    return str(value)
+# the tripping value in its unit (firmware/facts/faults.csv)
+fault_value_text = facts.fault_value_text
 
 
 # ---- sessions --------------------------------------------------------------------------------
@@ -466,12 +445,8 @@ def replay_inputs(s: Session, path: str) -> None:
 
 
 def _param(s: Session, name: str) -> float:
-    with open(os.path.join(s.folder, "firmware.params"), encoding="utf-8") as f:
-        for line in f:
-            k, _, v = line.split("#")[0].partition("=")
-            if k.strip() == name:
-                return float(v)
-    return 0.0
+    v = kvfile.as_dict(os.path.join(s.folder, "firmware.params"), OSError, lenient=True).get(name)
+    return 0.0 if v is None else float(v)
 
 
 def count_instructions(replay: str, s: Session, work: str) -> dict:

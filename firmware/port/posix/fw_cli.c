@@ -13,19 +13,15 @@
 #include "canmsg.h"
 #include "transport.h"
 
-/* Controller modes by name, index = the firmware parameter `mode` (ctl_inputs_t.mode); the same
- * list as the scenario key controller.mode (hil/runner/scenario.py CONTROLLER_MODES).  Which
- * of them the control core implements is the core's business: it refuses the others at START. */
-static const char *const k_mode_names[] = {"hybrid",         "compliance",    "impedance",
-                                           "force_regulation", "parallel",    "force_tracking",
-                                           "passivity",      "adaptive",      "output_feedback",
-                                           "regulator",      "output_feedback_linear"};
-#define N_MODES ((int)(sizeof k_mode_names / sizeof k_mode_names[0]))
-_Static_assert(N_MODES == FW_N_MODES, "FW_N_MODES must count k_mode_names");
+/* Controller modes by name (ctl_mode_name, facts_gen.h), index = the firmware parameter `mode`
+ * (ctl_inputs_t.mode); the scenario key controller.mode takes the same names (firmware/facts/
+ * modes.csv).  Which of them the control core implements is the core's business: it refuses the
+ * others at START. */
+#define N_MODES FW_N_MODES
 
 const char *fw_mode_name(int mode)
 {
-    return mode >= 0 && mode < N_MODES ? k_mode_names[mode] : "?";
+    return mode >= 0 ? ctl_mode_name((unsigned)mode) : "?";
 }
 
 /* ---- command line ---------------------------------------------------------------------------- */
@@ -46,12 +42,10 @@ static void usage(FILE *f, const char *prog)
             "  --ilc-table FILE      ILC table file: loaded at start if it exists (a refused file\n"
             "                        is moved aside, learning starts from zero), saved after\n"
             "                        each repetition (atomic)\n"
-            "  --mode NAME           controller mode (overrides the parameter 'mode'), one of:\n"
-            "                        hybrid (default), compliance, impedance, force_regulation,\n"
-            "                        parallel, force_tracking, passivity, adaptive,\n"
-            "                        output_feedback, regulator, output_feedback_linear, or\n"
-            "                        its index 0..10; latched at each start\n"
-            "                        (idle), refused by the controller if it lacks the mode\n"
+            "  --mode NAME           controller mode (overrides the parameter 'mode'; default\n"
+            "                        hybrid), latched at each start (idle), refused by the\n"
+            "                        controller if it lacks the mode; its index or one of:\n"
+            "                        " CTL_MODE_NAMES_TEXT "\n"
             "  --telemetry-log FILE  LCM log of the per-tick telemetry (channel " FW_CH_TELEMETRY ")\n"
             "  --publish URL         also publish the telemetry live on this LCM URL (channel\n"
             "                        " FW_CH_TELEMETRY "; the log keeps every tick)\n"
@@ -134,7 +128,7 @@ static int parse_option_names(const char *prog, const char *a, const char *v, op
     } else if (strcmp(a, "--mode") == 0) {
         o->mode = -1;
         for (int m = 0; m < N_MODES; m++) {
-            if (strcmp(v, k_mode_names[m]) == 0) {
+            if (strcmp(v, fw_mode_name(m)) == 0) {
                 o->mode = m;
             }
         }
@@ -142,10 +136,8 @@ static int parse_option_names(const char *prog, const char *a, const char *v, op
             o->mode = (int)u;
         }
         if (o->mode < 0) {
-            fprintf(stderr, "%s: --mode '%s': expected one of hybrid, compliance, impedance, "
-                            "force_regulation, parallel, force_tracking, passivity, adaptive, "
-                            "output_feedback, regulator, output_feedback_linear "
-                            "(or 0..%d)\n", prog, v, N_MODES - 1);
+            fprintf(stderr, "%s: --mode '%s': expected one of " CTL_MODE_NAMES_TEXT " (or 0..%d)\n",
+                    prog, v, N_MODES - 1);
             return 2;
         }
     } else if (strcmp(a, "--telemetry-log") == 0) {

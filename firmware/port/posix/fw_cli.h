@@ -6,10 +6,11 @@
 
 #include <stdint.h>
 
+#include "facts_gen.h"
 #include "fault_inject.h"
 
 #define FW_CH_TELEMETRY "SCARA_TELEMETRY"
-#define FW_N_MODES 11
+#define FW_N_MODES ((int)CTL_MODE_COUNT) /* ctl_mode_t (firmware/facts/modes.csv) */
 
 typedef struct {
     const char *transport, *timing, *params, *ilc_table, *telemetry_log, *candump, *publish;

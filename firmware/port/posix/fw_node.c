@@ -281,24 +281,15 @@ static int write_telemetry(fw_t *n, const scara_telemetry_t *t)
 
 /* ---- the run ----------------------------------------------------------------------------------- */
 
+/* the names of ctl_phase_t and sup_fault_t (firmware/facts/, facts_gen.h) */
 static const char *phase_name(uint8_t p)
 {
-    /* the values of ctl_phase_t (ctl.h) */
-    static const char *const names[] = {"idle", "approach", "track", "retract", "fault", "return"};
-    return p < sizeof names / sizeof names[0] ? names[p] : "?";
+    return ctl_phase_name(p);
 }
 
 static const char *fault_name(uint8_t f)
 {
-    static const char *const names[] = {"none",        "force",       "torque",
-                                        "velocity",    "workspace",   "stale encoder",
-                                        "stale force", "watchdog",    "drive",
-                                        "tare",        "mode singular", "mode saturation",
-                                        "drive off",   "force sensor saturated",
-                                        "encoder jump", "collision",  "force predicted",
-                                        "contact lost",  "return force"};
-    /* the values of sup_fault_t (sup.h) */
-    return f < sizeof names / sizeof names[0] ? names[f] : "?";
+    return sup_fault_text(f);
 }
 
 /* The bring-up's end: every node is operational, but answers to an NMT start sent just before
@@ -898,9 +889,8 @@ static int configure(fw_t *n, params_t *p, ctl_config_t *cfg, const char **mode_
         *mode_from = n->o.params != NULL ? n->o.params : "default parameters";
     }
     if (mode < 0 || mode >= FW_N_MODES) {
-        fprintf(stderr, "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (hybrid, compliance, "
-                        "impedance, force_regulation, parallel, force_tracking, passivity, "
-                        "adaptive, output_feedback, regulator, output_feedback_linear)\n",
+        fprintf(stderr,
+                "scara-fc: %s: parameter 'mode' = %d: expected 0..%d (" CTL_MODE_NAMES_TEXT ")\n",
                 *mode_from, mode, FW_N_MODES - 1);
         return 2;
     }

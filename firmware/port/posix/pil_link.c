@@ -24,17 +24,22 @@ _Static_assert(PIL_LINK_MAX_RX == PIL_NODE_MAX_RX, "pil_link.h and pil_proto.h: 
 
 #define REPLY_TIMEOUT_MS 30000 /* a reply not begun within this is a dead target */
 #define HBINS 4096U            /* histogram of SysTick counts per step */
-/* rows of the statistics: the six phases, then tracking with a non-zero ILC correction, the
- * ticks while the end of a repetition is merged, all */
-#define ROW_ILC 6U
-#define ROW_MERGE 7U
-#define ROW_ALL 8U
-#define NROWS 9U
-static const char *const k_row_names[NROWS] = {
-    "idle",      "approach", "track", "retract", "fault", "return", "track, ILC correcting",
-    "ILC merge", "all"};
-static const char *const k_row_keys[NROWS] = {
-    "idle", "approach", "track", "retract", "fault", "return", "track_ilc", "ilc_merge", "all"};
+/* rows of the statistics: the phases (ctl_phase_name, facts_gen.h), then tracking with a non-zero
+ * ILC correction, the ticks while the end of a repetition is merged, all */
+#define ROW_ILC CTL_PHASE_COUNT
+#define ROW_MERGE (CTL_PHASE_COUNT + 1U)
+#define ROW_ALL (CTL_PHASE_COUNT + 2U)
+#define NROWS (CTL_PHASE_COUNT + 3U)
+static const char *const k_extra_names[3] = {"track, ILC correcting", "ILC merge", "all"};
+static const char *const k_extra_keys[3] = {"track_ilc", "ilc_merge", "all"};
+static const char *row_name(unsigned i)
+{
+    return i < CTL_PHASE_COUNT ? ctl_phase_name(i) : k_extra_names[i - CTL_PHASE_COUNT];
+}
+static const char *row_key(unsigned i)
+{
+    return i < CTL_PHASE_COUNT ? ctl_phase_name(i) : k_extra_keys[i - CTL_PHASE_COUNT];
+}
 
 typedef struct {
     uint64_t n, sum, worst, worst_tick;
@@ -272,7 +277,7 @@ pil_link_t *pil_open(const char *cmd, const params_t *p, char *err, size_t errle
 static void count_step(pil_link_t *l, uint32_t tick, const ctl_outputs_t *out, uint32_t counts,
                        uint8_t merging)
 {
-    const unsigned ph = out->phase < 6u ? out->phase : 4u;
+    const unsigned ph = out->phase < CTL_PHASE_COUNT ? out->phase : (unsigned)CTL_PHASE_FAULT;
     const unsigned rows[4] = {
         ph, ROW_ALL, (out->phase == CTL_PHASE_TRACK && out->tm.fn_ilc != 0) ? ROW_ILC : NROWS,
         merging ? ROW_MERGE : NROWS};
@@ -453,7 +458,7 @@ int pil_close(pil_link_t *l, FILE *f, const char *json_path, uint32_t tick_us)
             fprintf(f,
                     "scara-fc: PIL:   %-22s steps %7" PRIu64 "  worst %6" PRIu64 " (tick %" PRIu64
                     ")  p99 %6" PRIu64 "  median %6" PRIu64 "  mean %6.0f\n",
-                    k_row_names[i], r->n, r->worst * ipc, r->worst_tick, pct(r, 99) * ipc,
+                    row_name(i), r->n, r->worst * ipc, r->worst_tick, pct(r, 99) * ipc,
                     pct(r, 50) * ipc, (double)r->sum * (double)ipc / (double)r->n);
         }
         fflush(f);
@@ -485,7 +490,7 @@ int pil_close(pil_link_t *l, FILE *f, const char *json_path, uint32_t tick_us)
                         "%s\n    \"%s\": {\"steps\": %" PRIu64 ", \"worst\": %" PRIu64
                         ", \"worst_tick\": %" PRIu64 ", \"p99\": %" PRIu64 ", \"median\": %" PRIu64
                         ", \"mean\": %.1f}",
-                        first ? "" : ",", k_row_keys[i], r->n, r->worst * ipc, r->worst_tick,
+                        first ? "" : ",", row_key(i), r->n, r->worst * ipc, r->worst_tick,
                         pct(r, 99) * ipc, pct(r, 50) * ipc,
                         (double)r->sum * (double)ipc / (double)r->n);
                 first = 0;

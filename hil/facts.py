@@ -1,0 +1,164 @@
+"""facts — the controller's enumerated facts, read from their one definition (firmware/facts/).
+
+    from hil import facts
+    facts.PHASE_TRACK                 # 2
+    facts.PHASE_NAMES[2]              # "track"
+    facts.FAULT_NAMES[13]             # "force_sat"  (SUP_FAULT_FORCE_SAT)
+    facts.FAULT_TEXT[13]              # "force sensor saturated" (what scara-fc prints)
+    facts.CONTROLLER_MODES            # ("hybrid", "compliance", ...): index = mode number
+    facts.fault_value_text(1, 65536)  # "1.0 N"
+
+The tables are firmware/facts/phases.csv, faults.csv, modes.csv (docs/facts.md). This module
+reads them when it is imported, so Python never holds a copy that can go stale; the C header
+($(BUILD)/gen/facts_gen.h) and the tables in docs/facts.md and hil/lcm/telemetry_t.lcm are
+generated from the same reading (tools/gen_facts.py). Standard library only (the generator runs
+at build time before any virtualenv exists).
+
+A bad table gets FactsError naming the file, the line, the column and the value.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import re
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FACTS_DIR = os.path.join(ROOT, "firmware", "facts")
+
+# table -> (columns, C enumerator prefix, the column that names the C enumerator)
+TABLES = {
+    "phases": (("value", "name", "description"), "CTL_PHASE_", "name"),
+    "faults": (("value", "name", "text", "unit", "description"), "SUP_FAULT_", "name"),
+    "modes": (("value", "name", "c_name", "book", "ch5", "description"), "CTL_MODE_", "c_name"),
+}
+# the formats of a fault's tripping value (faults.csv column unit)
+FAULT_UNITS = {"": "", "N": "[N] Q15.16", "N·m": "[N·m] Q15.16", "rad/s": "[rad/s] Q7.24",
+               "rad": "signed binary angle, 2^31 = π", "m": "[m] Q7.24", "N/tick": "[N/tick] Q15.16",
+               "status": "MODE_ST_* bits", "ticks": "ticks", "count": "a raw count"}
+_NAME = re.compile(r"[a-z][a-z0-9_]*")
+_CNAME = re.compile(r"[A-Z][A-Z0-9_]*")
+
+
+class FactsError(Exception):
+    pass
+
+
+def read_table(kind: str, path: str | None = None) -> list[dict]:
+    """The rows of one table, checked: values 0, 1, 2, … in order (they are on the wire and in
+    logs: a gap or a renumbering is refused), names unique and C-identifier-shaped."""
+    if kind not in TABLES:
+        raise FactsError(f"unknown facts table '{kind}' (known: {', '.join(TABLES)})")
+    columns, _, cname_col = TABLES[kind]
+    path = path or os.path.join(FACTS_DIR, kind + ".csv")
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.readlines()
+    except OSError as e:
+        raise FactsError(f"{path}: {e.strerror}")
+    rows, header, seen = [], None, {}
+    for lineno, line in enumerate(lines, 1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cells = next(csv.reader(io.StringIO(line)))
+        where = f"{path}:{lineno}"
+        if header is None:
+            if tuple(cells) != columns:
+                raise FactsError(f"{where}: header {','.join(cells)}: expected {','.join(columns)}")
+            header = cells
+            continue
+        if len(cells) != len(columns):
+            raise FactsError(f"{where}: {len(cells)} columns, expected {len(columns)} "
+                             f"({','.join(columns)})")
+        row = dict(zip(columns, (c.strip() for c in cells)))
+        try:
+            row["value"] = int(row["value"], 10)
+        except ValueError:
+            raise FactsError(f"{where}: column value = '{row['value']}': expected an integer")
+        if row["value"] != len(rows):
+            raise FactsError(f"{where}: column value = {row['value']}: expected {len(rows)} "
+                             f"(values are 0, 1, 2, … in order; they are on the wire: never renumber)")
+        if row["value"] > 255:
+            raise FactsError(f"{where}: column value = {row['value']}: expected at most 255 (one byte)")
+        if not _NAME.fullmatch(row["name"]):
+            raise FactsError(f"{where}: column name = '{row['name']}': expected lower-case "
+                             f"letters, digits and _")
+        if cname_col != "name" and not _CNAME.fullmatch(row[cname_col]):
+            raise FactsError(f"{where}: column {cname_col} = '{row[cname_col]}': expected "
+                             f"upper-case letters, digits and _")
+        for col in {"name", cname_col}:
+            key = (col, row[col])
+            if key in seen:
+                raise FactsError(f"{where}: column {col} = '{row[col]}': already defined at line "
+                                 f"{seen[key]}")
+            seen[key] = lineno
+        if kind == "faults" and row["unit"] not in FAULT_UNITS:
+            raise FactsError(f"{where}: column unit = '{row['unit']}': expected one of "
+                             f"{', '.join(repr(u) for u in FAULT_UNITS)}")
+        if kind == "modes":
+            if row["ch5"] not in ("0", "1"):
+                raise FactsError(f"{where}: column ch5 = '{row['ch5']}': expected 0 or 1")
+            row["ch5"] = row["ch5"] == "1"
+        if not row["description"]:
+            raise FactsError(f"{where}: column description is empty")
+        rows.append(row)
+    if header is None or not rows:
+        raise FactsError(f"{path}: no rows (expected the header {','.join(columns)} and one row "
+                         f"per value)")
+    return rows
+
+
+def c_enumerator(kind: str, row: dict) -> str:
+    _, prefix, col = TABLES[kind]
+    return prefix + row[col].upper()
+
+
+PHASES_TABLE = read_table("phases")
+FAULTS_TABLE = read_table("faults")
+MODES_TABLE = read_table("modes")
+
+# phases: PHASE_IDLE = 0 … and their names
+PHASE_NAMES = {r["value"]: r["name"] for r in PHASES_TABLE}
+PHASE_VALUES = {r["name"]: r["value"] for r in PHASES_TABLE}
+globals().update({"PHASE_" + r["name"].upper(): r["value"] for r in PHASES_TABLE})
+PHASE_IDLE: int
+PHASE_APPROACH: int
+PHASE_TRACK: int
+PHASE_RETRACT: int
+PHASE_FAULT: int
+PHASE_RETURN: int
+
+# faults: FAULT_FORCE = 1 …, the C name in lower case, the text scara-fc prints, the unit
+FAULT_NAMES = {r["value"]: r["name"] for r in FAULTS_TABLE}
+FAULT_TEXT = {r["value"]: r["text"] for r in FAULTS_TABLE}
+FAULT_UNIT = {r["value"]: r["unit"] for r in FAULTS_TABLE}
+FAULT_VALUES = {r["name"]: r["value"] for r in FAULTS_TABLE}
+globals().update({"FAULT_" + r["name"].upper(): r["value"] for r in FAULTS_TABLE})
+
+# modes: index = the firmware parameter `mode`
+CONTROLLER_MODES = tuple(r["name"] for r in MODES_TABLE)
+CH5_MODES = tuple(r["name"] for r in MODES_TABLE if r["ch5"])
+MODE_VALUES = {r["name"]: r["value"] for r in MODES_TABLE}
+
+
+def fault_value_text(code: int, value: int) -> str:
+    """A fault's tripping value in its unit (faults.csv), e.g. '12.3 N'."""
+    unit = FAULT_UNIT.get(code, "")
+    if unit in ("N", "N·m"):
+        return f"{value / 65536:.1f} {unit}"
+    if unit == "N/tick":  # at the 1 ms tick
+        return f"{value / 65536:.2f} kN/s"
+    if unit == "rad/s":
+        return f"{value / 2 ** 24:.2f} rad/s"
+    if unit == "rad":
+        return f"{value * math.pi / 2 ** 31:.3f} rad"
+    if unit == "m":
+        return f"{value / 2 ** 24 * 1e3:.1f} mm"
+    if unit == "ticks":
+        return f"{value} ticks"
+    if unit == "count":
+        return f"raw count {value}"
+    if unit == "status":
+        return f"status 0x{value & 0xFFFFFFFF:X}"
+    return str(value)
