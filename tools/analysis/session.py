@@ -2,9 +2,9 @@
 tools.analysis (formerly the lab scripts of tools/tuning, docs/tuning.md)."""
 import numpy as np
 
+from hil.facts import PHASE_TRACK as TRACK  # ctl_phase_t: tracking (firmware/facts/phases.csv)
 from hil.runner import export, ilcfloor, metrics
 
-TRACK = 2  # ctl_phase_t: tracking
 BANDS = [(0, .25), (.25, 1), (1, 3), (3, 10), (10, 30), (30, 100), (100, 500)]  # [Hz]
 nearest = ilcfloor.nearest  # one copy: hil/runner/ilcfloor.py
 
