@@ -40,6 +40,14 @@ class TableError(Exception):
     pass
 
 
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+try:
+    from hil.facts import CONTROLLER_MODES as MODES  # noqa: E402  (the `mode` parameter's range)
+except Exception as e:  # a bad facts table: its own message (file, line, column)
+    print(f"gen_params: {e}", file=sys.stderr)
+    sys.exit(1)
+
+
 def to_fixed(fmt, text, where):
     """Physical value (text) -> stored int32, exactly as the C loader does it."""
     kind, frac = FORMATS[fmt]
@@ -107,6 +115,9 @@ def read_table(path):
             raise TableError(f"{where}: a bool has min 0 and max 1")
         if '"' in r["description"] or "\\" in r["description"]:
             raise TableError(f"{where}: column description: no quotes or backslashes, please")
+        if r["name"] == "mode" and r["max_fix"] != len(MODES) - 1:
+            raise TableError(f"{where}: column max: '{r['max']}', expected {len(MODES) - 1}, the last "
+                             f"controller mode of firmware/facts/modes.csv")
         r["line"] = lineno
         rows.append(r)
     if not rows:

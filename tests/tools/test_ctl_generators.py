@@ -61,6 +61,10 @@ class GenParams(unittest.TestCase):
             self.assertIn(s, r.stderr)
         self.assertFalse(os.path.exists(os.path.join(out, "params_gen.h")))
 
+    def test_mode_range_is_the_modes_table(self):
+        self.refused("mode,-,int32,int,0,9,0,the control law\n", "t.csv:3", "column max: '9'",
+                     "expected 10", "firmware/facts/modes.csv")
+
     def test_real_table_generates(self):
         out = os.path.join(self.d, "gen")
         r = run(GEN_PARAMS, TABLE, "--out-dir", out)
