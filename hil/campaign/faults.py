@@ -35,16 +35,14 @@ import time
 
 import numpy as np
 
+from hil import facts
 from hil.runner import lcmlog, telemetry
 from hil.runner.params import ROOT
 
 SUITE = ("A", "B", "C", "D", "E", "F")
 F_MAX = 60.0  # sup_f_max [N]
-TRACK, FAULT = 2, 4  # ctl_phase_t
-CODES = {1: "FORCE", 2: "TORQUE", 3: "VELOCITY", 4: "WORKSPACE", 5: "STALE_ENC", 6: "STALE_FORCE",
-         7: "WATCHDOG", 8: "DRIVE", 9: "TARE", 10: "MODE_SINGULAR", 11: "MODE_SAT", 12: "DRIVE_OFF",
-         13: "FORCE_SAT", 14: "ENC_JUMP", 15: "COLLISION", 16: "FORCE_PRED", 17: "CONTACT_LOST",
-         18: "RETURN_FORCE"}  # firmware/core/sup.h
+TRACK, FAULT = facts.PHASE_TRACK, facts.PHASE_FAULT  # ctl_phase_t (firmware/facts/phases.csv)
+CODES = {v: n.upper() for v, n in facts.FAULT_NAMES.items() if v}  # sup_fault_t (faults.csv)
 # the cyclic frames (docs/bus.md); SYNC has no CRC (no corrupt_crc)
 FRAMES = ("SYNC", "Drive_Command", "Drive1_Feedback", "Drive2_Feedback", "FT_Data")
 BURST = 30  # frames of a bus-fault burst (the 30 lost Drive_Command frames)
