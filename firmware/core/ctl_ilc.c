@@ -45,9 +45,19 @@ bool ctl_ilc_committing(const ctl_config_t *cfg, const ctl_state_t *st)
                                                            : ilc_committing(&st->ilc);
 }
 
-/* End of a tracking run: start merging it into the tables (spread over the next ticks). */
+/* End of a tracking run: start merging it into the tables (spread over the next ticks, from
+ * the end of its return: ctl_ilc_commit). A fault before then (in the retract or the return:
+ * the run is not open any more) discards the run whose merge is pending. */
 void ctl_ilc_end_run(const ctl_config_t *cfg, ctl_state_t *st, bool faulted)
 {
+    if (cfg->ilc_enable && !st->ilc_run_open && faulted) {
+        if (cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
+            (void)ilc_path_end_discard(&st->ilc_path);
+        } else {
+            (void)ilc_end_discard(&st->ilc);
+        }
+        return;
+    }
     if (!cfg->ilc_enable || !st->ilc_run_open) {
         return;
     }
@@ -59,10 +69,15 @@ void ctl_ilc_end_run(const ctl_config_t *cfg, ctl_state_t *st, bool faulted)
     (void)ilc_end_repetition_begin(&cfg->ilc, &st->ilc, faulted);
 }
 
-/* The end of the last run is merged a few slots per tick, in any phase (after the actuation:
- * the merge is the tick's slack, never in the way of the duty). */
+/* The end of the last run is merged a few slots per tick (after the actuation: the merge is
+ * the tick's slack, never in the way of the duty), in any phase but the retract and the return:
+ * a run is learned only once its return has ended without a fault (a fault there discards it,
+ * ctl_ilc_end_run; the stored corrections are untouched until then). */
 void ctl_ilc_commit(const ctl_config_t *cfg, ctl_state_t *st)
 {
+    if (st->phase == CTL_PHASE_RETRACT || st->phase == CTL_PHASE_RETURN) {
+        return;
+    }
     if (cfg->ilc_enable && cfg->ilc_index == (uint8_t)CTL_ILC_INDEX_PATH) {
         if (ilc_path_committing(&st->ilc_path)) {
             (void)ilc_path_commit_step(&cfg->ilc_path, &st->ilc_path, cfg->ilc_path_commit);

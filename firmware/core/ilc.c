@@ -477,6 +477,21 @@ bool ilc_commit_step(const ilc_config_t *cfg, ilc_state_t *st, uint32_t max_slot
     return st->commit_phase == 0u;
 }
 
+ilc_status_t ilc_end_discard(ilc_state_t *st)
+{
+    if (st == NULL) {
+        return ILC_ERR_NULL;
+    }
+    if (st->commit_phase == 0u || st->commit_faulted) {
+        return ILC_OK;
+    }
+    if (st->commit_phase != 1u || st->commit_cursor != 0u) {
+        return ILC_ERR_BUSY; /* slots already merged: too late */
+    }
+    st->commit_faulted = true;
+    return ILC_OK;
+}
+
 bool ilc_committing(const ilc_state_t *st)
 {
     return st != NULL && st->commit_phase != 0u;

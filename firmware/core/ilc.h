@@ -328,6 +328,10 @@ ilc_status_t ilc_end_repetition(const ilc_config_t *cfg, ilc_state_t *st, bool f
 ilc_status_t ilc_end_repetition_begin(const ilc_config_t *cfg, ilc_state_t *st, bool faulted);
 bool ilc_commit_step(const ilc_config_t *cfg, ilc_state_t *st, uint32_t max_slots);
 bool ilc_committing(const ilc_state_t *st);
+/* ilc_end_discard: a repetition ended (ilc_end_repetition_begin) whose merge has not yet
+ * stepped turns out faulted: merge nothing of it. ILC_OK also when nothing is pending;
+ * ILC_ERR_BUSY once ilc_commit_step has run. */
+ilc_status_t ilc_end_discard(ilc_state_t *st);
 
 /* ---- store access (persistence, tests, telemetry) ------------------------------------------- */
 

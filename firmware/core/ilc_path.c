@@ -319,6 +319,23 @@ bool ilc_path_commit_step(const ilc_path_config_t *cfg, ilc_path_state_t *st, ui
     return st->commit_phase == 0u;
 }
 
+ilc_status_t ilc_path_end_discard(ilc_path_state_t *st)
+{
+    if (st == NULL) {
+        return ILC_ERR_NULL;
+    }
+    if (st->commit_phase == 0u || st->commit_faulted) {
+        return ILC_OK; /* nothing pending, or already discarded */
+    }
+    if (st->commit_phase != 1u || st->commit_cursor != 0u) {
+        return ILC_ERR_BUSY; /* pass 1 has begun: the repeatability memory has changed */
+    }
+    st->commit_faulted = true;
+    st->n_cells = st->n_committed; /* the cells it laid are dropped */
+    st->commit_phase = 3u;
+    return ILC_OK;
+}
+
 bool ilc_path_committing(const ilc_path_state_t *st)
 {
     return st != NULL && st->commit_phase != 0u;

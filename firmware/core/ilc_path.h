@@ -202,6 +202,11 @@ ilc_status_t ilc_path_end_begin(const ilc_path_config_t *cfg, ilc_path_state_t *
  */
 bool ilc_path_commit_step(const ilc_path_config_t *cfg, ilc_path_state_t *st, uint32_t max_cells);
 bool ilc_path_committing(const ilc_path_state_t *st);
+/* ilc_path_end_discard: the repetition whose commit has begun (ilc_path_end_begin) but not yet
+ * stepped turns out faulted (a fault in its retract or return): discard it as if it had been
+ * ended faulted. ILC_OK also when nothing is pending; ILC_ERR_BUSY once a commit step has run
+ * (the table is changing: too late). */
+ilc_status_t ilc_path_end_discard(ilc_path_state_t *st);
 
 /* The whole end of a repetition at once (tests, host tools). */
 ilc_status_t ilc_path_end_repetition(const ilc_path_config_t *cfg, ilc_path_state_t *st,

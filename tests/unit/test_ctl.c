@@ -791,6 +791,92 @@ static double ilc_two_runs(int enable)
     return second;
 }
 
+/* A faulted repetition teaches nothing, its return included (issue 18): run 1 tracks 2 N below
+ * the set-point and is learned (the table changes); run 2 does the same, and in its return a
+ * contact (20 N > sup_ret_f_max) trips RETURN_FORCE. The commit waits for the end of the return,
+ * so the fault discards run 2: the committed table (every cell's point, correction and
+ * repeatability memory; the paper's slots) is bit-identical to the one before run 2, on both
+ * indexes. With return_fault = 0 run 2 is learned and the table changes (the check can fail).
+ * Returns whether the table after run 2 equals the one before it. */
+static int ilc_return_fault_run(uint8_t index, int return_fault)
+{
+    params_t p;
+    params_defaults(&p);
+    p.ilc_enable = 1;
+    p.ilc_index = index;
+    rig_init(&R, &p);
+    static ilc_path_cell_t cells[ILC_PATH_CELLS];
+    static ilc_slot_t slots[ILC_SLOTS];
+    uint32_t n_before = 0U;
+    const double q0[2] = {R.q[0], R.q[1]};
+    for (int run = 0; run < 2; run++) {
+        glide_to(q0[0], q0[1]);
+        set_force_dir(0, 0);
+        steps(100);
+        if (run == 1) {
+            assert_false(ctl_ilc_committing(&R.cfg, &R.st));
+            n_before = R.st.ilc_path.n_committed;
+            memcpy(cells, R.st.ilc_path.cell, sizeof cells);
+            memcpy(slots, R.st.ilc.slot, sizeof slots);
+        }
+        to_track();
+        set_force_dir(18.0, 0.0);
+        for (int k = 0; k < 1000; k++) {
+            if (index == CTL_ILC_INDEX_PATH) {
+                move_tip(0, -0.00002, 1);
+            } else {
+                step(CTL_CMD_NONE);
+            }
+        }
+        assert_int_equal(R.out.phase, CTL_PHASE_TRACK);
+        step(CTL_CMD_STOP);
+        set_force_dir(0, 0);
+        retract_until_return();
+        assert_int_equal(R.out.phase, CTL_PHASE_RETURN);
+        if (run == 1 && return_fault) {
+            /* the contact rises at 50 N/s (below the collision rate) to 12 N */
+            for (int k = 0; k < 240 && R.out.fault == SUP_FAULT_NONE; k++) {
+                set_force_dir(0.05 * (k + 1), 0.0);
+                step(CTL_CMD_NONE);
+            }
+            assert_int_equal(R.out.fault, SUP_FAULT_RETURN_FORCE);
+            assert_int_equal(R.out.drive_enable, 0);
+            set_force_dir(0, 0);
+        } else {
+            follow_return(100000);
+            assert_int_equal(R.out.phase, CTL_PHASE_IDLE);
+        }
+        for (int k = 0; k < 5000 && ctl_ilc_committing(&R.cfg, &R.st); k++) {
+            step(CTL_CMD_NONE);
+        }
+        assert_false(ctl_ilc_committing(&R.cfg, &R.st));
+    }
+    if (index == CTL_ILC_INDEX_PATH) {
+        assert_true(n_before > 0U);
+        assert_int_equal(R.st.ilc_path.reps_learned, return_fault ? 1 : 2);
+        assert_int_equal(R.st.ilc_path.reps_faulted, return_fault ? 1 : 0);
+        return R.st.ilc_path.n_committed == n_before &&
+               memcmp(cells, R.st.ilc_path.cell, n_before * sizeof cells[0]) == 0;
+    }
+    assert_int_equal(R.st.ilc.reps_learned, return_fault ? 1 : 2);
+    assert_int_equal(R.st.ilc.reps_faulted, return_fault ? 1 : 0);
+    return memcmp(slots, R.st.ilc.slot, sizeof slots) == 0;
+}
+
+static void ilc_return_fault_teaches_nothing(void **state)
+{
+    (void)state;
+    for (uint8_t index = 0; index < 2U; index++) {
+        const int same_faulted = ilc_return_fault_run(index, 1);
+        const int same_clean = ilc_return_fault_run(index, 0);
+        print_message("ilc_index %u: table after a RETURN_FORCE in run 2's return %s; after a "
+                      "clean run 2 %s\n", (unsigned)index, same_faulted ? "unchanged" : "CHANGED",
+                      same_clean ? "unchanged" : "changed");
+        assert_true(same_faulted);
+        assert_false(same_clean);
+    }
+}
+
 /* Lost drive commands (issue 18): a drive commanded on that reports Enabled = 0 is tolerated
  * for sup_drive_off_ticks fresh samples (2), the next one trips DRIVE_OFF with zero duty and the
  * drives off in that tick; a missing sample neither counts nor clears; not-enabled reports
@@ -1252,6 +1338,7 @@ int main(void)
         cmocka_unit_test(drive_off),
         cmocka_unit_test(ilc_drive_off_teaches_nothing),
         cmocka_unit_test(ilc_learns_fresh_samples_only),
+        cmocka_unit_test(ilc_return_fault_teaches_nothing),
         cmocka_unit_test(config_checks),
         cmocka_unit_test(book_modes),
         cmocka_unit_test(retract_return_idle),
