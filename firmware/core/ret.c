@@ -25,24 +25,49 @@ void ret_path_start(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2],
     st->step = cfg->step;
     st->skipped = 0U;
     st->halvings = 0U;
+    st->compact = 0U;
     st->done = false;
     st->v = 0;
     st->u = 0;
     st->done_ticks = 0U;
 }
 
-/* Keep waypoints 0, 2, 4, …, RET_PATH_MAX − 2 and the newest; double the step. */
-static void halve(ret_state_t *st)
+/*
+ * The halving: keep waypoints 0, 2, 4, …, RET_PATH_MAX − 2 and the newest; double the step.
+ * It is spread over the ticks that follow (a copy of 127 waypoints in one tick was the worst
+ * tick of the PIL bench): halve_start makes the path what the one-shot halving made, except
+ * that pt[1 .. half − 1] and pt[half] are not yet in place; halve_work moves RET_HALVE_CHUNK of
+ * them a call, in increasing order (pt[k] = pt[2k]: a source is never overwritten before it is
+ * read), and lays the kept newest at pt[half] last (pt[half] is the source of pt[half / 2]).
+ * pt[half + 1 ..] (the waypoints laid after the halving) and the step are final at once, so
+ * ret_record reads only final waypoints; a waypoint laid on a slot still to be read (pt[n] with
+ * n / 2 ≥ the next k) first moves up to it; ret_begin and a second halving finish it all.
+ */
+static void halve_start(ret_state_t *st)
 {
     const uint32_t half = RET_PATH_MAX / 2U;
-    const ret_point_t newest = st->pt[RET_PATH_MAX - 1U];
-    for (size_t k = 1U; k < half; k++) {
-        st->pt[k] = st->pt[(size_t)2U * k];
-    }
-    st->pt[half] = newest;
+    st->compact_newest = st->pt[RET_PATH_MAX - 1U];
+    st->compact = 1U;
     st->n = half + 1U;
     st->step = (st->step > INT32_MAX / 2) ? INT32_MAX : 2 * st->step;
     st->halvings++;
+}
+
+static void halve_work(ret_state_t *st, uint32_t chunk)
+{
+    const uint32_t half = RET_PATH_MAX / 2U;
+    if (st->compact == 0U) {
+        return;
+    }
+    uint32_t k = st->compact;
+    for (uint32_t m = 0U; m < chunk && k < half; m++, k++) {
+        st->pt[k] = st->pt[(size_t)2U * k];
+    }
+    if (k >= half) {
+        st->pt[half] = st->compact_newest;
+        k = 0U;
+    }
+    st->compact = k;
 }
 
 bool ret_record(const ret_config_t *cfg, ret_state_t *st, q24_t x, q24_t y, q30_t cn, q30_t sn)
@@ -50,6 +75,7 @@ bool ret_record(const ret_config_t *cfg, ret_state_t *st, q24_t x, q24_t y, q30_
     if (st->n == 0U) {
         return false; /* no start pose: nothing to return to */
     }
+    halve_work(st, RET_HALVE_CHUNK);
     const q24_t ox = fix_sub_sat(x, fix_mul(cfg->clear, cn, 30U));
     const q24_t oy = fix_sub_sat(y, fix_mul(cfg->clear, sn, 30U));
     const ret_point_t *last = &st->pt[st->n - 1U];
@@ -73,7 +99,12 @@ bool ret_record(const ret_config_t *cfg, ret_state_t *st, q24_t x, q24_t y, q30_
     }
     const q24_t s = fix_add_sat(last->s, fix_hypot(dx, dy));
     if (st->n >= RET_PATH_MAX) {
-        halve(st);
+        halve_work(st, RET_PATH_MAX); /* a halving still pending (not reached: 127 waypoints) */
+        halve_start(st);
+    }
+    if (st->compact != 0U && st->n / 2U >= st->compact) {
+        /* pt[n] is a pending halving's source (pt[n / 2] = pt[n]): move up to it first */
+        halve_work(st, st->n / 2U + 1U - st->compact);
     }
     ret_point_t *p = &st->pt[st->n];
     p->q[0] = q1;
@@ -105,6 +136,7 @@ void ret_begin(const ret_config_t *cfg, ret_state_t *st, const bang_t q[2], q24_
     st->done_ticks = 0U;
     st->v = 0;
     st->u = 0;
+    halve_work(st, RET_PATH_MAX); /* a pending halving, finished */
     if (st->n == 0U) {
         /* never started: hold the pose */
         set_origin(st, q, x, y);

@@ -12,7 +12,8 @@
  * points within `clear` of its start are not laid (their offset lies behind the start pose).
  * The buffer holds RET_PATH_MAX waypoints; when full every other one is dropped (the start
  * pose and the newest are kept) and the step doubles: the whole path is always kept, bounded,
- * no heap.
+ * no heap. The thinning's copies are spread over the following ret_record calls,
+ * RET_HALVE_CHUNK waypoints a call, and finished at once by ret_begin (ret.c).
  *
  * The return (ret_begin at the RETURN phase's first tick, then ret_ref each tick): after the
  * retract (which leaves along −n by ret_dist ≥ clear) the reference runs from the arm's pose to
@@ -48,6 +49,7 @@
 #include "kin.h"
 
 #define RET_PATH_MAX 256u /* waypoints (20 bytes each) */
+#define RET_HALVE_CHUNK 8u /* waypoints the pending halving moves per ret_record (ret.c) */
 
 typedef struct {
     q24_t clear;      /* offset outward from the traced path [m] */
@@ -74,6 +76,8 @@ typedef struct {
     q24_t step;                   /* current recording step [m] */
     uint32_t skipped;             /* offset points out of reach / the workspace, not laid */
     uint32_t halvings;            /* times the buffer was thinned */
+    uint32_t compact;             /* the pending halving's next pt[k] = pt[2k] (0: none) */
+    ret_point_t compact_newest;   /* the newest waypoint before it, for pt[RET_PATH_MAX / 2] */
     /* the return */
     bang_t from_q[2];    /* start of the current segment */
     int32_t seg_dq[2];   /* its joint travel, signed binary angle */

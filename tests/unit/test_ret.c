@@ -301,6 +301,104 @@ static void many_laps_thinned(void **state)
     assert_true(worst >= 0.5 * fixconv_from_q24(G.cfg.clear));
 }
 
+
+/* The one-shot halving ret.c did before its copies were spread over ticks (kept here as the
+ * reference): keep 0, 2, …, RET_PATH_MAX − 2 and the newest. */
+typedef struct {
+    ret_point_t pt[RET_PATH_MAX];
+    uint32_t n;
+} model_t;
+
+static void model_add(model_t *m, const ret_point_t *p)
+{
+    if (m->n >= RET_PATH_MAX) {
+        const ret_point_t newest = m->pt[RET_PATH_MAX - 1U];
+        for (uint32_t k = 1U; k < RET_PATH_MAX / 2U; k++) {
+            m->pt[k] = m->pt[2U * k];
+        }
+        m->pt[RET_PATH_MAX / 2U] = newest;
+        m->n = RET_PATH_MAX / 2U + 1U;
+    }
+    m->pt[m->n++] = *p;
+}
+
+static void assert_point(const ret_point_t *a, const ret_point_t *b, uint32_t i)
+{
+    if (memcmp(a, b, sizeof *a) != 0) {
+        fail_msg("waypoint %u differs from the one-shot halving's: x %d / %d, y %d / %d, s %d / %d",
+                 (unsigned)i, (int)a->x, (int)b->x, (int)a->y, (int)b->y, (int)a->s, (int)b->s);
+    }
+}
+
+static uint64_t rng_state;
+static double urand(void)
+{
+    rng_state = rng_state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (double)(rng_state >> 11) / 9007199254740992.0;
+}
+
+/* random paths (laps of a wobbling circle, random normals, random lengths so that ret_begin
+ * falls before, during and after a pending halving): the incremental halving's buffer equals
+ * the one-shot halving's point for point, after every call where it is final and all of it
+ * after ret_begin */
+static void halving_incremental_same_points(void **state)
+{
+    (void)state;
+    rig_init();
+    static model_t m;
+    unsigned pending_begins = 0U;
+    for (unsigned seed = 1U; seed <= 40U; seed++) {
+        rng_state = seed;
+        double x0, y0, px, py;
+        ball_at(&DISK, PI - 0.3, &x0, &y0);
+        (void)dist(&DISK, x0, y0, &px, &py);
+        double q0[2];
+        assert_int_equal(ctl_ref_ik(G.l1, G.l2, x0, y0, G.elbow, &q0[0], &q0[1]), 0);
+        const bang_t hq[2] = {bng(q0[0]), bng(q0[1])};
+        ret_path_start(&G.cfg, &G.st, hq, fixconv_q24(x0), fixconv_q24(y0));
+        memset(&m, 0, sizeof m);
+        model_add(&m, &G.st.pt[0]);
+        const unsigned calls = 2000U + (unsigned)(urand() * 120000.0);
+        const double r0 = 0.005 + 0.02 * urand();
+        const double dt = 0.0005 + 0.02 * urand(); /* waypoints every call or every few */
+        double t = 0.0;
+        for (unsigned c = 0; c < calls; c++) {
+            if (seed % 2U == 0U && G.st.compact != 0U && G.st.halvings >= 1U + seed % 3U &&
+                urand() < 0.2) {
+                break; /* ret_begin with the halving pending */
+            }
+            t += urand() * dt;
+            const double r = r0 * (1.0 + 0.3 * sin(7.0 * t) * urand());
+            const double x = x0 + r * (cos(t) - 1.0), y = y0 + r * sin(t);
+            const double th = urand() * 2.0 * PI;
+            if (ret_record(&G.cfg, &G.st, fixconv_q24(x), fixconv_q24(y),
+                           (q30_t)llround(cos(th) * 1073741824.0),
+                           (q30_t)llround(sin(th) * 1073741824.0))) {
+                model_add(&m, &G.st.pt[G.st.n - 1U]);
+            }
+            assert_int_equal(G.st.n, m.n);
+            for (uint32_t i = 0; i < m.n; i++) {
+                const bool moving = G.st.compact != 0U && i >= G.st.compact && i <= RET_PATH_MAX / 2U;
+                if (!moving) {
+                    assert_point(&G.st.pt[i], &m.pt[i], i);
+                }
+            }
+        }
+        pending_begins += (G.st.compact != 0U) ? 1U : 0U;
+        const bang_t qe[2] = {bng(q0[0]), bng(q0[1])};
+        ret_begin(&G.cfg, &G.st, qe, fixconv_q24(x0), fixconv_q24(y0));
+        assert_int_equal(G.st.compact, 0U);
+        assert_int_equal(G.st.n, m.n);
+        for (uint32_t i = 0; i < m.n; i++) {
+            assert_point(&G.st.pt[i], &m.pt[i], i);
+        }
+        
+    }
+    assert_true(pending_begins >= 5U);
+    print_message("40 random paths: incremental halving = one-shot, %u ret_begin with one pending\n",
+                  pending_begins);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -308,6 +406,7 @@ int main(void)
         cmocka_unit_test(partial_concave),
         cmocka_unit_test(full_lap_shortcut),
         cmocka_unit_test(many_laps_thinned),
+        cmocka_unit_test(halving_incremental_same_points),
     };
     return cmocka_run_group_tests_name("ret", tests, NULL, NULL);
 }
