@@ -38,26 +38,71 @@ int32_t fix_div(int32_t num, int32_t den, unsigned shift)
     return (q > (uint64_t)INT32_MAX) ? INT32_MAX : (int32_t)q;
 }
 
-uint32_t fix_isqrt64(uint64_t x)
+/* leading zeros of a nonzero 32-bit value: a binary search, 5 steps */
+static unsigned clz32(uint32_t v)
 {
-    uint64_t rem = x;
-    uint64_t root = 0U;
-    uint64_t bit = (uint64_t)1 << 62;
-    /* the highest power of four ≤ x; at most 31 steps */
-    while (bit > rem) {
-        bit >>= 2;
+    unsigned n = 0U;
+    for (unsigned w = 16U; w != 0U; w >>= 1) {
+        if ((v >> (32U - w)) == 0U) {
+            n += w;
+            v <<= w;
+        }
     }
-    /* classic digit-by-digit square root, at most 32 steps */
+    return n;
+}
+
+/* floor(√x), digit by digit in 32 bits from the highest power of four ≤ x (≤ 16 steps) */
+static uint32_t root32(uint32_t x)
+{
+    if (x == 0U) {
+        return 0U;
+    }
+    uint32_t rem = x;
+    uint32_t root = 0U;
+    uint32_t bit = 1U << ((31U - clz32(x)) & ~1U);
     while (bit != 0U) {
-        if (rem >= root + bit) {
-            rem -= root + bit;
-            root = (root >> 1) + bit;
-        } else {
-            root >>= 1;
+        const uint32_t t = root + bit;
+        root >>= 1;
+        if (rem >= t) {
+            rem -= t;
+            root += bit;
         }
         bit >>= 2;
     }
-    return (uint32_t)root;
+    return root;
+}
+
+/*
+ * x ≥ 2^32: normalised by an even shift 2z to y = x·4^z ∈ [2^62, 2^64), y = hi·2^32 + lo; the
+ * root of hi, s ∈ [2^15, 2^16), with r = hi − s² ≤ 2s, and one 32-bit division (Zimmermann's
+ * square root, one step: q = ⌊(r·2^16 + lo/2^16) / 2s⌋ = ⌊(r·2^15 + lo/2^17) / s⌋, < 2^32)
+ * give S = s·2^16 + q ≥ ⌊√y⌋ within 1; S is made ⌊√y⌋ by the exact 64-bit test S² ≤ y < (S+1)²
+ * (bounded steps, both ways), and ⌊√x⌋ = ⌊⌊√y⌋ / 2^z⌋. The unit test compares it with the
+ * digit-by-digit root on edge cases and 2·10^6 random inputs.
+ */
+uint32_t fix_isqrt64(uint64_t x)
+{
+    const uint32_t xh = (uint32_t)(x >> 32);
+    if (xh == 0U) {
+        return root32((uint32_t)x);
+    }
+    const unsigned sh = clz32(xh) & ~1U; /* 2z ≤ 30 */
+    const uint64_t y = x << sh;
+    const uint32_t hi = (uint32_t)(y >> 32);
+    const uint32_t s = root32(hi);
+    const uint32_t r = hi - s * s;
+    const uint32_t q = ((r << 15) | ((uint32_t)y >> 17)) / s;
+    uint64_t root = ((uint64_t)s << 16) + q;
+    if (root > UINT32_MAX) {
+        root = UINT32_MAX;
+    }
+    for (unsigned k = 0U; k < 4U && root * root > y; k++) {
+        root--;
+    }
+    for (unsigned k = 0U; k < 4U && root < UINT32_MAX && (root + 1U) * (root + 1U) <= y; k++) {
+        root++;
+    }
+    return (uint32_t)(root >> (sh / 2U));
 }
 
 int32_t fix_hypot(int32_t a, int32_t b)

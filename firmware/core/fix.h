@@ -288,7 +288,8 @@ int32_t fix_div(int32_t num, int32_t den, unsigned shift);
  * fix_isqrt64: floor(√x).
  * Scaling and overflow: for x in Q(2f) the result is in Q(f) (e.g. the sum of two squared q24
  * values, which is Q48, gives q24). Result ≤ 2^32 − 1, never overflows. Exact (error 0 after
- * flooring, i.e. < 1 LSB). 32 iterations of a bit-by-bit method, no division.
+ * flooring, i.e. < 1 LSB). Below 2^32 a 32-bit digit-by-digit root (≤ 16 steps); above, the
+ * root of the top 32 bits and one 32-bit division, corrected exactly (fix.c).
  */
 uint32_t fix_isqrt64(uint64_t x);
 

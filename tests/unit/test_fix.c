@@ -371,9 +371,34 @@ static int is_floor_sqrt(uint64_t x, uint32_t r)
     return r2 <= x && x - r2 <= 2U * (uint64_t)r;
 }
 
+/* the digit-by-digit root fix_isqrt64 was before its fast path (the reference for same bits) */
+static uint32_t isqrt64_old(uint64_t x)
+{
+    uint64_t rem = x;
+    uint64_t root = 0U;
+    uint64_t bit = (uint64_t)1 << 62;
+    while (bit > rem) {
+        bit >>= 2;
+    }
+    while (bit != 0U) {
+        if (rem >= root + bit) {
+            rem -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    return (uint32_t)root;
+}
+
 static void check_isqrt(uint64_t x)
 {
     const uint32_t r = fix_isqrt64(x);
+    if (r != isqrt64_old(x)) {
+        fail_msg("fix_isqrt64(%llu) = %u, the digit-by-digit root gives %u", (unsigned long long)x,
+                 r, isqrt64_old(x));
+    }
     if (!is_floor_sqrt(x, r)) {
         fail_msg("fix_isqrt64(%llu) = %u is not floor(sqrt)", (unsigned long long)x, r);
     }
@@ -406,6 +431,9 @@ static void test_isqrt64(void **state)
         check_isqrt(r2 + 1U);
         check_isqrt(r2 + 2U * (uint64_t)r); /* (r+1)² − 1 */
         check_isqrt(rng64() >> (rng64() % 64U));
+    }
+    for (int i = 0; i < 2000000; ++i) { /* every bit length, uniformly */
+        check_isqrt(rng64() >> (i % 64));
     }
     for (unsigned k = 0; k < 64U; ++k) {
         const uint64_t p = (uint64_t)1 << k;
