@@ -3,7 +3,8 @@
  * (issue 17: ≤ 10 000 instructions per ctl_step). Each returns exactly what the general
  * function named returns, for every input: a square root and a division have one integer
  * result, so only the cost changes. The fast branches avoid the M4's slow cases: the 64-bit
- * digit-by-digit root of fix_hypot (≈ 360 instructions) and the 64-bit division library call
+ * digit-by-digit root fix_hypot had (≈ 360 instructions; fix_isqrt64 has had a fast path since,
+ * docs/pil.md) and the 64-bit division library call
  * (__aeabi_uldivmod, ≈ 100–500). tests/unit/test_ilc_path.c (test_search_arith_exact) checks
  * each against the general one on edge and random inputs.
  */
