@@ -162,3 +162,91 @@ def fault_value_text(code: int, value: int) -> str:
     if unit == "status":
         return f"status 0x{value & 0xFFFFFFFF:X}"
     return str(value)
+
+
+# ---- the telemetry record (firmware/facts/telemetry.csv): one row per member of scara.telemetry_t
+TELEMETRY_COLUMNS = ("group", "name", "lcm_type", "n", "format", "source", "unit", "description")
+TELEMETRY_GROUPS = ("head", "task", "modes", "excite", "bus")
+TELEMETRY_LCM_TYPES = ("int8_t", "int16_t", "int32_t", "int64_t", "double")
+TELEMETRY_FORMATS = {"q16": "Q15.16", "q24": "Q7.24", "bang": "binary angle",
+                     "port": "set by fw_telemetry_fill"}
+_SOURCE = re.compile(r"[a-z_][a-z0-9_]*(\.[a-z_][a-z0-9_]*)*")
+
+
+def read_telemetry(path: str | None = None) -> list[dict]:
+    """The members of the telemetry record, checked: names unique and identifier-shaped, an LCM
+    type, a length, a format and (for the table's formats) a ctl_telemetry_t member path."""
+    path = path or os.path.join(FACTS_DIR, "telemetry.csv")
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.readlines()
+    except OSError as e:
+        raise FactsError(f"{path}: {e.strerror}")
+    rows, header, seen, last_group = [], None, {}, 0
+    for lineno, line in enumerate(lines, 1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cells = next(csv.reader(io.StringIO(line)))
+        where = f"{path}:{lineno}"
+        if header is None:
+            if tuple(cells) != TELEMETRY_COLUMNS:
+                raise FactsError(f"{where}: header {','.join(cells)}: expected "
+                                 f"{','.join(TELEMETRY_COLUMNS)}")
+            header = cells
+            continue
+        if len(cells) != len(TELEMETRY_COLUMNS):
+            raise FactsError(f"{where}: {len(cells)} columns, expected {len(TELEMETRY_COLUMNS)} "
+                             f"({','.join(TELEMETRY_COLUMNS)})")
+        row = dict(zip(TELEMETRY_COLUMNS, (c.strip() for c in cells)))
+        if row["group"] not in TELEMETRY_GROUPS:
+            raise FactsError(f"{where}: column group = '{row['group']}': expected one of "
+                             f"{', '.join(TELEMETRY_GROUPS)}")
+        g = TELEMETRY_GROUPS.index(row["group"])
+        if g < last_group:
+            raise FactsError(f"{where}: column group = '{row['group']}': expected the groups in "
+                             f"the order {', '.join(TELEMETRY_GROUPS)}")
+        last_group = g
+        if not _NAME.fullmatch(row["name"]):
+            raise FactsError(f"{where}: column name = '{row['name']}': expected lower-case "
+                             f"letters, digits and _")
+        if row["name"] in seen:
+            raise FactsError(f"{where}: column name = '{row['name']}': already defined at line "
+                             f"{seen[row['name']]}")
+        seen[row["name"]] = lineno
+        if row["lcm_type"] not in TELEMETRY_LCM_TYPES:
+            raise FactsError(f"{where}: column lcm_type = '{row['lcm_type']}': expected one of "
+                             f"{', '.join(TELEMETRY_LCM_TYPES)}")
+        if row["n"] == "":
+            row["n"] = 0
+        else:
+            try:
+                row["n"] = int(row["n"], 10)
+            except ValueError:
+                row["n"] = -1
+            if not 2 <= row["n"] <= 16:
+                raise FactsError(f"{where}: column n = '{cells[3].strip()}': expected empty (a "
+                                 f"scalar) or an array length 2..16")
+        if row["format"] not in TELEMETRY_FORMATS:
+            raise FactsError(f"{where}: column format = '{row['format']}': expected one of "
+                             f"{', '.join(TELEMETRY_FORMATS)}")
+        if row["format"] != "port":
+            if row["lcm_type"] != "double":
+                raise FactsError(f"{where}: column lcm_type = '{row['lcm_type']}': format "
+                                 f"{row['format']} converts to double only")
+            if not _SOURCE.fullmatch(row["source"]):
+                raise FactsError(f"{where}: column source = '{row['source']}': expected a member "
+                                 f"of ctl_telemetry_t (a.b.c)")
+        elif not row["source"]:
+            raise FactsError(f"{where}: column source is empty (say where the port takes it from)")
+        if not row["description"] and not (rows and rows[-1]["group"] == row["group"]):
+            raise FactsError(f"{where}: column description is empty (only a member that continues "
+                             f"the previous one may leave it empty)")
+        rows.append(row)
+    if header is None or not rows:
+        raise FactsError(f"{path}: no rows (expected the header {','.join(TELEMETRY_COLUMNS)} "
+                         f"and one row per member)")
+    return rows
+
+
+TELEMETRY_TABLE = read_telemetry()
+TELEMETRY_UNIT = {r["name"]: r["unit"] for r in TELEMETRY_TABLE}

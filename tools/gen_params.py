@@ -43,9 +43,15 @@ class TableError(Exception):
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 try:
     from hil.facts import CONTROLLER_MODES as MODES  # noqa: E402  (the `mode` parameter's range)
+    from hil.facts import MODES_TABLE  # noqa: E402  (and the list in its description)
 except Exception as e:  # a bad facts table: its own message (file, line, column)
     print(f"gen_params: {e}", file=sys.stderr)
     sys.exit(1)
+
+
+def mode_list():
+    """The modes as the description of the parameter `mode` lists them (firmware/facts/modes.csv)."""
+    return ", ".join(f"{r['value']} {r['name']} ({r['book']})" for r in MODES_TABLE)
 
 
 def to_fixed(fmt, text, where):
@@ -118,6 +124,9 @@ def read_table(path):
         if r["name"] == "mode" and r["max_fix"] != len(MODES) - 1:
             raise TableError(f"{where}: column max: '{r['max']}', expected {len(MODES) - 1}, the last "
                              f"controller mode of firmware/facts/modes.csv")
+        if r["name"] == "mode" and not r["description"].endswith(": " + mode_list()):
+            raise TableError(f"{where}: column description: '{r['description']}': expected it to "
+                             f"end with ': {mode_list()}' (the modes of firmware/facts/modes.csv)")
         r["line"] = lineno
         rows.append(r)
     if not rows:

@@ -27,12 +27,13 @@ static int32_t per_tick(int32_t x, uint32_t tick_us)
 /* The cross-checks between parameters that no single range of the table can express. */
 static int cfg_check_cross(const params_t *p, ctl_cfg_error_t *err)
 {
+    /* every mode of firmware/facts/modes.csv is wired: the message's list is the table's */
+    _Static_assert(CTL_MODES_LAST_WIRED + 1U == CTL_MODE_COUNT,
+                   "a mode of firmware/facts/modes.csv is not wired (CTL_MODES_LAST_WIRED)");
     if (p->mode < 0 || p->mode > (int32_t)CTL_MODES_LAST_WIRED) {
         return cfg_fail(err, PARAM_MODE, -1, p->mode,
-                        "expected 0..10 (hybrid, compliance, impedance, force_regulation, "
-                        "parallel, force_tracking, passivity S23, adaptive S24, output_feedback "
-                        "S26, regulator S21, output_feedback_linear S25; docs/modes.md "
-                        "section 10)");
+                        "expected " CTL_MODE_RANGE_TEXT " (" CTL_MODE_NAMES_TEXT
+                        "; firmware/facts/modes.csv, docs/facts.md)");
     }
     if (p->j1_dir == 0) {
         return cfg_fail(err, PARAM_J1_DIR, -1, 0, "must be +1 or -1");

@@ -6,7 +6,7 @@
 GEN_PY ?= python3
 PARAMS_TABLE := firmware/params/params.csv
 PARAMS_GEN := $(BUILD)/gen/params_gen.h $(BUILD)/gen/params_gen.c
-$(PARAMS_GEN) &: $(PARAMS_TABLE) tools/gen_params.py
+$(PARAMS_GEN) &: $(PARAMS_TABLE) tools/gen_params.py firmware/facts/modes.csv hil/facts.py
 	@mkdir -p $(BUILD)/gen
 	$(GEN_PY) tools/gen_params.py $(PARAMS_TABLE) --out-dir $(BUILD)/gen
 	@touch $(PARAMS_GEN)

@@ -6,7 +6,9 @@ message naming the file, the line/field and the value, and nothing written.
 
 Usage: test_ctl_generators.py [--junit FILE]   (make test-ctl-generators)
 """
+import hashlib
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -32,6 +34,10 @@ FROZEN = {
               "passivity", "adaptive", "output_feedback", "regulator", "output_feedback_linear"],
 }
 HEADER = "name,unit,ctype,format,min,max,default,description\n"
+# scara.telemetry_t's members (type, name, length) as recorded logs have them: the LCM fingerprint
+# 0x6017e5b89d7b4693 (firmware/facts/telemetry.csv may only grow at its end, with a new one)
+TELEMETRY_MEMBERS_SHA = "d79f2cc3f417c371"
+TELEMETRY_HASH = "0x6017e5b89d7b4693"
 
 
 def run(*args):
@@ -64,6 +70,11 @@ class GenParams(unittest.TestCase):
     def test_mode_range_is_the_modes_table(self):
         self.refused("mode,-,int32,int,0,9,0,the control law\n", "t.csv:3", "column max: '9'",
                      "expected 10", "firmware/facts/modes.csv")
+
+    def test_mode_description_is_the_modes_table(self):
+        self.refused("mode,-,int32,int,0,10,0,Control law: 0 hybrid\n", "t.csv:3",
+                     "column description: 'Control law: 0 hybrid'", "0 hybrid (paper eq. 2), 1 "
+                     "compliance (S8)", "firmware/facts/modes.csv")
 
     def test_real_table_generates(self):
         out = os.path.join(self.d, "gen")
@@ -243,6 +254,86 @@ class GenFacts(unittest.TestCase):
         r = run(GEN_FACTS, "--check", doc)
         self.assertEqual(r.returncode, 1)
         self.assertIn("no generated block", r.stderr)
+
+
+class Telemetry(unittest.TestCase):
+    """firmware/facts/telemetry.csv: the .lcm struct, the conversion table and their checks."""
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.d = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_members_are_the_recorded_logs(self):
+        text = "\n".join(f"{r['lcm_type']} {r['name']} {r['n']}" for r in facts.TELEMETRY_TABLE)
+        self.assertEqual(hashlib.sha256(text.encode()).hexdigest()[:16], TELEMETRY_MEMBERS_SHA,
+                         "the members of telemetry_t changed: old logs would not decode")
+
+    def test_lcm_fingerprint(self):
+        lcm_gen = shutil.which("lcm-gen")
+        self.assertIsNotNone(lcm_gen, "lcm-gen not found (make deps)")
+        r = subprocess.run([lcm_gen, "-p", "--ppath", self.d,
+                            os.path.join(ROOT, "hil", "lcm", "telemetry_t.lcm")],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(self.d, "scara", "telemetry_t.py")) as f:
+            self.assertIn(f"tmphash = ({TELEMETRY_HASH})", f.read())
+
+    def refused(self, body, *parts):
+        p = os.path.join(self.d, "telemetry.csv")
+        with open(p, "w") as f:
+            f.write("# comment\n" + ",".join(facts.TELEMETRY_COLUMNS) + "\n" + body)
+        with self.assertRaises(facts.FactsError) as cm:
+            facts.read_telemetry(p)
+        for part in (p, *parts):
+            self.assertIn(part, str(cm.exception))
+
+    def test_bad_tables(self):
+        self.refused("task,q,double,2,bang,q,rad,x\ntask,q,double,2,q24,qd,rad/s,y\n", ":4:",
+                     "column name = 'q'", "line 3")
+        self.refused("task,q,float,2,bang,q,rad,x\n", ":3:", "column lcm_type = 'float'", "double")
+        self.refused("task,q,double,1,bang,q,rad,x\n", ":3:", "column n = '1'", "2..16")
+        self.refused("task,q,double,2,q8,q,rad,x\n", ":3:", "column format = 'q8'", "q16")
+        self.refused("task,q,int8_t,2,bang,q,rad,x\n", ":3:", "column lcm_type = 'int8_t'",
+                     "double only")
+        self.refused("task,q,double,2,bang,q->x,rad,x\n", ":3:", "column source = 'q->x'")
+        self.refused("task,q,double,2,port,,rad,x\n", ":3:", "column source is empty")
+        self.refused("bus,a,double,,port,x,,x\ntask,b,double,,port,x,,x\n", ":4:",
+                     "column group = 'task'", "order")
+        self.refused("task,q,double,2,bang,q,rad,\n", ":3:", "column description is empty")
+        self.refused("", "no rows")
+
+    def test_generated_files_and_port_check(self):
+        lcm = os.path.join(ROOT, "hil", "lcm", "telemetry_t.lcm")
+        fw = os.path.join(ROOT, "firmware", "port", "posix", "fw_telemetry.c")
+        self.assertEqual(run(GEN_FACTS, "--check", lcm, fw).returncode, 0)
+        with open(lcm) as f:
+            good = f.read()
+        bad = os.path.join(self.d, "t.lcm")
+        with open(bad, "w") as f:
+            f.write(good.replace("double  fmag;", "double  fmagn;"))
+        r = run(GEN_FACTS, "--check", bad)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("t.lcm: the generated block differs", r.stderr)
+        with open(fw) as f:
+            src = f.read()
+        for edit, msg in ((src.replace("t->jitter_us =", "t->jitter =", 1),
+                           "member 'jitter_us' has format port"),
+                          (src.replace("t->sub = ", "t->fx = 0; t->sub = ", 1),
+                           "sets 't->fx' by hand, but it is converted by the table (format q16)")):
+            bad = os.path.join(self.d, "fw.c")
+            with open(bad, "w") as f:
+                f.write(edit)
+            r = run(GEN_FACTS, "--check", bad)
+            self.assertEqual(r.returncode, 1, msg)
+            self.assertIn(msg, r.stderr)
+        out = os.path.join(self.d, "telemetry_gen.h")
+        self.assertEqual(run(GEN_FACTS, "--telemetry-out", out).returncode, 0)
+        with open(out) as f:
+            h = f.read()
+        self.assertIn("TEL(md_pe, md.law.pe, TEL_Q24)", h)
+        self.assertEqual(h.count("    TEL("), sum(r["format"] != "port" for r in facts.TELEMETRY_TABLE))
 
 
 def main(argv):

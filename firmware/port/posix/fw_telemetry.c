@@ -3,6 +3,7 @@
  */
 #define _GNU_SOURCE
 #include "fw_telemetry.h"
+#include "telemetry_gen.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -18,7 +19,7 @@ static double bangd(uint32_t v)
 }
 
 /* ctl_telemetry_t → telemetry_t: the fields converted one to one, as a table (LCM field, ctl
- * field, format) rather than one assignment per field. TEL checks at compile time that the ctl
+ * field, format; telemetry_gen.h from firmware/facts/telemetry.csv) rather than one assignment per field. TEL checks at compile time that the ctl
  * field has one 32-bit value per double of the LCM field (a negative array size otherwise). */
 enum { TEL_Q16, TEL_Q24, TEL_BANG };
 typedef struct {
@@ -33,31 +34,9 @@ typedef struct {
 #define TEL(lcm, ctl, fmt)                                                                         \
     {offsetof(scara_telemetry_t, lcm), offsetof(ctl_telemetry_t, ctl),                             \
      (uint8_t)(TEL_N(lcm) + TEL_SAME(lcm, ctl)), fmt}
-static const tel_copy_t k_tel_copy[] = {
-    TEL(q, q, TEL_BANG),          TEL(qd, qd, TEL_Q24),           TEL(qd_raw, qd_raw, TEL_Q24),
-    TEL(x, x, TEL_Q24),           TEL(y, y, TEL_Q24),             TEL(vx, vx, TEL_Q24),
-    TEL(vy, vy, TEL_Q24),         TEL(fx, fx, TEL_Q16),           TEL(fy, fy, TEL_Q16),
-    TEL(fmag, fmag, TEL_Q16),     TEL(theta, theta, TEL_BANG),    TEL(theta_r, theta_r, TEL_BANG),
-    TEL(ft, ft, TEL_Q16),         TEL(fn, fn, TEL_Q16),           TEL(vt, vt, TEL_Q24),
-    TEL(vn, vn, TEL_Q24),         TEL(vt_ref, vt_ref, TEL_Q24),   TEL(vn_ref, vn_ref, TEL_Q24),
-    TEL(fn_ref, fn_ref, TEL_Q16), TEL(fn_ilc, fn_ilc, TEL_Q16),   TEL(uv_p, uv_p, TEL_Q16),
-    TEL(uv_i, uv_i, TEL_Q16),     TEL(uv_d, uv_d, TEL_Q16),       TEL(uv, uv, TEL_Q16),
-    TEL(uf_p, uf_p, TEL_Q16),     TEL(uf_i, uf_i, TEL_Q16),       TEL(uf, uf, TEL_Q16),
-    TEL(un_vfb, un_vfb, TEL_Q16), TEL(un_app, un_app, TEL_Q16),   TEL(ff_t, ff_t, TEL_Q16),
-    TEL(ff_n, ff_n, TEL_Q16),     TEL(u_t, u_t, TEL_Q16),         TEL(u_n, u_n, TEL_Q16),
-    TEL(f_cmd, f_cmd, TEL_Q16),   TEL(tau_task, tau_task, TEL_Q16),
-    TEL(tau_fric, tau_fric, TEL_Q16), TEL(tau, tau, TEL_Q16),     TEL(gs_t, gs_t, TEL_Q16),
-    TEL(gs_n, gs_n, TEL_Q16),     TEL(path, path, TEL_Q24),
-    /* the book modes (ctl_modes_tm_t, mode_tm_t) */
-    TEL(md_pd, md.pd, TEL_Q24),   TEL(md_pd_d, md.pd_d, TEL_Q24), TEL(md_fd, md.fd, TEL_Q16),
-    TEL(md_s, md.s, TEL_Q24),     TEL(md_vhat, md.vhat, TEL_Q24), TEL(md_pe, md.law.pe, TEL_Q24),
-    TEL(md_ve, md.law.ve, TEL_Q24), TEL(md_dp, md.law.dp, TEL_Q24), TEL(md_pc, md.law.pc, TEL_Q24),
-    TEL(md_pcd, md.law.pcd, TEL_Q24), TEL(md_df, md.law.df, TEL_Q16),
-    TEL(md_fi, md.law.fi, TEL_Q16), TEL(md_ucmd, md.law.ucmd, TEL_Q16),
-    TEL(md_tau, md.law.tau, TEL_Q16), TEL(md_psi, md.law.psi, TEL_Q16),
-    TEL(md_fc, md.law.fc, TEL_Q16), TEL(md_pi, md.pi, TEL_Q24),
-    TEL(exc, exc, TEL_Q16), /* loop-analysis excitation (excite.h) */
-};
+/* the table is generated from firmware/facts/telemetry.csv (format q16 / q24 / bang); the members
+ * of format port are set below, and check-facts checks that exactly those are */
+static const tel_copy_t k_tel_copy[] = {FW_TEL_COPY_TABLE};
 
 void fw_telemetry_fill(const fw_tm_ctx_t *x, const ctl_inputs_t *in, const ctl_outputs_t *out,
                        scara_telemetry_t *t)

@@ -12,7 +12,7 @@ FW_POSIX_SRCS := firmware/port/posix/fw_node.c firmware/port/posix/fw_cli.c \
 FW_POSIX_OBJS := $(patsubst %.c,$(BUILD)/host/posix/%.o,$(FW_POSIX_SRCS))
 FW_POSIX_CFLAGS := -std=gnu11 $(WARN) -O2 -g -MMD -MP -Ifirmware/core -Ifirmware/node -Ifirmware/port/posix \
                    -Ihil/bus -I$(BUILD)/gen/bus -Ihil/rt -I$(BUILD)/gen -I$(BUILD)/gen/lcm
-$(BUILD)/host/posix/%.o: %.c $(CORE_GEN_HDRS) $(HIL_LCM_H) $(BUS_GEN_CODEC)
+$(BUILD)/host/posix/%.o: %.c $(CORE_GEN_HDRS) $(FACTS_TEL_HDR) $(HIL_LCM_H) $(BUS_GEN_CODEC)
 	@mkdir -p $(@D)
 	$(CC) $(FW_POSIX_CFLAGS) -c $< -o $@
 FW_POSIX_LIBS := $(BUILD)/host/libhilrt.a $(BUILD)/host/libbusio.a $(BUILD)/host/libhil.a \
