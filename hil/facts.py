@@ -45,19 +45,15 @@ class FactsError(Exception):
     pass
 
 
-def read_table(kind: str, path: str | None = None) -> list[dict]:
-    """The rows of one table, checked: values 0, 1, 2, … in order (they are on the wire and in
-    logs: a gap or a renumbering is refused), names unique and C-identifier-shaped."""
-    if kind not in TABLES:
-        raise FactsError(f"unknown facts table '{kind}' (known: {', '.join(TABLES)})")
-    columns, _, cname_col = TABLES[kind]
-    path = path or os.path.join(FACTS_DIR, kind + ".csv")
+def _csv_rows(path: str, columns: tuple):
+    """(line number, "path:line", cells, row dict) of each data line of a facts table: comments
+    and blank lines skipped, the header and every line's column count checked."""
     try:
         with open(path, encoding="utf-8") as f:
             lines = f.readlines()
     except OSError as e:
         raise FactsError(f"{path}: {e.strerror}")
-    rows, header, seen = [], None, {}
+    header = None
     for lineno, line in enumerate(lines, 1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
@@ -71,7 +67,18 @@ def read_table(kind: str, path: str | None = None) -> list[dict]:
         if len(cells) != len(columns):
             raise FactsError(f"{where}: {len(cells)} columns, expected {len(columns)} "
                              f"({','.join(columns)})")
-        row = dict(zip(columns, (c.strip() for c in cells)))
+        yield lineno, where, cells, dict(zip(columns, (c.strip() for c in cells)))
+
+
+def read_table(kind: str, path: str | None = None) -> list[dict]:
+    """The rows of one table, checked: values 0, 1, 2, … in order (they are on the wire and in
+    logs: a gap or a renumbering is refused), names unique and C-identifier-shaped."""
+    if kind not in TABLES:
+        raise FactsError(f"unknown facts table '{kind}' (known: {', '.join(TABLES)})")
+    columns, _, cname_col = TABLES[kind]
+    path = path or os.path.join(FACTS_DIR, kind + ".csv")
+    rows, seen = [], {}
+    for lineno, where, _, row in _csv_rows(path, columns):
         try:
             row["value"] = int(row["value"], 10)
         except ValueError:
@@ -103,7 +110,7 @@ def read_table(kind: str, path: str | None = None) -> list[dict]:
         if not row["description"]:
             raise FactsError(f"{where}: column description is empty")
         rows.append(row)
-    if header is None or not rows:
+    if not rows:
         raise FactsError(f"{path}: no rows (expected the header {','.join(columns)} and one row "
                          f"per value)")
     return rows
@@ -177,27 +184,8 @@ def read_telemetry(path: str | None = None) -> list[dict]:
     """The members of the telemetry record, checked: names unique and identifier-shaped, an LCM
     type, a length, a format and (for the table's formats) a ctl_telemetry_t member path."""
     path = path or os.path.join(FACTS_DIR, "telemetry.csv")
-    try:
-        with open(path, encoding="utf-8") as f:
-            lines = f.readlines()
-    except OSError as e:
-        raise FactsError(f"{path}: {e.strerror}")
-    rows, header, seen, last_group = [], None, {}, 0
-    for lineno, line in enumerate(lines, 1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        cells = next(csv.reader(io.StringIO(line)))
-        where = f"{path}:{lineno}"
-        if header is None:
-            if tuple(cells) != TELEMETRY_COLUMNS:
-                raise FactsError(f"{where}: header {','.join(cells)}: expected "
-                                 f"{','.join(TELEMETRY_COLUMNS)}")
-            header = cells
-            continue
-        if len(cells) != len(TELEMETRY_COLUMNS):
-            raise FactsError(f"{where}: {len(cells)} columns, expected {len(TELEMETRY_COLUMNS)} "
-                             f"({','.join(TELEMETRY_COLUMNS)})")
-        row = dict(zip(TELEMETRY_COLUMNS, (c.strip() for c in cells)))
+    rows, seen, last_group = [], {}, 0
+    for lineno, where, cells, row in _csv_rows(path, TELEMETRY_COLUMNS):
         if row["group"] not in TELEMETRY_GROUPS:
             raise FactsError(f"{where}: column group = '{row['group']}': expected one of "
                              f"{', '.join(TELEMETRY_GROUPS)}")
@@ -242,7 +230,7 @@ def read_telemetry(path: str | None = None) -> list[dict]:
             raise FactsError(f"{where}: column description is empty (only a member that continues "
                              f"the previous one may leave it empty)")
         rows.append(row)
-    if header is None or not rows:
+    if not rows:
         raise FactsError(f"{path}: no rows (expected the header {','.join(TELEMETRY_COLUMNS)} "
                          f"and one row per member)")
     return rows
