@@ -100,8 +100,13 @@ def test_learn_save_restart_continue_and_corrupt_table():
         # start pose again and runs over the learned cells.)
         tn = os.path.join(tmp, 'norestart.ilc')
         r, tmn = session(tmp, 'n', tn, 2)
-        assert [(t.tick, t.fn_ilc, t.fn) for t in tmn if t.rep == 1] == \
-            [(t.tick, t.fn_ilc, t.fn) for t in tm1 if t.rep == 1]
+        # repetition 1 is the same tick for tick up to its end; the 1-repetition session then
+        # runs on while the last commit, which waits for the return's end (issue 18: a fault
+        # there discards the run), completes: those ticks are repetition 2's start here
+        rep1_n = [(t.tick, t.fn_ilc, t.fn) for t in tmn if t.rep == 1]
+        rep1_1 = [(t.tick, t.fn_ilc, t.fn) for t in tm1 if t.rep == 1]
+        assert len(rep1_n) > 1000 and rep1_1[:len(rep1_n)] == rep1_n, (len(rep1_n), len(rep1_1))
+        assert all(t.phase != TRACK for t in tm1[len(rep1_n):])  # only the commit's wait after it
         trn = tracking(tmn, 2)
         _, want = probe(tmp, t1, trn)
         assert [q16(t.fn_ilc) for t in trn] == want
