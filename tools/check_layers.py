@@ -20,7 +20,8 @@ ALLOWED = {
     "firmware/port/cortex-m": ["firmware/core"],
     "firmware/port/pil": ["firmware/core", "firmware/node", "firmware/port/cortex-m", "hil/bus:portable"],
     "firmware/port/stm32g4": ["firmware/core", "firmware/node", "firmware/port/cortex-m", "hil/bus:portable"],
-    "firmware/port/posix": ["firmware/core", "firmware/node", "firmware/port/pil", "hil/bus", "hil/rt", "hil/lcm"],
+    "firmware/port/posix": ["firmware/core", "firmware/node", "firmware/port/pil", "firmware/facts", "hil/bus",
+                            "hil/rt", "hil/lcm"],
     "hil/bus": ["hil/lcm"],
     "hil/rt": ["hil/bus"],
     "hil/sil": ["hil/bus", "firmware/port/posix"],
@@ -35,6 +36,7 @@ PORTABLE_BUS = {"can_e2e.h", "canmsg.h"}
 GENERATED = {
     "params_gen.h": "firmware/core", "dyn_model_gen.h": "firmware/core", "gsched_table.h": "firmware/core",
     "facts_gen.h": "firmware/core", "canmsg.h": "hil/bus", "canmsg_dispatch.h": "hil/bus",
+    "telemetry_gen.h": "firmware/facts",  # the port's telemetry copy table (firmware/facts/telemetry.csv)
 }
 LCM_RE = re.compile(r"^scara_\w+_t\.h$")  # lcm-gen's C types of hil/lcm/*.lcm
 INC_RE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)

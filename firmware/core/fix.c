@@ -91,6 +91,8 @@ uint32_t fix_isqrt64(uint64_t x)
     const uint32_t hi = (uint32_t)(y >> 32);
     const uint32_t s = root32(hi);
     const uint32_t r = hi - s * s;
+    /* s ≥ 2^15 (hi ≥ 2^30 after the normalisation): never a division by zero */
+    /* NOLINTNEXTLINE(clang-analyzer-core.DivideZero) */
     const uint32_t q = ((r << 15) | ((uint32_t)y >> 17)) / s;
     uint64_t root = ((uint64_t)s << 16) + q;
     if (root > UINT32_MAX) {

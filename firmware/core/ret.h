@@ -48,7 +48,7 @@
 #include "fix.h"
 #include "kin.h"
 
-#define RET_PATH_MAX 256u /* waypoints (20 bytes each) */
+#define RET_PATH_MAX 256u  /* waypoints (20 bytes each) */
 #define RET_HALVE_CHUNK 8u /* waypoints the pending halving moves per ret_record (ret.c) */
 
 typedef struct {
